@@ -1,0 +1,249 @@
+"""Graph description → a built network: instances, resolved shapes, buffers, order.
+
+Steps, in this order:
+
+1. instantiate every module class and give it its parameters, ``rng`` and clock;
+2. resolve output shapes and dtypes by propagation until nothing changes (an
+   output may depend on parameters, on connected inputs, on a rule);
+3. check inputs against what they declare and allocate every output once;
+4. bind inputs: delay 0 → a read-only view of the source array (zero copy);
+   delay d ≥ 1 → a read-only view of a per-connection buffer the runtime fills;
+5. order modules topologically over delay-0 edges; a delay-0 cycle is an error;
+6. call each module's ``init`` in that order.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from .errors import GraphError
+from .graph.model import ConnectionSpec, Graph
+from .module import Module, Unresolved, _Clock
+
+
+@dataclass
+class DelayLine:
+    """One source output feeding one or more delayed inputs.
+
+    ``history[k]`` holds the value from k+1 ticks ago once the runtime has pushed
+    (a ring of ``depth - 1`` slots is needed only for delays ≥ 2).
+    """
+
+    source: np.ndarray
+    depth: int
+    ring: np.ndarray | None
+    targets: list = field(default_factory=list)   # (buffer, delay)
+
+
+@dataclass
+class Network:
+    graph: Graph
+    modules: dict[str, Module]          # in tick order
+    outputs: dict[str, np.ndarray]      # 'inst.port' -> the output array
+    delay_lines: list[DelayLine]
+    clock: _Clock
+    seed: int
+
+    @property
+    def order(self) -> list[str]:
+        return list(self.modules)
+
+
+def instance_seed(seed: int, name: str) -> np.random.SeedSequence:
+    """A SeedSequence from the run seed and the instance's full name (stable across runs)."""
+    digest = hashlib.sha256(name.encode()).digest()
+    key = [int.from_bytes(digest[i:i + 4], "little") for i in range(0, 16, 4)]
+    return np.random.SeedSequence(entropy=int(seed), spawn_key=key)
+
+
+def _label(inst) -> str:
+    return f"'{inst.name}' ({type(inst).__name__})"
+
+
+def _param_dim(module, spec_where, pname) -> int:
+    value = module.__dict__.get(pname)
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0:
+        return int(value)
+    if isinstance(value, float) and value.is_integer() and value >= 0:
+        return int(value)
+    where = spec_where.get(pname)
+    raise GraphError(f"module {_label(module)}: parameter '{pname}' is used as a size and must be a "
+                     f"non-negative integer, got {value!r}", getattr(where, "file", None), getattr(where, "line", None))
+
+
+def _eval_shape(rule, module, kind, spec_where, allow_wildcards=False) -> tuple:
+    cls = type(module)
+    if callable(rule):
+        shape = rule(module)
+    elif isinstance(rule, str):
+        if rule in cls.inputs:
+            shape = module.input_shape(rule)
+        else:
+            shape = (_param_dim(module, spec_where, rule),)
+    elif isinstance(rule, (int, np.integer)):
+        shape = (int(rule),)
+    else:
+        shape = tuple(
+            None if (d is None and allow_wildcards) else
+            _param_dim(module, spec_where, d) if isinstance(d, str) else int(d)
+            for d in rule)
+    return tuple(None if d is None else int(d) for d in shape)
+
+
+def _resolve(dtype_rule, module):
+    if isinstance(dtype_rule, str) and dtype_rule in type(module).inputs:
+        return module.input_dtype(dtype_rule)
+    return np.dtype(dtype_rule)
+
+
+def build(graph: Graph, seed: int = 0) -> Network:
+    clock = _Clock(graph.tick_duration)
+    modules: dict[str, Module] = {}
+    for spec in graph.instances.values():
+        obj = spec.cls()
+        obj.__dict__.update(spec.params)
+        obj.name = spec.name
+        obj.rng = np.random.default_rng(instance_seed(seed, spec.name))
+        obj._clock = clock
+        obj._input_shapes, obj._input_dtypes = {}, {}
+        obj._where, obj._param_where = spec.where, spec.param_where
+        modules[spec.name] = obj
+
+    incoming: dict[tuple[str, str], ConnectionSpec] = {(c.target, c.input): c for c in graph.connections}
+    shapes: dict[str, tuple] = {}
+    dtypes: dict[str, np.dtype] = {}
+
+    # -- 2. propagate shapes until nothing changes ------------------------------------
+    changed = True
+    while changed:
+        changed = False
+        for name, mod in modules.items():
+            spec = graph.instances[name]
+            for iname in type(mod).inputs:
+                conn = incoming.get((name, iname))
+                if conn and iname not in mod._input_shapes and conn.source_port in shapes:
+                    mod._input_shapes[iname] = shapes[conn.source_port]
+                    mod._input_dtypes[iname] = dtypes[conn.source_port]
+                    changed = True
+            for oname, out in type(mod).outputs.items():
+                key = f"{name}.{oname}"
+                if key in shapes:
+                    continue
+                try:
+                    shape = _eval_shape(out.shape, mod, "output", spec.param_where)
+                    dtype = _resolve(out.dtype, mod)
+                except Unresolved:
+                    continue
+                except GraphError:
+                    raise
+                except Exception as exc:
+                    raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
+                                     f"{type(exc).__name__}: {exc}", spec.where.file, spec.where.line) from None
+                if any(d is None or d < 0 for d in shape):
+                    raise GraphError(f"module {_label(mod)}: output '{oname}' resolved to an invalid "
+                                     f"shape {shape}", spec.where.file, spec.where.line)
+                shapes[key], dtypes[key] = shape, dtype
+                changed = True
+
+    # -- 3. check what stayed unresolved, inputs against declarations ----------------
+    for name, mod in modules.items():
+        spec = graph.instances[name]
+        for iname, decl in type(mod).inputs.items():
+            conn = incoming.get((name, iname))
+            if conn is None:
+                if not decl.optional:
+                    raise GraphError(f"input '{iname}' of module {_label(mod)} is not connected "
+                                     "(connect it, or declare it Input(optional=True))",
+                                     spec.where.file, spec.where.line)
+                continue
+            if iname not in mod._input_shapes:
+                continue  # its source is unresolved: reported below
+            got, got_dtype = mod._input_shapes[iname], mod._input_dtypes[iname]
+            if decl.shape is not None:
+                try:
+                    want = _eval_shape(decl.shape, mod, "input", spec.param_where, allow_wildcards=True)
+                except Unresolved:
+                    want = None
+                if want is not None and (len(want) != len(got) or
+                                         any(w is not None and w != g for w, g in zip(want, got))):
+                    shown = "(" + ", ".join("*" if w is None else str(w) for w in want) + ")"
+                    raise GraphError(f"shape mismatch: output '{conn.source_port}' has shape {got} but input "
+                                     f"'{conn.target_port}' expects {shown}",
+                                     conn.where.file, conn.where.line)
+            if decl.dtype is not None and np.dtype(decl.dtype) != got_dtype:
+                raise GraphError(f"dtype mismatch: output '{conn.source_port}' is {got_dtype} but input "
+                                 f"'{conn.target_port}' expects {np.dtype(decl.dtype)}",
+                                 conn.where.file, conn.where.line)
+        for oname, out in type(mod).outputs.items():
+            if f"{name}.{oname}" not in shapes:
+                needs = out.shape if isinstance(out.shape, str) else "its inputs"
+                raise GraphError(f"cannot resolve the shape of output '{oname}' of module {_label(mod)}: "
+                                 f"it depends on {needs}, whose shape is unknown (is it connected, and "
+                                 "is its source resolvable?)", spec.where.file, spec.where.line)
+
+    # -- allocate outputs ---------------------------------------------------------------
+    outputs: dict[str, np.ndarray] = {}
+    for name, mod in modules.items():
+        for oname in type(mod).outputs:
+            key = f"{name}.{oname}"
+            arr = np.zeros(shapes[key], dtype=dtypes[key])
+            mod.__dict__[oname] = arr
+            outputs[key] = arr
+
+    # -- 4. bind inputs ------------------------------------------------------------------
+    lines: dict[str, DelayLine] = {}
+    for name, mod in modules.items():
+        for iname in type(mod).inputs:
+            conn = incoming.get((name, iname))
+            if conn is None:
+                mod.__dict__[iname] = None
+                continue
+            src = outputs[conn.source_port]
+            if conn.delay == 0:
+                view = src.view()
+            else:
+                buf = np.zeros_like(src)
+                line = lines.setdefault(conn.source_port, DelayLine(src, 0, None))
+                line.targets.append((buf, conn.delay))
+                line.depth = max(line.depth, conn.delay)
+                view = buf.view()
+            view.flags.writeable = False
+            mod.__dict__[iname] = view
+    for line in lines.values():
+        if line.depth >= 2:
+            line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
+
+    # -- 5. order ----------------------------------------------------------------------
+    index = {name: i for i, name in enumerate(modules)}
+    dag = nx.DiGraph()
+    dag.add_nodes_from(modules)
+    for c in graph.connections:
+        if c.delay == 0:
+            dag.add_edge(c.source, c.target, where=c.where)
+    try:
+        cycle = nx.find_cycle(dag)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        names = [u for u, _ in cycle] + [cycle[0][0]]
+        where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
+        raise GraphError("zero-delay cycle: " + " -> ".join(names) +
+                         "; give one of these connections 'delay: 1'", where.file, where.line)
+    order = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
+    ordered = {name: modules[name] for name in order}
+    return Network(graph, ordered, outputs, list(lines.values()), clock, seed)
+
+
+def init_modules(net: Network) -> None:
+    """Call every module's init() in tick order; a GraphError gets the instance's place."""
+    for name, mod in net.modules.items():
+        try:
+            mod.init()
+        except GraphError as exc:
+            if exc.file is None:
+                exc.file, exc.line = mod._where.file, mod._where.line
+                exc.message = f"module {_label(mod)}: {exc.message}"
+            raise

@@ -1,0 +1,230 @@
+"""The ``ikaros-py`` command: a thin layer over the Python API.
+
+Exit codes: 0 done; 1 a module raised during the run (recording kept up to the tick
+before); 2 bad input (graph, parameter, plugin, file), one line ``file:line: message``;
+130 / 143 stopped by SIGINT / SIGTERM (recording flushed).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+import warnings
+
+from . import __version__
+from .errors import GraphError, RunError, Stopped
+
+EXIT_OK, EXIT_RUN, EXIT_INPUT = 0, 1, 2
+
+
+def _overrides(items) -> dict:
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise GraphError(f"--set {item}: expected NAME.PARAM=VALUE", "--set")
+        out[name.strip()] = value
+    return out
+
+
+def _load(args):
+    from .graph import load_graph
+    return load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
+                      plugins=getattr(args, "plugin", None) or [])
+
+
+def cmd_run(args) -> int:
+    from .runtime import Runtime
+    graph = _load(args)
+    signals = None
+    if args.signals:
+        signals = [s.strip() for s in args.signals.split(",") if s.strip()]
+    rt = Runtime(graph, seed=args.seed)
+    try:
+        ticks = rt.run(args.ticks, record=args.record, signals=signals, progress=not args.quiet,
+                       realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite)
+    finally:
+        rt.close()
+    if not args.quiet:
+        where = f"; recorded {len(rt.recorder.names)} signals to {args.record}" if rt.recorder else ""
+        stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""
+        print(f"ran {ticks} ticks{stop}{where}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_validate(args) -> int:
+    from .build import build
+    graph = _load(args)
+    net = build(graph, seed=0)
+    print(f"{graph.path}: {len(graph.instances)} modules, {len(graph.connections)} connections, "
+          f"tick_duration {graph.tick_duration} s, ticks {graph.ticks}")
+    print("schedule (tick order):")
+    for i, (name, mod) in enumerate(net.modules.items()):
+        outs = ", ".join(f"{o}{tuple(net.outputs[f'{name}.{o}'].shape)}" for o in type(mod).outputs)
+        print(f"  {i:3d}  {name} ({type(mod).__name__})" + (f" -> {outs}" if outs else ""))
+    delayed = [c for c in graph.connections if c.delay]
+    if delayed:
+        print("delayed connections:")
+        for c in delayed:
+            print(f"  {c.source_port} -> {c.target_port} (delay {c.delay})")
+    return EXIT_OK
+
+
+def cmd_modules(args) -> int:
+    from .plugins import Registry
+    reg = Registry()
+    for spec in args.plugin or []:
+        reg.add_plugin(spec, file="--plugin")
+    for name in reg.names():
+        try:
+            doc = (reg.get(name).__doc__ or "").strip().splitlines()
+        except GraphError as exc:
+            doc = [f"(cannot load: {exc.message})"]
+        print(f"{name:20s} {doc[0] if doc else ''}  [{reg.origin(name)}]")
+    return EXIT_OK
+
+
+def describe_class(cls) -> str:
+    lines = [f"{cls.__name__}", ""]
+    doc = (cls.__doc__ or "").strip()
+    if doc:
+        lines += ["  " + line.strip() for line in doc.splitlines()] + [""]
+    if cls.inputs:
+        lines.append("inputs:")
+        for name, p in cls.inputs.items():
+            dtype = f" {p.dtype}" if p.dtype else ""
+            opt = " (optional)" if p.optional else ""
+            lines.append(f"  {name:18s} {p.describe_shape()}{dtype}{opt}  {p.doc}")
+    if cls.outputs:
+        lines.append("outputs:")
+        for name, p in cls.outputs.items():
+            lines.append(f"  {name:18s} {p.describe_shape()} {p.dtype}  {p.doc}")
+    if cls.parameters:
+        lines.append("parameters:")
+        for name, p in cls.parameters.items():
+            default = "(required)" if p.required else f"= {p.default!r}" if not hasattr(p.default, "tolist") \
+                else f"= {p.default.tolist()!r}"
+            lines.append(f"  {name:18s} {p.describe_type():12s} {default}  {p.doc}")
+    return "\n".join(lines)
+
+
+def cmd_describe(args) -> int:
+    from .plugins import Registry
+    reg = Registry()
+    for spec in args.plugin or []:
+        reg.add_plugin(spec, file="--plugin")
+    print(describe_class(reg.get(args.cls, file="describe")))
+    return EXIT_OK
+
+
+def cmd_graph(args) -> int:
+    from .drawing import write_drawing
+    graph = _load(args)
+    write_drawing(graph, args.output)
+    print(f"wrote {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_schema(args) -> int:
+    from .graph.schema import graph_schema
+    from .plugins import Registry
+    print(json.dumps(graph_schema(Registry().names()), indent=2))
+    return EXIT_OK
+
+
+def make_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ikaros-py", description="Run Ikaros-style dataflow module graphs.")
+    p.add_argument("--version", action="version", version=f"ikaros-py {__version__}")
+    p.add_argument("--debug", action="store_true", help="show full tracebacks")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def graph_args(sp, with_set=True):
+        sp.add_argument("graph", help="the YAML graph file")
+        if with_set:
+            sp.add_argument("--set", action="append", metavar="NAME.PARAM=VALUE",
+                            help="override a module or group parameter (repeatable)")
+        sp.add_argument("--plugin", action="append", metavar="FILE|MODULE",
+                        help="load module classes from a file or importable module (repeatable)")
+
+    r = sub.add_parser("run", help="run a graph", description="Run a graph (batch mode: as fast as possible).")
+    graph_args(r)
+    r.add_argument("--ticks", type=int, help="number of ticks (default: the graph's 'ticks')")
+    r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
+    r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
+    r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
+    r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
+    r.add_argument("--realtime", action="store_true", help="pace ticks to tick_duration")
+    r.add_argument("--check-finite", action="store_true", help="stop at the first NaN/Inf in any output")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("validate", help="load a graph, resolve shapes and print the schedule")
+    graph_args(v)
+    v.set_defaults(func=cmd_validate)
+
+    m = sub.add_parser("modules", help="list the module classes found")
+    m.add_argument("--plugin", action="append", metavar="FILE|MODULE", help="also load these plugins")
+    m.set_defaults(func=cmd_modules)
+
+    d = sub.add_parser("describe", help="ports and parameters of a module class")
+    d.add_argument("cls", metavar="CLASS")
+    d.add_argument("--plugin", action="append", metavar="FILE|MODULE", help="also load these plugins")
+    d.set_defaults(func=cmd_describe)
+
+    g = sub.add_parser("graph", help="draw a graph's wiring (.dot, .mmd, .png)")
+    graph_args(g)
+    g.add_argument("-o", "--output", required=True, help="output file: .dot, .mmd, .png, .svg")
+    g.set_defaults(func=cmd_graph)
+
+    s = sub.add_parser("schema", help="print the JSON Schema of graph files")
+    s.set_defaults(func=cmd_schema)
+    return p
+
+
+def _warn(message, category, filename, lineno, file=None, line=None):
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def main(argv=None) -> int:
+    parser = make_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return EXIT_INPUT
+    warnings.showwarning = _warn
+    try:
+        return args.func(args)
+    except GraphError as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(str(exc), file=sys.stderr)
+        return EXIT_INPUT
+    except RunError as exc:
+        if args.debug:
+            traceback.print_exception(exc.__cause__ or exc)
+        print(f"error: {exc}", file=sys.stderr)
+        _say_recording(args)
+        return EXIT_RUN
+    except Stopped as exc:
+        print(f"{exc}", file=sys.stderr)
+        _say_recording(args)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("stopped by SIGINT", file=sys.stderr)
+        return 130
+
+
+def _say_recording(args):
+    if getattr(args, "record", None):
+        from .recording import is_recording, load_recording
+        if is_recording(args.record):
+            try:
+                n = load_recording(args.record).ticks
+                print(f"recording in {args.record} holds ticks 0..{n - 1} (marked incomplete)", file=sys.stderr)
+            except GraphError:
+                pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())

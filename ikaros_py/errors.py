@@ -1,0 +1,62 @@
+"""The kernel's error types.
+
+Every problem with user input (a graph file, a parameter, a plugin, a path) is a
+:class:`GraphError` that carries where it was found, so the CLI can print one line
+``file:line: message`` and exit 2 without a traceback.  A module that raises while
+the graph runs becomes a :class:`RunError` (exit 1) naming the instance, class and tick.
+"""
+from __future__ import annotations
+
+import difflib
+
+
+class IkarosError(Exception):
+    """Base class of every error the kernel raises on purpose."""
+
+
+class GraphError(IkarosError):
+    """Bad input, found while loading or building a graph.
+
+    ``file`` and ``line`` (1-based) say where; either may be None when the problem
+    has no place in a file (a command-line option, say).
+    """
+
+    def __init__(self, message: str, file: str | None = None, line: int | None = None):
+        super().__init__(message)
+        self.message = message
+        self.file = None if file is None else str(file)
+        self.line = line
+
+    @property
+    def location(self) -> str:
+        if self.file and self.line:
+            return f"{self.file}:{self.line}"
+        return self.file or ""
+
+    def __str__(self) -> str:
+        loc = self.location
+        return f"{loc}: {self.message}" if loc else self.message
+
+
+class RunError(IkarosError):
+    """A module raised during the run; the original exception is ``__cause__``."""
+
+    def __init__(self, message: str, instance: str | None = None, tick: int | None = None):
+        super().__init__(message)
+        self.instance = instance
+        self.tick = tick
+
+
+class Stopped(IkarosError):
+    """The run was interrupted by a signal (SIGINT or SIGTERM)."""
+
+    def __init__(self, signal_name: str, exit_code: int):
+        super().__init__(f"stopped by {signal_name}")
+        self.signal_name = signal_name
+        self.exit_code = exit_code
+
+
+def did_you_mean(word: str, candidates) -> str:
+    """Return ``"; did you mean 'x'?"`` for the closest candidate, or ``""``."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in candidates], n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""

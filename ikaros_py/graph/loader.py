@@ -1,0 +1,349 @@
+"""YAML graph files → a checked :class:`Graph` description.
+
+The loader expands groups (a module entry with ``graph:`` instantiates another
+file under a prefix), resolves parameter values (own value → ``--set`` override →
+enclosing groups, innermost first → class default), substitutes ``${name}`` as
+plain text, and checks every name, port and connection against the module
+classes.  Shapes are the builder's business (see ``build.py``).
+"""
+from __future__ import annotations
+
+import hashlib
+import numbers
+import re
+from pathlib import Path
+
+from ..errors import GraphError, did_you_mean
+from ..parameters import ConversionError, RawText
+from ..plugins import Registry
+from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
+from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
+
+TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
+MODULE_KEYS = ("class", "graph", "params", "description")
+CONNECTION_KEYS = ("from", "to", "delay")
+NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
+OVERRIDE_WHERE = "--set"
+
+
+class _Scope:
+    """The parameters of one group (or the top-level graph) during expansion."""
+
+    def __init__(self, name: str, parent: "_Scope | None"):
+        self.name, self.parent = name, parent
+        self.values: dict = {}
+        self.where: dict = {}
+        self.declared: set = set()
+        self.used: set = set()
+
+    def lookup(self, key):
+        scope = self
+        while scope is not None:
+            if key in scope.values:
+                scope.used.add(key)
+                return True, scope.values[key], scope.where[key]
+            scope = scope.parent
+        return False, None, None
+
+
+def load_graph(path, overrides: dict | None = None, plugins=(), registry: Registry | None = None) -> Graph:
+    """Load and check a graph file.
+
+    ``overrides`` maps ``instance.param`` (or ``group.param``, or a top-level graph
+    parameter name) to a value; strings are parsed like command-line text.
+    ``plugins`` are extra plugin files or import paths, as ``--plugin`` gives them.
+    Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad input.
+    """
+    registry = registry or Registry()
+    for spec in plugins:
+        registry.add_plugin(spec, base_dir=Path.cwd(), file="--plugin")
+    return _Loader(registry, overrides or {}).load(Path(path))
+
+
+class _Loader:
+    def __init__(self, registry: Registry, overrides: dict):
+        self.registry = registry
+        self.overrides = {k: (RawText(v) if isinstance(v, str) and not isinstance(v, RawText) else v)
+                          for k, v in overrides.items()}
+        for key in self.overrides:
+            if not isinstance(key, str) or not all(NAME_RE.match(p) for p in key.split(".")):
+                raise GraphError(f"--set {key}: expected NAME.PARAM=VALUE with dotted names", OVERRIDE_WHERE)
+        self.consumed: set = set()
+        self.instances: dict[str, InstanceSpec] = {}
+        self.groups: dict[str, GroupSpec] = {}
+        self.connections: list[ConnectionSpec] = []
+        self.targets: dict[str, Where] = {}
+        self.record: list = []
+        self.sources: dict[str, str] = {}
+
+    # -- entry ----------------------------------------------------------------------
+    def load(self, path: Path) -> Graph:
+        top = _Scope("", None)
+        doc, file = self._read(path, stack=())
+        self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
+        self._check_overrides(top)
+        ticks = doc.get("ticks")
+        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+            raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
+        dt = doc.get("tick_duration", 1.0)
+        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or dt <= 0:
+            raise GraphError(f"'tick_duration' must be a positive number of seconds, got {dt!r}",
+                             file, line_of(doc, "tick_duration"))
+        return Graph(path=str(path), instances=self.instances, connections=self.connections,
+                     groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
+                     tick_duration=float(dt), sources=self.sources, registry=self.registry)
+
+    def _read(self, path: Path, stack):
+        doc, text = load_yaml_file(path)
+        file = str(path)
+        self.sources[file] = hashlib.sha256(text.encode()).hexdigest()
+        if not isinstance(doc, MarkedDict):
+            raise GraphError("a graph file must be a mapping with 'modules:' (and optionally "
+                             "'connections:', 'record:', 'params:' ...)", file, line_of(doc, default=1))
+        for key in doc:
+            if key not in TOP_KEYS:
+                raise GraphError(f"unknown key '{key}'{did_you_mean(key, TOP_KEYS)}", file, line_of(doc, key))
+        return doc, file
+
+    # -- expansion ------------------------------------------------------------------
+    def _expand(self, doc, file, prefix, scope, entry_params, entry_file, stack):
+        base_dir = Path(file).parent
+        plugins = doc.get("plugins", [])
+        if not isinstance(plugins, list):
+            raise GraphError("'plugins' must be a list of files or module names", file, line_of(doc, "plugins"))
+        for i, spec in enumerate(plugins):
+            if not isinstance(spec, str):
+                raise GraphError(f"plugin entries are file paths or module names, got {spec!r}",
+                                 file, line_of(plugins, i))
+            self.registry.add_plugin(spec, base_dir=base_dir, file=file, line=line_of(plugins, i))
+
+        self._fill_scope(doc, file, prefix, scope, entry_params, entry_file)
+
+        modules = doc.get("modules", MarkedDict())
+        if not isinstance(modules, dict):
+            raise GraphError("'modules' must be a mapping of instance names to {class: ...} or "
+                             "{graph: ...}", file, line_of(doc, "modules"))
+        for name, entry in modules.items():
+            line = line_of(modules, name)
+            if not isinstance(name, str) or not NAME_RE.match(name):
+                raise GraphError(f"invalid instance name {name!r}: use letters, digits and _", file, line)
+            full = prefix + name
+            if full in self.instances or full in self.groups:
+                raise GraphError(f"duplicate instance name '{full}'", file, line)
+            if not isinstance(entry, dict):
+                raise GraphError(f"module '{full}' must be a mapping with 'class:' or 'graph:'", file, line)
+            for key in entry:
+                if key not in MODULE_KEYS:
+                    raise GraphError(f"unknown key '{key}' in module '{full}'{did_you_mean(key, MODULE_KEYS)}",
+                                     file, line_of(entry, key, line))
+            has_class, has_graph = "class" in entry, "graph" in entry
+            if has_class == has_graph:
+                what = "both 'class' and 'graph'" if has_class else "neither 'class' nor 'graph'"
+                raise GraphError(f"module '{full}' has {what}: give exactly one", file, line)
+            params = entry.get("params", MarkedDict())
+            if params is None:
+                params = MarkedDict()
+            if not isinstance(params, dict):
+                raise GraphError(f"'params' of '{full}' must be a mapping", file, line_of(entry, "params", line))
+            if has_class:
+                self._add_instance(full, entry, params, file, line, scope)
+            else:
+                self._add_group(full, entry, params, file, line, scope, stack)
+
+        connections = doc.get("connections", [])
+        if not isinstance(connections, list):
+            raise GraphError("'connections' must be a list of {from: A.OUT, to: B.IN}",
+                             file, line_of(doc, "connections"))
+        for i, conn in enumerate(connections):
+            self._add_connection(conn, file, line_of(connections, i), prefix, scope)
+
+        record = doc.get("record", [])
+        if isinstance(record, str):
+            record = [record]
+        if not isinstance(record, list):
+            raise GraphError("'record' must be a list of output name patterns", file, line_of(doc, "record"))
+        for i, pattern in enumerate(record):
+            if not isinstance(pattern, str):
+                raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
+            self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
+
+    def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
+        """A group's parameters: file defaults < instantiating entry < --set."""
+        defaults = doc.get("params", MarkedDict())
+        if defaults is None:
+            defaults = MarkedDict()
+        if not isinstance(defaults, dict):
+            raise GraphError("'params' must be a mapping of parameter names to values", file, line_of(doc, "params"))
+        layers = [(defaults, file, scope.parent)]
+        if entry_params is not None:
+            layers.append((entry_params, entry_file, scope.parent))
+        for values, vfile, lookup_scope in layers:
+            for key, value in values.items():
+                where = Where(vfile, line_of(values, key))
+                if not isinstance(key, str) or not NAME_RE.match(key):
+                    raise GraphError(f"invalid parameter name {key!r}", where.file, where.line)
+                scope.values[key] = self._substitute(value, lookup_scope, where)
+                scope.where[key] = where
+                scope.declared.add(key)
+        for key, value in self.overrides.items():
+            head, _, param = key.rpartition(".")
+            if head + ("." if head else "") == prefix and "." not in param:
+                scope.values[param] = value
+                scope.where[param] = Where(OVERRIDE_WHERE)
+                self.consumed.add(key)
+
+    def _add_instance(self, full, entry, params, file, line, scope):
+        cls_name = entry["class"]
+        if not isinstance(cls_name, str):
+            raise GraphError(f"'class' of '{full}' must be a class name", file, line_of(entry, "class", line))
+        cls = self.registry.get(cls_name, file, line_of(entry, "class", line))
+        label = f"module '{full}' ({cls_name})"
+        for key in params:
+            if key not in cls.parameters:
+                raise GraphError(f"{label} has no parameter '{key}'{did_you_mean(key, cls.parameters)}",
+                                 file, line_of(params, key, line))
+        values, param_where = {}, {}
+        for pname, decl in cls.parameters.items():
+            okey = f"{full}.{pname}"
+            if okey in self.overrides:
+                self.consumed.add(okey)
+                raw, where = self.overrides[okey], Where(OVERRIDE_WHERE)
+            elif pname in params:
+                where = Where(file, line_of(params, pname, line))
+                raw = self._substitute(params[pname], scope, where)
+            else:
+                found, raw, where = scope.lookup(pname)
+                if not found:
+                    if decl.required:
+                        raise GraphError(f"{label}: parameter '{pname}' is required", file, line)
+                    values[pname] = decl.default
+                    continue
+            try:
+                values[pname] = decl.convert(raw)
+            except ConversionError as exc:
+                shown = f" (--set {okey})" if where.file == OVERRIDE_WHERE else ""
+                raise GraphError(f"{label}: parameter '{pname}' {exc}{shown}", where.file, where.line) from None
+            param_where[pname] = where
+        for key in self.overrides:
+            if key.startswith(full + ".") and key not in self.consumed:
+                param = key[len(full) + 1:]
+                raise GraphError(f"--set {key}: {label} has no parameter '{param}'"
+                                 f"{did_you_mean(param, cls.parameters)}", OVERRIDE_WHERE)
+        self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
+                                            group=scope.name)
+
+    def _add_group(self, full, entry, params, file, line, scope, stack):
+        ref = entry["graph"]
+        gline = line_of(entry, "graph", line)
+        if not isinstance(ref, str):
+            raise GraphError(f"'graph' of '{full}' must be a file path", file, gline)
+        child = Path(file).parent / self._substitute(ref, scope, Where(file, gline))
+        child_key = str(child.resolve())
+        if any(str(Path(s).resolve()) == child_key for s in stack):
+            chain = " -> ".join(Path(s).name for s in stack + (str(child),))
+            raise GraphError(f"group file includes itself: {chain}", file, gline)
+        if not child.is_file():
+            raise GraphError(f"group file not found: {child}", file, gline)
+        doc, child_file = self._read(child, stack)
+        sub = _Scope(full, scope)
+        self.groups[full] = GroupSpec(full, child_file, {}, Where(file, line))
+        self._expand(doc, child_file, full + ".", sub, params, file, stack + (child_file,))
+        self.groups[full].params = dict(sub.values)
+        self._check_group_overrides(full, sub)
+
+    def _check_group_overrides(self, full, sub):
+        for key, where in sub.where.items():
+            if where.file == OVERRIDE_WHERE and key not in sub.declared and key not in sub.used:
+                known = sorted(sub.declared | {p for i in self.instances.values()
+                                               if i.name.startswith(full + ".") for p in i.cls.parameters})
+                raise GraphError(f"--set {full}.{key}: group '{full}' has no parameter '{key}' and no "
+                                 f"module inside it uses one{did_you_mean(key, known)}", OVERRIDE_WHERE)
+
+    # -- connections ----------------------------------------------------------------
+    def _endpoint(self, text, kind, file, line, prefix):
+        if not isinstance(text, str) or "." not in text:
+            raise GraphError(f"connection '{kind}' must be INSTANCE.PORT, got {text!r}", file, line)
+        inst_name, _, port = text.rpartition(".")
+        full = prefix + inst_name
+        inst = self.instances.get(full)
+        if inst is None:
+            hint = did_you_mean(full, list(self.instances) + list(self.groups))
+            what = "a group, not a module: name a module inside it" if full in self.groups else "no such module"
+            raise GraphError(f"connection {kind} '{text}': {what} '{full}'{hint}", file, line)
+        ports = inst.cls.outputs if kind == "from" else inst.cls.inputs
+        if port not in ports:
+            word = "output" if kind == "from" else "input"
+            raise GraphError(f"unknown {word} '{port}' of module '{full}' ({inst.class_name})"
+                             f"{did_you_mean(port, ports)}", file, line)
+        return full, port
+
+    def _add_connection(self, conn, file, line, prefix, scope):
+        if not isinstance(conn, dict):
+            raise GraphError("a connection must be a mapping {from: A.OUT, to: B.IN, delay: 0}", file, line)
+        for key in conn:
+            if key not in CONNECTION_KEYS:
+                raise GraphError(f"unknown key '{key}' in connection{did_you_mean(key, CONNECTION_KEYS)}",
+                                 file, line_of(conn, key, line))
+        for key in ("from", "to"):
+            if key not in conn:
+                raise GraphError(f"connection without '{key}'", file, line)
+        delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
+        if isinstance(delay, RawText):
+            delay = int(delay) if delay.isdigit() else delay
+        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+            raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
+                             file, line_of(conn, "delay", line))
+        src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,
+                                  line_of(conn, "from", line), prefix)
+        dst, inp = self._endpoint(self._substitute(conn["to"], scope, Where(file, line)), "to", file,
+                                  line_of(conn, "to", line), prefix)
+        target = f"{dst}.{inp}"
+        if target in self.targets:
+            raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
+                             file, line)
+        self.targets[target] = Where(file, line)
+        self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+
+    # -- substitution ---------------------------------------------------------------
+    def _substitute(self, value, scope, where: Where):
+        """Replace ``${name}`` by a group parameter: the typed value when it is the
+        whole string, plain text otherwise.  Never evaluates anything."""
+        if isinstance(value, str):
+            whole = SUBST_RE.fullmatch(value)
+            if whole:
+                return self._lookup(whole.group(1), scope, where)
+
+            def text(match):
+                return str(self._lookup(match.group(1), scope, where))
+            return type(value)(SUBST_RE.sub(text, value)) if isinstance(value, RawText) else SUBST_RE.sub(text, value)
+        if isinstance(value, list):
+            out = MarkedList(self._substitute(v, scope, where) for v in value)
+            out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", [])
+            return out
+        if isinstance(value, dict):
+            out = MarkedDict((k, self._substitute(v, scope, where)) for k, v in value.items())
+            out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
+            return out
+        return value
+
+    def _lookup(self, name, scope, where):
+        found, value, _ = scope.lookup(name) if scope is not None else (False, None, None)
+        if not found:
+            raise GraphError(f"'${{{name}}}' has no value: no enclosing group or graph defines "
+                             f"parameter '{name}'", where.file, where.line)
+        return value
+
+    # -- leftovers ------------------------------------------------------------------
+    def _check_overrides(self, top):
+        for key, where in top.where.items():
+            if where.file == OVERRIDE_WHERE and key not in top.declared and key not in top.used:
+                raise GraphError(f"--set {key}: the graph has no parameter '{key}' and no module "
+                                 f"inherits one{did_you_mean(key, top.declared)}", OVERRIDE_WHERE)
+        for key in self.overrides:
+            if key in self.consumed:
+                continue
+            head = key.rpartition(".")[0]
+            names = list(self.instances) + list(self.groups)
+            raise GraphError(f"--set {key}: no module or group named '{head}'{did_you_mean(head, names)}",
+                             OVERRIDE_WHERE)

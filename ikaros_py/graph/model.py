@@ -1,0 +1,82 @@
+"""The checked description of a graph: what the loader produces and the builder reads.
+
+Names are full dotted instance paths (``scout1.filter``); ports are addressed as
+``instance.port``.  Nothing here holds arrays: this is the description, not the
+running system.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Where:
+    """A place in a graph file (or ``--set``/API for overrides)."""
+
+    file: str | None
+    line: int | None = None
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}" if self.file and self.line else (self.file or "")
+
+
+@dataclass
+class InstanceSpec:
+    name: str                     # full dotted name
+    cls: type                     # the Module subclass
+    params: dict                  # every declared parameter's converted value
+    where: Where
+    param_where: dict = field(default_factory=dict)   # parameter -> Where it was set
+    group: str = ""               # enclosing group's full name ('' = top level)
+
+    @property
+    def class_name(self) -> str:
+        return self.cls.__name__
+
+
+@dataclass
+class ConnectionSpec:
+    source: str                   # instance full name
+    output: str
+    target: str
+    input: str
+    delay: int
+    where: Where
+
+    @property
+    def source_port(self) -> str:
+        return f"{self.source}.{self.output}"
+
+    @property
+    def target_port(self) -> str:
+        return f"{self.target}.{self.input}"
+
+
+@dataclass
+class GroupSpec:
+    name: str
+    file: str
+    params: dict
+    where: Where
+
+
+@dataclass
+class Graph:
+    """A loaded, checked graph description (see :func:`ikaros_py.load_graph`)."""
+
+    path: str
+    instances: dict[str, InstanceSpec]
+    connections: list[ConnectionSpec]
+    groups: dict[str, GroupSpec]
+    record: list[tuple[str, Where]]
+    params: dict                  # top-level graph parameters
+    ticks: int | None
+    tick_duration: float
+    sources: dict[str, str]       # every file read -> sha256 of its text
+    registry: object = None
+
+    def describe_params(self) -> dict:
+        """All resolved parameters, JSON-ready (for meta.json)."""
+        from ..recording import jsonable
+        return {name: {k: jsonable(v) for k, v in inst.params.items()}
+                for name, inst in self.instances.items()}

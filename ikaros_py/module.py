@@ -1,0 +1,185 @@
+"""The Module base class and its port declarations.
+
+A module class declares inputs, outputs and parameters as class attributes and
+implements ``tick`` (and optionally ``init`` and ``close``)::
+
+    class Accumulate(Module):
+        x = Input()
+        y = Output(shape="x")
+        gain = Parameter(default=1.0, doc="multiplier applied to x")
+
+        def tick(self):
+            self.y += self.gain * self.x
+
+When a graph is built the kernel stores, in each instance's ``__dict__``: every
+parameter's converted value, every output's preallocated numpy array and every
+input's read-only view (``None`` for an unconnected optional input).  Plain
+attribute access is therefore as fast as Python allows, and modules write outputs
+in place (``self.y[:] = ...``, ``self.y += ...``, ``np.add(a, b, out=self.y)``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import GraphError
+from .parameters import Parameter
+
+__all__ = ["Module", "Input", "Output", "Parameter", "Unresolved"]
+
+
+class Unresolved(Exception):
+    """Raised inside a shape rule when what it needs is not known yet."""
+
+
+class _Port:
+    kind = "port"
+
+    def __init__(self, shape=None, dtype=None, doc: str = ""):
+        self.shape = shape
+        self.dtype = dtype
+        self.doc = doc
+        self.name = None
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def describe_shape(self) -> str:
+        s = self.shape
+        if s is None:
+            return "from connection" if self.kind == "input" else "?"
+        if callable(s):
+            return (s.__doc__ or "computed").strip().splitlines()[0]
+        if isinstance(s, str):
+            return f"same as {s}"
+        if isinstance(s, int):
+            s = (s,)
+        return "(" + ", ".join("*" if d is None else str(d) for d in s) + ("," if len(s) == 1 else "") + ")"
+
+
+class Input(_Port):
+    """An input port.
+
+    ``shape``/``dtype`` (optional) declare what the input accepts: a tuple whose
+    entries are ints, parameter names or ``None`` (any size).  Without them the
+    input takes the shape and dtype of the output connected to it.  An
+    ``optional`` input may stay unconnected; it then reads as ``None``.
+    """
+
+    kind = "input"
+
+    def __init__(self, shape=None, dtype=None, optional: bool = False, doc: str = ""):
+        super().__init__(shape, dtype, doc)
+        self.optional = optional
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else None
+
+
+class Output(_Port):
+    """An output port: a numpy array preallocated by the kernel.
+
+    ``shape`` is one of: an int or a tuple of ints and parameter names
+    (``("n", 2)``); the name of an input (same shape as that input); ``()`` for
+    a scalar; or a callable ``rule(module) -> tuple`` that may use
+    ``module.input_shape(name)`` and parameters.  ``dtype`` defaults to float64;
+    the name of an input means "same dtype as that input".
+    """
+
+    kind = "output"
+
+    def __init__(self, shape=None, dtype="float64", doc: str = ""):
+        super().__init__(shape, dtype, doc)
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        raise AttributeError(f"output '{self.name}' is allocated when the graph is built")
+
+
+class _Clock:
+    """Run-wide state shared by every module of one runtime."""
+
+    __slots__ = ("tick", "dt", "stop_reason")
+
+    def __init__(self, dt: float):
+        self.tick = 0
+        self.dt = dt
+        self.stop_reason = None
+
+
+class Module:
+    """Base class of every module.
+
+    Provided to subclasses once built: ``self.name`` (full instance name),
+    ``self.rng`` (a numpy Generator seeded from the run seed and the name),
+    ``self.tick_index`` (ticks completed before this one), ``self.dt`` (seconds per
+    tick) and ``self.request_stop(reason)`` to end the run cleanly after this tick.
+    """
+
+    inputs: dict[str, Input] = {}
+    outputs: dict[str, Output] = {}
+    parameters: dict[str, Parameter] = {}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        inputs, outputs, params = {}, {}, {}
+        for klass in reversed(cls.__mro__):
+            for key, value in vars(klass).items():
+                for table, kind in ((inputs, Input), (outputs, Output), (params, Parameter)):
+                    if isinstance(value, kind):
+                        table[key] = value
+        cls.inputs, cls.outputs, cls.parameters = inputs, outputs, params
+
+    # Filled in by the builder; defaults make an unbuilt instance inspectable.
+    name: str = "?"
+    rng: np.random.Generator
+    _clock: _Clock
+    _input_shapes: dict
+
+    @property
+    def tick_index(self) -> int:
+        return self._clock.tick
+
+    @property
+    def dt(self) -> float:
+        return self._clock.dt
+
+    def request_stop(self, reason: str = "") -> None:
+        """End the run cleanly once the current tick is complete."""
+        self._clock.stop_reason = reason or f"{self.name} requested stop"
+
+    def input_shape(self, name: str) -> tuple:
+        """The resolved shape of input ``name`` (for shape rules); raises Unresolved."""
+        shape = self._input_shapes.get(name)
+        if shape is None:
+            raise Unresolved(f"input '{name}'")
+        return shape
+
+    def input_dtype(self, name: str) -> np.dtype:
+        dtype = self._input_dtypes.get(name)
+        if dtype is None:
+            raise Unresolved(f"input '{name}'")
+        return dtype
+
+    def parameter_error(self, param: str, message: str) -> GraphError:
+        """An error about parameter ``param`` that points at where it was set.
+
+        Raise it from ``init`` (``raise self.parameter_error("path", "file not found")``):
+        the CLI reports it as bad input (exit 2) with the graph file and line.
+        """
+        where = self._param_where.get(param) or self._where
+        return GraphError(f"module '{self.name}' ({type(self).__name__}): parameter '{param}' {message}",
+                          where.file, where.line)
+
+    def init(self) -> None:
+        """Called once after shapes are resolved and outputs allocated."""
+
+    def tick(self) -> None:
+        """Called once per tick; read inputs, write outputs in place."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Called once when the run ends, however it ends (release files, devices)."""
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name}>"

@@ -1,0 +1,187 @@
+"""Finding module classes: built-ins, plugin files or import paths, entry points.
+
+A class name is looked up in this order:
+
+1. the built-in modules: the package named by ``BUILTIN_PACKAGE`` exposes a
+   ``CATALOG`` mapping class names to ``"module.path:Class"`` (imported on use);
+2. plugins a graph (``plugins:``) or the user (``--plugin``) names: a ``.py`` file
+   or an importable module; every Module subclass defined in it is registered;
+3. installed distributions' entry points in the group ``ikaros_py.modules``
+   (name = class name, value = ``"pkg.mod:Class"``), loaded on use.
+
+Nothing is imported that nothing names.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.metadata
+import importlib.util
+import inspect
+import sys
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from .errors import GraphError, did_you_mean
+from .module import Module
+
+BUILTIN_PACKAGE = "ikaros_py.modules"
+ENTRY_POINT_GROUP = "ikaros_py.modules"
+
+
+def check_module_class(cls) -> list[str]:
+    """What is wrong with a module class, as sentences a plugin author can act on."""
+    if not (inspect.isclass(cls) and issubclass(cls, Module)):
+        return [f"{cls!r} is not a subclass of ikaros_py.Module"]
+    problems = []
+    if cls.tick is Module.tick:
+        problems.append(f"{cls.__name__} does not implement tick(self)")
+    names = set(cls.inputs) | set(cls.outputs) | set(cls.parameters)
+    if len(names) < len(cls.inputs) + len(cls.outputs) + len(cls.parameters):
+        problems.append(f"{cls.__name__} uses one name for two ports or parameters")
+    for out in cls.outputs.values():
+        if out.shape is None:
+            problems.append(f"output '{out.name}' of {cls.__name__} declares no shape "
+                            "(give shape=(3,), shape='x' for 'same as input x', or a rule)")
+        elif isinstance(out.shape, str) and out.shape not in cls.inputs and out.shape not in cls.parameters:
+            problems.append(f"output '{out.name}' of {cls.__name__} has shape '{out.shape}', "
+                            "which is neither an input nor a parameter")
+        elif isinstance(out.shape, (tuple, list)):
+            for dim in out.shape:
+                if isinstance(dim, str) and dim not in cls.parameters:
+                    problems.append(f"output '{out.name}' of {cls.__name__}: shape entry '{dim}' "
+                                    "is not a parameter")
+        if isinstance(out.dtype, str) and out.dtype in cls.inputs:
+            continue
+        try:
+            np.dtype(out.dtype)
+        except TypeError:
+            problems.append(f"output '{out.name}' of {cls.__name__}: unknown dtype {out.dtype!r}")
+    return problems
+
+
+class Registry:
+    """Module classes by name, in lookup order (built-ins, plugins, entry points)."""
+
+    def __init__(self, entry_points: bool = True):
+        self._builtin: dict[str, str] = {}
+        self._plugin: dict[str, tuple[type, str]] = {}
+        self._entry: dict[str, importlib.metadata.EntryPoint] = {}
+        self._loaded: dict[str, type] = {}
+        self._plugin_sources: set[str] = set()
+        self._add_builtins()
+        if entry_points:
+            self._add_entry_points()
+
+    # -- sources --------------------------------------------------------------------
+    def _add_builtins(self):
+        try:
+            catalog = importlib.import_module(BUILTIN_PACKAGE).CATALOG
+        except (ImportError, AttributeError):
+            return
+        self._builtin.update(catalog)
+
+    def _add_entry_points(self):
+        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+            self._entry.setdefault(ep.name, ep)
+
+    def add_plugin(self, spec: str, base_dir=None, file=None, line=None) -> list[str]:
+        """Import a plugin file or module and register its Module subclasses."""
+        spec = str(spec)
+        is_file = spec.endswith(".py") or "/" in spec or "\\" in spec
+        if is_file:
+            path = Path(spec)
+            if not path.is_absolute() and base_dir is not None:
+                path = Path(base_dir) / path
+            path = path.resolve()
+            key = str(path)
+            if key in self._plugin_sources:
+                return []
+            if not path.is_file():
+                raise GraphError(f"plugin file not found: {path}", file, line)
+            mod_name = "ikaros_plugin_" + path.stem + "_" + hashlib.sha1(key.encode()).hexdigest()[:8]
+            try:
+                module_spec = importlib.util.spec_from_file_location(mod_name, path)
+                module = importlib.util.module_from_spec(module_spec)
+                sys.modules[mod_name] = module
+                module_spec.loader.exec_module(module)
+            except Exception as exc:  # any import failure is the plugin's, reported with its place
+                sys.modules.pop(mod_name, None)
+                raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
+            origin = str(path)
+        else:
+            key = spec
+            if key in self._plugin_sources:
+                return []
+            try:
+                module = importlib.import_module(spec)
+            except Exception as exc:
+                raise GraphError(f"plugin module '{spec}' failed to import: "
+                                 f"{type(exc).__name__}: {exc}", file, line) from None
+            origin = getattr(module, "__file__", spec) or spec
+        self._plugin_sources.add(key)
+        found = []
+        for obj in vars(module).values():
+            if inspect.isclass(obj) and issubclass(obj, Module) and obj is not Module \
+                    and obj.__module__ == module.__name__:
+                problems = check_module_class(obj)
+                if problems:
+                    raise GraphError(f"plugin {origin}: " + "; ".join(problems), file, line)
+                self._plugin[obj.__name__] = (obj, origin)
+                found.append(obj.__name__)
+        if not found:
+            raise GraphError(f"plugin {origin} defines no Module subclass", file, line)
+        return found
+
+    # -- lookup ---------------------------------------------------------------------
+    def names(self) -> list[str]:
+        return sorted(set(self._builtin) | set(self._plugin) | set(self._entry))
+
+    def origin(self, name: str) -> str:
+        if name in self._builtin:
+            return "built-in"
+        if name in self._plugin:
+            return self._plugin[name][1]
+        if name in self._entry:
+            return f"entry point {self._entry[name].value}"
+        return "?"
+
+    def get(self, name: str, file=None, line=None) -> type:
+        if name in self._loaded:
+            return self._loaded[name]
+        try:
+            if name in self._builtin:
+                mod_path, _, attr = self._builtin[name].partition(":")
+                cls = getattr(importlib.import_module(mod_path), attr)
+            elif name in self._plugin:
+                cls = self._plugin[name][0]
+            elif name in self._entry:
+                cls = self._entry[name].load()
+            else:
+                raise GraphError(f"unknown module class '{name}'{did_you_mean(name, self.names())}"
+                                 " (see 'ikaros-py modules')", file, line)
+        except GraphError:
+            raise
+        except Exception as exc:
+            raise GraphError(f"module class '{name}' ({self.origin(name)}) failed to load: "
+                             f"{type(exc).__name__}: {exc}", file, line) from None
+        problems = check_module_class(cls)
+        if problems:
+            raise GraphError(f"module class '{name}' ({self.origin(name)}): " + "; ".join(problems), file, line)
+        self._loaded[name] = cls
+        return cls
+
+
+def _exc_summary(exc: BaseException, path: Path) -> str:
+    """``Type: message`` plus the line of the plugin file where it happened."""
+    where = ""
+    if isinstance(exc, SyntaxError) and exc.lineno:
+        where = f" (line {exc.lineno})"
+    else:
+        for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+            if Path(frame.filename).resolve() == path:
+                where = f" (line {frame.lineno})"
+                break
+    return f"{type(exc).__name__}: {exc}{where}"

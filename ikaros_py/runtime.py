@@ -1,0 +1,313 @@
+"""The scheduler: runs a built network tick by tick.
+
+One tick is one straight walk:
+
+1. call every module's bound ``tick`` in topological order (delay-0 inputs are
+   views of their sources, so nothing is copied);
+2. copy delayed values: each delayed input's buffer gets the value its source had
+   ``delay - 1`` ticks ago (one array copy per delayed connection), then push the
+   source's current value into its ring (only for delays ≥ 2);
+3. advance the clock; the recorder copies the recorded outputs into its chunk.
+
+Delayed values before the start are zero, so a delay-1 value produced at tick t
+is seen at t+1 (as in Ikaros).
+"""
+from __future__ import annotations
+
+import fnmatch
+import signal
+import sys
+import time
+import warnings
+from importlib import metadata
+
+import numpy as np
+
+from .build import Network, build, init_modules
+from .errors import GraphError, RunError, Stopped
+from .graph.model import Graph
+from .recording import RecordingWriter
+
+HOUSEKEEPING_TICKS = 256   # progress, stop and rebinding checks happen this often
+
+
+class Runtime:
+    """A built, runnable graph.
+
+    >>> rt = Runtime(load_graph("graphs/demo.yaml"), seed=0)
+    >>> rt.run(100, record="runs/demo")
+    >>> rt["acc.y"]           # the live output array (read-only view)
+    """
+
+    def __init__(self, graph: Graph, seed: int = 0):
+        self.graph = graph
+        self.seed = int(seed)
+        self.net: Network = build(graph, self.seed)
+        self._ticks = [m.tick for m in self.net.modules.values()]
+        self._plan = self._delay_plan()
+        self._rebind_checked = False
+        self.clock = self.net.clock
+        self.recorder: RecordingWriter | None = None
+        self._closed = False
+        init_modules(self.net)
+
+    # -- inspection ---------------------------------------------------------------------
+    @property
+    def tick_index(self) -> int:
+        return self.clock.tick
+
+    @property
+    def order(self) -> list[str]:
+        return self.net.order
+
+    @property
+    def outputs(self) -> dict[str, np.ndarray]:
+        return self.net.outputs
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            view = self.net.outputs[name].view()
+        except KeyError:
+            from .errors import did_you_mean
+            raise KeyError(f"no output '{name}'{did_you_mean(name, self.net.outputs)}") from None
+        view.flags.writeable = False
+        return view
+
+    def match_signals(self, patterns) -> list[str]:
+        """Full output names matching glob ``patterns`` (in graph order, no repeats).
+
+        A pattern that matches nothing is a warning, not an error: a sweep may
+        record a superset of what one graph variant has.
+        """
+        chosen = []
+        for item in patterns:
+            pattern, where = item if isinstance(item, tuple) else (item, None)
+            hits = [n for n in self.net.outputs if fnmatch.fnmatchcase(n, pattern)]
+            if not hits:
+                loc = f"{where}: " if where is not None and str(where) else ""
+                warnings.warn(f"{loc}record pattern '{pattern}' matches no output", RuntimeWarning, stacklevel=2)
+            chosen.extend(h for h in hits if h not in chosen)
+        return chosen
+
+    # -- the tick loop --------------------------------------------------------------------
+    def _delay_plan(self):
+        plan = []
+        for line in self.net.delay_lines:
+            direct = [(buf, line.source) for buf, d in line.targets if d == 1]
+            aged = [(buf, d - 1) for buf, d in line.targets if d >= 2]
+            plan.append([line.source, line.ring, direct, aged, 0])
+        return plan
+
+    def _copy_delayed(self):
+        copyto = np.copyto
+        for entry in self._plan:
+            source, ring, direct, aged, pos = entry
+            for dst, src in direct:
+                copyto(dst, src)
+            if ring is not None:
+                n = ring.shape[0]
+                for dst, age in aged:
+                    copyto(dst, ring[(pos - age) % n])
+                copyto(ring[pos], source)
+                entry[4] = (pos + 1) % n
+
+    def step(self) -> None:
+        """Run exactly one tick."""
+        self._run_ticks(1, None)
+
+    def _run_ticks(self, n: int, recorder) -> int:
+        """Run up to n ticks; returns how many ran (fewer if a module requested stop)."""
+        ticks, clock = self._ticks, self.clock
+        copy_delayed = self._copy_delayed if self._plan else None
+        capture = recorder.capture if recorder is not None else None
+        done = 0
+        try:
+            for _ in range(n):
+                for f in ticks:
+                    f()
+                if copy_delayed is not None:
+                    copy_delayed()
+                clock.tick += 1
+                done += 1
+                if capture is not None:
+                    capture()
+                if clock.stop_reason is not None:
+                    break
+                if not self._rebind_checked:
+                    self._check_rebinding()
+        except (GraphError, RunError, Stopped, KeyboardInterrupt):
+            raise
+        except OSError as exc:
+            if recorder is not None and _from_recorder(exc.__traceback__):
+                raise RunError(f"recording failed at tick {clock.tick}: {exc}", None, clock.tick) from exc
+            raise self._module_error(exc) from exc
+        except Exception as exc:
+            raise self._module_error(exc) from exc
+        return done
+
+    def _module_error(self, exc: BaseException) -> RunError:
+        mod = _module_in_traceback(exc.__traceback__, self.net.modules.values())
+        tick = self.clock.tick
+        who = f"module '{mod.name}' ({type(mod).__name__})" if mod else "a module"
+        return RunError(f"{who} raised at tick {tick}: {type(exc).__name__}: {exc}",
+                        mod.name if mod else None, tick)
+
+    def _check_rebinding(self):
+        """Outputs must be written in place; rebinding breaks every connection to them."""
+        self._rebind_checked = True
+        for name, mod in self.net.modules.items():
+            for oname in type(mod).outputs:
+                arr = self.net.outputs[f"{name}.{oname}"]
+                if mod.__dict__.get(oname) is not arr:
+                    tick = self.clock.tick - 1
+                    raise RunError(
+                        f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' at tick "
+                        f"{tick} instead of writing into it; write in place, e.g. self.{oname}[...] = value "
+                        f"or np.add(a, b, out=self.{oname})", name, tick)
+
+    def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
+            realtime: bool = False, check_finite: bool = False, overwrite: bool = False) -> int:
+        """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
+
+        ``record`` is a directory to stream ``signals`` (glob patterns; default the
+        graph's ``record:``) into.  Returns the number of ticks run.  Raises
+        RunError if a module raises (the recording stays readable up to the tick
+        before) and Stopped on SIGINT/SIGTERM.
+        """
+        ticks = self.graph.ticks if ticks is None else ticks
+        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+            raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
+        recorder = None
+        if record is not None:
+            names = self.match_signals(self.graph.record if signals is None else signals)
+            recorder = RecordingWriter(record, {n: self.net.outputs[n] for n in names},
+                                       self._meta(), overwrite=overwrite)
+        self.recorder = recorder
+        bar = _progress(ticks) if progress else None
+        start_tick, t0 = self.clock.tick, time.perf_counter()
+        status, reason = "complete", None
+        old_term = _install_sigterm()
+        try:
+            remaining = ticks
+            while remaining is None or remaining > 0:
+                n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
+                if realtime:
+                    n = 1
+                    due = t0 + (self.clock.tick - start_tick + 1) * self.clock.dt
+                done = self._run_ticks(n, recorder)
+                if check_finite:
+                    self._check_finite()
+                if remaining is not None:
+                    remaining -= done
+                if bar is not None:
+                    bar.update(done)
+                if self.clock.stop_reason is not None:
+                    reason = self.clock.stop_reason
+                    break
+                if realtime:
+                    delay = due - time.perf_counter()
+                    if delay > 0:
+                        time.sleep(delay)
+        except KeyboardInterrupt:
+            status, reason = "incomplete", "stopped by SIGINT"
+            raise Stopped("SIGINT", 130) from None
+        except Stopped as exc:
+            status, reason = "incomplete", str(exc)
+            raise
+        except RunError as exc:
+            status, reason = "incomplete", str(exc)
+            raise
+        finally:
+            _restore_sigterm(old_term)
+            if bar is not None:
+                bar.close()
+            if recorder is not None:
+                ran = self.clock.tick - start_tick
+                elapsed = time.perf_counter() - t0
+                try:
+                    recorder.close(status, reason, ticks_run=ran, seconds=round(elapsed, 3))
+                except OSError:
+                    pass  # the directory vanished or the disk is full: what was flushed stays
+        return self.clock.tick - start_tick
+
+    def _check_finite(self):
+        for name, arr in self.net.outputs.items():
+            if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
+                raise RunError(f"output '{name}' holds a non-finite value (NaN or Inf) after tick "
+                               f"{self.clock.tick - 1}", name.rpartition(".")[0], self.clock.tick - 1)
+
+    def _meta(self) -> dict:
+        versions = {}
+        for dist in ("ikaros-py", "numpy", "opencv-python-headless", "networkx", "PyYAML"):
+            try:
+                versions[dist] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                pass
+        return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
+                "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
+                "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
+                "python": sys.version.split()[0], "versions": versions}
+
+    def close(self) -> None:
+        """Call every module's close() once (files, devices)."""
+        if self._closed:
+            return
+        self._closed = True
+        for mod in self.net.modules.values():
+            mod.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _jsonable(v):
+    from .recording import jsonable
+    return jsonable(v)
+
+
+def _module_in_traceback(tb, modules):
+    """The module whose method raised: the first frame below the tick loop with a
+    ``self`` that is one of our modules (free: costs nothing on the hot path)."""
+    ids = {id(m): m for m in modules}
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("self")
+        if obj is not None and id(obj) in ids:
+            return ids[id(obj)]
+        tb = tb.tb_next
+    return None
+
+
+def _from_recorder(tb) -> bool:
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename.endswith("recording.py"):
+            return True
+        tb = tb.tb_next
+    return False
+
+
+def _progress(total):
+    from tqdm import tqdm
+    return tqdm(total=total, unit="tick", file=sys.stderr, dynamic_ncols=True, mininterval=0.5,
+                leave=False)
+
+
+def _raise_sigterm(signum, frame):
+    raise Stopped("SIGTERM", 143)
+
+
+def _install_sigterm():
+    try:
+        return signal.signal(signal.SIGTERM, _raise_sigterm)
+    except ValueError:  # not the main thread (e.g. a Dask worker): leave signals alone
+        return None
+
+
+def _restore_sigterm(old):
+    if old is not None:
+        try:
+            signal.signal(signal.SIGTERM, old)
+        except ValueError:
+            pass

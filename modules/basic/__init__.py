@@ -1,0 +1,1 @@
+"""Basic signal modules, like Ikaros's: sources, arithmetic, delay, printing."""
