@@ -108,11 +108,13 @@ def build(graph: Graph, seed: int = 0) -> Network:
         obj.name = spec.name
         obj.rng = np.random.default_rng(instance_seed(seed, spec.name))
         obj._clock = clock
-        obj._input_shapes, obj._input_dtypes = {}, {}
+        obj._input_shapes, obj._input_dtypes, obj._connected = {}, {}, set()
         obj._where, obj._param_where = spec.where, spec.param_where
         modules[spec.name] = obj
 
     incoming: dict[tuple[str, str], ConnectionSpec] = {(c.target, c.input): c for c in graph.connections}
+    for (target, iname) in incoming:
+        modules[target]._connected.add(iname)
     shapes: dict[str, tuple] = {}
     dtypes: dict[str, np.dtype] = {}
 

@@ -155,6 +155,10 @@ class Module:
             raise Unresolved(f"input '{name}'")
         return shape
 
+    def is_connected(self, name: str) -> bool:
+        """Whether input ``name`` has a connection (usable in shape rules and init)."""
+        return name in self._connected
+
     def input_dtype(self, name: str) -> np.dtype:
         dtype = self._input_dtypes.get(name)
         if dtype is None:

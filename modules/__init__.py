@@ -13,4 +13,14 @@ CATALOG = {
     "Delay": "ikaros_py.modules.basic.delay:Delay",
     "Print": "ikaros_py.modules.basic.print:Print",
     "Counter": "ikaros_py.modules.basic.counter:Counter",
+    # vision (paper Fig. 1)
+    "TrackScene": "ikaros_py.modules.vision.track_scene:TrackScene",
+    "VideoSource": "ikaros_py.modules.vision.video_source:VideoSource",
+    "VideoWriter": "ikaros_py.modules.vision.video_writer:VideoWriter",
+    "ColorTracker": "ikaros_py.modules.vision.color_tracker:ColorTracker",
+    "MotionTracker": "ikaros_py.modules.vision.motion_tracker:MotionTracker",
+    # attention (paper section 2.1) and baselines
+    "AttentiveTracker": "ikaros_py.modules.attention.attentive_tracker:AttentiveTracker",
+    "KalmanTracker": "ikaros_py.modules.attention.kalman_tracker:KalmanTracker",
+    "LastSeenTracker": "ikaros_py.modules.attention.last_seen_tracker:LastSeenTracker",
 }

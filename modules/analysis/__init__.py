@@ -1,0 +1,1 @@
+"""Analysis: figure reproduction and prediction-error measures."""

@@ -1,0 +1,1 @@
+"""Attention: the event-predicting AttentiveTracker (paper section 2.1) and baseline trackers."""
