@@ -8,8 +8,9 @@ Steps, in this order:
 3. check inputs against what they declare and allocate every output once;
 4. bind inputs: delay 0 → a read-only view of the source array (zero copy);
    delay d ≥ 1 → a read-only view of a per-connection buffer the runtime fills;
-5. order modules topologically over delay-0 edges; a delay-0 cycle is an error;
-6. call each module's ``init`` in that order.
+5. order modules topologically over delay-0 edges (checked first: a delay-0
+   cycle is an error);
+6. call each module's ``init`` in that order (``init_modules``).
 """
 from __future__ import annotations
 
@@ -112,6 +113,24 @@ def build(graph: Graph, seed: int = 0) -> Network:
         obj._where, obj._param_where = spec.where, spec.param_where
         modules[spec.name] = obj
 
+    # -- 5. order, first: a cycle would otherwise look like an unresolved shape --------
+    index = {name: i for i, name in enumerate(modules)}
+    dag = nx.DiGraph()
+    dag.add_nodes_from(modules)
+    for c in graph.connections:
+        if c.delay == 0:
+            dag.add_edge(c.source, c.target, where=c.where)
+    try:
+        cycle = nx.find_cycle(dag)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        names = [u for u, _ in cycle] + [cycle[0][0]]
+        where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
+        raise GraphError("zero-delay cycle: " + " -> ".join(names) +
+                         "; give one of these connections 'delay: 1'", where.file, where.line)
+    order = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
+
     incoming: dict[tuple[str, str], ConnectionSpec] = {(c.target, c.input): c for c in graph.connections}
     for (target, iname) in incoming:
         modules[target]._connected.add(iname)
@@ -171,7 +190,8 @@ def build(graph: Graph, seed: int = 0) -> Network:
                     want = None
                 if want is not None and (len(want) != len(got) or
                                          any(w is not None and w != g for w, g in zip(want, got))):
-                    shown = "(" + ", ".join("*" if w is None else str(w) for w in want) + ")"
+                    shown = "(" + ", ".join("*" if w is None else str(w) for w in want) + \
+                        ("," if len(want) == 1 else "") + ")"
                     raise GraphError(f"shape mismatch: output '{conn.source_port}' has shape {got} but input "
                                      f"'{conn.target_port}' expects {shown}",
                                      conn.where.file, conn.where.line)
@@ -218,23 +238,6 @@ def build(graph: Graph, seed: int = 0) -> Network:
         if line.depth >= 2:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
 
-    # -- 5. order ----------------------------------------------------------------------
-    index = {name: i for i, name in enumerate(modules)}
-    dag = nx.DiGraph()
-    dag.add_nodes_from(modules)
-    for c in graph.connections:
-        if c.delay == 0:
-            dag.add_edge(c.source, c.target, where=c.where)
-    try:
-        cycle = nx.find_cycle(dag)
-    except nx.NetworkXNoCycle:
-        cycle = None
-    if cycle:
-        names = [u for u, _ in cycle] + [cycle[0][0]]
-        where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
-        raise GraphError("zero-delay cycle: " + " -> ".join(names) +
-                         "; give one of these connections 'delay: 1'", where.file, where.line)
-    order = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
     ordered = {name: modules[name] for name in order}
     return Network(graph, ordered, outputs, list(lines.values()), clock, seed)
 

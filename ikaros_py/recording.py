@@ -104,7 +104,7 @@ class RecordingWriter:
         for buf, src in self._pairs:
             buf[row] = src
         self._row = row = row + 1
-        if row == self._chunk or (row & 31 == 0 and time.monotonic() - self._last_flush > FLUSH_SECONDS):
+        if row == self._chunk or time.monotonic() - self._last_flush > FLUSH_SECONDS:
             self.flush()
 
     def flush(self) -> None:

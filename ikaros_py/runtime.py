@@ -107,8 +107,8 @@ class Runtime:
             if ring is not None:
                 n = ring.shape[0]
                 for dst, age in aged:
-                    copyto(dst, ring[(pos - age) % n])
-                copyto(ring[pos], source)
+                    copyto(dst, ring[(pos - age) % n, ...])
+                copyto(ring[pos, ...], source)
                 entry[4] = (pos + 1) % n
 
     def step(self) -> None:

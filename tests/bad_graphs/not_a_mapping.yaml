@@ -1,0 +1,3 @@
+# expect-line: 3
+# expect: must be a mapping
+- {class: Constant}

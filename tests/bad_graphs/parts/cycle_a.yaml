@@ -1,0 +1,2 @@
+modules:
+  b: {graph: cycle_b.yaml}

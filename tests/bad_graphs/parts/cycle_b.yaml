@@ -1,0 +1,2 @@
+modules:
+  a: {graph: cycle_a.yaml}

@@ -1,0 +1,62 @@
+"""Every bad graph in tests/bad_graphs/ gives exit 2 and one line `file:line: message`.
+
+Each file says what it expects in its first comment lines:
+  # expect-line: N        the line the message must point at
+  # expect-file: PATH     (optional) the file it points at, relative to bad_graphs/
+  # expect-where: --set   (instead of a file) for command-line problems
+  # expect: a, b, c       fragments that must all appear in the message
+  # args: ...             extra command-line arguments
+"""
+import os
+import shlex
+from pathlib import Path
+
+import pytest
+
+from ikaros_py.cli import main
+
+BAD = Path(__file__).parent / "bad_graphs"
+CASES = sorted(p.name for p in BAD.glob("*.yaml"))
+
+
+def expectations(path: Path) -> dict:
+    exp = {"expect": [], "args": []}
+    for line in path.read_text().splitlines():
+        if not line.startswith("# "):
+            break
+        key, _, value = line[2:].partition(":")
+        value = value.strip()
+        if key == "expect":
+            exp["expect"] += [v.strip() for v in value.split(", ")]
+        elif key == "args":
+            exp["args"] = shlex.split(value)
+        else:
+            exp[key] = value
+    return exp
+
+
+def test_every_case_declares_what_it_expects():
+    assert len(CASES) >= 30
+    for name in CASES:
+        exp = expectations(BAD / name)
+        assert exp["expect"], name
+        assert "expect-line" in exp or "expect-where" in exp, name
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_bad_graph_is_reported_with_file_and_line(name, capsys, monkeypatch):
+    monkeypatch.chdir(BAD)
+    exp = expectations(BAD / name)
+    rc = main(["validate", name] + exp["args"])
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if not line.startswith("warning:")]
+    assert rc == 2, err
+    assert len(lines) == 1 and "Traceback" not in err, err
+    msg = lines[0]
+    if "expect-where" in exp:
+        assert msg.startswith(exp["expect-where"]), msg
+    else:
+        file = exp.get("expect-file", name)
+        assert msg.startswith(f"{file}:{exp['expect-line']}: "), msg
+    for fragment in exp["expect"]:
+        assert fragment in msg, f"{fragment!r} not in {msg!r}"
