@@ -12,7 +12,8 @@ PORT = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$"
 def graph_schema(class_names=None) -> dict:
     class_prop = {"type": "string", "description": "module class (see `ikaros-py modules`)"}
     if class_names:
-        class_prop["enum"] = sorted(class_names)
+        # Built-ins are offered for completion; plugin classes (any name) stay valid.
+        class_prop["anyOf"] = [{"enum": sorted(class_names)}, {"pattern": NAME}]
     params = {"type": "object", "description": "parameter values; strings may use ${name}",
               "propertyNames": {"pattern": NAME}}
     module = {
