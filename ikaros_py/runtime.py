@@ -91,25 +91,26 @@ class Runtime:
 
     # -- the tick loop --------------------------------------------------------------------
     def _delay_plan(self):
-        plan = []
+        """Flat (buffer, source) pairs for delay 1; ring entries for deeper delays."""
+        direct, rings = [], []
         for line in self.net.delay_lines:
-            direct = [(buf, line.source) for buf, d in line.targets if d == 1]
-            aged = [(buf, d - 1) for buf, d in line.targets if d >= 2]
-            plan.append([line.source, line.ring, direct, aged, 0])
-        return plan
+            direct += [(buf, line.source) for buf, d in line.targets if d == 1]
+            if line.ring is not None:
+                rings.append([line.source, line.ring, [(buf, d - 1) for buf, d in line.targets if d >= 2], 0])
+        self._direct, self._rings = direct, rings
+        return direct or rings
 
     def _copy_delayed(self):
         copyto = np.copyto
-        for entry in self._plan:
-            source, ring, direct, aged, pos = entry
-            for dst, src in direct:
-                copyto(dst, src)
-            if ring is not None:
-                n = ring.shape[0]
-                for dst, age in aged:
-                    copyto(dst, ring[(pos - age) % n, ...])
-                copyto(ring[pos, ...], source)
-                entry[4] = (pos + 1) % n
+        for dst, src in self._direct:
+            copyto(dst, src)
+        for entry in self._rings:
+            source, ring, aged, pos = entry
+            n = ring.shape[0]
+            for dst, age in aged:
+                copyto(dst, ring[(pos - age) % n, ...])
+            copyto(ring[pos, ...], source)
+            entry[3] = (pos + 1) % n
 
     def step(self) -> None:
         """Run exactly one tick."""
