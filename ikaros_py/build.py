@@ -208,7 +208,8 @@ def build(graph: Graph, seed: int = 0) -> Network:
 
     # -- allocate outputs ---------------------------------------------------------------
     outputs: dict[str, np.ndarray] = {}
-    for name, mod in modules.items():
+    for name in order:                       # tick order: "the first bad output" means something
+        mod = modules[name]
         for oname in type(mod).outputs:
             key = f"{name}.{oname}"
             arr = np.zeros(shapes[key], dtype=dtypes[key])

@@ -99,12 +99,13 @@ class Output(_Port):
 class _Clock:
     """Run-wide state shared by every module of one runtime."""
 
-    __slots__ = ("tick", "dt", "stop_reason")
+    __slots__ = ("tick", "dt", "stop_reason", "record_dir")
 
     def __init__(self, dt: float):
         self.tick = 0
         self.dt = dt
         self.stop_reason = None
+        self.record_dir = None     # set by Runtime.run(record=...)
 
 
 class Module:
@@ -174,6 +175,29 @@ class Module:
         where = self._param_where.get(param) or self._where
         return GraphError(f"module '{self.name}' ({type(self).__name__}): parameter '{param}' {message}",
                           where.file, where.line)
+
+    def output_path(self, param: str):
+        """Where this module may write the file named by parameter ``param``.
+
+        A graph is data and must not write where the user did not ask: a path the user
+        gave (``--set``, the Python API) is used as given; a path written in a graph file
+        must be relative and lands inside the record directory of the run.  Call it when
+        the file is opened (the first tick, since the record directory is known only once
+        the run starts).  Raises GraphError otherwise.
+        """
+        from pathlib import Path
+        value = str(self.__dict__[param])
+        where = self._param_where.get(param)
+        if where is None or where.file == "--set":
+            return Path(value)
+        rel = Path(value)
+        if rel.is_absolute() or ".." in rel.parts:
+            raise self.parameter_error(param, f"'{value}': a graph file may only name files inside the record "
+                                       "directory (a relative path without '..'); give an absolute path with --set")
+        if self._clock.record_dir is None:
+            raise self.parameter_error(param, f"'{value}': a file named in a graph is written inside the record "
+                                       "directory; run with --record DIR, or give the path with --set")
+        return Path(self._clock.record_dir) / rel
 
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""

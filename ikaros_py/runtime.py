@@ -184,6 +184,7 @@ class Runtime:
             recorder = RecordingWriter(record, {n: self.net.outputs[n] for n in names},
                                        self._meta(), overwrite=overwrite)
         self.recorder = recorder
+        self.clock.record_dir = None if record is None else str(record)
         bar = _progress(ticks) if progress else None
         start_tick, t0 = self.clock.tick, time.perf_counter()
         status, reason = "complete", None
@@ -192,8 +193,8 @@ class Runtime:
             remaining = ticks
             while remaining is None or remaining > 0:
                 n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
-                if realtime:
-                    n = 1
+                if realtime or check_finite:
+                    n = 1      # pacing and NaN checks are per tick
                     due = t0 + (self.clock.tick - start_tick + 1) * self.clock.dt
                 done = self._run_ticks(n, recorder)
                 if check_finite:
@@ -212,10 +213,7 @@ class Runtime:
         except KeyboardInterrupt:
             status, reason = "incomplete", "stopped by SIGINT"
             raise Stopped("SIGINT", 130) from None
-        except Stopped as exc:
-            status, reason = "incomplete", str(exc)
-            raise
-        except RunError as exc:
+        except BaseException as exc:   # RunError, Stopped, a GraphError found at the first tick
             status, reason = "incomplete", str(exc)
             raise
         finally:
@@ -232,10 +230,14 @@ class Runtime:
         return self.clock.tick - start_tick
 
     def _check_finite(self):
+        """Report the first output (in tick order) holding NaN or Inf after this tick."""
+        tick = self.clock.tick - 1
         for name, arr in self.net.outputs.items():
             if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
-                raise RunError(f"output '{name}' holds a non-finite value (NaN or Inf) after tick "
-                               f"{self.clock.tick - 1}", name.rpartition(".")[0], self.clock.tick - 1)
+                inst = name.rpartition(".")[0]
+                cls = type(self.net.modules[inst]).__name__
+                raise RunError(f"output '{name}' of module '{inst}' ({cls}) holds a non-finite value "
+                               f"(NaN or Inf) after tick {tick}", inst, tick)
 
     def _meta(self) -> dict:
         versions = {}

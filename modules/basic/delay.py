@@ -19,7 +19,7 @@ class Delay(Module):
         self._pos = 0
 
     def tick(self):
-        slot = self._ring[self._pos]
+        slot = self._ring[self._pos, ...]    # a view, also for scalar () signals
         np.copyto(self.y, slot)
         np.copyto(slot, self.x)
         self._pos = (self._pos + 1) % self.ticks
