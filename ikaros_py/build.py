@@ -210,19 +210,19 @@ def build(graph: Graph, seed: int = 0) -> Network:
     outputs: dict[str, np.ndarray] = {}
     for name in order:                       # tick order: "the first bad output" means something
         mod = modules[name]
-        for oname in type(mod).outputs:
+        for oname, decl in type(mod).outputs.items():
             key = f"{name}.{oname}"
             arr = np.zeros(shapes[key], dtype=dtypes[key])
-            mod.__dict__[oname] = arr
+            mod.__dict__[decl.attr] = arr
             outputs[key] = arr
 
     # -- 4. bind inputs ------------------------------------------------------------------
     lines: dict[str, DelayLine] = {}
     for name, mod in modules.items():
-        for iname in type(mod).inputs:
+        for iname, decl in type(mod).inputs.items():
             conn = incoming.get((name, iname))
             if conn is None:
-                mod.__dict__[iname] = None
+                mod.__dict__[decl.attr] = None
                 continue
             src = outputs[conn.source_port]
             if conn.delay == 0:
@@ -234,7 +234,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
                 line.depth = max(line.depth, conn.delay)
                 view = buf.view()
             view.flags.writeable = False
-            mod.__dict__[iname] = view
+            mod.__dict__[decl.attr] = view
     for line in lines.values():
         if line.depth >= 2:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)

@@ -133,6 +133,32 @@ def cmd_schema(args) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args) -> int:
+    import importlib
+
+    from .errors import did_you_mean
+    from .plugins import figure_catalog
+    from .recording import jsonable, load_recording
+    figures = figure_catalog()
+    if args.figure not in figures:
+        raise GraphError(f"unknown figure '{args.figure}'{did_you_mean(args.figure, figures)}; "
+                         f"known: {', '.join(sorted(figures))}", "plot")
+    rec = load_recording(args.run)
+    mod, _, attr = figures[args.figure].partition(":")
+    out = args.output or f"{args.figure}.png"
+    try:
+        result = getattr(importlib.import_module(mod), attr)(rec, out)
+    except (KeyError, ValueError) as exc:
+        raise GraphError(f"cannot draw {args.figure} from this recording: {exc.args[0] if exc.args else exc}",
+                         str(args.run)) from None
+    text = json.dumps(jsonable(result), indent=1)
+    with open(str(out).rsplit(".", 1)[0] + ".json", "w") as fh:
+        fh.write(text + "\n")
+    print(text)
+    print(f"wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
 def make_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ikaros-py", description="Run Ikaros-style dataflow module graphs.")
     p.add_argument("--version", action="version", version=f"ikaros-py {__version__}")
@@ -176,6 +202,14 @@ def make_parser() -> argparse.ArgumentParser:
     graph_args(g)
     g.add_argument("-o", "--output", required=True, help="output file: .dot, .mmd, .png, .svg")
     g.set_defaults(func=cmd_graph)
+
+    pl = sub.add_parser("plot", help="draw a figure from a recording, print its numbers",
+                        description="Draw a figure (fig3, trackers, ...) from a recording; the numbers behind "
+                                    "it are printed and written next to the image as JSON.")
+    pl.add_argument("figure", help="which figure (see the FIGURES catalog; e.g. fig3, trackers)")
+    pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record)")
+    pl.add_argument("-o", "--output", help="image file (default FIGURE.png); numbers go to the same name .json")
+    pl.set_defaults(func=cmd_plot)
 
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")
     s.set_defaults(func=cmd_schema)

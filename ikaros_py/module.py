@@ -32,16 +32,25 @@ class Unresolved(Exception):
 
 
 class _Port:
+    """A port has a *name* (what graph files connect to) and an *attr* (the Python
+    attribute).  They are the same unless ``name=`` is given: inputs and outputs are
+    separate namespaces in a connection (``from: A.OUT``, ``to: B.IN``), so a module may
+    have an input and an output both called ``certainty`` by giving one of them
+    another attribute, e.g. ``certainty_in = Input(name="certainty")``."""
+
     kind = "port"
 
-    def __init__(self, shape=None, dtype=None, doc: str = ""):
+    def __init__(self, shape=None, dtype=None, doc: str = "", name: str | None = None):
         self.shape = shape
         self.dtype = dtype
         self.doc = doc
-        self.name = None
-
-    def __set_name__(self, owner, name):
         self.name = name
+        self.attr = None
+
+    def __set_name__(self, owner, attr):
+        self.attr = attr
+        if self.name is None:
+            self.name = attr
 
     def describe_shape(self) -> str:
         s = self.shape
@@ -67,8 +76,8 @@ class Input(_Port):
 
     kind = "input"
 
-    def __init__(self, shape=None, dtype=None, optional: bool = False, doc: str = ""):
-        super().__init__(shape, dtype, doc)
+    def __init__(self, shape=None, dtype=None, optional: bool = False, doc: str = "", name: str | None = None):
+        super().__init__(shape, dtype, doc, name)
         self.optional = optional
 
     def __get__(self, obj, objtype=None):
@@ -87,8 +96,8 @@ class Output(_Port):
 
     kind = "output"
 
-    def __init__(self, shape=None, dtype="float64", doc: str = ""):
-        super().__init__(shape, dtype, doc)
+    def __init__(self, shape=None, dtype="float64", doc: str = "", name: str | None = None):
+        super().__init__(shape, dtype, doc, name)
 
     def __get__(self, obj, objtype=None):
         if obj is None:
@@ -126,9 +135,12 @@ class Module:
         inputs, outputs, params = {}, {}, {}
         for klass in reversed(cls.__mro__):
             for key, value in vars(klass).items():
-                for table, kind in ((inputs, Input), (outputs, Output), (params, Parameter)):
-                    if isinstance(value, kind):
-                        table[key] = value
+                if isinstance(value, Input):
+                    inputs[value.name] = value          # keyed by port name (graph files)
+                elif isinstance(value, Output):
+                    outputs[value.name] = value
+                elif isinstance(value, Parameter):
+                    params[key] = value
         cls.inputs, cls.outputs, cls.parameters = inputs, outputs, params
 
     # Filled in by the builder; defaults make an unbuilt instance inspectable.

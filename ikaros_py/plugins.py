@@ -38,9 +38,15 @@ def check_module_class(cls) -> list[str]:
     problems = []
     if cls.tick is Module.tick:
         problems.append(f"{cls.__name__} does not implement tick(self)")
-    names = set(cls.inputs) | set(cls.outputs) | set(cls.parameters)
-    if len(names) < len(cls.inputs) + len(cls.outputs) + len(cls.parameters):
-        problems.append(f"{cls.__name__} uses one name for two ports or parameters")
+    attrs = [p.attr for p in cls.inputs.values()] + [p.attr for p in cls.outputs.values()] + list(cls.parameters)
+    clashes = sorted({a for a in attrs if attrs.count(a) > 1})
+    if clashes:
+        problems.append(f"{cls.__name__} uses the attribute {', '.join(map(repr, clashes))} for two ports or "
+                        "parameters (an input and an output may share a port name: give one "
+                        "name='...' and another attribute)")
+    shared = set(cls.parameters) & (set(cls.inputs) | set(cls.outputs))
+    if shared:
+        problems.append(f"{cls.__name__}: {', '.join(map(repr, sorted(shared)))} is both a parameter and a port")
     for out in cls.outputs.values():
         if out.shape is None:
             problems.append(f"output '{out.name}' of {cls.__name__} declares no shape "
@@ -60,6 +66,14 @@ def check_module_class(cls) -> list[str]:
         except TypeError:
             problems.append(f"output '{out.name}' of {cls.__name__}: unknown dtype {out.dtype!r}")
     return problems
+
+
+def figure_catalog() -> dict[str, str]:
+    """Figures ``ikaros-py plot`` can draw: the ``FIGURES`` of the built-in package."""
+    try:
+        return dict(importlib.import_module(BUILTIN_PACKAGE).FIGURES)
+    except (ImportError, AttributeError):
+        return {}
 
 
 class Registry:

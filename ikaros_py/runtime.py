@@ -157,14 +157,14 @@ class Runtime:
         """Outputs must be written in place; rebinding breaks every connection to them."""
         self._rebind_checked = True
         for name, mod in self.net.modules.items():
-            for oname in type(mod).outputs:
+            for oname, decl in type(mod).outputs.items():
                 arr = self.net.outputs[f"{name}.{oname}"]
-                if mod.__dict__.get(oname) is not arr:
-                    tick = self.clock.tick - 1
+                if mod.__dict__.get(decl.attr) is not arr:
+                    tick, a = self.clock.tick - 1, decl.attr
                     raise RunError(
                         f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' at tick "
-                        f"{tick} instead of writing into it; write in place, e.g. self.{oname}[...] = value "
-                        f"or np.add(a, b, out=self.{oname})", name, tick)
+                        f"{tick} instead of writing into it; write in place, e.g. self.{a}[...] = value "
+                        f"or np.add(a, b, out=self.{a})", name, tick)
 
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
             realtime: bool = False, check_finite: bool = False, overwrite: bool = False) -> int:

@@ -24,3 +24,10 @@ CATALOG = {
     "KalmanTracker": "ikaros_py.modules.attention.kalman_tracker:KalmanTracker",
     "LastSeenTracker": "ikaros_py.modules.attention.last_seen_tracker:LastSeenTracker",
 }
+
+# Figures and analyses that `ikaros-py plot NAME RUN_DIR` draws from a recording:
+# "name": "module.path:function(recording, out_path) -> numbers (dict)".
+FIGURES = {
+    "fig3": "ikaros_py.modules.analysis.fig3:plot",
+    "trackers": "ikaros_py.modules.analysis.tracker_comparison:plot",
+}

@@ -319,3 +319,38 @@ def test_rebinding_an_output_is_caught_at_the_first_tick(write, plugin_file):
     rt = Runtime(load_graph(g))
     with pytest.raises(RunError, match=r"'r' \(Rebinds\) replaced its output array 'y' at tick 0.*self\.y\[\.\.\.\]"):
         rt.run(5)
+
+
+def test_an_input_and_an_output_may_share_a_port_name(write):
+    write("p.py", """
+        from ikaros_py import Input, Module, Output
+        class Halve(Module):
+            certainty_in = Input(name="certainty")
+            certainty = Output(shape="certainty")
+            def tick(self):
+                self.certainty[...] = self.certainty_in / 2
+    """)
+    g = write("g.yaml", """
+        plugins: [p.py]
+        modules:
+          c: {class: Constant, params: {value: [1.0, 4.0]}}
+          h: {class: Halve}
+          h2: {class: Halve}
+        connections:
+          - {from: c.y, to: h.certainty}
+          - {from: h.certainty, to: h2.certainty}
+    """)
+    rt = run(g, 1)
+    assert list(rt["h2.certainty"]) == [0.25, 1.0]
+    from ikaros_py import Module, Input, Output, check_module_class
+
+    class Clash(Module):
+        x = Input()
+        y = Output(shape="x", name="x")
+        x2 = Output(shape="x", name="y")
+
+        def tick(self):
+            pass
+
+    Clash.inputs["x"].attr = "y"        # two ports on one attribute
+    assert any("attribute 'y'" in p for p in check_module_class(Clash))

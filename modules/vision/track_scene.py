@@ -197,7 +197,7 @@ class TrackScene(Module):
                       cv2.LINE_AA, SHIFT)
 
         # Tunnel coverage: quads per segment (butt ends at the tunnel's fractions) and
-        # round joins at inner vertices, drawn hard-edged at SUPERSAMPLE x and
+        # round joins at inner vertices (see below), drawn hard-edged at SUPERSAMPLE x and
         # area-averaged, so the coverage is exact and seam-free.
         fine = np.zeros((h * SUPERSAMPLE, w * SUPERSAMPLE), np.uint8)
         half = 0.5 * self.tunnel_width
@@ -215,9 +215,21 @@ class TrackScene(Module):
                 normal = np.array([-d[1], d[0]]) / n * half
                 quad = np.array([p + normal, q + normal, q - normal, p - normal])
                 cv2.fillConvexPoly(fine, to_fine(quad), 255, cv2.LINE_8, SHIFT)
-            for p in path[1:-1]:
-                cv2.circle(fine, tuple(int(v) for v in to_fine(p)), int(round(half * SUPERSAMPLE * (1 << SHIFT))),
-                           255, -1, cv2.LINE_8, SHIFT)
+            # Joins: the pie slices between the two segments' normals only.  A full disc
+            # at a vertex near the tunnel's end would poke out past the butt end (a tunnel
+            # mouth starting a car length early, with `occluded` still 0).
+            radius = int(round(half * SUPERSAMPLE * (1 << SHIFT)))
+            for prev, p, nxt in zip(path[:-2], path[1:-1], path[2:]):
+                d1, d2 = p - prev, nxt - p
+                if not (np.any(d1) and np.any(d2)):
+                    continue
+                a1 = math.degrees(math.atan2(d1[0], -d1[1]))     # angle of the normal (-dy, dx)
+                a2 = math.degrees(math.atan2(d2[0], -d2[1]))
+                turn = (a2 - a1 + 180.0) % 360.0 - 180.0
+                centre = tuple(int(v) for v in to_fine(p))
+                for side in (0.0, 180.0):
+                    cv2.ellipse(fine, centre, (radius, radius), 0.0, a1 + side, a1 + side + turn, 255, -1,
+                                cv2.LINE_8, SHIFT)
         cover = cv2.resize(fine, (w, h), interpolation=cv2.INTER_AREA)
         self._alpha_u8 = cover
         self._alpha = (cover.astype(np.float32) / np.float32(255.0))[:, :, None]

@@ -1,0 +1,190 @@
+"""AttentiveTracker: the event-prediction system of the paper (section 2.1).
+
+A disappearance (certainty falls below disappear_threshold) is stored in working
+memory with the place ⟨x, y⟩ where the target was last seen.  When the target
+reappears at ⟨x′, y′⟩ after Δt ticks the tracker learns the association
+⟨x, y⟩ → ⟨x′, y′, Δt, p⟩ (see event_memory.py).  While a target is hidden and an
+association matches its disappearance place, the most probable one predicts it:
+
+    x̂ = x + (T/Δt)(x′ − x),  ŷ = y + (T/Δt)(y′ − y)     (T clamped at Δt)
+    c = p · α^min(T, Δt − T)  for T ≤ Δt,   p · α^(T − Δt) after
+
+and the overt focus jumps at once to where the next target is expected to appear.
+
+How p is estimated (p(E2 within the expected time | E1)): every association whose
+disappear place matches a disappearance is *pending* for that target.  The
+reappearance resolves them: the association it matches gets a success (and its
+running means are updated with rate 1/count); every other pending one gets a failed
+trial; so does a pending one whose window Δt × time_tolerance passes first.
+A new association at a place where others exist starts with as many trials as the
+most-tried of them (the disappearances seen there so far), so at a fork with 3:1
+outcomes p → 0.75 and 0.25 whatever the order the outcomes came in.  p is counted
+over resolved trials only, so a hidden target does not lower it while it may
+still reappear in time.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ikaros_py import Parameter
+
+from .event_memory import EventMemory
+from .tracker_ports import TargetTracker
+
+
+class AttentiveTracker(TargetTracker):
+    """Event-predicting tracker (paper section 2.1): learns where and when hidden targets reappear.
+
+    A disappearance (certainty < disappear_threshold) at the last seen place
+    <x, y> and the next appearance (certainty > appear_threshold) at <x', y'>
+    after dt ticks teach the association <x, y> -> <x', y', dt, p>. While hidden,
+    T ticks after the last sighting, the most probable matching association
+    predicts x = x + (T/dt)(x' - x) (T clamped at dt; after dt it holds <x', y'>)
+    with certainty p * alpha**min(T, dt - T), then p * alpha**(T - dt) after dt.
+    With p = 1 this is the paper's c = alpha**min(T, dt - T). Without an
+    association: the last seen place, certainty alpha**T.
+    attention: the visible target closest to the current focus; if none is
+    visible, the expected reappearance place of the hidden target expected
+    soonest (ties: most probable); with no live expectation, `fallback`.
+    An expectation is live until dt * time_tolerance ticks have passed.
+    Positions in the frame of the inputs (pixels for images), times in ticks.
+    Analysis: `self.memory` (EventMemory arrays) and `associations()`.
+    """
+
+    matching_radius = Parameter(default=40.0, min=0.0,
+                                doc="two events match when closer than this (same frame as the positions)")
+    time_tolerance = Parameter(default=2.0, min=1.0,
+                               doc="a reappearance matches within [dt/tol, dt*tol] ticks; after dt*tol a failed trial")
+    generalize = Parameter(default="all", choices=["all", "per_target"],
+                           doc="all: associations shared by every target (paper); per_target: each learns its own")
+    max_associations = Parameter(default=64, min=1,
+                                 doc="memory capacity; when full the least used association is dropped")
+    fallback = Parameter(default="center", choices=["center", "last_seen"],
+                         doc="focus with no visible target and no expectation: center, or where it disappeared")
+
+    def init_tracker(self):
+        n, cap = self.n, self.max_associations
+        self.memory = EventMemory(cap, self.matching_radius)
+        self._wm = np.zeros((n, 2))              # working memory: the disappearance place …
+        self._wm_active = np.zeros(n, bool)      # … while a disappearance waits for its reappearance
+        self._pending = np.zeros((n, cap), bool)  # associations on trial for each hidden target
+        self._chosen = np.full(n, -1, np.int64)  # association predicting each hidden target
+        self._expired = np.zeros(cap, bool)
+        self._siblings = np.zeros(cap, bool)
+        self._protect = np.zeros(cap, bool)
+        self._per_target = self.generalize == "per_target"
+
+    def associations(self) -> list[dict]:
+        """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
+        return self.memory.associations()
+
+    # -- events ----------------------------------------------------------------------
+    def _on_disappear(self, i):
+        x, y = self._last_seen[i]
+        self._wm[i] = x, y
+        self._wm_active[i] = True
+        row = self._pending[i]
+        self.memory.near_disappear(x, y, i if self._per_target else -1, out=row)
+        self._chosen[i] = self.memory.best(row)
+
+    def _on_appear(self, i):
+        if not self._wm_active[i]:
+            return                                # first sighting: nothing to associate
+        mem, row = self.memory, self._pending[i]
+        owner = i if self._per_target else -1
+        x, y = self._wm[i]
+        x2, y2 = self._pos[i]
+        dt = float(self._gap[i])
+        k = mem.find(x, y, x2, y2, dt, self.time_tolerance, owner)
+        if k >= 0:
+            row[k] = False
+        mem.fail(row)                             # the other pending outcomes did not happen
+        row[:] = False
+        self._wm_active[i] = False
+        self._chosen[i] = -1
+        if k >= 0:
+            mem.learn(k, x, y, x2, y2, dt)
+            return
+        # A new outcome. Its trials = the disappearances already seen at this place
+        # (the most-tried association there, this one included): none of them led
+        # here, or it would have matched. So p = 1/trials, not 1, at a fork.
+        mem.near_disappear(x, y, owner, out=self._siblings)
+        trials = int(np.max(mem.trials, where=self._siblings, initial=1))
+        np.any(self._pending, axis=0, out=self._protect)   # in use by other hidden targets
+        for j in self._chosen:
+            if j >= 0:
+                self._protect[j] = True
+        k, evicted = mem.add(x, y, x2, y2, dt, i, trials, self._protect)
+        if evicted:                               # a reused slot must not carry another target's state
+            self._pending[:, k] = False
+            self._chosen[self._chosen == k] = -1
+
+    def _expire(self, i, T):
+        """Fail the pending associations of hidden target i whose time window is over."""
+        row = self._pending[i]
+        if not row.any():
+            return
+        ex = self.memory.expired(T, self.time_tolerance, row, out=self._expired)
+        if ex.any():
+            self.memory.fail(ex)
+            np.logical_xor(row, ex, out=row)
+            k = self._chosen[i]
+            if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
+                self._chosen[i] = self.memory.best(row)
+
+    # -- the tick ----------------------------------------------------------------------
+    def track(self):
+        for i in range(self.n):
+            if self._disappeared[i]:
+                self._on_disappear(i)
+            elif self._appeared[i]:
+                self._on_appear(i)
+        mem, alpha = self.memory, self.alpha
+        pred, cert, exp, tta = self.prediction, self.certainty, self.expected_appearance, self.time_to_appearance
+        for i in range(self.n):
+            if self._vis[i]:
+                pred[i] = exp[i] = self._pos[i]
+                cert[i] = self._cert[i]
+                tta[i] = -1.0
+                continue
+            if not self._ever_seen[i]:
+                pred[i] = exp[i] = self._center
+                cert[i] = 0.0
+                tta[i] = -1.0
+                continue
+            T = int(self._T[i])
+            self._expire(i, T)
+            k = self._chosen[i]
+            x, y = self._wm[i]
+            if k < 0:                             # no expectation: hold the disappearance place
+                pred[i] = exp[i] = x, y
+                cert[i] = alpha ** T
+                tta[i] = -1.0
+                continue
+            dt, x2, y2 = mem.dt[k], mem.x2[k], mem.y2[k]
+            u = min(T, dt) / dt
+            pred[i, 0] = x + u * (x2 - x)
+            pred[i, 1] = y + u * (y2 - y)
+            exp[i] = x2, y2
+            # paper: certainty dips between the two events, back to 1 at the expected reappearance
+            c = alpha ** min(T, dt - T) if T <= dt else alpha ** (T - dt)
+            cert[i] = mem.p[k] * c
+            tta[i] = max(dt - T, 0.0) if self._pending[i, k] else -1.0
+
+    def attend_hidden(self):
+        best, best_t, best_p = -1, math.inf, -1.0
+        for i in range(self.n):
+            t = self.time_to_appearance[i]
+            if self._vis[i] or t < 0:
+                continue
+            p = self.memory.p[self._chosen[i]]
+            if t < best_t or (t == best_t and p > best_p):
+                best, best_t, best_p = i, t, p
+        if best >= 0:
+            self.attention[...] = self.expected_appearance[best]
+        elif self.fallback == "last_seen" and (k := self.most_recently_hidden()) >= 0:
+            self.attention[...] = self._wm[k]
+        else:
+            self.attention[...] = self._center

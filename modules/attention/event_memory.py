@@ -1,0 +1,203 @@
+"""The association memory of the event-prediction system (paper section 2.1).
+
+An association ⟨x, y⟩ → ⟨x′, y′, Δt, p⟩ says: a target that disappears at ⟨x, y⟩
+reappears at ⟨x′, y′⟩ after Δt ticks with probability p.  This file holds the table
+of associations as parallel numpy arrays of a fixed capacity and the operations
+the tracker needs: match events within a radius, learn running means, keep
+trials/successes for p, and evict the least used entry when the table is full.
+
+Places are in the same frame as the tracker's input positions (pixels of the
+image for a camera, metres for a world simulation); times are in ticks.  Pure
+numpy, no Module: it can be tested and analysed on its own.  Every method works
+on preallocated scratch arrays, so using the memory allocates nothing per call
+beyond small scalars.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["EventMemory"]
+
+
+class EventMemory:
+    """A bounded table of disappear → reappear associations.
+
+    Arrays (length ``capacity``; only entries with ``used`` True are meaningful):
+
+    - ``x, y``       where the target disappeared (running mean over the events)
+    - ``x2, y2``     where it reappeared (running mean)
+    - ``dt``         ticks from the last sighting to the reappearance (running mean)
+    - ``trials``     disappearances at ``x, y`` that were resolved for this entry
+    - ``successes``  those followed by a reappearance matching this entry in time
+    - ``count``      events merged into the running means (equals ``successes``)
+    - ``p``          successes / trials, the conditional probability of the paper
+    - ``owner``      the target that created the entry (used with per-target learning)
+    - ``created``    creation order (older = smaller), for eviction among ties
+    """
+
+    def __init__(self, capacity: int, radius: float):
+        if capacity < 1:
+            raise ValueError("capacity must be at least 1")
+        c = self.capacity = int(capacity)
+        self.radius = float(radius)
+        self._r2 = self.radius * self.radius
+        self.x, self.y, self.x2, self.y2, self.dt, self.p = (np.zeros(c) for _ in range(6))
+        self.trials, self.successes, self.count = (np.zeros(c, np.int64) for _ in range(3))
+        self.owner = np.full(c, -1, np.int64)
+        self.created = np.zeros(c, np.int64)
+        self.used = np.zeros(c, bool)
+        self.size = 0
+        self._serial = 0
+        # scratch, reused by every call
+        self._d = np.empty(c)
+        self._e = np.empty(c)
+        self._f = np.empty(c)
+        self._m = np.empty(c, bool)
+        self._m2 = np.empty(c, bool)
+        self._m3 = np.empty(c, bool)
+
+    # -- matching --------------------------------------------------------------------
+    def _dist2(self, ax, ay, x, y, out, tmp):
+        """Squared distance from (x, y) to every (ax, ay), into ``out`` (``tmp``: scratch)."""
+        np.subtract(ax, x, out=out)
+        np.multiply(out, out, out=out)
+        np.subtract(ay, y, out=tmp)
+        np.multiply(tmp, tmp, out=tmp)
+        np.add(out, tmp, out=out)
+        return out
+
+    def _restrict(self, mask, owner):
+        np.logical_and(mask, self.used, out=mask)
+        if owner >= 0:
+            np.equal(self.owner, owner, out=self._m3)
+            np.logical_and(mask, self._m3, out=mask)
+        return mask
+
+    def near_disappear(self, x: float, y: float, owner: int = -1, out=None) -> np.ndarray:
+        """Mask of the entries whose disappear place is within the radius of (x, y).
+
+        ``owner`` ≥ 0 keeps only that target's entries (per-target learning);
+        −1 uses every entry.  ``out``: a bool array of length ``capacity``.
+        """
+        out = self._m if out is None else out
+        np.less_equal(self._dist2(self.x, self.y, x, y, self._d, self._e), self._r2, out=out)
+        return self._restrict(out, owner)
+
+    def find(self, x, y, x2, y2, dt, tolerance: float, owner: int = -1) -> int:
+        """The entry that the event (x, y) → (x2, y2) after dt ticks matches, or −1.
+
+        Matching: both places within the radius and dt within
+        [entry.dt / tolerance, entry.dt × tolerance].  Among several, the one with
+        the smallest summed squared distance of the two places.
+        """
+        m = self.near_disappear(x, y, owner, out=self._m)
+        np.copyto(self._f, self._d)                         # disappear-place distances, kept for the score
+        self._dist2(self.x2, self.y2, x2, y2, self._d, self._e)
+        np.less_equal(self._d, self._r2, out=self._m2)
+        np.logical_and(m, self._m2, out=m)
+        np.multiply(self.dt, tolerance, out=self._e)
+        np.greater_equal(self._e, dt, out=self._m2)         # not later than dt × tolerance
+        np.logical_and(m, self._m2, out=m)
+        np.divide(self.dt, tolerance, out=self._e)
+        np.less_equal(self._e, dt, out=self._m2)            # not earlier than dt / tolerance
+        np.logical_and(m, self._m2, out=m)
+        if not m.any():
+            return -1
+        score = self._d                                     # reappear-place distance …
+        np.add(score, self._f, out=score)                   # … plus disappear-place distance
+        np.logical_not(m, out=self._m2)
+        np.copyto(score, np.inf, where=self._m2)
+        return int(np.argmin(score))
+
+    def best(self, mask: np.ndarray) -> int:
+        """The most probable entry of ``mask`` (ties: most successes, then oldest), or −1."""
+        if not mask.any():
+            return -1
+        pmax = np.max(self.p, where=mask, initial=-1.0)
+        np.equal(self.p, pmax, out=self._m2)
+        np.logical_and(self._m2, mask, out=self._m2)
+        smax = np.max(self.successes, where=self._m2, initial=-1)
+        np.equal(self.successes, smax, out=self._m3)
+        np.logical_and(self._m3, self._m2, out=self._m3)
+        np.copyto(self._d, np.inf)
+        np.copyto(self._d, self.created, where=self._m3)
+        return int(np.argmin(self._d))
+
+    def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray, out=None) -> np.ndarray:
+        """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
+        out = self._m if out is None else out
+        np.multiply(self.dt, tolerance, out=self._e)
+        np.less(self._e, hidden_ticks, out=out)
+        np.logical_and(out, pending, out=out)
+        return out
+
+    # -- learning --------------------------------------------------------------------
+    def learn(self, k: int, x, y, x2, y2, dt) -> None:
+        """Merge a matching event into entry k: running means (rate 1/count), a success."""
+        self.count[k] += 1
+        rate = 1.0 / self.count[k]
+        self.x[k] += rate * (x - self.x[k])
+        self.y[k] += rate * (y - self.y[k])
+        self.x2[k] += rate * (x2 - self.x2[k])
+        self.y2[k] += rate * (y2 - self.y2[k])
+        self.dt[k] += rate * (dt - self.dt[k])
+        self.trials[k] += 1
+        self.successes[k] += 1
+        self.p[k] = self.successes[k] / self.trials[k]
+
+    def fail(self, mask: np.ndarray) -> None:
+        """A failed trial for every entry of ``mask`` (no matching reappearance)."""
+        np.add(self.trials, 1, out=self.trials, where=mask)
+        np.divide(self.successes, self.trials, out=self.p, where=self.used)
+
+    def add(self, x, y, x2, y2, dt, owner: int = -1, trials: int = 1,
+            protect: np.ndarray | None = None) -> tuple[int, bool]:
+        """Store a new entry with one success out of ``trials``; returns (index, evicted).
+
+        When the table is full the least used entry is replaced: fewest successes,
+        the oldest among ties, skipping entries in ``protect`` (in use by a hidden
+        target) unless every entry is protected.
+        """
+        evicted = self.size >= self.capacity
+        if not evicted:
+            k = int(np.argmin(self.used))                   # first free slot
+            self.size += 1
+        else:
+            k = self._victim(protect)
+        self.x[k], self.y[k], self.x2[k], self.y2[k], self.dt[k] = x, y, x2, y2, dt
+        self.trials[k] = max(int(trials), 1)
+        self.successes[k] = self.count[k] = 1
+        self.p[k] = 1.0 / self.trials[k]
+        self.owner[k] = owner
+        self.created[k] = self._serial
+        self._serial += 1
+        self.used[k] = True
+        return k, evicted
+
+    def _victim(self, protect) -> int:
+        cand = self._m2
+        np.copyto(cand, self.used)
+        if protect is not None:
+            np.logical_not(protect, out=self._m3)
+            np.logical_and(cand, self._m3, out=self._m3)
+            if self._m3.any():
+                np.copyto(cand, self._m3)
+        smin = np.min(self.successes, where=cand, initial=np.iinfo(np.int64).max)
+        np.equal(self.successes, smin, out=self._m3)
+        np.logical_and(self._m3, cand, out=self._m3)
+        np.copyto(self._d, np.inf)
+        np.copyto(self._d, self.created, where=self._m3)
+        return int(np.argmin(self._d))
+
+    # -- inspection ------------------------------------------------------------------
+    def associations(self) -> list[dict]:
+        """The stored entries as dicts (in creation order), for tests and analysis."""
+        rows = [k for k in range(self.capacity) if self.used[k]]
+        rows.sort(key=lambda k: self.created[k])
+        return [dict(index=k, x=float(self.x[k]), y=float(self.y[k]), x2=float(self.x2[k]),
+                     y2=float(self.y2[k]), dt=float(self.dt[k]), p=float(self.p[k]),
+                     trials=int(self.trials[k]), successes=int(self.successes[k]),
+                     count=int(self.count[k]), owner=int(self.owner[k])) for k in rows]
+
+    def __len__(self) -> int:
+        return self.size
