@@ -4,8 +4,10 @@ Panels: (a) certainty of the car's localisation, (b) certainty of the attentive
 tracker, (c) predicted horizontal position with the true one, (d) attended horizontal
 position.  The numbers printed with it are per hidden episode (ground-truth occlusion):
 the tracker's minimum and mean certainty while hidden, its mean prediction error while
-hidden (pixels), how far the prediction moved while hidden, and the attention latency
-(ticks until attention is within ``radius`` px of where the car comes back).
+hidden (pixels), how far the prediction moved while the tracker itself considered the car
+hidden, the detection delay (ticks from the ground-truth disappearance to the tracker's
+disappearance event) and the attention latency (ticks from that event until attention is
+within ``radius`` px of where the car comes back; None if it never gets there).
 """
 from __future__ import annotations
 
@@ -37,10 +39,18 @@ def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> di
     pred = find(rec, f"{tracker}.prediction").reshape(len(truth), -1)[:, :2]
     cert = find(rec, f"{tracker}.certainty").reshape(len(truth), -1)[:, 0]
     att = find(rec, f"{tracker}.attention")
+    vis = find(rec, f"{tracker}.visible").reshape(len(truth), -1)[:, 0] > 0.5
     rows = []
     for ep in occlusion.episodes(occluded, truth, lap):
         c = cert[ep.ticks]
-        p = pred[ep.ticks]
+        # the tracker's own hidden stretch: it starts near the ground-truth one
+        lo = max(1, ep.start - 10)
+        gone = [t for t in range(lo, ep.end) if vis[t - 1] and not vis[t]]
+        t0 = gone[0] if gone else ep.start
+        back = np.flatnonzero(vis[t0:])
+        t1 = t0 + int(back[0]) if len(back) else len(vis)
+        p = pred[t0:t1] if t1 > t0 else pred[ep.ticks]
+        near = np.flatnonzero(np.linalg.norm(att[t0:t1, :2] - np.asarray(ep.exit), axis=1) <= radius)
         rows.append({
             "lap": ep.lap, "start": ep.start, "hidden_ticks": ep.end - ep.start,
             "tunnel_length_px": float(np.linalg.norm(np.subtract(ep.exit, ep.entry))),
@@ -50,7 +60,8 @@ def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> di
             "hindsight_error_px": float(np.linalg.norm(occlusion.hindsight_interpolation(ep) - truth[ep.ticks],
                                                        axis=1).mean()),
             "prediction_travel_px": float(np.linalg.norm(p[-1] - p[0])),
-            "attention_latency_ticks": occlusion.attention_latency(att, ep, radius),
+            "detection_delay_ticks": int(t0 - ep.start),
+            "attention_latency_ticks": int(near[0]) if len(near) else None,
         })
     return {"localiser": localiser(rec), "episodes": rows}
 
