@@ -26,5 +26,5 @@ def test_every_catalog_entry_imports_and_passes_the_checker():
         assert cls.__name__ == name
         assert check_module_class(cls) == [], name
         assert (cls.__doc__ or "").strip(), f"{name} has no docstring"
-        for pname, p in cls.parameters.items():
+        for pname, p in list(cls.parameters.items()) + list(cls.inputs.items()) + list(cls.outputs.items()):
             assert p.doc, f"{name}.{pname} has no doc"

@@ -3,7 +3,11 @@ from __future__ import annotations
 
 import os
 
-import cv2
+# FFmpeg prints its own complaints about a bad file to stderr, before our one-line error
+# says the same with the graph's file:line; keep its log quiet unless the user set a level.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
+import cv2  # noqa: E402
 import numpy as np
 
 from ikaros_py import Module, Output, Parameter
