@@ -43,11 +43,15 @@ def test_every_case_declares_what_it_expects():
         assert "expect-line" in exp or "expect-where" in exp, name
 
 
+@pytest.mark.parametrize("command", ["validate", "run"])
 @pytest.mark.parametrize("name", CASES)
-def test_bad_graph_is_reported_with_file_and_line(name, capsys, monkeypatch):
+def test_bad_graph_is_reported_with_file_and_line(name, command, capsys, monkeypatch, tmp_path):
     monkeypatch.chdir(BAD)
     exp = expectations(BAD / name)
-    rc = main(["validate", name] + exp["args"])
+    record = tmp_path / "rec"
+    extra = ["--record", str(record), "-q"] if command == "run" else []
+    rc = main([command, name] + exp["args"] + extra)
+    assert not record.exists()                       # nothing written but what was asked for
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if not line.startswith("warning:")]
     assert rc == 2, err

@@ -117,3 +117,16 @@ def test_writer_writes_the_fig2_video_when_asked(tmp_path):
     while cap.read()[0]:
         n += 1
     assert n == 60
+
+
+def test_same_seed_same_recording_with_noise_and_distractors(tmp_path):
+    overrides = {"scene.noise": 6, "scene.distractors": 2, "scene.lighting": 0.2}
+    recs = []
+    for name, seed in (("a", 5), ("b", 5), ("c", 6)):
+        rt = Runtime(load_graph(GRAPHS / "car_color.yaml", overrides=overrides), seed=seed)
+        rt.run(50, record=tmp_path / name, signals=["*"])
+        recs.append(load_recording(tmp_path / name))
+    a, b, c = recs
+    assert "scene.image" in a and set(a) == set(b)
+    assert all(a[k].tobytes() == b[k].tobytes() for k in a)
+    assert a["scene.image"].tobytes() != c["scene.image"].tobytes()
