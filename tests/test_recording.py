@@ -100,7 +100,8 @@ def test_a_killed_run_loads_up_to_its_last_flushed_tick(write, tmp_path):
     np.testing.assert_array_equal(rec["ramp.y"], np.arange(rec.ticks))
 
 
-def test_sigterm_stops_cleanly_with_a_flushed_recording(write, tmp_path):
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_stops_cleanly_with_a_flushed_recording(write, tmp_path, sig, code):
     g = write("g.yaml", """
         tick_duration: 0.01
         modules:
@@ -114,34 +115,12 @@ def test_sigterm_stops_cleanly_with_a_flushed_recording(write, tmp_path):
     while time.time() < deadline and not (out / "meta.json").exists():
         time.sleep(0.05)
     time.sleep(0.5)
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 143, err
-    assert "Traceback" not in err and "SIGTERM" in err
+    name = signal.Signals(sig).name
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and name in err
     rec = load_recording(out)
-    assert rec.meta["status"] == "incomplete" and rec.ticks > 0
+    assert rec.meta["status"] == "incomplete" and rec.meta["reason"] == f"stopped by {name}" and rec.ticks > 0
     np.testing.assert_array_equal(rec["ramp.y"], np.arange(rec.ticks))
     assert rec.meta["ticks_run"] == rec.ticks
-
-
-def test_sigint_stops_cleanly_with_exit_130(write, tmp_path):
-    g = write("g.yaml", """
-        tick_duration: 0.01
-        modules:
-          ramp: {class: Counter}
-        record: [ramp.y]
-    """)
-    out = tmp_path / "rec"
-    proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "run", str(g), "--ticks", "100000",
-                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 20
-    while time.time() < deadline and not (out / "meta.json").exists():
-        time.sleep(0.05)
-    time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 130, err
-    assert "Traceback" not in err and "SIGINT" in err
-    rec = load_recording(out)
-    assert rec.meta["status"] == "incomplete" and rec.meta["reason"] == "stopped by SIGINT" and rec.ticks > 0
-    np.testing.assert_array_equal(rec["ramp.y"], np.arange(rec.ticks))
