@@ -47,6 +47,7 @@ class Network:
     delay_lines: list[DelayLine]
     clock: _Clock
     seed: int
+    gathers: dict = field(default_factory=dict)   # module -> [(stack row, source)] for multiple inputs
 
     @property
     def order(self) -> list[str]:
@@ -94,6 +95,21 @@ def _eval_shape(rule, module, kind, spec_where, allow_wildcards=False) -> tuple:
     return tuple(None if d is None else int(d) for d in shape)
 
 
+def _incoming_shape(conns, decl, shapes, dtypes):
+    """Shape and dtype an input receives: its source's, or for a multiple input the
+    stack (k, *shape) of k sources that must agree."""
+    first = conns[0]
+    shape, dtype = shapes[first.source_port], dtypes[first.source_port]
+    if not decl.multiple:
+        return shape, dtype
+    for c in conns[1:]:
+        if shapes[c.source_port] != shape or dtypes[c.source_port] != dtype:
+            raise GraphError(f"input '{c.target_port}' stacks its connections, which must agree: "
+                             f"'{first.source_port}' is {shape} {dtype} but '{c.source_port}' is "
+                             f"{shapes[c.source_port]} {dtypes[c.source_port]}", c.where.file, c.where.line)
+    return (len(conns),) + shape, dtype
+
+
 def _resolve(dtype_rule, module):
     if isinstance(dtype_rule, str) and dtype_rule in type(module).inputs:
         return module.input_dtype(dtype_rule)
@@ -131,9 +147,10 @@ def build(graph: Graph, seed: int = 0) -> Network:
                          "; give one of these connections 'delay: 1'", where.file, where.line)
     order = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
 
-    incoming: dict[tuple[str, str], ConnectionSpec] = {(c.target, c.input): c for c in graph.connections}
-    for (target, iname) in incoming:
-        modules[target]._connected.add(iname)
+    incoming: dict[tuple[str, str], list[ConnectionSpec]] = {}
+    for c in graph.connections:
+        incoming.setdefault((c.target, c.input), []).append(c)
+        modules[c.target]._connected.add(c.input)
     shapes: dict[str, tuple] = {}
     dtypes: dict[str, np.dtype] = {}
 
@@ -143,11 +160,11 @@ def build(graph: Graph, seed: int = 0) -> Network:
         changed = False
         for name, mod in modules.items():
             spec = graph.instances[name]
-            for iname in type(mod).inputs:
-                conn = incoming.get((name, iname))
-                if conn and iname not in mod._input_shapes and conn.source_port in shapes:
-                    mod._input_shapes[iname] = shapes[conn.source_port]
-                    mod._input_dtypes[iname] = dtypes[conn.source_port]
+            for iname, decl in type(mod).inputs.items():
+                conns = incoming.get((name, iname))
+                if conns and iname not in mod._input_shapes and all(c.source_port in shapes for c in conns):
+                    shape, dtype = _incoming_shape(conns, decl, shapes, dtypes)
+                    mod._input_shapes[iname], mod._input_dtypes[iname] = shape, dtype
                     changed = True
             for oname, out in type(mod).outputs.items():
                 key = f"{name}.{oname}"
@@ -173,8 +190,8 @@ def build(graph: Graph, seed: int = 0) -> Network:
     for name, mod in modules.items():
         spec = graph.instances[name]
         for iname, decl in type(mod).inputs.items():
-            conn = incoming.get((name, iname))
-            if conn is None:
+            conns = incoming.get((name, iname))
+            if conns is None:
                 if not decl.optional:
                     raise GraphError(f"input '{iname}' of module {_label(mod)} is not connected "
                                      "(connect it, or declare it Input(optional=True))",
@@ -182,6 +199,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
                 continue
             if iname not in mod._input_shapes:
                 continue  # its source is unresolved: reported below
+            conn = conns[0]
             got, got_dtype = mod._input_shapes[iname], mod._input_dtypes[iname]
             if decl.shape is not None:
                 try:
@@ -218,21 +236,32 @@ def build(graph: Graph, seed: int = 0) -> Network:
 
     # -- 4. bind inputs ------------------------------------------------------------------
     lines: dict[str, DelayLine] = {}
+    gathers: dict[str, list] = {}
+
+    def delivered(conn):
+        """What a connection delivers: the source array itself (delay 0) or a buffer the
+        runtime fills with the delayed value."""
+        src = outputs[conn.source_port]
+        if conn.delay == 0:
+            return src
+        buf = np.zeros_like(src)
+        line = lines.setdefault(conn.source_port, DelayLine(src, 0, None))
+        line.targets.append((buf, conn.delay))
+        line.depth = max(line.depth, conn.delay)
+        return buf
+
     for name, mod in modules.items():
         for iname, decl in type(mod).inputs.items():
-            conn = incoming.get((name, iname))
-            if conn is None:
+            conns = incoming.get((name, iname))
+            if conns is None:
                 mod.__dict__[decl.attr] = None
                 continue
-            src = outputs[conn.source_port]
-            if conn.delay == 0:
-                view = src.view()
+            if decl.multiple:
+                stack = np.zeros(mod._input_shapes[iname], dtype=mod._input_dtypes[iname])
+                gathers.setdefault(name, []).extend((stack[i, ...], delivered(c)) for i, c in enumerate(conns))
+                view = stack.view()
             else:
-                buf = np.zeros_like(src)
-                line = lines.setdefault(conn.source_port, DelayLine(src, 0, None))
-                line.targets.append((buf, conn.delay))
-                line.depth = max(line.depth, conn.delay)
-                view = buf.view()
+                view = delivered(conns[0]).view()
             view.flags.writeable = False
             mod.__dict__[decl.attr] = view
     for line in lines.values():
@@ -240,7 +269,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
 
     ordered = {name: modules[name] for name in order}
-    return Network(graph, ordered, outputs, list(lines.values()), clock, seed)
+    return Network(graph, ordered, outputs, list(lines.values()), clock, seed, gathers)
 
 
 def init_modules(net: Network) -> None:

@@ -71,14 +71,20 @@ class Input(_Port):
     ``shape``/``dtype`` (optional) declare what the input accepts: a tuple whose
     entries are ints, parameter names or ``None`` (any size).  Without them the
     input takes the shape and dtype of the output connected to it.  An
-    ``optional`` input may stay unconnected; it then reads as ``None``.
+    ``optional`` input may stay unconnected; it then reads as ``None``.  A
+    ``multiple`` input takes any number of connections (as an Ikaros input does): it
+    reads as their values stacked along a new first axis, in the order the graph lists
+    the connections, so k sources of shape s give shape (k, *s); all must agree in
+    shape and dtype.  Stacking costs one copy per connection per tick.
     """
 
     kind = "input"
 
-    def __init__(self, shape=None, dtype=None, optional: bool = False, doc: str = "", name: str | None = None):
+    def __init__(self, shape=None, dtype=None, optional: bool = False, doc: str = "", name: str | None = None,
+                 multiple: bool = False):
         super().__init__(shape, dtype, doc, name)
         self.optional = optional
+        self.multiple = multiple
 
     def __get__(self, obj, objtype=None):
         return self if obj is None else None

@@ -43,7 +43,11 @@ class Runtime:
         self.graph = graph
         self.seed = int(seed)
         self.net: Network = build(graph, self.seed)
-        self._ticks = [m.tick for m in self.net.modules.values()]
+        self._ticks = []
+        for name, mod in self.net.modules.items():
+            if name in self.net.gathers:     # stack a multiple input's sources just before it runs
+                self._ticks.append(_Gather(self.net.gathers[name]).tick)
+            self._ticks.append(mod.tick)
         self._plan = self._delay_plan()
         self._rebind_checked = False
         self.clock = self.net.clock
@@ -264,6 +268,18 @@ class Runtime:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class _Gather:
+    """Copies the sources of a multiple input into its stack (one copy per connection)."""
+
+    def __init__(self, pairs):
+        self.pairs = pairs
+
+    def tick(self):
+        copyto = np.copyto
+        for dst, src in self.pairs:
+            copyto(dst, src)
 
 
 def _jsonable(v):

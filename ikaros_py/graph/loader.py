@@ -299,7 +299,7 @@ class _Loader:
         dst, inp = self._endpoint(self._substitute(conn["to"], scope, Where(file, line)), "to", file,
                                   line_of(conn, "to", line), prefix)
         target = f"{dst}.{inp}"
-        if target in self.targets:
+        if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
             raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
                              file, line)
         self.targets[target] = Where(file, line)
