@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 import traceback
 import warnings
 
@@ -134,29 +135,56 @@ def cmd_schema(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    import importlib
-
     from .errors import did_you_mean
     from .plugins import figure_catalog
-    from .recording import jsonable, load_recording
+    from .recording import load_recording
     figures = figure_catalog()
     if args.figure not in figures:
         raise GraphError(f"unknown figure '{args.figure}'{did_you_mean(args.figure, figures)}; "
                          f"known: {', '.join(sorted(figures))}", "plot")
-    rec = load_recording(args.run)
-    mod, _, attr = figures[args.figure].partition(":")
-    out = args.output or f"{args.figure}.png"
+    from .sweep import is_sweep, load_sweep
+    rec = load_sweep(args.run) if is_sweep(args.run) else load_recording(args.run)
+    return _draw(figures, args.figure, rec, args.output or f"{args.figure}.png", str(args.run))
+
+
+def _draw(figures, figure, rec, out, where) -> int:
+    import importlib
+
+    from .recording import jsonable
+    mod, _, attr = figures[figure].partition(":")
     try:
         result = getattr(importlib.import_module(mod), attr)(rec, out)
     except (KeyError, ValueError) as exc:
-        raise GraphError(f"cannot draw {args.figure} from this recording: {exc.args[0] if exc.args else exc}",
-                         str(args.run)) from None
+        raise GraphError(f"cannot draw {figure} from this recording: {exc.args[0] if exc.args else exc}",
+                         where) from None
     text = json.dumps(jsonable(result), indent=1)
     with open(str(out).rsplit(".", 1)[0] + ".json", "w") as fh:
         fh.write(text + "\n")
     print(text)
     print(f"wrote {out}", file=sys.stderr)
     return EXIT_OK
+
+
+def cmd_sweep(args) -> int:
+    from .plugins import figure_catalog
+    from .sweep import load_spec, load_sweep, run_sweep
+    spec = load_spec(args.spec)
+    figures = figure_catalog()
+    if args.plot and spec["figure"] not in figures:
+        raise GraphError(f"the spec names no known 'figure' to draw (known: {', '.join(sorted(figures))})",
+                         args.spec)
+    out = args.out or str(Path("runs") / Path(args.spec).stem)
+    summary = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
+                        overwrite=args.overwrite)
+    failed = {n: r["error"] for n, r in summary["results"].items() if r["status"] != "complete"}
+    for name, error in failed.items():
+        print(f"error: variant '{name}': {error}", file=sys.stderr)
+    if not args.quiet:
+        print(f"ran {len(summary['results']) - len(failed)} of {len(summary['results'])} variants into {out}",
+              file=sys.stderr)
+    if args.plot and not failed:
+        return _draw(figures, spec["figure"], load_sweep(out), args.plot, out)
+    return EXIT_RUN if failed else EXIT_OK
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -210,6 +238,18 @@ def make_parser() -> argparse.ArgumentParser:
     pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record)")
     pl.add_argument("-o", "--output", help="image file (default FIGURE.png); numbers go to the same name .json")
     pl.set_defaults(func=cmd_plot)
+
+    sw = sub.add_parser("sweep", help="run a graph under several sets of overrides (a sweep spec)",
+                        description="Run every variant of a sweep spec into OUT/<variant>/ (in parallel), "
+                                    "then optionally draw the spec's figure.")
+    sw.add_argument("spec", help="the sweep spec (YAML), e.g. experiments/fig7.yaml")
+    sw.add_argument("--out", help="sweep directory (default runs/<spec name>)")
+    sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    sw.add_argument("--ticks", type=int, help="override the spec's ticks (e.g. a quick look)")
+    sw.add_argument("--plot", metavar="OUT.png", help="draw the spec's figure into this file when done")
+    sw.add_argument("--overwrite", action="store_true", help="allow a non-sweep directory as --out")
+    sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    sw.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")
     s.set_defaults(func=cmd_schema)
