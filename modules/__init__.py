@@ -23,6 +23,14 @@ CATALOG = {
     "AttentiveTracker": "ikaros_py.modules.attention.attentive_tracker:AttentiveTracker",
     "KalmanTracker": "ikaros_py.modules.attention.kalman_tracker:KalmanTracker",
     "LastSeenTracker": "ikaros_py.modules.attention.last_seen_tracker:LastSeenTracker",
+    "EpistemicAction": "ikaros_py.modules.attention.epistemic_action:EpistemicAction",
+    # robots (paper section 3)
+    "EpuckSim": "ikaros_py.modules.robots.epuck_sim:EpuckSim",
+    "VisualFilter": "ikaros_py.modules.robots.visual_filter:VisualFilter",
+    "RobotHead": "ikaros_py.modules.robots.robot_head:RobotHead",
+    # analysis
+    "CooperativeFusion": "ikaros_py.modules.analysis.cooperative_fusion:CooperativeFusion",
+    "PredictionError": "ikaros_py.modules.analysis.prediction_error:PredictionError",
 }
 
 # Figures and analyses that `ikaros-py plot NAME RUN_DIR` draws from a recording:
@@ -30,4 +38,8 @@ CATALOG = {
 FIGURES = {
     "fig3": "ikaros_py.modules.analysis.fig3:plot",
     "trackers": "ikaros_py.modules.analysis.tracker_comparison:plot",
+    "fig6": "ikaros_py.modules.analysis.multi_agent_figures:fig6",
+    "fig7": "ikaros_py.modules.analysis.multi_agent_figures:fig7",
+    "fig8": "ikaros_py.modules.analysis.multi_agent_figures:fig8",
+    "fig9": "ikaros_py.modules.analysis.multi_agent_figures:fig9",
 }

@@ -135,7 +135,7 @@ def test_schema_validates_the_shipped_graphs():
 
 
 def test_help_on_every_command():
-    for cmd in ([], ["run"], ["validate"], ["modules"], ["describe"], ["graph"], ["schema"]):
+    for cmd in ([], ["run"], ["validate"], ["modules"], ["describe"], ["graph"], ["plot"], ["sweep"], ["schema"]):
         proc = subprocess.run([sys.executable, "-m", "ikaros_py.cli", *cmd, "--help"],
                               capture_output=True, text=True)
         assert proc.returncode == 0 and "usage:" in proc.stdout

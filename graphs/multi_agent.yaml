@@ -1,0 +1,67 @@
+# Paper Figs 4-5: six simulated e-puck robots.  Two guards (rows 0, 1) drive a rectangular
+# loop through an arena with a wall that has three openings and two pillars; four stationary
+# scouts (rows 2-5), from the middle of the scene to the lower right corner, turn their heads
+# to learn where and when the guards reappear.  Their predictions are pooled by certainty.
+# World frame: metres, x right, y up, arena [-1, 1] x [-1, 1]; angles in radians.
+#   ikaros-py run graphs/multi_agent.yaml --record runs/multi && ikaros-py plot fig6 runs/multi
+description: four scouts learning to predict two guards (paper Figs 4-6, 9)
+tick_duration: 0.1             # seconds per tick
+ticks: 4600                    # ten laps of the guards (4.6 m at 0.1 m/s)
+params:
+  # axis-aligned rectangles [xmin, ymin, xmax, ymax]; inherited by every VisualFilter.
+  # The wall at y 0.40-0.50 has openings 0.2 m wide centred on x = -0.5, 0, 0.5.
+  obstacles: [[-1.0, 0.40, -0.6, 0.50], [-0.4, 0.40, -0.1, 0.50], [0.1, 0.40, 0.4, 0.50],
+              [0.6, 0.40, 1.0, 0.50], [-0.45, -0.12, -0.30, 0.0], [0.30, -0.12, 0.45, 0.0]]
+modules:
+  sim:
+    class: EpuckSim
+    params:
+      robots: [[0, 0, 0], [0, 0, 0],                       # guards: placed on their path
+               [0.0, -0.3, 1.5708], [0.3, -0.5, 1.5708],   # scouts 1-4
+               [0.55, -0.7, 1.5708], [0.8, -0.9, 1.5708]]
+      paths: [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],
+              [[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]], [], [], [], []]
+      start: [0.0, 0.5]
+      speed: 0.1
+  scout1: {graph: scout.yaml, params: {index: 2}}
+  scout2: {graph: scout.yaml, params: {index: 3}}
+  scout3: {graph: scout.yaml, params: {index: 4}}
+  scout4: {graph: scout.yaml, params: {index: 5}}
+  fusion:       {class: CooperativeFusion}
+  fusion_error: {class: PredictionError, params: {targets: [0, 1]}}
+connections:
+  - {from: sim.poses, to: scout1.visual_filter.poses}
+  - {from: sim.poses, to: scout1.epistemic_action.poses}
+  - {from: sim.positions, to: scout1.error.truth}
+  - {from: sim.poses, to: scout2.visual_filter.poses}
+  - {from: sim.poses, to: scout2.epistemic_action.poses}
+  - {from: sim.positions, to: scout2.error.truth}
+  - {from: sim.poses, to: scout3.visual_filter.poses}
+  - {from: sim.poses, to: scout3.epistemic_action.poses}
+  - {from: sim.positions, to: scout3.error.truth}
+  - {from: sim.poses, to: scout4.visual_filter.poses}
+  - {from: sim.poses, to: scout4.epistemic_action.poses}
+  - {from: sim.positions, to: scout4.error.truth}
+  - {from: scout1.attentive_tracker.prediction, to: fusion.predictions}
+  - {from: scout2.attentive_tracker.prediction, to: fusion.predictions}
+  - {from: scout3.attentive_tracker.prediction, to: fusion.predictions}
+  - {from: scout4.attentive_tracker.prediction, to: fusion.predictions}
+  - {from: scout1.attentive_tracker.certainty, to: fusion.certainties}
+  - {from: scout2.attentive_tracker.certainty, to: fusion.certainties}
+  - {from: scout3.attentive_tracker.certainty, to: fusion.certainties}
+  - {from: scout4.attentive_tracker.certainty, to: fusion.certainties}
+  - {from: fusion.prediction, to: fusion_error.prediction}
+  - {from: sim.positions, to: fusion_error.truth}
+record:
+  - sim.positions
+  - sim.laps
+  - "scout*.error.error"
+  - "scout*.attentive_tracker.prediction"
+  - "scout*.attentive_tracker.certainty"
+  - "scout*.visual_filter.certainties"
+  - "scout*.visual_filter.field"
+  - "scout*.head.direction"
+  - "scout*.epistemic_action.mode"
+  - fusion.prediction
+  - fusion.certainty
+  - fusion_error.error

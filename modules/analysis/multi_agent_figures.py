@@ -1,0 +1,149 @@
+"""Figures 6-9 of the paper, from recordings of graphs/multi_agent.yaml (and sweeps of it).
+
+The measure throughout is the paper's: the mean distance (metres, world frame) between a
+scout's predicted and the true guard position over each lap of the guards, averaged over
+both guards.  A lap of guard g is the stretch of ticks during which ``sim.laps[:, g]`` holds
+one value; only complete laps count.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+
+def single(rec):
+    """A recording, or the one variant of a one-variant sweep (experiments/fig6.yaml, fig9.yaml)."""
+    if isinstance(getattr(rec, "meta", None), dict) and "variants" in rec.meta:
+        if len(rec) != 1:
+            raise ValueError("this figure is drawn from one run: give a recording or a one-variant sweep")
+        return next(iter(rec.values()))
+    return rec
+
+
+def per_lap_error(error: np.ndarray, laps: np.ndarray, targets=None) -> np.ndarray:
+    """Mean error per complete lap, averaged over targets: shape (complete laps,).
+
+    ``error`` (ticks, n) is the per-target error; ``laps`` (ticks, N) the simulator's lap
+    counters; ``targets`` the rows of ``laps`` that the error columns belong to.
+    """
+    error = np.asarray(error).reshape(len(error), -1)
+    laps = np.asarray(laps).reshape(len(laps), -1)
+    targets = list(range(error.shape[1])) if targets is None else list(targets)
+    per_target = []
+    for col, row in enumerate(targets):
+        lap = laps[:, row].astype(int)
+        complete = int(lap.max())           # the last lap is still running
+        per_target.append([error[lap == k, col].mean() for k in range(complete)])
+    n = min(len(p) for p in per_target)
+    return np.mean([p[:n] for p in per_target], axis=0) if n else np.zeros(0)
+
+
+def scouts_in(rec) -> list[str]:
+    names = [k[: -len(".error.error")] for k in rec if re.fullmatch(r".+\.error\.error", k)]
+    return sorted(names, key=lambda s: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", s)])
+
+
+def _setup():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _lap_axes(ax, title):
+    ax.set_xlabel("lap")
+    ax.set_ylabel("mean prediction error (m)")
+    ax.set_title(title, fontsize=9)
+    ax.set_ylim(bottom=0)
+
+
+def fig6_numbers(rec) -> dict:
+    laps = rec["sim.laps"]
+    return {s: per_lap_error(rec[f"{s}.error.error"], laps).round(4).tolist() for s in scouts_in(rec)}
+
+
+def fig6(rec, out) -> dict:
+    """Per-lap prediction error of each scout (paper Fig. 6)."""
+    rec = single(rec)
+    plt = _setup()
+    result = fig6_numbers(rec)
+    if not result:
+        raise KeyError("no scout*.error.error in the recording (record it: see graphs/multi_agent.yaml)")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, values in result.items():
+        ax.plot(np.arange(1, len(values) + 1), values, marker="o", label=name)
+    _lap_axes(ax, "Fig. 6: prediction of the guards, per scout")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return {"per_lap_error_m": result}
+
+
+def _sweep_curves(sweep, scouts) -> dict:
+    curves = {}
+    for variant, rec in sweep.items():
+        names = scouts_in(rec) if scouts is None else scouts
+        per = [per_lap_error(rec[f"{s}.error.error"], rec["sim.laps"]) for s in names]
+        n = min(len(p) for p in per)
+        curves[variant] = np.mean([p[:n] for p in per], axis=0).round(4).tolist()
+    return curves
+
+
+def _sweep_figure(sweep, out, scouts, title) -> dict:
+    if not hasattr(sweep, "meta") or "variants" not in sweep.meta:
+        raise ValueError("this figure is drawn from a sweep directory (ikaros-py sweep experiments/...)")
+    plt = _setup()
+    curves = _sweep_curves(sweep, scouts)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    styles = ["-", "--", ":", "-.", (0, (1, 3)), (0, (5, 1))]
+    for i, (variant, values) in enumerate(curves.items()):
+        ax.plot(np.arange(1, len(values) + 1), values, ls=styles[i % len(styles)], color="k",
+                marker="o", ms=3, label=variant)
+    _lap_axes(ax, title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return {"per_lap_error_m": curves}
+
+
+def fig7(sweep, out) -> dict:
+    """Per-lap error of scout1 for each width of its visual field (paper Fig. 7)."""
+    return _sweep_figure(sweep, out, ["scout1"], "Fig. 7: width of the visual field (scout 1)")
+
+
+def fig8(sweep, out) -> dict:
+    """Per-lap error, mean over the scouts, for each size of the openings (paper Fig. 8)."""
+    return _sweep_figure(sweep, out, None, "Fig. 8: size of the openings (mean over scouts)")
+
+
+def fig9(rec, out, guard: int = 0) -> dict:
+    """The scouts' predictions of one guard and their certainty-weighted combination (Fig. 9)."""
+    rec = single(rec)
+    plt = _setup()
+    scouts = scouts_in(rec)
+    if "fusion.prediction" not in rec or not scouts:
+        raise KeyError("the recording needs scout*.attentive_tracker.prediction and fusion.prediction")
+    truth = np.asarray(rec["sim.positions"])[:, guard]
+    laps = rec["sim.laps"]
+    dt = float(rec.meta.get("tick_duration", 1.0))
+    t = np.arange(len(truth)) * dt
+    fig, axes = plt.subplots(len(scouts) + 1, 1, figsize=(9, 1.6 * (len(scouts) + 1)), sharex=True)
+    numbers = {}
+    for ax, name in zip(axes, scouts + ["fusion"]):
+        key = f"{name}.attentive_tracker.prediction" if name != "fusion" else "fusion.prediction"
+        pred = np.asarray(rec[key])[:, guard]
+        err = np.linalg.norm(pred - truth, axis=1)
+        numbers[name] = per_lap_error(err[:, None], laps, [guard]).round(4).tolist()
+        ax.plot(t, truth[:, 0], color="0.6", lw=1, ls="--")
+        ax.plot(t, pred[:, 0], color="k", lw=1)
+        ax.set_ylabel(f"{name}\nx (m)", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"Fig. 9: predictions of guard {guard} (dashed: true x)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    later = {n: float(np.mean(v[1:])) if len(v) > 1 else float("nan") for n, v in numbers.items()}
+    return {"per_lap_error_m": numbers, "mean_error_from_lap_2_m": later}

@@ -1,0 +1,70 @@
+"""PredictionError: how far a prediction is from the truth (paper Figs 6-9).
+
+Positions in the WORLD frame, metres; the error is a Euclidean distance in metres.
+"""
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py.errors import GraphError
+
+__all__ = ["PredictionError"]
+
+
+def _per_target(module):
+    """(n,), n = rows of prediction"""
+    return (module.input_shape("prediction")[0],)
+
+
+class PredictionError(Module):
+    """Euclidean distance between each predicted target position and its true position.
+
+    Row i of `prediction` is compared with row targets[i] of `truth` (default:
+    row i). error[i] = |prediction[i] - truth[targets[i], :2]| in metres;
+    mean_error = the mean over the n targets. A non-finite prediction gives a
+    NaN error (and a NaN mean). World frame, metres.
+    """
+
+    prediction = Input(shape=(None, 2), doc="(n, 2) predicted target positions (world m), e.g. "
+                                            "AttentiveTracker.prediction or CooperativeFusion.prediction")
+    truth = Input(shape=(None, None), doc="(N, 2) true positions of all robots (world m), e.g. "
+                                          "EpuckSim.positions; only the first two columns are read, so "
+                                          "(N, 3) poses work too")
+
+    targets = Parameter(default=[], type="list",
+                        doc="the row of truth each prediction row is compared with (n indices); "
+                            "[] = rows 0..n-1")
+
+    error = Output(shape=_per_target, doc="(n,) distance between prediction and truth per target (m)")
+    mean_error = Output(shape=(1,), doc="(1,) mean of error over the targets (m)")
+
+    def init(self):
+        n = self.prediction.shape[0]
+        N, cols = self.truth.shape
+        if n < 1:
+            raise GraphError("input 'prediction' has no rows: at least one target is needed")
+        if cols < 2:
+            raise GraphError(f"input 'truth' has shape {self.truth.shape}: it needs at least the columns x, y")
+        idx = list(self.targets) if self.targets else list(range(n))
+        if not self.targets and n > N:
+            raise self.parameter_error("targets", f"is not given, so prediction rows 0..{n - 1} are compared "
+                                       f"with truth rows 0..{n - 1}, but truth has only {N} rows")
+        if len(idx) != n:
+            raise self.parameter_error("targets", f"lists {len(idx)} rows but prediction has {n}: give one "
+                                       "truth row per prediction row")
+        for i in idx:
+            if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < N:
+                raise self.parameter_error("targets", f"has {i!r}: each entry must be a row of truth, an "
+                                           f"integer in 0..{N - 1}")
+        self._idx = np.array(idx, dtype=np.intp)
+        self._true = np.zeros((n, cols))
+        self._diff = np.zeros((n, 2))
+
+    def tick(self):
+        np.take(self.truth, self._idx, axis=0, out=self._true)
+        np.subtract(self.prediction, self._true[:, :2], out=self._diff)
+        np.hypot(self._diff[:, 0], self._diff[:, 1], out=self.error)
+        self.mean_error[0] = self.error.mean()

@@ -1,0 +1,225 @@
+"""EpistemicAction: where a scout's virtual head should look (paper section 3.1).
+
+"When the attentive tracker determines with high certainty that a target will
+appear, the epistemic action module tries to direct the agent's attention to this
+region ... In the case of low certainty, the epistemic action module starts to
+explore its environment although it will shift back the attention as soon as its
+time for the agent to appear."
+
+Frames and units: the WORLD frame, metres, x right, y up; directions in radians,
+counter-clockwise from +x, wrapped to (-pi, pi]; times in ticks (``scan_speed`` in
+rad/s, converted with ``self.dt``; ``scan_width`` in degrees, as visual fields are).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py.errors import GraphError
+
+__all__ = ["EpistemicAction", "wrap_angle", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE"]
+
+TRACK, ANTICIPATE, LINGER, EXPLORE = 0, 1, 2, 3
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to (-pi, pi] (pi stays pi, -pi becomes pi); exact when already inside."""
+    if -math.pi < a <= math.pi:
+        return a
+    return math.pi - (math.pi - a) % _TWO_PI
+
+
+class EpistemicAction(Module):
+    """Chooses the scout's head direction from its AttentiveTracker (paper section 3.1).
+
+    Each tick, in this order of priority (the `mode` output):
+    0 track: some target is visible: look at `attention` (the tracker's focus,
+      the visible target closest to its previous focus).
+    1 anticipate: among hidden targets with an expectation (time_to_appearance
+      >= 0) one is due within `lead` ticks or has certainty >= certainty_threshold:
+      look at expected_appearance of the soonest such target (ties: the more
+      certain; this is the tracker's attention whenever the soonest target
+      qualifies). A target due within `lead` always wins, also over lingering
+      and exploring.
+    2 linger: no target visible for 1..`linger` ticks: look where the focus was at
+      the last tick a target was visible (where it vanished).
+    3 explore: otherwise sweep at scan_speed from where the head is when
+      exploring starts (input `head` if connected and finite, else the previous
+      target_direction; at the first tick, where a delayed head still reads 0,
+      `home`). With scan_width >= 360 a continuous turn: direction = start +
+      scan_speed * dt * k at the k-th exploring tick (k = 1, 2, ...). With
+      scan_width < 360 a back-and-forth sweep over home +- scan_width/2 at the
+      same speed, starting from the start direction clipped into that arc.
+      `home` defaults to the scout's body heading poses[self_index, 2].
+    direction = atan2(dy, dx) from the scout (poses[self_index]) to the point;
+    when the point is within min_distance of the scout, or not finite, the
+    previous target_direction is held. World frame, metres; radians in
+    (-pi, pi]; times in ticks.
+    """
+
+    poses = Input(shape=(None, None), doc="(N, 3) world poses [x, y, heading] of all robots (m, m, rad): "
+                                          "x, y of the scout's row, and its heading as the default home; "
+                                          "(N, 2) positions work too")
+    attention = Input(shape=(2,), doc="(2,) the AttentiveTracker's attention point (world m)")
+    visible = Input(shape=(None,), doc="(n,) AttentiveTracker.visible: 1 while a target counts as visible")
+    certainty_in = Input(name="certainty", shape=(None,),
+                         doc="(n,) AttentiveTracker.certainty of each target's prediction, in [0, 1]")
+    expected_appearance = Input(shape=(None, 2),
+                                doc="(n, 2) AttentiveTracker.expected_appearance: where each target is "
+                                    "expected to reappear (world m)")
+    time_to_appearance = Input(shape=(None,),
+                               doc="(n,) AttentiveTracker.time_to_appearance: ticks until the expected "
+                                   "reappearance; -1 when visible or no expectation")
+    head = Input(shape=(1,), optional=True,
+                 doc="(1,) current head direction (world rad), from RobotHead.direction with delay: 1; "
+                     "exploring starts from it (else from the previous target_direction)")
+
+    self_index = Parameter(type="int", doc="row of poses holding this scout's own position")
+    certainty_threshold = Parameter(default=0.5, min=0.0, max=1.0,
+                                    doc="anticipate a hidden target whose certainty is at least this")
+    lead = Parameter(default=10, min=0,
+                     doc="ticks before an expected reappearance at which the head turns to its place "
+                         "whatever the certainty")
+    linger = Parameter(default=20, min=0,
+                       doc="ticks to keep looking where the last visible target vanished before exploring "
+                           "(0: explore at once)")
+    scan_speed = Parameter(default=0.8,
+                           doc="exploring sweep speed (rad/s; negative turns clockwise)")
+    scan_width = Parameter(default=360.0, min=0.0, max=360.0,
+                           doc="exploring arc (degrees): 360 turns all around; less sweeps back and forth "
+                               "over home +- scan_width/2")
+    home = Parameter(default=None, type="float",
+                     doc="centre of the back-and-forth exploring arc and the initial target_direction "
+                         "(world rad); default: the scout's body heading poses[self_index, 2] at the "
+                         "first tick (0 if poses has only x, y)")
+    min_distance = Parameter(default=1e-3, min=0.0,
+                             doc="a point closer than this to the scout (m) gives no direction: the previous "
+                                 "target_direction is held")
+
+    target_direction = Output(shape=(1,), doc="(1,) where the head should look (world rad, in (-pi, pi]); "
+                                              "to RobotHead.target_direction")
+    mode = Output(shape=(1,), doc="(1,) 0 track a visible target, 1 anticipate a reappearance, "
+                                  "2 linger where a target vanished, 3 explore")
+
+    def init(self):
+        N, cols = self.poses.shape
+        if cols < 2:
+            raise GraphError(f"input 'poses' has shape {self.poses.shape}: it needs at least the columns x, y")
+        if not 0 <= self.self_index < N:
+            raise self.parameter_error("self_index", f"is {self.self_index} but poses has {N} rows: "
+                                       f"use 0..{N - 1}")
+        n = self.visible.shape[0]
+        for name, arr, want in (("certainty", self.certainty_in, (n,)),
+                                ("expected_appearance", self.expected_appearance, (n, 2)),
+                                ("time_to_appearance", self.time_to_appearance, (n,))):
+            if arr.shape != want:
+                raise GraphError(f"input '{name}' has shape {arr.shape} but visible has {n} targets: "
+                                 f"expected {want} (connect all four from the same AttentiveTracker)")
+        self._self = self.poses[self.self_index]     # a view: follows the input
+        self._vis = np.zeros(n, bool)
+        self._hidden = np.zeros(n, bool)
+        self._cand = np.zeros(n, bool)
+        self._b = np.zeros(n, bool)
+        self._b2 = np.zeros(n, bool)
+        self._key = np.zeros(n)
+        self._c = np.zeros(n)
+        self._lost_place = np.full(2, np.nan)        # the focus at the last visible tick
+        self._since_visible = math.inf               # ticks since a target was last visible
+        self._explore_start = 0.0                    # direction when exploring began
+        self._explore_k = 0                          # exploring ticks so far
+        self._exploring = False
+        self._full_turn = self.scan_width >= 360.0
+        self._half = math.radians(self.scan_width) / 2.0
+        self._home = 0.0 if self.home is None else wrap_angle(self.home)
+        self.target_direction[0] = self._home
+        self.mode[0] = EXPLORE
+
+    # -- helpers -------------------------------------------------------------------------
+    def _look_at(self, x: float, y: float) -> None:
+        dx, dy = x - float(self._self[0]), y - float(self._self[1])
+        d = math.hypot(dx, dy)
+        if d >= self.min_distance and d > 0.0 and math.isfinite(d):
+            self.target_direction[0] = wrap_angle(math.atan2(dy, dx))
+        # else: hold the previous command
+
+    def _anticipated(self) -> int:
+        """Index of the hidden target to anticipate, or -1."""
+        tta, cert = self.time_to_appearance, self.certainty_in
+        cand, b, b2 = self._cand, self._b, self._b2
+        np.greater_equal(tta, 0.0, out=cand)              # has an expectation (NaN: none)
+        np.logical_and(cand, self._hidden, out=cand)
+        np.less_equal(tta, self.lead, out=b)               # due soon ...
+        np.greater_equal(cert, self.certainty_threshold, out=b2)   # ... or certain enough
+        np.logical_or(b, b2, out=b)
+        np.logical_and(cand, b, out=cand)
+        if not cand.any():
+            return -1
+        key = self._key                                    # soonest ...
+        key.fill(np.inf)
+        np.copyto(key, tta, where=cand)
+        np.equal(key, key.min(), out=b)
+        c = self._c                                        # ... ties: the most certain
+        c.fill(-np.inf)
+        np.copyto(c, cert, where=b)
+        np.nan_to_num(c, copy=False, nan=-1.0)
+        return int(np.argmax(c))
+
+    def _start_direction(self) -> float:
+        if self.head is not None and self.tick_index > 0:
+            h = float(self.head[0])
+            if math.isfinite(h):
+                return h
+        return float(self.target_direction[0])
+
+    def _explore(self) -> None:
+        if not self._exploring:                     # exploring starts now, from where the head is
+            self._exploring = True
+            self._explore_start = self._start_direction()
+            self._explore_k = 0
+            if not self._full_turn:                 # as a phase u in [0, 4*half) of a triangle wave
+                a = wrap_angle(self._explore_start - self._home)
+                a = min(max(a, -self._half), self._half)
+                self._explore_start = a + self._half
+        self._explore_k += 1
+        step = self.scan_speed * self.dt * self._explore_k   # exact at every tick, no drift
+        if self._full_turn:
+            self.target_direction[0] = wrap_angle(self._explore_start + step)
+        elif self._half <= 0.0:
+            self.target_direction[0] = self._home
+        else:
+            w = 2.0 * self._half
+            u = (self._explore_start + step) % (2.0 * w)
+            offset = (u if u <= w else 2.0 * w - u) - self._half
+            self.target_direction[0] = wrap_angle(self._home + offset)
+
+    # -- the tick --------------------------------------------------------------------------
+    def tick(self):
+        if self.tick_index == 0 and self.home is None and self.poses.shape[1] >= 3:
+            h = float(self._self[2])                # the body heading, now that the poses are known
+            if math.isfinite(h):
+                self._home = wrap_angle(h)
+                self.target_direction[0] = self._home
+        np.greater(self.visible, 0.5, out=self._vis)
+        np.logical_not(self._vis, out=self._hidden)
+        if self._vis.any():
+            self._since_visible = 0
+            self._lost_place[...] = self.attention
+            self._set(TRACK, self.attention)
+            return
+        self._since_visible += 1
+        k = self._anticipated()
+        if k >= 0:
+            self._set(ANTICIPATE, self.expected_appearance[k])
+        elif self._since_visible <= self.linger:
+            self._set(LINGER, self._lost_place)
+        else:
+            self._explore()
+            self.mode[0] = EXPLORE
+
+    def _set(self, mode: int, point) -> None:
+        self._exploring = False
+        self._look_at(float(point[0]), float(point[1]))
+        self.mode[0] = mode

@@ -1,0 +1,422 @@
+"""EpuckSim: kinematics of several e-puck robots, some following closed paths (paper section 3.2).
+
+Frame: the world frame, metres, x right, y up; headings in radians, counter-clockwise
+from +x, wrapped to (-pi, pi].  Wheel speeds in rad/s.  Time: ``self.dt`` seconds per
+tick.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ikaros_py import Module, Output, Parameter
+
+from .geometry import wrap_angle
+
+__all__ = ["EpuckSim", "diff_drive_step", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
+
+# e-puck constants (shared/notes/anchors.md, "e-puck (for EpuckSim)")
+WHEEL_RADIUS = 0.0205      # m
+AXLE = 0.052               # m, wheel separation
+MAX_WHEEL_SPEED = 6.28     # rad/s (1000 steps/s)
+
+
+# -- differential drive: pure functions ----------------------------------------------------
+def wheels_to_twist(left, right, wheel_radius=WHEEL_RADIUS, axle=AXLE):
+    """Wheel speeds (rad/s) -> (v m/s, omega rad/s): v = r (wR + wL) / 2, omega = r (wR - wL) / L."""
+    left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
+    return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
+
+
+def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
+    """(v m/s, omega rad/s) -> (left, right) wheel speeds, rad/s (the inverse of wheels_to_twist)."""
+    v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
+    half = 0.5 * omega * axle
+    return (v - half) / wheel_radius, (v + half) / wheel_radius
+
+
+def saturate_wheels(left, right, max_wheel_speed=MAX_WHEEL_SPEED):
+    """Scale each (left, right) pair by one factor <= 1 so that neither exceeds
+    ``max_wheel_speed`` in magnitude: the speed drops, the curvature (their ratio) is kept."""
+    left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
+    peak = np.maximum(np.abs(left), np.abs(right))
+    scale = np.where(peak > max_wheel_speed, max_wheel_speed / np.where(peak > 0, peak, 1.0), 1.0)
+    return left * scale, right * scale
+
+
+def diff_drive_step(pose, v, omega, dt, out=None):
+    """Exact differential-drive motion over ``dt`` s at constant v (m/s) and omega (rad/s).
+
+    pose: (..., 3) [x, y, theta]; v, omega broadcast against pose[..., 0].  For
+    omega != 0 the robot moves on a circular arc of radius v/omega::
+
+        x += (v/omega) [sin(theta + omega dt) - sin theta]
+        y -= (v/omega) [cos(theta + omega dt) - cos theta]
+        theta += omega dt
+
+    evaluated in the algebraically identical, cancellation-free form
+    x += v dt cos(theta + omega dt/2) sinc(omega dt/2) (y likewise with sin), which is
+    the straight line x += v dt cos(theta) for omega = 0 and accurate for tiny omega.
+    theta is wrapped to (-pi, pi].  Returns ``out`` (a new array if None; may be ``pose``).
+    """
+    pose = np.asarray(pose, dtype=np.float64)
+    half = np.multiply(omega, 0.5 * dt)
+    chord = np.sinc(half / math.pi)                   # np.sinc(x) = sin(pi x) / (pi x), 1 at 0
+    chord *= v
+    chord *= dt
+    mid = pose[..., 2] + half
+    if out is None:
+        out = np.empty(np.broadcast_shapes(pose.shape, np.shape(v) + (3,), np.shape(omega) + (3,)))
+    if out is not pose:
+        out[...] = pose
+    out[..., 0] += chord * np.cos(mid)
+    out[..., 1] += chord * np.sin(mid)
+    mid += half                                       # theta + omega dt
+    wrap_angle(mid, out=out[..., 2])
+    return out
+
+
+# -- parameter checks --------------------------------------------------------------------
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _robot_poses(module) -> np.ndarray:
+    robots = module.robots
+    if not isinstance(robots, list) or not robots:
+        raise module.parameter_error("robots", f"must be a non-empty list of [x, y, theta] poses, got {robots!r}")
+    for i, pose in enumerate(robots):
+        if not (isinstance(pose, (list, tuple)) and len(pose) == 3 and all(_is_number(v) for v in pose)):
+            raise module.parameter_error("robots", f"entry {i} must be [x, y, theta] (metres, metres, radians), "
+                                         f"got {pose!r}")
+    return np.array(robots, dtype=np.float64)
+
+
+def _n_robots(module):
+    """(n, 3), n = number of robots"""
+    return (len(_robot_poses(module)), 3)
+
+
+def _n_robots_2(module):
+    """(n, 2), n = number of robots"""
+    return (len(_robot_poses(module)), 2)
+
+
+def _n_robots_1(module):
+    """(n,), n = number of robots"""
+    return (len(_robot_poses(module)),)
+
+
+class EpuckSim(Module):
+    """Kinematic simulation of several e-puck robots (paper section 3: the guards and scouts).
+
+    Each robot is a differential-drive e-puck (wheel radius ``wheel_radius``, wheel
+    separation ``axle``, wheel speeds limited to +-``max_wheel_speed``).  A robot with
+    a path (a closed polyline in the world frame) follows it forever by pure pursuit
+    at ``speed``; a robot without one stays where it is (wheel speeds 0).  Kinematics
+    only: no collisions, no noise; deterministic.
+
+    Frames and units: world frame, metres, x right, y up; headings in radians,
+    counter-clockwise from +x, wrapped to (-pi, pi]; wheel speeds rad/s; time
+    ``self.dt`` s per tick.
+
+    Each tick shows the current state, then the robots move (tick 0 shows the
+    initial poses; the pose at tick k is the state at time k dt):
+
+    1. each path follower's arc-length position s along its path is updated by
+       projecting the robot onto the path within a window [s - lookahead,
+       s + 2 lookahead + 2 v_max dt] (never backwards: s is monotonic; no global
+       search);
+    2. ``poses``, ``positions`` and ``laps`` (floor of the arc length driven since the
+       start divided by the path length) are written;
+    3. pure pursuit: the goal is the path point ``lookahead`` metres of arc beyond s;
+       alpha = its bearing in the robot frame, curvature kappa = 2 sin(alpha) /
+       lookahead (2 sign(alpha) / lookahead for a goal behind, |alpha| > pi/2, so
+       that a path doubling back is followed), v = speed, omega = v kappa;
+       converted to wheel speeds, which are saturated at max_wheel_speed by scaling
+       both wheels by one factor (the robot slows down in tight turns but keeps the
+       curvature), written to ``wheel_speeds``, converted back to (v, omega);
+    4. every robot moves by the exact differential-drive step over dt
+       (:func:`diff_drive_step`).
+
+    A path follower starts ON its path at lap fraction ``start[i]`` (measured by arc
+    length from the path's first vertex), heading along the path; its [x, y, theta]
+    from ``robots`` is then ignored.  A ``start`` entry of null keeps the robot's
+    pose from ``robots`` and starts s at the nearest point of the path.  Pure pursuit
+    cuts polyline corners: by about lookahead/5 at a right angle (1.2 cm at the
+    default 0.06 m, 0.8 cm at 0.04 m), and a lap takes P / speed within about 1%
+    (the corner cut and the slowing down in turns about cancel).
+
+    After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
+    (indices of path followers), ``progress(i)`` (arc length driven along the path by
+    robot i, m) and ``path_points(i)`` ((n, 2) vertices, or an empty (0, 2) array).
+    """
+
+    robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list",
+                       doc="initial poses, one [x, y, theta] per robot (world frame: metres, metres, radians)")
+    paths = Parameter(default=[], type="list",
+                      doc="one entry per robot: a closed polyline [[x, y], ...] (metres, world frame, >= 2 "
+                          "points, last joined to first) the robot follows forever, or [] for a robot that "
+                          "stays where it is; a shorter list leaves the remaining robots stationary")
+    speed = Parameter(default=0.1, doc="cruise speed of the path followers, m/s (at most wheel_radius x "
+                                       "max_wheel_speed, 0.1287 m/s for an e-puck)")
+    wheel_radius = Parameter(default=WHEEL_RADIUS, doc="wheel radius, m (e-puck: 0.0205)")
+    axle = Parameter(default=AXLE, doc="wheel separation, m (e-puck: 0.052)")
+    max_wheel_speed = Parameter(default=MAX_WHEEL_SPEED, doc="wheel speed limit, rad/s (e-puck: 6.28)")
+    lookahead = Parameter(default=0.06, doc="pure-pursuit lookahead, m of arc length along the path")
+    start = Parameter(default=[], type="list",
+                      doc="lap fraction 0..1 (by arc length from the first vertex) where each path follower "
+                          "starts, one entry per robot; the robot is placed on its path there, heading along "
+                          "it; null keeps the pose from robots; missing entries are 0")
+
+    poses = Output(shape=_n_robots, doc="(n, 3) [x, y, theta] of every robot: metres, radians, world frame")
+    positions = Output(shape=_n_robots_2, doc="(n, 2) [x, y] of every robot, metres, world frame")
+    laps = Output(shape=_n_robots_1, doc="(n,) completed laps of each path follower since its start, from "
+                                         "the arc length driven along its path (0 for stationary robots)")
+    wheel_speeds = Output(shape=_n_robots_2, doc="(n, 2) [left, right] wheel speeds commanded this tick, "
+                                                 "rad/s, within +-max_wheel_speed")
+
+    # -- set-up ----------------------------------------------------------------------------
+    def init(self):
+        pose = _robot_poses(self)
+        n = self.n = len(pose)
+        for name in ("wheel_radius", "axle", "max_wheel_speed", "lookahead"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise self.parameter_error(name, f"must be a positive number, got {value!r}")
+        self.max_linear_speed = self.wheel_radius * self.max_wheel_speed
+        if not (math.isfinite(self.speed) and 0 < self.speed <= self.max_linear_speed * (1 + 1e-12)):
+            raise self.parameter_error("speed", f"must be in (0, {self.max_linear_speed:.4g}] m/s (wheel_radius x "
+                                       f"max_wheel_speed, the robot's top speed), got {self.speed!r}")
+        paths = self._check_paths(n)
+        starts = self._check_start(n)
+        pose[:, 2] = wrap_angle(pose[:, 2])
+
+        self.followers = [i for i, p in enumerate(paths) if p is not None]
+        self._paths = paths
+        self.path_length = [0.0] * n
+        f = len(self.followers)
+        self._fidx = np.array(self.followers, dtype=np.intp)
+        smax = max([len(paths[i]) for i in self.followers], default=1)
+        # Padded per-follower segment tables (f, smax): start point, direction, length,
+        # arc length at the segment start; padding has length 0 and is never used.
+        self._A = np.zeros((f, smax, 2))
+        self._D = np.zeros((f, smax, 2))
+        self._len = np.zeros((f, smax))
+        self._cum = np.zeros((f, smax))
+        self._cum_lookup = np.full((f, smax), np.inf)
+        self._nseg = np.zeros(f, dtype=np.intp)
+        self._L = np.zeros(f)
+        for row, i in enumerate(self.followers):
+            pts = paths[i]
+            seg = np.roll(pts, -1, axis=0) - pts
+            length = np.hypot(seg[:, 0], seg[:, 1])
+            s = len(pts)
+            self._A[row, :s], self._D[row, :s], self._len[row, :s] = pts, seg, length
+            self._cum[row, :s] = np.concatenate([[0.0], np.cumsum(length)[:-1]])
+            self._cum_lookup[row, :s] = self._cum[row, :s]
+            self._nseg[row] = s
+            self._L[row] = length.sum()
+            self.path_length[i] = float(self._L[row])
+        self._len2 = np.where(self._len > 0, self._len ** 2, 1.0)
+        self._valid = self._len > 0
+
+        # Arc-length state: s (unwrapped, monotonic) and s0 (at the start).
+        self._s = np.zeros(f)
+        for row, i in enumerate(self.followers):
+            frac = starts[i]
+            if frac is None:
+                self._s[row] = self._nearest_arc(row, pose[i, :2])
+            else:
+                s = frac * self._L[row]
+                xy, heading = self._point_at(row, s)
+                self._s[row] = s
+                pose[i, :2] = xy
+                pose[i, 2] = heading
+        self._s0 = self._s.copy()
+
+        # Search window of the projection, relative to s (see the class docstring).
+        self._back = np.minimum(self.lookahead, 0.25 * self._L)
+        self._ahead = np.minimum(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
+                                 0.5 * self._L - self._back)
+
+        self._pose = pose                       # the state (the outputs show it each tick)
+        self._v = np.zeros(n)
+        self._omega = np.zeros(n)
+        self._wheels = np.zeros((n, 2))
+        self._rows = np.arange(f)
+        # two copies of each segment's relative start (rel and rel - L) cover the wrap
+        self._A2 = np.concatenate([self._A, self._A], axis=1)
+        self._D2 = np.concatenate([self._D, self._D], axis=1)
+        self._len_2 = np.concatenate([self._len, self._len], axis=1)
+        self._len2_2 = np.concatenate([self._len2, self._len2], axis=1)
+        self._lensafe_2 = np.sqrt(self._len2_2)
+        self._valid2 = np.concatenate([self._valid, self._valid], axis=1)
+        self._cum2 = np.concatenate([self._cum, self._cum], axis=1)
+        self._shift2 = np.concatenate([np.zeros((f, smax)), np.ones((f, smax))], axis=1) * self._L[:, None]
+        w = (f, 2 * smax)
+        self._rel, self._lo, self._hi, self._t = (np.zeros(w) for _ in range(4))
+        self._tlo, self._thi, self._dist = (np.zeros(w) for _ in range(3))
+        self._ok = np.zeros(w, bool)
+        self._nok = np.zeros(w, bool)
+        self._q = np.zeros(w + (2,))
+        self._write_outputs()
+
+    def _check_paths(self, n):
+        paths = self.paths
+        if not isinstance(paths, list):
+            raise self.parameter_error("paths", f"must be a list with one path (or []) per robot, got {paths!r}")
+        if len(paths) > n:
+            raise self.parameter_error("paths", f"has {len(paths)} entries but there are {n} robots")
+        out = []
+        for i in range(n):
+            p = paths[i] if i < len(paths) else None
+            if p is None or (isinstance(p, (list, tuple)) and len(p) == 0):
+                out.append(None)
+                continue
+            if not (isinstance(p, (list, tuple)) and all(
+                    isinstance(q, (list, tuple)) and len(q) == 2 and all(_is_number(v) for v in q) for q in p)):
+                raise self.parameter_error("paths", f"entry {i} must be [] or a list of [x, y] points (metres), "
+                                           f"got {p!r}")
+            arr = np.array(p, dtype=np.float64)
+            keep = np.ones(len(arr), bool)
+            keep[1:] = np.any(arr[1:] != arr[:-1], axis=1)       # drop repeated points
+            arr = arr[keep]
+            if len(arr) > 1 and np.all(arr[-1] == arr[0]):       # an explicitly closed loop
+                arr = arr[:-1]
+            if len(arr) < 2:
+                raise self.parameter_error("paths", f"entry {i} needs at least 2 distinct points, got {p!r}")
+            out.append(arr)
+        return out
+
+    def _check_start(self, n):
+        start = self.start
+        if not isinstance(start, list) or len(start) > n:
+            raise self.parameter_error("start", f"must be a list of at most {n} lap fractions (0..1) or nulls, "
+                                       f"got {start!r}")
+        out = []
+        for i in range(n):
+            v = start[i] if i < len(start) else 0.0
+            if v is not None and not (_is_number(v) and 0.0 <= v <= 1.0):
+                raise self.parameter_error("start", f"entry {i} must be a lap fraction in [0, 1] or null, got {v!r}")
+            out.append(None if v is None else float(v))
+        return out
+
+    # -- path geometry ------------------------------------------------------------------------
+    def _point_at(self, row, s):
+        """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
+        u = s % self._L[row]
+        nseg = self._nseg[row]
+        j = min(int(np.searchsorted(self._cum[row, :nseg], u, side="right")) - 1, nseg - 1)
+        frac = (u - self._cum[row, j]) / self._len[row, j]
+        xy = self._A[row, j] + frac * self._D[row, j]
+        return xy, math.atan2(self._D[row, j, 1], self._D[row, j, 0])
+
+    def _nearest_arc(self, row, p):
+        """Arc length of the nearest path point to p (a global search, used once at set-up)."""
+        nseg = self._nseg[row]
+        A, D, ln = self._A[row, :nseg], self._D[row, :nseg], self._len[row, :nseg]
+        t = np.clip(np.einsum("ij,ij->i", p - A, D) / ln ** 2, 0.0, 1.0)
+        near = A + t[:, None] * D
+        j = int(np.argmin(np.hypot(*(p - near).T)))
+        return float(self._cum[row, j] + t[j] * ln[j])
+
+    def path_points(self, i) -> np.ndarray:
+        """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""
+        p = self._paths[i]
+        return np.zeros((0, 2)) if p is None else p.copy()
+
+    def progress(self, i) -> float:
+        """Arc length (m) robot i has driven along its path since the start (0 if stationary)."""
+        if i not in self.followers:
+            return 0.0
+        row = self.followers.index(i)
+        return float(self._s[row] - self._s0[row])
+
+    # -- the tick -------------------------------------------------------------------------------
+    def tick(self):
+        if self.followers:
+            self._project()
+        self._write_outputs()
+        if self.followers:
+            self._pursue()
+        self.wheel_speeds[...] = self._wheels
+        diff_drive_step(self._pose, self._v, self._omega, self.dt, out=self._pose)
+
+    def _write_outputs(self):
+        self.poses[...] = self._pose
+        self.positions[...] = self._pose[:, :2]
+        if self.followers:
+            self.laps[self._fidx] = np.floor((self._s - self._s0) / self._L)
+
+    def _project(self):
+        """Advance s by projecting each follower onto its path within the window around s."""
+        p = self._pose[self._fidx, :2]                         # (f, 2)
+        s, L = self._s, self._L[:, None]
+        rel, lo, hi, t, ok = self._rel, self._lo, self._hi, self._t, self._ok
+        back, ahead = self._back[:, None], self._ahead[:, None]
+        # relative arc length of each segment start, in [-back, L - back), and a copy - L
+        np.subtract(self._cum2, s[:, None], out=rel)
+        np.add(rel, back, out=rel)
+        np.mod(rel, L, out=rel)
+        np.subtract(rel, back, out=rel)
+        np.subtract(rel, self._shift2, out=rel)
+        # the part of each segment inside the window [-back, ahead]
+        np.maximum(rel, -back, out=lo)
+        np.add(rel, self._len_2, out=hi)
+        np.minimum(hi, ahead, out=hi)
+        np.less_equal(lo, hi, out=ok)
+        np.logical_and(ok, self._valid2, out=ok)
+        # closest point of that part: the projection parameter clipped to it
+        np.subtract(lo, rel, out=self._tlo)
+        np.divide(self._tlo, self._lensafe_2, out=self._tlo)
+        np.subtract(hi, rel, out=self._thi)
+        np.divide(self._thi, self._lensafe_2, out=self._thi)
+        np.subtract(p[:, None, :], self._A2, out=self._q)
+        np.einsum("fsk,fsk->fs", self._q, self._D2, out=t)
+        np.divide(t, self._len2_2, out=t)
+        np.clip(t, self._tlo, self._thi, out=t)
+        np.multiply(t[..., None], self._D2, out=self._q)
+        np.add(self._q, self._A2, out=self._q)
+        np.subtract(self._q, p[:, None, :], out=self._q)
+        np.hypot(self._q[..., 0], self._q[..., 1], out=self._dist)
+        np.logical_not(ok, out=self._nok)
+        np.copyto(self._dist, np.inf, where=self._nok)
+        j = np.argmin(self._dist, axis=1)
+        rows = self._rows
+        delta = rel[rows, j] + t[rows, j] * self._len_2[rows, j]
+        np.add(s, np.maximum(delta, 0.0), out=s)
+
+    def _pursue(self):
+        """Pure-pursuit command of every follower -> saturated wheel speeds and (v, omega)."""
+        rows, fidx = self._rows, self._fidx
+        # the goal: the path point lookahead metres of arc beyond s
+        u = np.mod(self._s + self.lookahead, self._L)
+        j = np.sum(self._cum_lookup <= u[:, None], axis=1) - 1       # segment holding u
+        frac = (u - self._cum[rows, j]) / self._len[rows, j]
+        goal = self._A[rows, j] + frac[:, None] * self._D[rows, j]
+        pose = self._pose[fidx]
+        alpha = np.arctan2(goal[:, 1] - pose[:, 1], goal[:, 0] - pose[:, 0]) - pose[:, 2]
+        wrap_angle(alpha, out=alpha)
+        # kappa = 2 sin(alpha) / lookahead, omega = v kappa; wheels as twist_to_wheels.
+        # A goal behind (|alpha| > pi/2) turns at the largest curvature, 2 / lookahead,
+        # toward it (sin alone would fall to 0 at alpha = pi: a reversing path).
+        v = self.speed
+        omega = np.sin(alpha)
+        np.copyto(omega, np.where(alpha >= 0.0, 1.0, -1.0), where=np.abs(alpha) > 0.5 * math.pi)
+        omega *= 2.0 * v / self.lookahead
+        half = omega * (0.5 * self.axle)
+        left = (v - half) / self.wheel_radius
+        right = (v + half) / self.wheel_radius
+        # saturate_wheels: one factor for both wheels (peak > 0 since v > 0); scaling
+        # the wheels scales v and omega by the same factor (wheels_to_twist is linear)
+        scale = np.minimum(1.0, self.max_wheel_speed / np.maximum(np.abs(left), np.abs(right)))
+        left *= scale
+        right *= scale
+        omega *= scale
+        self._wheels[fidx, 0] = left
+        self._wheels[fidx, 1] = right
+        self._v[fidx] = scale * v
+        self._omega[fidx] = omega

@@ -1,0 +1,285 @@
+"""EpistemicAction (paper section 3.1): where a scout's head looks, mode by mode.
+
+World frame, metres; directions in radians in (-pi, pi]; times in ticks.  The scout
+under test is robot 1 of three, at (1, 1); dt = 0.1 s, so the default scan_speed of
+0.8 rad/s is 0.08 rad per tick.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ikaros_py import Runtime, check_module_class, load_graph
+from ikaros_py.errors import GraphError
+from ikaros_py.modules.attention.epistemic_action import EpistemicAction, wrap_angle
+from ikaros_py.testing import ModuleHarness
+
+DT = 0.1
+SCOUT = (1.0, 1.0)
+POSES = np.array([[5.0, 5.0, 0.0], [SCOUT[0], SCOUT[1], 0.3], [-2.0, 0.0, 1.0]])
+TRACK, ANTICIPATE, LINGER, EXPLORE = 0, 1, 2, 3
+
+
+def harness(n=1, head=False, **params):
+    params.setdefault("self_index", 1)
+    inputs = {"poses": POSES, "attention": np.zeros(2), "visible": np.zeros(n), "certainty": np.zeros(n),
+              "expected_appearance": np.zeros((n, 2)), "time_to_appearance": np.full(n, -1.0)}
+    if head:
+        inputs["head"] = np.zeros(1)
+    return ModuleHarness(EpistemicAction, params=params, inputs=inputs, tick_duration=DT)
+
+
+def toward(x, y):
+    return math.atan2(y - SCOUT[1], x - SCOUT[0])
+
+
+def state(h):
+    return int(h["mode"][0]), float(h["target_direction"][0])
+
+
+def test_class_passes_the_checker_and_documents_everything():
+    assert check_module_class(EpistemicAction) == []
+    assert EpistemicAction.__doc__.strip()
+    for decl in [*EpistemicAction.parameters.values(), *EpistemicAction.inputs.values(),
+                 *EpistemicAction.outputs.values()]:
+        assert decl.doc
+
+
+def test_wrap_angle_range():
+    assert wrap_angle(math.pi) == math.pi
+    assert wrap_angle(-math.pi) == math.pi
+    assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+    assert wrap_angle(-0.25) == -0.25
+
+
+def test_track_looks_at_the_attention_point():
+    h = harness(n=2)
+    h.step(visible=[0.0, 1.0], attention=[3.0, 4.0], time_to_appearance=[5.0, -1.0], certainty=[0.9, 1.0])
+    assert state(h) == (TRACK, math.atan2(3.0, 2.0))
+    h.step(attention=[-1.0, 1.0])                    # straight to the left: pi, not -pi
+    assert state(h) == (TRACK, math.pi)
+
+
+def test_anticipate_when_certain_looks_at_the_expected_appearance():
+    h = harness(certainty_threshold=0.5)
+    h.step(visible=[0.0], certainty=[0.8], time_to_appearance=[30.0],
+           expected_appearance=[[-1.0, 2.0]], attention=[9.0, 9.0])
+    assert state(h) == (ANTICIPATE, toward(-1.0, 2.0))
+
+
+def test_anticipate_when_due_within_lead_even_with_low_certainty():
+    h = harness(lead=10)
+    h.step(certainty=[0.01], time_to_appearance=[10.0], expected_appearance=[[1.0, -3.0]])
+    assert state(h) == (ANTICIPATE, toward(1.0, -3.0))
+    assert h["target_direction"][0] == -math.pi / 2
+
+
+def test_anticipate_picks_the_soonest_qualifying_target():
+    h = harness(n=3, lead=10, certainty_threshold=0.5)
+    # target 0 is due soonest but neither certain nor within lead; target 2 is certain but later
+    # than target 1, which is also certain
+    h.step(certainty=[0.1, 0.9, 0.95], time_to_appearance=[40.0, 60.0, 70.0],
+           expected_appearance=[[5.0, 1.0], [1.0, 5.0], [-5.0, 1.0]])
+    assert state(h) == (ANTICIPATE, math.pi / 2)
+    # ties in time: the more certain one
+    h.step(certainty=[0.1, 0.6, 0.9], time_to_appearance=[40.0, 60.0, 60.0])
+    assert state(h) == (ANTICIPATE, math.pi)
+    # a visible target's numbers are ignored: target 1 is visible -> track
+    h.step(visible=[0.0, 1.0, 0.0], attention=[2.0, 2.0])
+    assert state(h) == (TRACK, math.pi / 4)
+
+
+def test_linger_at_the_disappearance_place_then_explore():
+    h = harness(linger=5)
+    h.step(visible=[1.0], attention=[4.0, 1.0])                 # tracking, straight right
+    assert state(h) == (TRACK, 0.0)
+    h.step(visible=[1.0], attention=[1.0, 4.0])                 # last seen straight up
+    lost = math.pi / 2
+    modes = []
+    for _ in range(5):
+        # the tracker's attention moves elsewhere (its centre fallback): the place is kept
+        h.step(visible=[0.0], attention=[-7.0, -7.0], certainty=[0.3], time_to_appearance=[-1.0])
+        modes.append(state(h))
+    assert modes == [(LINGER, lost)] * 5
+    h.step()
+    assert h["mode"][0] == EXPLORE
+    assert h["target_direction"][0] == pytest.approx(lost + 0.08)   # explores on from where it looked
+
+
+def test_linger_zero_explores_at_once():
+    h = harness(linger=0)
+    h.step(visible=[1.0], attention=[1.0, 4.0])
+    h.step(visible=[0.0])
+    assert h["mode"][0] == EXPLORE
+
+
+def test_never_seen_explores_from_home_which_defaults_to_the_body_heading():
+    h = harness()
+    assert h["target_direction"][0] == 0.0                  # before the first tick the poses are unknown
+    h.step()
+    assert state(h) == (EXPLORE, pytest.approx(0.3 + 0.08))  # poses[1, 2] = 0.3
+    h = harness(home=-2.0)
+    h.step()
+    assert state(h) == (EXPLORE, pytest.approx(-2.0 + 0.08))
+
+
+def test_home_is_zero_with_positions_only():
+    inputs = {"poses": POSES[:, :2].copy(), "attention": np.zeros(2), "visible": np.zeros(1),
+              "certainty": np.zeros(1), "expected_appearance": np.zeros((1, 2)),
+              "time_to_appearance": np.full(1, -1.0)}
+    h = ModuleHarness(EpistemicAction, params={"self_index": 1}, inputs=inputs, tick_duration=DT)
+    h.step()
+    assert state(h) == (EXPLORE, pytest.approx(0.08))
+
+
+def test_lead_switches_explore_to_anticipate_at_exactly_lead():
+    h = harness(lead=10, linger=0, certainty_threshold=0.5)
+    modes = {}
+    for tta in range(20, 4, -1):
+        h.step(certainty=[0.05], time_to_appearance=[float(tta)], expected_appearance=[[1.0, -2.0]])
+        modes[tta] = state(h)
+    assert all(modes[t][0] == EXPLORE for t in range(20, 10, -1))
+    assert all(modes[t] == (ANTICIPATE, -math.pi / 2) for t in range(10, 4, -1))
+
+
+def test_due_target_overrides_lingering():
+    h = harness(lead=10, linger=50)
+    h.step(visible=[1.0], attention=[4.0, 1.0])
+    h.step(visible=[0.0], certainty=[0.1], time_to_appearance=[20.0], expected_appearance=[[1.0, 3.0]])
+    assert h["mode"][0] == LINGER                           # not due, not certain: linger
+    h.step(time_to_appearance=[10.0])
+    assert state(h) == (ANTICIPATE, math.pi / 2)
+    h.step(time_to_appearance=[-1.0])                       # expectation dropped, still recent
+    assert state(h) == (LINGER, 0.0)
+
+
+def test_full_turn_sweeps_at_scan_speed_and_wraps():
+    h = harness(scan_speed=0.8, home=3.0)
+    dirs = []
+    for _ in range(30):
+        h.step()
+        dirs.append(h["target_direction"][0])
+    dirs = np.array(dirs)
+    assert np.all(dirs <= math.pi) and np.all(dirs > -math.pi)
+    steps = np.array([wrap_angle(b - a) for a, b in zip(dirs[:-1], dirs[1:])])
+    np.testing.assert_allclose(steps, 0.8 * DT, atol=1e-12)
+    assert dirs[0] == pytest.approx(3.0 + 0.08)
+    assert np.any(dirs < 0)                                 # passed pi and came out at -pi
+    np.testing.assert_allclose(dirs, [wrap_angle(3.0 + 0.08 * k) for k in range(1, 31)], atol=1e-12)
+
+
+def test_negative_scan_speed_turns_clockwise():
+    h = harness(scan_speed=-0.5, home=0.0)
+    h.step().step()
+    assert h["target_direction"][0] == pytest.approx(-0.1)
+
+
+def test_explore_starts_from_the_head_direction():
+    h = harness(head=True, linger=0)
+    h.step(head=[2.5])                  # tick 0: a delayed head reads 0, so the start is home (0.3)
+    assert state(h) == (EXPLORE, pytest.approx(0.3 + 0.08))
+    h.step(visible=[1.0], attention=[2.0, 1.0])
+    assert state(h) == (TRACK, 0.0)
+    h.step(visible=[0.0], head=[2.5])                       # from tick 1 on the head is believed
+    assert state(h) == (EXPLORE, pytest.approx(2.5 + 0.08))
+    h.step(head=[-1.0])                                     # the head input only sets the start
+    assert h["target_direction"][0] == pytest.approx(2.5 + 0.16)
+    h = harness(head=True)
+    h.step(visible=[1.0], attention=[2.0, 1.0])
+    h.step(visible=[0.0], head=[-1.0])                      # linger 20 ticks first
+    for _ in range(20):
+        h.step()
+    assert state(h) == (EXPLORE, pytest.approx(-1.0 + 0.08))
+
+
+def test_back_and_forth_sweep_stays_in_the_arc_and_reverses():
+    width = 90.0
+    half = math.radians(width) / 2
+    h = harness(scan_width=width, home=math.pi, scan_speed=0.8, head=True, linger=0)
+    h.step(visible=[1.0], attention=[2.0, 1.0])              # tick 0 tracks, so exploring reads the head
+    dirs = []
+    for _ in range(120):
+        h.step(visible=[0.0], head=[3.0])                                   # start at pi - 0.1416 (inside the arc)
+        dirs.append(h["target_direction"][0])
+    offsets = np.array([wrap_angle(d - math.pi) for d in dirs])
+    assert np.all(np.abs(offsets) <= half + 1e-12)
+    assert offsets[0] == pytest.approx(wrap_angle(3.0 - math.pi) + 0.08)
+    steps = np.diff(offsets)
+    # constant speed, except at the ticks where it turns around at an end of the arc
+    regular = np.abs(np.abs(steps) - 0.08) < 1e-9
+    assert regular.mean() > 0.9
+    assert np.any(steps > 0) and np.any(steps < 0)
+    assert offsets.max() == pytest.approx(half, abs=0.08) and offsets.min() == pytest.approx(-half, abs=0.08)
+
+
+def test_back_and_forth_clips_a_start_outside_the_arc():
+    h = harness(scan_width=60.0, home=0.0, head=True, linger=0)
+    h.step(visible=[1.0], attention=[2.0, 1.0])
+    h.step(visible=[0.0], head=[2.0])
+    assert h["target_direction"][0] == pytest.approx(math.radians(30.0) - 0.08)  # from the upper end, turning back
+
+
+def test_point_at_the_scout_holds_the_direction():
+    h = harness()
+    h.step(visible=[1.0], attention=[1.0, 3.0])
+    assert state(h) == (TRACK, math.pi / 2)
+    h.step(attention=list(SCOUT))
+    assert state(h) == (TRACK, math.pi / 2)
+    h.step(attention=[SCOUT[0] + 1e-5, SCOUT[1]])            # within min_distance
+    assert state(h) == (TRACK, math.pi / 2)
+    h.step(attention=[np.nan, 2.0])                          # nonsense holds too
+    assert state(h) == (TRACK, math.pi / 2)
+
+
+def test_own_pose_row_is_used():
+    h = harness(self_index=2)                                # robot 2 at (-2, 0)
+    h.step(visible=[1.0], attention=[-2.0, 5.0])
+    assert state(h) == (TRACK, math.pi / 2)
+
+
+@pytest.mark.parametrize("index", [3, -1])
+def test_bad_self_index_is_a_graph_error(index):
+    with pytest.raises(GraphError, match=r"self_index.*3 rows"):
+        harness(self_index=index)
+
+
+def test_targets_must_agree():
+    inputs = {"poses": POSES, "attention": np.zeros(2), "visible": np.zeros(2), "certainty": np.zeros(2),
+              "expected_appearance": np.zeros((2, 2)), "time_to_appearance": np.zeros(3)}
+    with pytest.raises(GraphError, match=r"time_to_appearance.*\(3,\).*2 targets"):
+        ModuleHarness(EpistemicAction, params={"self_index": 0}, inputs=inputs)
+
+
+def test_wired_to_a_real_attentive_tracker_in_a_graph(write):
+    """Port names agree with AttentiveTracker's outputs; head fed back with delay 1 (a perfect head)."""
+    write("plug.py", '''
+from ikaros_py.modules.attention.epistemic_action import EpistemicAction as _E
+
+
+class EpistemicAction(_E):
+    """EpistemicAction (the built-in class, registered here until the catalog lists it)."""
+''')
+    g = write("g.yaml", """
+        tick_duration: 0.1
+        plugins: [plug.py]
+        modules:
+          poses:   {class: Constant, params: {value: [[1.0, 1.0, 0.0], [0.0, 0.0, 0.0]]}}
+          targets: {class: Constant, params: {value: [[1.0, 3.0], [4.0, 4.0]]}}
+          seen:    {class: Constant, params: {value: [1.0, 0.0]}}
+          tracker: {class: AttentiveTracker, params: {center: [0.0, 0.0], matching_radius: 0.1}}
+          ea:      {class: EpistemicAction, params: {self_index: 0}}
+        connections:
+          - {from: targets.y, to: tracker.positions}
+          - {from: seen.y, to: tracker.certainties}
+          - {from: poses.y, to: ea.poses}
+          - {from: tracker.attention, to: ea.attention}
+          - {from: tracker.visible, to: ea.visible}
+          - {from: tracker.certainty, to: ea.certainty}
+          - {from: tracker.expected_appearance, to: ea.expected_appearance}
+          - {from: tracker.time_to_appearance, to: ea.time_to_appearance}
+          - {from: ea.target_direction, to: ea.head, delay: 1}
+    """)
+    rt = Runtime(load_graph(g))
+    rt.step()
+    assert rt["ea.mode"][0] == TRACK and rt["ea.target_direction"][0] == math.pi / 2   # target 0 at (1, 3)
+    rt.close()

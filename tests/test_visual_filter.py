@@ -1,0 +1,326 @@
+"""VisualFilter and the geometry helpers: visual field, line of sight past obstacles, last seen.
+
+World frame, metres, x right, y up; angles in radians (fov in degrees).  The scout is
+row 0 of poses unless a test says otherwise.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ikaros_py import Runtime, load_graph
+from ikaros_py.errors import GraphError
+from ikaros_py.modules.robots.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
+                                               segment_rect_intervals, segments_hit_rects, wrap_angle,
+                                               wrap_angle_scalar)
+from ikaros_py.modules.robots.visual_filter import VisualFilter
+from ikaros_py.testing import ModuleHarness
+
+
+def poses(*rows):
+    return np.array(rows, dtype=np.float64)
+
+
+def vf(p, heading=None, **params):
+    inputs = {"poses": p}
+    if heading is not None:
+        inputs["heading"] = np.array([heading], dtype=np.float64)
+    return ModuleHarness(VisualFilter, params=params, inputs=inputs)
+
+
+# -- the module ------------------------------------------------------------------------
+def test_target_straight_ahead_is_visible_and_exact():
+    h = vf(poses([0, 0, 0], [1.234, 0.0, 2.0]))
+    h.step()
+    assert h["certainties"].tolist() == [1.0] and h["line_of_sight"].tolist() == [1.0]
+    assert h["positions"].tolist() == [[1.234, 0.0]]
+
+
+@pytest.mark.parametrize("where", [[-1.0, 0.0], [1.0, 1.0], [3.01, 0.0]],
+                         ids=["behind", "outside fov", "beyond range"])
+def test_out_of_the_field_holds_the_last_seen_position(where):
+    h = vf(poses([0, 0, 0], [1.0, 0.1, 0]))
+    h.step()
+    assert h["certainties"][0] == 1.0
+    h.step(poses=poses([0, 0, 0], where + [0]))
+    assert h["certainties"][0] == 0.0
+    assert h["line_of_sight"][0] == 1.0                       # nothing in the way, just not looking
+    assert h["positions"].tolist() == [[1.0, 0.1]]
+    h.step(poses=poses([0, 0, 0], [5.0, 5.0, 0]))
+    assert h["positions"].tolist() == [[1.0, 0.1]]
+
+
+def test_never_seen_targets_sit_at_the_scouts_position():
+    h = vf(poses([0.3, -0.2, 0], [-1.0, 0.0, 0]))
+    h.step()
+    assert h["certainties"][0] == 0.0 and h["positions"].tolist() == [[0.3, -0.2]]
+
+
+def test_range_boundary_is_inclusive():
+    h = vf(poses([0, 0, 0], [2.0, 0.0, 0]), range=2.0)
+    h.step()
+    assert h["certainties"][0] == 1.0
+    h.step(poses=poses([0, 0, 0], [2.0 + 1e-9, 0.0, 0]))
+    assert h["certainties"][0] == 0.0
+
+
+def test_an_obstacle_between_blocks_and_one_beside_does_not():
+    p = poses([0, 0, 0], [2.0, 0.0, 0], [2.0, 0.5, 0])
+    h = vf(p, fov=90, obstacles=[[0.9, -0.1, 1.1, 0.1]])
+    h.step()
+    assert h["certainties"].tolist() == [0.0, 1.0]
+    assert h["line_of_sight"].tolist() == [0.0, 1.0]
+    assert h["positions"][1].tolist() == [2.0, 0.5]
+
+
+def test_sight_line_wholly_inside_an_obstacle_is_blocked():
+    # scout and target both inside one big rectangle: no edge is crossed
+    h = vf(poses([0, 0, 0], [0.5, 0.0, 0]), obstacles=[[-1, -1, 1, 1]])
+    h.step()
+    assert h["line_of_sight"][0] == 0.0 and h["certainties"][0] == 0.0
+
+
+def test_line_of_sight_is_reported_outside_the_field_too():
+    h = vf(poses([0, 0, 0], [-2.0, 0.0, 0], [-2.0, 1.0, 0]), obstacles=[[-1.1, -0.1, -0.9, 0.1]])
+    h.step()
+    assert h["line_of_sight"].tolist() == [0.0, 1.0]
+    assert h["certainties"].tolist() == [0.0, 0.0]
+
+
+def test_thin_wall_blocks():
+    h = vf(poses([0, 0, 0], [2.0, 0.0, 0]), obstacles=[[1.0, -0.5, 1.0, 0.5]])   # zero width
+    h.step()
+    assert h["certainties"][0] == 0.0
+
+
+def test_fov_360_sees_all_around():
+    p = poses([0, 0, 0], [-1, 0, 0], [0, -1, 0], [0.5, 0.5, 0], [0, 2.9, 0])
+    h = vf(p, fov=360)
+    h.step()
+    assert h["certainties"].tolist() == [1.0, 1.0, 1.0, 1.0]
+
+
+def test_heading_input_overrides_the_body_heading():
+    p = poses([0, 0, 0], [0, 1.0, 0])                        # target straight up, body looks along +x
+    h = vf(p, heading=math.pi / 2)
+    h.step()
+    assert h["certainties"][0] == 1.0
+    h.step(heading=np.array([0.0]))
+    assert h["certainties"][0] == 0.0
+
+
+@pytest.mark.parametrize("fov", [60.0, 10.0, 179.0, 300.0])
+def test_visibility_toggles_at_exactly_half_the_fov(fov):
+    half = math.radians(fov) / 2
+    p = poses([0.2, 0.1, 0], [1.2, 0.1, 0])                  # bearing 0 from the scout
+    h = vf(p, heading=0.0, fov=fov)
+    for heading, seen in [(half - 1e-9, 1.0), (half + 1e-9, 0.0), (-half + 1e-9, 1.0), (-half - 1e-9, 0.0),
+                          (0.0, 1.0)]:
+        h.step(heading=np.array([heading]))
+        assert h["certainties"][0] == seen, (heading, seen)
+
+
+def test_targets_default_to_everyone_but_the_scout():
+    p = poses([0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0])
+    h = vf(p, self_index=2, fov=360)
+    assert h["positions"].shape == (3, 2)
+    h.step()
+    assert h["positions"].tolist() == [[0, 0], [1, 0], [3, 0]]
+    h2 = vf(p, self_index=2, targets=[3, 0], fov=360)
+    h2.step()
+    assert h2["positions"].tolist() == [[3, 0], [0, 0]]
+
+
+def test_field_triangle():
+    h = vf(poses([1.0, 2.0, 0], [0, 0, 0]), heading=math.pi / 2, fov=90, range=2.0)
+    h.step()
+    s = math.sqrt(2)
+    np.testing.assert_allclose(h["field"], [[1, 2], [1 - s, 2 + s], [1 + s, 2 + s]], atol=1e-12)
+
+
+def test_nan_heading_sees_nothing():
+    h = vf(poses([0, 0, 0], [1, 0, 0]), heading=float("nan"))
+    h.step()
+    assert h["certainties"][0] == 0.0
+
+
+def test_outputs_are_written_in_place_and_ticks_allocate_little():
+    import tracemalloc
+    h = vf(poses([0, 0, 0], [1, 0, 0], [0, 1, 0]), obstacles=[[0.4, 0.4, 0.6, 0.6]] * 5)
+    ids = {k: id(h.module.__dict__[k]) for k in ("positions", "certainties", "line_of_sight", "field")}
+    h.step()
+    tracemalloc.start()
+    for _ in range(50):
+        h.module.tick()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20_000
+    assert {k: id(h.module.__dict__[k]) for k in ids} == ids
+
+
+@pytest.mark.parametrize("params, where", [
+    ({"self_index": 2}, "self_index"),
+    ({"self_index": -1}, "self_index"),
+    ({"fov": 0.0}, "fov"),
+    ({"fov": 360.5}, "fov"),
+    ({"range": 0.0}, "range"),
+    ({"obstacles": [[1, 0, 0, 1]]}, "obstacles"),
+    ({"obstacles": [[0, 1, 1, 0]]}, "obstacles"),
+    ({"obstacles": [[0, 0, 1]]}, "obstacles"),
+    ({"targets": [0]}, "targets"),                            # the scout itself
+    ({"targets": [5]}, "targets"),
+    ({"body_radius": -0.1}, "body_radius"),
+])
+def test_bad_parameters_are_graph_errors(params, where):
+    with pytest.raises(GraphError, match=f"parameter '{where}'"):
+        vf(poses([0, 0, 0], [1, 0, 0]), **params)
+
+
+def test_a_lone_scout_has_nothing_to_watch():
+    with pytest.raises(GraphError, match="parameter 'targets'"):
+        vf(poses([0, 0, 0]))
+
+
+# -- geometry helpers ------------------------------------------------------------------------
+def brute_force_hits(p0, p1, rects, samples=2001):
+    t = np.linspace(0.0, 1.0, samples)
+    pts = p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]          # (m, s, 2)
+    lo, hi = rects[:, :2], rects[:, 2:]
+    inside = np.all((pts[:, :, None, :] >= lo) & (pts[:, :, None, :] <= hi), axis=-1)   # (m, s, k)
+    return inside.any(axis=1)
+
+
+def test_segment_rect_test_against_brute_force_sampling():
+    rng = np.random.default_rng(12345)
+    m, k = 400, 6
+    p0 = rng.uniform(-1, 1, (m, 2))
+    p1 = p0 + rng.uniform(-0.8, 0.8, (m, 2)) * rng.choice([0.05, 1.0], (m, 1))   # short ones lie inside
+    p1[:40, 0] = p0[:40, 0]                                                 # vertical
+    p1[40:80, 1] = p0[40:80, 1]                                             # horizontal
+    p1[80:90] = p0[80:90]                                                   # points
+    c = rng.uniform(-1, 1, (k, 2))
+    half = rng.uniform(0.05, 0.5, (k, 2))
+    rects = np.concatenate([c - half, c + half], axis=1)
+    got = segments_hit_rects(p0, p1, rects)
+    brute = brute_force_hits(p0, p1, rects)
+    assert np.all(got[brute])                                 # every sampled hit is found
+    enter, exit_ = segment_rect_intervals(p0, p1, rects)
+    seg_len = np.hypot(*(p1 - p0).T)[:, None]
+    only_exact = got & ~brute & (seg_len > 0)                 # hits between samples: tiny overlaps
+    overlap = (exit_ - enter)[only_exact] * np.broadcast_to(seg_len, got.shape)[only_exact]
+    assert np.all(overlap <= 2 * seg_len.max() / 2000)
+    assert brute.sum() > 300 and (got & ~brute).sum() < 10
+    # the interval: its ends are on the rectangle, just outside is outside
+    lo, hi = rects[:, :2], rects[:, 2:]
+    i, j = np.nonzero(got & (seg_len > 0))
+    for t in (enter[i, j], exit_[i, j]):
+        pt = p0[i] + t[:, None] * (p1 - p0)[i]
+        assert np.all(pt >= lo[j] - 1e-12) and np.all(pt <= hi[j] + 1e-12)
+    inside_both = np.all((p0[:, None] > lo) & (p0[:, None] < hi) & (p1[:, None] > lo) & (p1[:, None] < hi),
+                         axis=-1)
+    assert inside_both.sum() > 5 and np.all(got[inside_both])
+
+
+def test_segment_rect_edge_cases():
+    rect = np.array([[0.0, 0.0, 1.0, 1.0]])
+    cases = [
+        ([0.2, 0.2], [0.8, 0.8], True),       # wholly inside
+        ([-1, 0.5], [2, 0.5], True),          # through
+        ([-1, 1.0], [2, 1.0], True),          # along the top edge (touching counts)
+        ([-1, 1.0 + 1e-9], [2, 1.0 + 1e-9], False),
+        ([1.0, -1], [1.0, 2], True),          # along the right edge
+        ([1.5, 0.5], [1.5, 0.5], False),      # a point outside
+        ([0.5, 0.5], [0.5, 0.5], True),       # a point inside
+        ([-0.5, 0.5], [-0.1, 0.5], False),    # stops short
+        ([-1, 0], [0, -1], False),            # diagonal missing the corner
+        ([-1, 1], [1, -1], True),             # diagonal through the corner (0, 0)
+    ]
+    p0 = np.array([c[0] for c in cases], float)
+    p1 = np.array([c[1] for c in cases], float)
+    assert segments_hit_rects(p0, p1, rect)[:, 0].tolist() == [c[2] for c in cases]
+    # reversed segments give the same answer
+    assert segments_hit_rects(p1, p0, rect)[:, 0].tolist() == [c[2] for c in cases]
+
+
+def test_segment_rect_test_reuses_its_arrays():
+    test = SegmentRectTest([[0, 0, 1, 1], [2, 2, 3, 3]], 3)
+    out = np.zeros(3, bool)
+    p1 = np.array([[0.5, 0.5], [2.5, 2.5], [-1.0, 0.0]])
+    assert test.blocked(np.array([-0.5, -0.5]), p1, out).tolist() == [True, True, False]
+    assert SegmentRectTest(np.zeros((0, 4)), 3).blocked(np.zeros(2), p1, out).tolist() == [False] * 3
+
+
+def test_wrap_angle():
+    a = np.array([0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 2 * math.pi, 1e-300, -1e-17, 7.0, -7.0])
+    w = wrap_angle(a)
+    assert np.all((w > -math.pi) & (w <= math.pi))
+    assert w[1] == math.pi and w[2] == math.pi and w[3] == pytest.approx(math.pi)
+    np.testing.assert_allclose(np.cos(w), np.cos(a), atol=1e-12)
+    np.testing.assert_allclose(np.sin(w), np.sin(a), atol=1e-12)
+    assert w[6] == 1e-300 and w[7] == -1e-17                  # in range: unchanged
+    for x in a:
+        assert wrap_angle_scalar(float(x)) == pytest.approx(float(wrap_angle(x)), abs=1e-15)
+    assert wrap_angle_scalar(-math.pi) == math.pi
+
+
+def test_in_visual_field_helper():
+    pts = np.array([[1, 0], [0, 1], [-1, 0], [0.9, 0.5], [0, 0]], float)
+    assert in_visual_field(np.zeros(2), 0.0, pts, math.radians(90), 1.5).tolist() == \
+        [True, False, False, True, True]
+    assert in_visual_field(np.zeros(2), math.pi, pts, math.radians(10), 1.5).tolist() == \
+        [False, False, True, False, True]      # across +-pi
+    assert in_visual_field(np.zeros(2), 0.0, pts, 2 * math.pi, 0.95).tolist() == [False] * 3 + [False, True]
+
+
+def test_distance_to_polyline():
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    d = distance_to_polyline([[0.5, -0.2], [0.5, 0.5], [2, 2], [0, 0.3]], square)
+    np.testing.assert_allclose(d, [0.2, 0.5, math.sqrt(2), 0.0], atol=1e-15)
+    assert distance_to_polyline([[0.5, 0.5]], square, closed=False)[0] == pytest.approx(0.5)
+
+
+# -- wired in a graph -------------------------------------------------------------------------
+def test_sim_head_and_filter_in_a_graph(write):
+    write("plug.py", '''
+from ikaros_py.modules.robots.epuck_sim import EpuckSim
+from ikaros_py.modules.robots.robot_head import RobotHead
+from ikaros_py.modules.robots.visual_filter import VisualFilter
+
+
+class TestEpuckSim(EpuckSim):
+    """EpuckSim under another name (the test does not depend on the catalog)."""
+
+
+class TestRobotHead(RobotHead):
+    """RobotHead under another name."""
+
+
+class TestVisualFilter(VisualFilter):
+    """VisualFilter under another name."""
+''')
+    g = write("g.yaml", """
+        tick_duration: 0.1
+        plugins: [plug.py]
+        modules:
+          sim:    {class: TestEpuckSim, params: {robots: [[0, 0, 0], [0.5, 0.5, 0]],
+                   paths: [[], [[-0.5, 0.5], [0.5, 0.5], [0.5, 0.8], [-0.5, 0.8]]]}}
+          head:   {class: TestRobotHead, params: {initial_direction: 1.5708}}
+          filter: {class: TestVisualFilter, params: {self_index: 0, fov: 60, obstacles: [[-0.05, 0.2, 0.05, 0.3]]}}
+        connections:
+          - {from: sim.poses, to: filter.poses}
+          - {from: head.direction, to: filter.heading}
+    """)
+    rt = Runtime(load_graph(g))
+    seen, blocked = [], []
+    for _ in range(260):                                      # a lap: 2.6 m at 0.1 m/s
+        rt.step()
+        seen.append(rt["filter.certainties"][0])
+        blocked.append(rt["filter.line_of_sight"][0] == 0.0)
+        pos = rt["sim.positions"][1]
+        bearing = math.atan2(pos[1], pos[0])
+        in_field = abs(bearing - 1.5708) <= math.radians(30)
+        assert seen[-1] == (1.0 if in_field and not blocked[-1] else 0.0)
+        if seen[-1]:
+            assert rt["filter.positions"][0].tolist() == pos.tolist()
+    assert 0 < sum(seen) < 260 and any(blocked)
+    rt.close()
