@@ -14,7 +14,8 @@ from ikaros_py import Runtime, load_graph
 GRAPHS = Path(__file__).parent.parent / "graphs"
 
 
-@pytest.mark.parametrize("graph", ["car_color.yaml", "car_motion.yaml", "car_uturn.yaml", "demo.yaml"])
+@pytest.mark.parametrize("graph", ["car_color.yaml", "car_motion.yaml", "car_uturn.yaml", "demo.yaml",
+                                   "multi_agent.yaml"])
 def test_steady_state_ticks_allocate_no_frames(graph, tmp_path):
     rt = Runtime(load_graph(GRAPHS / graph))
     rt.run(60, record=tmp_path / "warm")          # warm up: caches, first sightings, first events

@@ -1,0 +1,88 @@
+"""Paper section 3 reproduced: scouts learn the guards within a few laps (Figs 6-9).
+
+Short runs of graphs/multi_agent.yaml (three laps of the guards = 1400 ticks) and of the
+sweep specs in experiments/, with our own tolerances:
+- Fig. 6: every scout's error in lap 2 is below 0.8x its lap-1 error; scout 1 (mid-scene,
+  nothing in the way) predicts best;
+- Fig. 7: a 360-degree field starts better than a 30-degree one (lap 1 error at most 0.6x)
+  and in lap 3 the two are within 15% of each other ("after 3 laps ... very close");
+- Fig. 8: wide openings give a lower error than narrow ones from lap 2 on;
+- Fig. 9: the certainty-weighted combination beats the average scout from lap 2 on.
+"""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ikaros_py import Runtime, load_graph, load_recording
+from ikaros_py.cli import main
+from ikaros_py.modules.analysis import multi_agent_figures as figs
+from ikaros_py.sweep import load_spec, load_sweep, run_sweep
+
+ROOT = Path(__file__).parent.parent
+TICKS = 1400
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("multi") / "run"
+    rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"))
+    rt.run(TICKS, record=out)
+    return out
+
+
+def test_fig6_every_scout_learns_and_scout1_predicts_best(run_dir, tmp_path):
+    rec = load_recording(run_dir)
+    errors = figs.fig6_numbers(rec)
+    assert list(errors) == ["scout1", "scout2", "scout3", "scout4"]
+    for name, per_lap in errors.items():
+        assert len(per_lap) == 3, name
+        assert per_lap[1] < 0.8 * per_lap[0], (name, per_lap)
+    assert min(errors, key=lambda s: errors[s][1]) == "scout1"
+    assert main(["plot", "fig6", str(run_dir), "-o", str(tmp_path / "fig6.png")]) == 0
+    assert json.loads((tmp_path / "fig6.json").read_text())["per_lap_error_m"] == errors
+
+
+def test_fig9_combined_prediction_beats_the_average_scout(run_dir, tmp_path):
+    assert main(["plot", "fig9", str(run_dir), "-o", str(tmp_path / "fig9.png")]) == 0
+    numbers = json.loads((tmp_path / "fig9.json").read_text())["mean_error_from_lap_2_m"]
+    scouts = [v for k, v in numbers.items() if k != "fusion"]
+    assert np.isfinite(numbers["fusion"]) and numbers["fusion"] < np.mean(scouts)
+
+
+def test_the_scouts_heads_move_and_every_mode_is_used(run_dir):
+    rec = load_recording(run_dir)
+    for k in range(1, 5):
+        heads = np.asarray(rec[f"scout{k}.head.direction"])[:, 0]
+        assert np.ptp(heads) > 0.5                      # the head turns to follow and to look ahead
+    modes = np.concatenate([np.asarray(rec[f"scout{k}.epistemic_action.mode"])[:, 0] for k in range(1, 5)])
+    assert set(np.unique(modes)) >= {0, 1}              # tracking and anticipating
+
+
+def sweep(tmp_path, spec_name, variants=None):
+    spec = load_spec(ROOT / "experiments" / spec_name)
+    if variants:
+        spec["variants"] = {k: v for k, v in spec["variants"].items() if k in variants}
+    run_sweep(spec, tmp_path / spec_name, workers=2, ticks=TICKS)
+    return load_sweep(tmp_path / spec_name)
+
+
+def test_fig7_wider_field_learns_faster_then_they_meet(tmp_path):
+    s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"})
+    curves = figs._sweep_curves(s, ["scout1"])
+    narrow, wide = curves["fov=30"], curves["fov=360"]
+    assert wide[0] < 0.6 * narrow[0]
+    assert abs(wide[2] - narrow[2]) < 0.15 * narrow[2]
+    assert main(["plot", "fig7", str(tmp_path / "fig7.yaml"), "-o", str(tmp_path / "fig7.png")]) == 0
+
+
+def test_fig8_wider_openings_predict_better(tmp_path):
+    s = sweep(tmp_path, "fig8.yaml", {"narrow_0.10m", "wide_0.35m"})
+    curves = figs._sweep_curves(s, None)
+    assert curves["wide_0.35m"][1] < curves["narrow_0.10m"][1]
+
+
+def test_sweep_figures_refuse_a_single_recording(run_dir, capsys):
+    assert main(["plot", "fig7", str(run_dir), "-o", "/dev/null"]) == 2
+    assert "sweep directory" in capsys.readouterr().err
