@@ -84,3 +84,16 @@ def test_bad_specs(write, graph, text, words):
     spec = write("sweep.yaml", text)
     with pytest.raises(GraphError, match=words):
         load_spec(spec)
+
+
+def test_every_shipped_experiment_loads_and_names_a_known_figure():
+    from pathlib import Path
+
+    from ikaros_py.plugins import figure_catalog
+    from ikaros_py.sweep import check_variants
+    specs = sorted((Path(__file__).parent.parent / "experiments").glob("*.yaml"))
+    assert {p.stem for p in specs} >= {"fig3", "fig6", "fig7", "fig8", "fig9", "uturn"}
+    for path in specs:
+        spec = load_spec(path)
+        assert spec["figure"] in figure_catalog(), path
+        check_variants(spec)                 # every override names a real parameter

@@ -14,15 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import occlusion
+from .signals import find, single
 
 LOCALISERS = ("color_tracker", "motion_tracker")
-
-
-def find(rec, *names):
-    for name in names:
-        if name in rec:
-            return np.asarray(rec[name])
-    raise KeyError(f"the recording has none of {', '.join(names)}; record them (see graphs/car_color.yaml)")
 
 
 def localiser(rec) -> str:
@@ -33,6 +27,7 @@ def localiser(rec) -> str:
 
 
 def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> dict:
+    rec = single(rec)
     truth = find(rec, "scene.true_position")
     occluded = find(rec, "scene.occluded")
     lap = find(rec, "scene.lap")
@@ -71,6 +66,7 @@ def plot(rec, out, radius: float = 30.0) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rec = single(rec)
     loc = localiser(rec)
     dt = float(rec.meta.get("tick_duration", 1.0)) if hasattr(rec, "meta") else 1.0
     n = len(find(rec, "scene.true_position"))

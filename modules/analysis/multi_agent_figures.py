@@ -11,14 +11,7 @@ import re
 
 import numpy as np
 
-
-def single(rec):
-    """A recording, or the one variant of a one-variant sweep (experiments/fig6.yaml, fig9.yaml)."""
-    if isinstance(getattr(rec, "meta", None), dict) and "variants" in rec.meta:
-        if len(rec) != 1:
-            raise ValueError("this figure is drawn from one run: give a recording or a one-variant sweep")
-        return next(iter(rec.values()))
-    return rec
+from .signals import single
 
 
 def per_lap_error(error: np.ndarray, laps: np.ndarray, targets=None) -> np.ndarray:

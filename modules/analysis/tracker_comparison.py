@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import occlusion
-from .fig3 import find
+from .signals import find, single
 
 TRACKERS = ("attentive_tracker", "kalman_tracker", "last_seen_tracker")
 
@@ -23,6 +23,7 @@ def trackers_in(rec) -> list[str]:
 
 
 def numbers(rec, from_lap: int = 1) -> dict:
+    rec = single(rec)
     truth = find(rec, "scene.true_position")
     eps = [e for e in occlusion.episodes(find(rec, "scene.occluded"), truth, find(rec, "scene.lap"))
            if e.lap >= from_lap]
@@ -42,6 +43,7 @@ def plot(rec, out, from_lap: int = 1) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rec = single(rec)
     result = numbers(rec, from_lap)
     truth = find(rec, "scene.true_position")
     eps = [e for e in occlusion.episodes(find(rec, "scene.occluded"), truth, find(rec, "scene.lap"))
