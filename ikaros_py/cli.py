@@ -287,6 +287,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("stopped by SIGINT", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`ikaros-py modules | head`): not our error; silence the
+        # interpreter's flush of the dead pipe at exit
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def _say_recording(args):
