@@ -29,46 +29,55 @@ def _tree(graph: Graph):
     return tree
 
 
-def to_dot(graph: Graph) -> str:
+def _walk(graph: Graph):
+    """The groups tree in drawing order: ("node", inst, depth), ("open"/"close", group, depth)."""
     tree = _tree(graph)
-    lines = ["digraph ikaros {", "  rankdir=LR;", "  node [shape=box, fontname=Helvetica];"]
 
-    def emit(group, indent):
+    def walk(group, depth):
         insts, subs = tree[group]
         for inst in insts:
-            short = inst.name.rpartition(".")[2]
-            lines.append(f'{indent}{_node_id(inst.name)} [label="{short}\\n({inst.class_name})"];')
+            yield "node", inst, depth
         for sub in subs:
-            lines.append(f'{indent}subgraph cluster_{_node_id(sub)} {{')
-            lines.append(f'{indent}  label="{sub.rpartition(".")[2]}"; style=rounded;')
-            emit(sub, indent + "  ")
-            lines.append(f"{indent}}}")
+            yield "open", sub, depth
+            yield from walk(sub, depth + 1)
+            yield "close", sub, depth
 
-    emit("", "  ")
+    return walk("", 1)
+
+
+def _short(name: str) -> str:
+    return name.rpartition(".")[2]
+
+
+def to_dot(graph: Graph) -> str:
+    lines = ["digraph ikaros {", "  rankdir=LR;", "  node [shape=box, fontname=Helvetica];"]
+    for kind, item, depth in _walk(graph):
+        pad = "  " * depth
+        if kind == "node":
+            lines.append(f'{pad}{_node_id(item.name)} [label="{_short(item.name)}\\n({item.class_name})"];')
+        elif kind == "open":
+            lines.append(f'{pad}subgraph cluster_{_node_id(item)} {{')
+            lines.append(f'{pad}  label="{_short(item)}"; style=rounded;')
+        else:
+            lines.append(f"{pad}}}")
     for c in graph.connections:
-        attrs = f'label="{c.output}→{c.input}"'
-        if c.delay:
-            attrs += f', style=dashed, label="{c.output}→{c.input} (delay {c.delay})"'
-        lines.append(f"  {_node_id(c.source)} -> {_node_id(c.target)} [{attrs}];")
+        delay = f" (delay {c.delay})" if c.delay else ""
+        style = ", style=dashed" if c.delay else ""
+        lines.append(f'  {_node_id(c.source)} -> {_node_id(c.target)} [label="{c.output}→{c.input}{delay}"{style}];')
     lines.append("}")
     return "\n".join(lines) + "\n"
 
 
 def to_mermaid(graph: Graph) -> str:
-    tree = _tree(graph)
     lines = ["flowchart LR"]
-
-    def emit(group, indent):
-        insts, subs = tree[group]
-        for inst in insts:
-            short = inst.name.rpartition(".")[2]
-            lines.append(f'{indent}{_node_id(inst.name)}["{short}<br/>{inst.class_name}"]')
-        for sub in subs:
-            lines.append(f'{indent}subgraph {_node_id(sub)}["{sub.rpartition(".")[2]}"]')
-            emit(sub, indent + "  ")
-            lines.append(f"{indent}end")
-
-    emit("", "  ")
+    for kind, item, depth in _walk(graph):
+        pad = "  " * depth
+        if kind == "node":
+            lines.append(f'{pad}{_node_id(item.name)}["{_short(item.name)}<br/>{item.class_name}"]')
+        elif kind == "open":
+            lines.append(f'{pad}subgraph {_node_id(item)}["{_short(item)}"]')
+        else:
+            lines.append(f"{pad}end")
     for c in graph.connections:
         label = f"{c.output}→{c.input}" + (f" (delay {c.delay})" if c.delay else "")
         arrow = "-.->" if c.delay else "-->"

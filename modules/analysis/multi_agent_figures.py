@@ -58,20 +58,27 @@ def fig6_numbers(rec) -> dict:
 
 def fig6(rec, out) -> dict:
     """Per-lap prediction error of each scout (paper Fig. 6)."""
-    rec = single(rec)
-    plt = _setup()
-    result = fig6_numbers(rec)
+    result = fig6_numbers(single(rec))
     if not result:
         raise KeyError("no scout*.error.error in the recording (record it: see graphs/multi_agent.yaml)")
+    _lap_curves(result, out, "Fig. 6: prediction of the guards, per scout", monochrome=False)
+    return {"per_lap_error_m": result}
+
+
+def _lap_curves(curves: dict, out, title: str, monochrome: bool) -> None:
+    """One line per entry over laps 1, 2, ...; black with line styles (as the paper's Figs 7-8)
+    or in colour (Fig. 6)."""
+    plt = _setup()
     fig, ax = plt.subplots(figsize=(6, 4))
-    for name, values in result.items():
-        ax.plot(np.arange(1, len(values) + 1), values, marker="o", label=name)
-    _lap_axes(ax, "Fig. 6: prediction of the guards, per scout")
+    styles = ["-", "--", ":", "-.", (0, (1, 3)), (0, (5, 1))]
+    for i, (label, values) in enumerate(curves.items()):
+        style = {"ls": styles[i % len(styles)], "color": "k", "ms": 3} if monochrome else {}
+        ax.plot(np.arange(1, len(values) + 1), values, marker="o", label=label, **style)
+    _lap_axes(ax, title)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
-    return {"per_lap_error_m": result}
 
 
 def _sweep_curves(sweep, scouts) -> dict:
@@ -87,18 +94,8 @@ def _sweep_curves(sweep, scouts) -> dict:
 def _sweep_figure(sweep, out, scouts, title) -> dict:
     if not hasattr(sweep, "meta") or "variants" not in sweep.meta:
         raise ValueError("this figure is drawn from a sweep directory (ikaros-py sweep experiments/...)")
-    plt = _setup()
     curves = _sweep_curves(sweep, scouts)
-    fig, ax = plt.subplots(figsize=(6, 4))
-    styles = ["-", "--", ":", "-.", (0, (1, 3)), (0, (5, 1))]
-    for i, (variant, values) in enumerate(curves.items()):
-        ax.plot(np.arange(1, len(values) + 1), values, ls=styles[i % len(styles)], color="k",
-                marker="o", ms=3, label=variant)
-    _lap_axes(ax, title)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    _lap_curves(curves, out, title, monochrome=True)
     return {"per_lap_error_m": curves}
 
 
