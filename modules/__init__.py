@@ -38,6 +38,7 @@ CATALOG = {
 FIGURES = {
     "fig3": "ikaros_py.modules.analysis.fig3:plot",
     "trackers": "ikaros_py.modules.analysis.tracker_comparison:plot",
+    "fig5": "ikaros_py.modules.analysis.multi_agent_figures:fig5",
     "fig6": "ikaros_py.modules.analysis.multi_agent_figures:fig6",
     "fig7": "ikaros_py.modules.analysis.multi_agent_figures:fig7",
     "fig8": "ikaros_py.modules.analysis.multi_agent_figures:fig8",

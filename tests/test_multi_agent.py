@@ -86,3 +86,10 @@ def test_fig8_wider_openings_predict_better(tmp_path):
 def test_sweep_figures_refuse_a_single_recording(run_dir, capsys):
     assert main(["plot", "fig7", str(run_dir), "-o", "/dev/null"]) == 2
     assert "sweep directory" in capsys.readouterr().err
+
+
+def test_fig5_draws_the_arena_from_the_recording(run_dir, tmp_path):
+    assert main(["plot", "fig5", str(run_dir), "-o", str(tmp_path / "fig5.png")]) == 0
+    numbers = json.loads((tmp_path / "fig5.json").read_text())
+    assert numbers["guards"] == [0, 1] and numbers["scouts"] == [2, 3, 4, 5]
+    assert len(numbers["obstacles"]) == 6

@@ -137,3 +137,44 @@ def fig9(rec, out, guard: int = 0) -> dict:
     plt.close(fig)
     later = {n: float(np.mean(v[1:])) if len(v) > 1 else float("nan") for n, v in numbers.items()}
     return {"per_lap_error_m": numbers, "mean_error_from_lap_2_m": later}
+
+
+def fig5(rec, out, tick: int | None = None) -> dict:
+    """The arena (paper Fig. 5): obstacles, the guards' paths, the scouts and their visual
+    fields at one tick (default: the last), world frame in metres."""
+    rec = single(rec)
+    plt = _setup()
+    from matplotlib.patches import Polygon, Rectangle
+    positions = np.asarray(rec["sim.positions"])
+    tick = len(positions) - 1 if tick is None else tick
+    params = rec.meta.get("params", {})
+    obstacles = next((p["obstacles"] for name, p in params.items()
+                      if name.endswith("visual_filter") and "obstacles" in p), [])
+    scouts = scouts_in(rec)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for x0, y0, x1, y1 in obstacles:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35"))
+    for name in scouts:
+        key = f"{name}.visual_filter.field"
+        if key in rec:
+            ax.add_patch(Polygon(np.asarray(rec[key])[tick], closed=True, alpha=0.15, color="tab:blue"))
+    moving = [r for r in range(positions.shape[1]) if np.ptp(positions[:, r, 0]) + np.ptp(positions[:, r, 1]) > 1e-6]
+    still = [r for r in range(positions.shape[1]) if r not in moving]
+    for r in moving:
+        ax.plot(positions[:, r, 0], positions[:, r, 1], color="tab:red", lw=0.6, alpha=0.5)
+        ax.plot(*positions[tick, r], "o", color="tab:red", ms=8)
+    for i, r in enumerate(still):
+        ax.plot(*positions[tick, r], "s", color="tab:blue", ms=8)
+        ax.annotate(scouts[i] if i < len(scouts) else f"robot {r}", positions[tick, r], fontsize=8,
+                    xytext=(5, -12), textcoords="offset points")
+    ax.set_xlim(-1.05, 1.05)
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"Fig. 5: the arena at t = {tick * float(rec.meta.get('tick_duration', 1.0)):.1f} s "
+                 "(red: guards, blue: scouts and their visual fields)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return {"tick": int(tick), "obstacles": obstacles, "guards": moving, "scouts": still}
