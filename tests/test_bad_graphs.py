@@ -6,6 +6,9 @@ Each file says what it expects in its first comment lines:
   # expect-where: --set   (instead of a file) for command-line problems
   # expect: a, b, c       fragments that must all appear in the message
   # args: ...             extra command-line arguments
+  # expect-warning-line: N  not an error: the run goes on (exit 0) with a warning at line N
+  # record-into: occupied   --record names a directory that holds someone's files
+  # expect-where: RECORD    the message starts with that record directory
 """
 import os
 import shlex
@@ -40,7 +43,7 @@ def test_every_case_declares_what_it_expects():
     for name in CASES:
         exp = expectations(BAD / name)
         assert exp["expect"], name
-        assert "expect-line" in exp or "expect-where" in exp, name
+        assert {"expect-line", "expect-where", "expect-warning-line"} & set(exp), name
 
 
 @pytest.mark.parametrize("command", ["validate", "run"])
@@ -49,16 +52,30 @@ def test_bad_graph_is_reported_with_file_and_line(name, command, capsys, monkeyp
     monkeypatch.chdir(BAD)
     exp = expectations(BAD / name)
     record = tmp_path / "rec"
-    extra = ["--record", str(record), "-q"] if command == "run" else []
+    if "record-into" in exp or "expect-warning-line" in exp:
+        if command == "validate":
+            pytest.skip("a run-time case")
+        if "record-into" in exp:
+            record.mkdir()
+            (record / "notes.txt").write_text("someone's data")
+    extra = ["--record", str(record), "-q", "--ticks", "2"] if command == "run" else []
     rc = main([command, name] + exp["args"] + extra)
-    assert not record.exists()                       # nothing written but what was asked for
     err = capsys.readouterr().err
+    if "expect-warning-line" in exp:
+        assert rc == 0, err
+        assert f"{name}:{exp['expect-warning-line']}: " in err, err
+        assert all(f in err for f in exp["expect"]), err
+        return
+    if "record-into" in exp:
+        assert sorted(p.name for p in record.iterdir()) == ["notes.txt"]   # untouched
+    else:
+        assert not record.exists()                   # nothing written but what was asked for
     lines = [line for line in err.splitlines() if not line.startswith("warning:")]
     assert rc == 2, err
     assert len(lines) == 1 and "Traceback" not in err, err
     msg = lines[0]
     if "expect-where" in exp:
-        assert msg.startswith(exp["expect-where"]), msg
+        assert msg.startswith(str(record) if exp["expect-where"] == "RECORD" else exp["expect-where"]), msg
     else:
         file = exp.get("expect-file", name)
         assert msg.startswith(f"{file}:{exp['expect-line']}: "), msg
