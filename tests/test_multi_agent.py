@@ -93,3 +93,10 @@ def test_fig5_draws_the_arena_from_the_recording(run_dir, tmp_path):
     numbers = json.loads((tmp_path / "fig5.json").read_text())
     assert numbers["guards"] == [0, 1] and numbers["scouts"] == [2, 3, 4, 5]
     assert len(numbers["obstacles"]) == 6
+
+
+def test_same_seed_same_recording(tmp_path):
+    for name in ("a", "b"):
+        Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"), seed=3).run(300, record=tmp_path / name)
+    a, b = load_recording(tmp_path / "a"), load_recording(tmp_path / "b")
+    assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
