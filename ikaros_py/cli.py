@@ -55,9 +55,11 @@ def cmd_run(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .build import build
+    from .runtime import Runtime
     graph = _load(args)
-    net = build(graph, seed=0)
+    rt = Runtime(graph, seed=0)          # builds and calls every init: modules check their parameters there
+    rt.close()
+    net = rt.net
     print(f"{graph.path}: {len(graph.instances)} modules, {len(graph.connections)} connections, "
           f"tick_duration {graph.tick_duration} s, ticks {graph.ticks}")
     print("schedule (tick order):")

@@ -46,18 +46,20 @@ def test_every_case_declares_what_it_expects():
         assert {"expect-line", "expect-where", "expect-warning-line"} & set(exp), name
 
 
-@pytest.mark.parametrize("command", ["validate", "run"])
-@pytest.mark.parametrize("name", CASES)
+def commands(name):
+    """Load-time cases go through `validate` and `run --record`; run-time ones through `run`."""
+    exp = expectations(BAD / name)
+    return ["run"] if {"record-into", "expect-warning-line"} & set(exp) else ["validate", "run"]
+
+
+@pytest.mark.parametrize("name,command", [(n, c) for n in CASES for c in commands(n)])
 def test_bad_graph_is_reported_with_file_and_line(name, command, capsys, monkeypatch, tmp_path):
     monkeypatch.chdir(BAD)
     exp = expectations(BAD / name)
     record = tmp_path / "rec"
-    if "record-into" in exp or "expect-warning-line" in exp:
-        if command == "validate":
-            pytest.skip("a run-time case")
-        if "record-into" in exp:
-            record.mkdir()
-            (record / "notes.txt").write_text("someone's data")
+    if "record-into" in exp:
+        record.mkdir()
+        (record / "notes.txt").write_text("someone's data")
     extra = ["--record", str(record), "-q", "--ticks", "2"] if command == "run" else []
     rc = main([command, name] + exp["args"] + extra)
     err = capsys.readouterr().err
