@@ -121,6 +121,23 @@ def cmd_describe(args) -> int:
     return EXIT_OK
 
 
+def cmd_check(args) -> int:
+    from .checker import check_plugin
+    bad = 0
+    for report in check_plugin(args.plugin_spec, ticks=args.ticks):
+        if report.problems:
+            bad += 1
+            print(f"{report.name}: {len(report.problems)} problem(s)")
+        else:
+            ran = f"built and ticked {report.ticked} times with its defaults" if report.ticked else "static checks pass"
+            print(f"{report.name}: ok ({ran})")
+        for p in report.problems:
+            print(f"  problem: {p}")
+        for n in report.notes:
+            print(f"  note: {n}")
+    return EXIT_INPUT if bad else EXIT_OK
+
+
 def cmd_graph(args) -> int:
     from .drawing import write_drawing
     graph = _load(args)
@@ -227,6 +244,13 @@ def make_parser() -> argparse.ArgumentParser:
     d.add_argument("cls", metavar="CLASS")
     d.add_argument("--plugin", action="append", metavar="FILE|MODULE", help="also load these plugins")
     d.set_defaults(func=cmd_describe)
+
+    c = sub.add_parser("check", help="check the module classes of a plugin file or module",
+                       description="Static checks of every Module subclass a plugin defines, then a smoke "
+                                   "run with default parameters and zero inputs. Exit 2 if any problem.")
+    c.add_argument("plugin_spec", metavar="FILE|MODULE")
+    c.add_argument("--ticks", type=int, default=3, help="ticks of the smoke run (default 3)")
+    c.set_defaults(func=cmd_check)
 
     g = sub.add_parser("graph", help="draw a graph's wiring (.dot, .mmd, .png)")
     graph_args(g)

@@ -103,48 +103,18 @@ class Registry:
 
     def add_plugin(self, spec: str, base_dir=None, file=None, line=None) -> list[str]:
         """Import a plugin file or module and register its Module subclasses."""
-        spec = str(spec)
-        is_file = spec.endswith(".py") or "/" in spec or "\\" in spec
-        if is_file:
-            path = Path(spec)
-            if not path.is_absolute() and base_dir is not None:
-                path = Path(base_dir) / path
-            path = path.resolve()
-            key = str(path)
-            if key in self._plugin_sources:
-                return []
-            if not path.is_file():
-                raise GraphError(f"plugin file not found: {path}", file, line)
-            mod_name = "ikaros_plugin_" + path.stem + "_" + hashlib.sha1(key.encode()).hexdigest()[:8]
-            try:
-                module_spec = importlib.util.spec_from_file_location(mod_name, path)
-                module = importlib.util.module_from_spec(module_spec)
-                sys.modules[mod_name] = module
-                module_spec.loader.exec_module(module)
-            except Exception as exc:  # any import failure is the plugin's, reported with its place
-                sys.modules.pop(mod_name, None)
-                raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
-            origin = str(path)
-        else:
-            key = spec
-            if key in self._plugin_sources:
-                return []
-            try:
-                module = importlib.import_module(spec)
-            except Exception as exc:
-                raise GraphError(f"plugin module '{spec}' failed to import: "
-                                 f"{type(exc).__name__}: {exc}", file, line) from None
-            origin = getattr(module, "__file__", spec) or spec
+        key = plugin_key(spec, base_dir)
+        if key in self._plugin_sources:
+            return []
+        module, origin = import_plugin(spec, base_dir, file, line)
         self._plugin_sources.add(key)
         found = []
-        for obj in vars(module).values():
-            if inspect.isclass(obj) and issubclass(obj, Module) and obj is not Module \
-                    and obj.__module__ == module.__name__:
-                problems = check_module_class(obj)
-                if problems:
-                    raise GraphError(f"plugin {origin}: " + "; ".join(problems), file, line)
-                self._plugin[obj.__name__] = (obj, origin)
-                found.append(obj.__name__)
+        for cls in classes_defined_in(module):
+            problems = check_module_class(cls)
+            if problems:
+                raise GraphError(f"plugin {origin}: " + "; ".join(problems), file, line)
+            self._plugin[cls.__name__] = (cls, origin)
+            found.append(cls.__name__)
         if not found:
             raise GraphError(f"plugin {origin} defines no Module subclass", file, line)
         return found
@@ -186,6 +156,52 @@ class Registry:
             raise GraphError(f"module class '{name}' ({self.origin(name)}): " + "; ".join(problems), file, line)
         self._loaded[name] = cls
         return cls
+
+
+def _is_file(spec: str) -> bool:
+    return spec.endswith(".py") or "/" in spec or "\\" in spec
+
+
+def plugin_key(spec, base_dir=None) -> str:
+    spec = str(spec)
+    if not _is_file(spec):
+        return spec
+    path = Path(spec)
+    if not path.is_absolute() and base_dir is not None:
+        path = Path(base_dir) / path
+    return str(path.resolve())
+
+
+def import_plugin(spec, base_dir=None, file=None, line=None):
+    """Import a plugin file (relative to base_dir) or module; returns (module, origin)."""
+    spec = str(spec)
+    if _is_file(spec):
+        path = Path(plugin_key(spec, base_dir))
+        if not path.is_file():
+            raise GraphError(f"plugin file not found: {path}", file, line)
+        mod_name = "ikaros_plugin_" + path.stem + "_" + hashlib.sha1(str(path).encode()).hexdigest()[:8]
+        try:
+            module_spec = importlib.util.spec_from_file_location(mod_name, path)
+            module = importlib.util.module_from_spec(module_spec)
+            sys.modules[mod_name] = module
+            module_spec.loader.exec_module(module)
+        except Exception as exc:  # any import failure is the plugin's, reported with its place
+            sys.modules.pop(mod_name, None)
+            raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
+        return module, str(path)
+    try:
+        module = importlib.import_module(spec)
+    except Exception as exc:
+        raise GraphError(f"plugin module '{spec}' failed to import: {type(exc).__name__}: {exc}",
+                         file, line) from None
+    return module, getattr(module, "__file__", spec) or spec
+
+
+def classes_defined_in(module) -> list[type]:
+    """The Module subclasses a module defines (not those it imports)."""
+    return [obj for obj in vars(module).values()
+            if inspect.isclass(obj) and issubclass(obj, Module) and obj is not Module
+            and obj.__module__ == module.__name__]
 
 
 def _exc_summary(exc: BaseException, path: Path) -> str:

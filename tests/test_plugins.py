@@ -136,3 +136,64 @@ def test_builtins_are_listed_without_being_imported():
         cls = reg.get(name)
         assert check_module_class(cls) == []
     assert importlib.import_module("ikaros_py.modules").CATALOG["Sum"].endswith(":Sum")
+
+
+def test_check_command_tells_the_plugin_author_what_is_wrong(write, capsys):
+    plugin = write("mine.py", """
+        import numpy as np
+        from ikaros_py import Input, Module, Output, Parameter
+        class Good(Module):
+            x = Input(shape=(3,))
+            y = Output(shape="x")
+            def tick(self):
+                self.y[...] = 2 * self.x
+        class NoTick(Module):
+            y = Output(shape=(1,))
+        class Rebinder(Module):
+            y = Output(shape=(2,))
+            def tick(self):
+                self.y = np.ones(2)
+        class Crashes(Module):
+            y = Output(shape=(1,))
+            def tick(self):
+                if self.tick_index == 1:
+                    raise ZeroDivisionError("oops")
+        class AnyShape(Module):
+            x = Input()
+            y = Output(shape="x")
+            def tick(self):
+                self.y[...] = self.x
+        class NeedsParam(Module):
+            k = Parameter(type="int", doc="no default")
+            y = Output(shape=(1,))
+            def tick(self):
+                pass
+    """)
+    assert main(["check", str(plugin)]) == 2
+    out = capsys.readouterr().out
+    assert "Good: ok (built and ticked 3 times with its defaults)" in out
+    assert "NoTick: 1 problem(s)" in out and "does not implement tick" in out
+    assert "Rebinder: 1 problem(s)" in out and "replaced its output array 'y'" in out
+    assert "Crashes: 1 problem(s)" in out and "raised at tick 1: ZeroDivisionError: oops" in out
+    assert "AnyShape: ok (built and ticked 3 times with its defaults)" in out and "fed zeros: x (2,)" in out
+    assert "NeedsParam: ok (static checks pass)" in out and "parameters k have no default" in out
+    good = write("good.py", """
+        from ikaros_py import Module, Output
+        class Fine(Module):
+            y = Output(shape=())
+            def tick(self):
+                self.y[...] = 1
+    """)
+    assert main(["check", str(good)]) == 0
+    assert main(["check", "no_such_plugin_module"]) == 2
+
+
+def test_every_builtin_class_passes_the_checker_smoke_run():
+    import importlib
+
+    from ikaros_py.checker import check_class
+    catalog = importlib.import_module("ikaros_py.modules").CATALOG
+    for name, target in catalog.items():
+        mod, _, attr = target.partition(":")
+        report = check_class(getattr(importlib.import_module(mod), attr))
+        assert report.problems == [], (name, report.problems)
