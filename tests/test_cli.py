@@ -135,7 +135,8 @@ def test_schema_validates_the_shipped_graphs():
 
 
 def test_help_on_every_command():
-    for cmd in ([], ["run"], ["validate"], ["modules"], ["describe"], ["graph"], ["plot"], ["sweep"], ["schema"]):
+    for cmd in ([], ["run"], ["validate"], ["modules"], ["describe"], ["check"], ["graph"], ["plot"], ["sweep"],
+                ["schema"]):
         proc = subprocess.run([sys.executable, "-m", "ikaros_py.cli", *cmd, "--help"],
                               capture_output=True, text=True)
         assert proc.returncode == 0 and "usage:" in proc.stdout
@@ -144,3 +145,11 @@ def test_help_on_every_command():
 def test_console_script_is_installed():
     proc = subprocess.run(["ikaros-py", "--version"], capture_output=True, text=True)
     assert proc.returncode == 0 and "ikaros-py" in proc.stdout
+
+
+def test_module_reference_in_docs_is_up_to_date(capsys):
+    assert main(["describe", "--all", "--markdown"]) == 0
+    generated = capsys.readouterr().out
+    shipped = (ROOT / "docs" / "modules.md").read_text()
+    assert generated == shipped, "regenerate: ikaros-py describe --all --markdown > docs/modules.md"
+    assert "## AttentiveTracker" in shipped and "| `matching_radius` |" in shipped
