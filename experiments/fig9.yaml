@@ -1,7 +1,9 @@
-# Paper Fig. 9: the four scouts' predictions of guard 0 and their certainty-weighted combination.
+# Paper Fig. 9: the four scouts' predictions of guard 0 and their pooled prediction, pooled two
+# ways: the certainty-weighted mean (the paper's wording) and the most certain scout's prediction.
 #   ikaros-py sweep experiments/fig9.yaml --plot fig9.png
 description: Fig. 9 - cooperating scouts
 graph: ../graphs/multi_agent.yaml
 variants:
-  default: {}
+  weighted: {fusion.method: certainty}
+  most_certain: {fusion.method: best}
 figure: fig9

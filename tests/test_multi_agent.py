@@ -100,3 +100,13 @@ def test_same_seed_same_recording(tmp_path):
         Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"), seed=3).run(300, record=tmp_path / name)
     a, b = load_recording(tmp_path / "a"), load_recording(tmp_path / "b")
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+
+
+def test_fig9_pooling_by_the_most_certain_scout_beats_every_scout(tmp_path):
+    s = sweep(tmp_path, "fig9.yaml")
+    assert list(s) == ["weighted", "most_certain"]
+    assert main(["plot", "fig9", str(tmp_path / "fig9.yaml"), "-o", str(tmp_path / "fig9.png")]) == 0
+    numbers = json.loads((tmp_path / "fig9.json").read_text())["mean_error_from_lap_2_m"]
+    scouts = [v for k, v in numbers.items() if k.startswith("scout")]
+    assert numbers["fusion most_certain"] < min(scouts)
+    assert numbers["fusion weighted"] < np.mean(scouts)

@@ -110,26 +110,31 @@ def fig8(sweep, out) -> dict:
 
 
 def fig9(rec, out, guard: int = 0) -> dict:
-    """The scouts' predictions of one guard and their certainty-weighted combination (Fig. 9)."""
-    rec = single(rec)
-    plt = _setup()
-    scouts = scouts_in(rec)
-    if "fusion.prediction" not in rec or not scouts:
+    """The scouts' predictions of one guard and their pooled prediction (paper Fig. 9).
+
+    From one run, or from a sweep whose variants differ in how they pool
+    (experiments/fig9.yaml: certainty-weighted mean and most-certain scout): the scouts'
+    panels come from the first variant, then one pooled panel per variant.
+    """
+    runs = dict(rec) if isinstance(getattr(rec, "meta", None), dict) and "variants" in rec.meta else {"": rec}
+    first = next(iter(runs.values()))
+    scouts = scouts_in(first)
+    if not scouts or any("fusion.prediction" not in r for r in runs.values()):
         raise KeyError("the recording needs scout*.attentive_tracker.prediction and fusion.prediction")
-    truth = np.asarray(rec["sim.positions"])[:, guard]
-    laps = rec["sim.laps"]
-    dt = float(rec.meta.get("tick_duration", 1.0))
-    t = np.arange(len(truth)) * dt
-    fig, axes = plt.subplots(len(scouts) + 1, 1, figsize=(9, 1.6 * (len(scouts) + 1)), sharex=True)
+    truth = np.asarray(first["sim.positions"])[:, guard]
+    laps = first["sim.laps"]
+    t = np.arange(len(truth)) * float(first.meta.get("tick_duration", 1.0))
+    panels = [(name, np.asarray(first[f"{name}.attentive_tracker.prediction"])[:, guard]) for name in scouts]
+    panels += [(f"fusion {variant}".strip(), np.asarray(r["fusion.prediction"])[:, guard]) for variant, r in runs.items()]
+    plt = _setup()
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.6 * len(panels)), sharex=True)
     numbers = {}
-    for ax, name in zip(axes, scouts + ["fusion"]):
-        key = f"{name}.attentive_tracker.prediction" if name != "fusion" else "fusion.prediction"
-        pred = np.asarray(rec[key])[:, guard]
+    for ax, (name, pred) in zip(axes, panels):
         err = np.linalg.norm(pred - truth, axis=1)
         numbers[name] = per_lap_error(err[:, None], laps, [guard]).round(4).tolist()
         ax.plot(t, truth[:, 0], color="0.6", lw=1, ls="--")
         ax.plot(t, pred[:, 0], color="k", lw=1)
-        ax.set_ylabel(f"{name}\nx (m)", fontsize=8)
+        ax.set_ylabel(f"{name}\nx (m)", fontsize=7)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Fig. 9: predictions of guard {guard} (dashed: true x)", fontsize=10)
     fig.tight_layout()
