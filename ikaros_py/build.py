@@ -230,7 +230,14 @@ def build(graph: Graph, seed: int = 0) -> Network:
         mod = modules[name]
         for oname, decl in type(mod).outputs.items():
             key = f"{name}.{oname}"
-            arr = np.zeros(shapes[key], dtype=dtypes[key])
+            try:
+                arr = np.zeros(shapes[key], dtype=dtypes[key])
+            except (MemoryError, ValueError) as exc:
+                where = graph.instances[name].where
+                size = float(np.prod(shapes[key], dtype=np.float64)) * dtypes[key].itemsize
+                raise GraphError(f"module {_label(mod)}: output '{oname}' of shape {shapes[key]} would need "
+                                 f"{size / 2**30:.1f} GiB ({type(exc).__name__}); check the parameters "
+                                 "that size it", where.file, where.line) from None
             mod.__dict__[decl.attr] = arr
             outputs[key] = arr
 
@@ -273,7 +280,13 @@ def build(graph: Graph, seed: int = 0) -> Network:
 
 
 def init_modules(net: Network) -> None:
-    """Call every module's init() in tick order; a GraphError gets the instance's place."""
+    """Call every module's init() in tick order.
+
+    A failure here means the graph cannot be set up, so it is reported as bad input at the
+    instance's place in the graph file: a GraphError gets that place if it has none; any
+    other exception (a parameter that sizes a buffer too large, a bug in a plugin's init)
+    becomes a GraphError naming the instance and the original exception.
+    """
     for name, mod in net.modules.items():
         try:
             mod.init()
@@ -282,3 +295,6 @@ def init_modules(net: Network) -> None:
                 exc.file, exc.line = mod._where.file, mod._where.line
                 exc.message = f"module {_label(mod)}: {exc.message}"
             raise
+        except Exception as exc:
+            raise GraphError(f"module {_label(mod)}: init failed: {type(exc).__name__}: {exc}",
+                             mod._where.file, mod._where.line) from exc
