@@ -78,20 +78,28 @@ def test_memory_stays_flat_chunks_are_bounded(tmp_path):
     assert rec.ticks == 1000 and rec["big"][999, 5, 5] == 999
 
 
-def test_a_killed_run_loads_up_to_its_last_flushed_tick(write, tmp_path):
-    g = write("g.yaml", """
-        tick_duration: 0.002
+def start_ramp(write, tmp_path, tick_duration, wait):
+    """A realtime CLI run recording a ramp, in a subprocess; returns it once it has recorded
+    for `wait` seconds after its first flush."""
+    g = write("g.yaml", f"""
+        tick_duration: {tick_duration}
         modules:
-          ramp: {class: Counter}
+          ramp: {{class: Counter}}
         record: [ramp.y]
     """)
     out = tmp_path / "rec"
     proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "run", str(g), "--ticks", "100000000",
-                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE)
+                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 20
     while time.time() < deadline and not (out / "meta.json").exists():
         time.sleep(0.05)
-    time.sleep(2.5)        # realtime at 500 ticks/s: more than one time-based flush (1 s)
+    time.sleep(wait)
+    return proc, out
+
+
+def test_a_killed_run_loads_up_to_its_last_flushed_tick(write, tmp_path):
+    # realtime at 500 ticks/s for 2.5 s: more than one time-based flush (every 1 s)
+    proc, out = start_ramp(write, tmp_path, 0.002, 2.5)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     rec = load_recording(out)
@@ -102,19 +110,7 @@ def test_a_killed_run_loads_up_to_its_last_flushed_tick(write, tmp_path):
 
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_stops_cleanly_with_a_flushed_recording(write, tmp_path, sig, code):
-    g = write("g.yaml", """
-        tick_duration: 0.01
-        modules:
-          ramp: {class: Counter}
-        record: [ramp.y]
-    """)
-    out = tmp_path / "rec"
-    proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "run", str(g), "--ticks", "100000",
-                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 20
-    while time.time() < deadline and not (out / "meta.json").exists():
-        time.sleep(0.05)
-    time.sleep(0.5)
+    proc, out = start_ramp(write, tmp_path, 0.01, 0.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=20)
     name = signal.Signals(sig).name
