@@ -153,3 +153,11 @@ def test_module_reference_in_docs_is_up_to_date(capsys):
     shipped = (ROOT / "docs" / "modules.md").read_text()
     assert generated == shipped, "regenerate: ikaros-py describe --all --markdown > docs/modules.md"
     assert "## AttentiveTracker" in shipped and "| `matching_radius` |" in shipped
+
+
+def test_realtime_paces_ticks_to_tick_duration(write):
+    import time
+    g = write("g.yaml", "tick_duration: 0.05\nmodules:\n  c: {class: Counter}\n")
+    t0 = time.perf_counter()
+    assert main(["run", str(g), "--ticks", "12", "--realtime", "-q"]) == 0
+    assert time.perf_counter() - t0 >= 0.55          # 12 ticks of 50 ms: never faster than real time
