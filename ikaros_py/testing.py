@@ -64,9 +64,15 @@ class ModuleHarness:
         for iname, example in (inputs or {}).items():
             self._feeds[iname][...] = example
 
-    def step(self, **values) -> "ModuleHarness":
+    def feed(self, **values) -> "ModuleHarness":
+        """Copy values into the inputs without ticking."""
         for iname, value in values.items():
             self._feeds[iname][...] = value
+        return self
+
+    def step(self, **values) -> "ModuleHarness":
+        """Feed values (if any), then run one tick."""
+        self.feed(**values)
         self.runtime.step()
         return self
 

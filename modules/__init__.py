@@ -36,6 +36,7 @@ CATALOG = {
 # Figures and analyses that `ikaros-py plot NAME RUN_DIR` draws from a recording:
 # "name": "module.path:function(recording, out_path) -> numbers (dict)".
 FIGURES = {
+    "fig2": "ikaros_py.modules.analysis.fig2:plot",
     "fig3": "ikaros_py.modules.analysis.fig3:plot",
     "trackers": "ikaros_py.modules.analysis.tracker_comparison:plot",
     "fig5": "ikaros_py.modules.analysis.multi_agent_figures:fig5",

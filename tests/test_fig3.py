@@ -130,3 +130,22 @@ def test_same_seed_same_recording_with_noise_and_distractors(tmp_path):
     assert "scene.image" in a and set(a) == set(b)
     assert all(a[k].tobytes() == b[k].tobytes() for k in a)
     assert a["scene.image"].tobytes() != c["scene.image"].tobytes()
+
+
+def test_fig2_renders_the_annotated_frame_while_the_car_is_in_the_tunnel(color_run, tmp_path):
+    import cv2
+    _, run_dir = color_run
+    out = tmp_path / "fig2.png"
+    assert main(["plot", "fig2", str(run_dir), "-o", str(out)]) == 0
+    numbers = json.loads((tmp_path / "fig2.json").read_text())
+    assert numbers["lap"] == 1
+    img = cv2.imread(str(out))
+    assert img.shape == (480, 640, 3)
+    # the prediction (white cross) is near the hidden car, attention (white circle) at the exit
+    x, y = map(int, numbers["prediction_px"])
+    assert img[y - 3:y + 4, x - 3:x + 4].min(axis=2).max() > 200
+    assert np.hypot(*np.subtract(numbers["prediction_px"], numbers["true_position_px"])) < 10
+    assert np.hypot(*np.subtract(numbers["attention_px"], numbers["tunnel_exit_px"])) < 15
+    # the car itself is not visible: no car-red pixel anywhere
+    b, g, r = (img[..., i].astype(int) for i in range(3))
+    assert not ((r > 150) & (g < 80) & (b < 80)).any()

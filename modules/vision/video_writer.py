@@ -83,12 +83,13 @@ class VideoWriter(Module):
         if self._writer is None:
             self._open()
         cv2.cvtColor(self.image, cv2.COLOR_RGB2BGR, dst=self._work)
-        self._remember_prediction()
+        self.remember_prediction()
         self.draw(self._work)
         self._writer.write(self._work)
         self.frames_written += 1
 
-    def _remember_prediction(self):
+    def remember_prediction(self):
+        """Add target 0's current prediction to the trail (the predicted path)."""
         if self.prediction is None or self.trail == 0:
             return
         first = self.prediction.reshape(-1, 2)[0]
