@@ -287,7 +287,7 @@ def init_modules(net: Network) -> None:
     other exception (a parameter that sizes a buffer too large, a bug in a plugin's init)
     becomes a GraphError naming the instance and the original exception.
     """
-    for name, mod in net.modules.items():
+    for mod in net.modules.values():
         try:
             mod.init()
         except GraphError as exc:

@@ -10,7 +10,6 @@ Each file says what it expects in its first comment lines:
   # record-into: occupied   --record names a directory that holds someone's files
   # expect-where: RECORD    the message starts with that record directory
 """
-import os
 import shlex
 from pathlib import Path
 

@@ -1,11 +1,10 @@
 """Faults during a run: nothing recorded before the fault is lost, messages say what to do."""
 import errno
-import shutil
 
 import numpy as np
 import pytest
 
-from ikaros_py import GraphError, Module, Output, Parameter, RunError, Runtime, load_graph, load_recording
+from ikaros_py import GraphError, Runtime, load_graph, load_recording
 from ikaros_py.cli import main
 
 

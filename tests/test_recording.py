@@ -1,6 +1,4 @@
 """Recording: streaming to disk, determinism, and what survives a failure."""
-import json
-import os
 import signal
 import subprocess
 import sys

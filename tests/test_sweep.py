@@ -1,7 +1,6 @@
 """Sweeps: variants and grids of overrides, run in parallel, each into its own recording."""
 import json
 
-import numpy as np
 import pytest
 
 from ikaros_py import GraphError

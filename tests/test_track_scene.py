@@ -228,8 +228,8 @@ def test_tunnel_over_a_hairpin_reverses_the_cars_direction():
     assert hidden > 20
     k_in = max(i for i, (*_, f) in enumerate(frames) if f < enter and centroids[i] is not None)
     k_out = min(i for i, (*_, f) in enumerate(frames) if enter < f and f > leave and centroids[i] is not None)
-    (x0, y0), (x1, y1) = centroids[k_in - 3], centroids[k_in]
-    (x2, y2), (x3, y3) = centroids[k_out], centroids[k_out + 3]
+    (x0, y0), (x1, _) = centroids[k_in - 3], centroids[k_in]
+    (x2, y2), (x3, _) = centroids[k_out], centroids[k_out + 3]
     assert x1 - x0 > 10 and abs(y0 - 300) < 1          # entering: moving right on y = 300
     assert x3 - x2 < -10 and abs(y2 - 260) < 1         # leaving: moving left on y = 260
     # The band covers both strands and the gap between them around the hairpin.

@@ -36,7 +36,7 @@ def _mapping(loader, node):
         try:
             hash(key)
         except TypeError:
-            raise GraphError("a mapping key must be a plain value", None, key_node.start_mark.line + 1)
+            raise GraphError("a mapping key must be a plain value", None, key_node.start_mark.line + 1) from None
         if key in out:
             raise GraphError(f"duplicate key '{key}'", None, key_node.start_mark.line + 1)
         out[key] = loader.construct_object(value_node, deep=True)
