@@ -76,7 +76,7 @@ def _param_dim(module, spec_where, pname) -> int:
                      f"non-negative integer, got {value!r}", getattr(where, "file", None), getattr(where, "line", None))
 
 
-def _eval_shape(rule, module, kind, spec_where, allow_wildcards=False) -> tuple:
+def _eval_shape(rule, module, spec_where, allow_wildcards=False) -> tuple:
     cls = type(module)
     if callable(rule):
         shape = rule(module)
@@ -171,7 +171,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
                 if key in shapes:
                     continue
                 try:
-                    shape = _eval_shape(out.shape, mod, "output", spec.param_where)
+                    shape = _eval_shape(out.shape, mod, spec.param_where)
                     dtype = _resolve(out.dtype, mod)
                 except Unresolved:
                     continue
@@ -203,7 +203,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
             got, got_dtype = mod._input_shapes[iname], mod._input_dtypes[iname]
             if decl.shape is not None:
                 try:
-                    want = _eval_shape(decl.shape, mod, "input", spec.param_where, allow_wildcards=True)
+                    want = _eval_shape(decl.shape, mod, spec.param_where, allow_wildcards=True)
                 except Unresolved:
                     want = None
                 if want is not None and (len(want) != len(got) or

@@ -356,25 +356,17 @@ def test_an_input_and_an_output_may_share_a_port_name(write):
     assert any("attribute 'y'" in p for p in check_module_class(Clash))
 
 
-def test_a_multiple_input_stacks_its_connections_in_order_with_delays(write):
-    write("p.py", """
-        from ikaros_py import Input, Module, Output
-        class Stacked(Module):
-            xs = Input(multiple=True, doc="any number of signals")
-            y = Output(shape="xs")
-            def tick(self):
-                self.y[...] = self.xs
-    """)
-    g = write("g.yaml", """
-        plugins: [p.py]
+def test_a_multiple_input_stacks_its_connections_in_order_with_delays(write, plugin_file):
+    g = write("g.yaml", f"""
+        plugins: [{plugin_file}]
         modules:
-          a: {class: Counter, params: {start: 10}}
-          b: {class: Counter, params: {start: 20}}
-          s: {class: Stacked}
+          a: {{class: Counter, params: {{start: 10}}}}
+          b: {{class: Counter, params: {{start: 20}}}}
+          s: {{class: Stacked}}
         connections:
-          - {from: b.y, to: s.xs}
-          - {from: a.y, to: s.xs}
-          - {from: a.y, to: s.xs, delay: 2}
+          - {{from: b.y, to: s.xs}}
+          - {{from: a.y, to: s.xs}}
+          - {{from: a.y, to: s.xs, delay: 2}}
     """)
     rt = Runtime(load_graph(g))
     rows = []
@@ -385,24 +377,16 @@ def test_a_multiple_input_stacks_its_connections_in_order_with_delays(write):
     assert rows == [[20, 10, 0], [21, 11, 0], [22, 12, 10], [23, 13, 11]]
 
 
-def test_a_multiple_input_rejects_sources_that_disagree(write):
-    write("p.py", """
-        from ikaros_py import Input, Module, Output
-        class Stacked(Module):
-            xs = Input(multiple=True, doc="signals")
-            y = Output(shape="xs")
-            def tick(self):
-                pass
-    """)
-    g = write("g.yaml", """
-        plugins: [p.py]
+def test_a_multiple_input_rejects_sources_that_disagree(write, plugin_file):
+    g = write("g.yaml", f"""
+        plugins: [{plugin_file}]
         modules:
-          a: {class: Constant, params: {value: [1, 2]}}
-          b: {class: Constant, params: {value: [1, 2, 3]}}
-          s: {class: Stacked}
+          a: {{class: Constant, params: {{value: [1, 2]}}}}
+          b: {{class: Constant, params: {{value: [1, 2, 3]}}}}
+          s: {{class: Stacked}}
         connections:
-          - {from: a.y, to: s.xs}
-          - {from: b.y, to: s.xs}
+          - {{from: a.y, to: s.xs}}
+          - {{from: b.y, to: s.xs}}
     """)
     with pytest.raises(GraphError, match=r"g.yaml:8: input 's.xs' stacks its connections.*'a.y' is \(2,\).*'b.y' is \(3,\)"):
         Runtime(load_graph(g))

@@ -92,7 +92,7 @@ class _Loader:
                              file, line_of(doc, "tick_duration"))
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
-                     tick_duration=float(dt), sources=self.sources, registry=self.registry)
+                     tick_duration=float(dt), sources=self.sources)
 
     def _read(self, path: Path, stack):
         doc, text = load_yaml_file(path)

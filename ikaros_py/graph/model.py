@@ -73,7 +73,6 @@ class Graph:
     ticks: int | None
     tick_duration: float
     sources: dict[str, str]       # every file read -> sha256 of its text
-    registry: object = None
 
     def describe_params(self) -> dict:
         """All resolved parameters, JSON-ready (for meta.json)."""

@@ -57,11 +57,3 @@ def hidden_error(prediction: np.ndarray, true_position: np.ndarray, ep: Episode)
     """Mean Euclidean distance between prediction and truth over the hidden ticks."""
     p = np.asarray(prediction).reshape(len(prediction), -1)[ep.ticks, :2]
     return float(np.linalg.norm(p - true_position[ep.ticks], axis=1).mean())
-
-
-def attention_latency(attention: np.ndarray, ep: Episode, radius: float) -> int | None:
-    """Ticks from the disappearance until attention is within ``radius`` of the place
-    where the target comes back (None if it never gets there while hidden)."""
-    a = np.asarray(attention)[ep.ticks, :2]
-    near = np.flatnonzero(np.linalg.norm(a - np.asarray(ep.exit), axis=1) <= radius)
-    return int(near[0]) if len(near) else None

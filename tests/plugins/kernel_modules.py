@@ -108,3 +108,13 @@ class WantsInput(Module):
 
     def tick(self):
         self.y[...] = self.x if self.extra is None else self.x + self.extra
+
+
+class Stacked(Module):
+    """A multiple input, passed through."""
+
+    xs = Input(multiple=True, doc="any number of signals")
+    y = Output(shape="xs")
+
+    def tick(self):
+        self.y[...] = self.xs
