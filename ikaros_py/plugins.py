@@ -68,14 +68,6 @@ def check_module_class(cls) -> list[str]:
     return problems
 
 
-def figure_catalog() -> dict[str, str]:
-    """Figures ``ikaros-py plot`` can draw: the ``FIGURES`` of the built-in package."""
-    try:
-        return dict(importlib.import_module(BUILTIN_PACKAGE).FIGURES)
-    except (ImportError, AttributeError):
-        return {}
-
-
 class Registry:
     """Module classes by name, in lookup order (built-ins, plugins, entry points)."""
 

@@ -15,6 +15,8 @@ is seen at t+1 (as in Ikaros).
 from __future__ import annotations
 
 import fnmatch
+import functools
+import re
 import signal
 import sys
 import time
@@ -244,12 +246,8 @@ class Runtime:
                                f"(NaN or Inf) after tick {tick}", inst, tick)
 
     def _meta(self) -> dict:
-        versions = {}
-        for dist in ("ikaros-py", "numpy", "opencv-python-headless", "networkx", "PyYAML"):
-            try:
-                versions[dist] = metadata.version(dist)
-            except metadata.PackageNotFoundError:
-                pass
+        classes = {type(m) for m in self.net.modules.values()}
+        versions = distribution_versions({__name__.partition(".")[0]} | {c.__module__.partition(".")[0] for c in classes})
         return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
                 "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
                 "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
@@ -282,6 +280,32 @@ class _Gather:
             copyto(dst, src)
 
 
+def distribution_versions(packages) -> dict[str, str]:
+    """Versions of the distributions that provide the top-level import ``packages``
+    (the kernel's and those of the module classes used) and of their direct
+    requirements (not extras): what a recording needs to be reproduced.  A plugin
+    file belongs to no distribution (its content hash is in ``sources``)."""
+    providers = _packages_distributions()
+    versions: dict[str, str] = {}
+    for name in sorted({d for p in packages for d in providers.get(p, ())}):
+        dist = metadata.distribution(name)
+        versions[dist.metadata["Name"]] = dist.version
+        for req in dist.requires or ():
+            if "extra ==" in req:
+                continue
+            try:
+                dep = metadata.distribution(re.split(r"[\s;<>=!~\[(]", req, maxsplit=1)[0])
+            except metadata.PackageNotFoundError:
+                continue
+            versions[dep.metadata["Name"]] = dep.version
+    return dict(sorted(versions.items()))
+
+
+@functools.lru_cache(maxsize=1)
+def _packages_distributions():
+    return metadata.packages_distributions()     # ~50 ms: scans every installed distribution once
+
+
 def _jsonable(v):
     from .recording import jsonable
     return jsonable(v)
@@ -300,8 +324,11 @@ def _module_in_traceback(tb, modules):
 
 
 def _from_recorder(tb) -> bool:
+    """Whether the exception passed through the recording module's code."""
+    from . import recording
+    namespace = vars(recording)
     while tb is not None:
-        if tb.tb_frame.f_code.co_filename.endswith("recording.py"):
+        if tb.tb_frame.f_globals is namespace:
             return True
         tb = tb.tb_next
     return False

@@ -28,20 +28,7 @@ CATALOG = {
     "EpuckSim": "ikaros_py.modules.robots.epuck_sim:EpuckSim",
     "VisualFilter": "ikaros_py.modules.robots.visual_filter:VisualFilter",
     "RobotHead": "ikaros_py.modules.robots.robot_head:RobotHead",
-    # analysis
-    "CooperativeFusion": "ikaros_py.modules.analysis.cooperative_fusion:CooperativeFusion",
-    "PredictionError": "ikaros_py.modules.analysis.prediction_error:PredictionError",
-}
-
-# Figures and analyses that `ikaros-py plot NAME RUN_DIR` draws from a recording:
-# "name": "module.path:function(recording, out_path) -> numbers (dict)".
-FIGURES = {
-    "fig2": "ikaros_py.modules.analysis.fig2:plot",
-    "fig3": "ikaros_py.modules.analysis.fig3:plot",
-    "trackers": "ikaros_py.modules.analysis.tracker_comparison:plot",
-    "fig5": "ikaros_py.modules.analysis.multi_agent_figures:fig5",
-    "fig6": "ikaros_py.modules.analysis.multi_agent_figures:fig6",
-    "fig7": "ikaros_py.modules.analysis.multi_agent_figures:fig7",
-    "fig8": "ikaros_py.modules.analysis.multi_agent_figures:fig8",
-    "fig9": "ikaros_py.modules.analysis.multi_agent_figures:fig9",
+    "CooperativeFusion": "ikaros_py.modules.robots.cooperative_fusion:CooperativeFusion",
+    # measuring
+    "PredictionError": "ikaros_py.modules.measure.prediction_error:PredictionError",
 }

@@ -21,4 +21,4 @@ def write(tmp_path):
 
 @pytest.fixture
 def plugin_file():
-    return HERE / "plugins" / "kernel_modules.py"
+    return HERE / "kernel" / "plugins" / "kernel_modules.py"

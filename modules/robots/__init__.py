@@ -1,1 +1,1 @@
-"""Robots: the e-puck simulator, visual filtering and the virtual robot head (paper section 3)."""
+"""Robots: the e-puck simulator, visual filtering, the virtual robot head and cooperative fusion (paper section 3)."""

@@ -20,9 +20,9 @@ import pytest
 
 from ikaros_py import Runtime, load_graph, load_recording
 from ikaros_py.cli import main
-from ikaros_py.modules.analysis import fig3, tracker_comparison
+from ikaros_paper import fig3, tracker_comparison
 
-GRAPHS = Path(__file__).parent.parent / "graphs"
+GRAPHS = Path(__file__).parents[2] / "graphs"
 
 
 def record(graph, tmp_path_factory, ticks, **overrides):

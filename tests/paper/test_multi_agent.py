@@ -17,10 +17,10 @@ import pytest
 
 from ikaros_py import Runtime, load_graph, load_recording
 from ikaros_py.cli import main
-from ikaros_py.modules.analysis import multi_agent_figures as figs
+from ikaros_paper import multi_agent_figures as figs
 from ikaros_py.sweep import load_spec, load_sweep, run_sweep
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 TICKS = 1400
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from ikaros_py import GraphError, Runtime, check_module_class, load_graph
-from ikaros_py.modules.analysis.cooperative_fusion import CooperativeFusion
+from ikaros_py.modules.robots.cooperative_fusion import CooperativeFusion
 
 PLUGIN = '''
-from ikaros_py.modules.analysis.cooperative_fusion import CooperativeFusion as _F
+from ikaros_py.modules.robots.cooperative_fusion import CooperativeFusion as _F
 
 
 class CooperativeFusion(_F):

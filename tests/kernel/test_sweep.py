@@ -88,9 +88,9 @@ def test_bad_specs(write, graph, text, words):
 def test_every_shipped_experiment_loads_and_names_a_known_figure():
     from pathlib import Path
 
-    from ikaros_py.plugins import figure_catalog
+    from ikaros_py.figures import figure_catalog
     from ikaros_py.sweep import check_variants
-    specs = sorted((Path(__file__).parent.parent / "experiments").glob("*.yaml"))
+    specs = sorted((Path(__file__).parents[2] / "experiments").glob("*.yaml"))
     assert {p.stem for p in specs} >= {"fig3", "fig6", "fig7", "fig8", "fig9", "uturn"}
     for path in specs:
         spec = load_spec(path)

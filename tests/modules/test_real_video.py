@@ -9,7 +9,7 @@ import pytest
 from ikaros_py import load_recording
 from ikaros_py.cli import main
 
-GRAPH = Path(__file__).parent.parent / "graphs" / "car_video.yaml"
+GRAPH = Path(__file__).parents[2] / "graphs" / "car_video.yaml"
 
 
 def bikes() -> Path:

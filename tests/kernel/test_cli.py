@@ -10,7 +10,7 @@ import pytest
 from ikaros_py import load_recording
 from ikaros_py.cli import main
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 DEMO = ROOT / "graphs" / "demo.yaml"
 
 

@@ -95,8 +95,8 @@ def test_exact_step_agrees_with_fine_euler_integration():
 
 
 def test_wheel_conversions_and_saturation():
-    l, r = twist_to_wheels(0.1, 1.5)
-    v, w = wheels_to_twist(l, r)
+    left, right = twist_to_wheels(0.1, 1.5)
+    v, w = wheels_to_twist(left, right)
     assert v == pytest.approx(0.1) and w == pytest.approx(1.5)
     sl, sr = saturate_wheels(np.array([9.0, 1.0, -12.0]), np.array([3.0, 2.0, 6.0]))
     np.testing.assert_allclose(sl, [6.28, 1.0, -6.28])

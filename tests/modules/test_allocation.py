@@ -11,7 +11,7 @@ import pytest
 
 from ikaros_py import Runtime, load_graph
 
-GRAPHS = Path(__file__).parent.parent / "graphs"
+GRAPHS = Path(__file__).parents[2] / "graphs"
 
 
 @pytest.mark.parametrize("graph", ["car_color.yaml", "car_motion.yaml", "car_uturn.yaml", "demo.yaml",

@@ -1,20 +1,21 @@
 """The package list in pyproject.toml, the catalog of built-ins, and a real wheel agree."""
 import importlib
-import re
 import tomllib
 from pathlib import Path
 
 from ikaros_py import check_module_class
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 
 
-def test_every_module_folder_is_a_listed_package():
-    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
-    on_disk = {"ikaros_py." + ".".join(p.parent.relative_to(ROOT).parts).replace("modules", "modules", 1)
-               for p in (ROOT / "modules").rglob("__init__.py")}
-    on_disk = {re.sub(r"^ikaros_py\.modules", "ikaros_py.modules", n) for n in on_disk}
-    on_disk |= {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "ikaros_py").rglob("__init__.py")}
+def test_every_package_folder_is_a_listed_package():
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(setuptools["packages"])
+    on_disk = set()
+    for package, folder in setuptools["package-dir"].items():
+        for init in (ROOT / folder).rglob("__init__.py"):
+            on_disk.add(".".join((package, *init.parent.relative_to(ROOT / folder).parts)))
+    assert {"ikaros_py.graph", "ikaros_py.modules.robots", "ikaros_paper"} <= on_disk
     assert on_disk <= listed, f"add to pyproject.toml packages: {sorted(on_disk - listed)}"
 
 

@@ -1,4 +1,4 @@
-"""Every bad graph in tests/bad_graphs/ gives exit 2 and one line `file:line: message`.
+"""Every bad graph in tests/kernel/bad_graphs/ gives exit 2 and one line `file:line: message`.
 
 Each file says what it expects in its first comment lines:
   # expect-line: N        the line the message must point at

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ikaros_py import GraphError, Runtime, check_module_class, load_graph
-from ikaros_py.modules.analysis.prediction_error import PredictionError
+from ikaros_py.modules.measure.prediction_error import PredictionError
 from ikaros_py.testing import ModuleHarness
 
 TRUTH = np.array([[0.0, 0.0], [1.0, 1.0], [-2.0, 3.0], [0.5, -0.5]])    # 4 robots
@@ -70,7 +70,7 @@ def test_more_predictions_than_robots_without_targets():
 
 def test_in_a_graph_with_its_place(write):
     write("plug.py", '''
-from ikaros_py.modules.analysis.prediction_error import PredictionError as _E
+from ikaros_py.modules.measure.prediction_error import PredictionError as _E
 
 
 class PredictionError(_E):

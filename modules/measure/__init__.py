@@ -1,0 +1,1 @@
+"""Measuring modules: quantities computed inside a running graph for recording (errors)."""
