@@ -21,7 +21,15 @@ modules:
                [0.55, -0.7, 1.5708], [0.8, -0.9, 1.5708]]
       paths: [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],
               [[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]], [], [], [], []]
-      start: [0.0, 0.5]
+      start: [0.0, 0.5]        # lap fractions; the seed moves them (below)
+      # What a real experiment does not control, drawn from the seed (--seed K): where on the
+      # loop both guards are when the scouts start (anywhere), their relative phase (0.5 +- 0.1
+      # of a lap) and wheel-speed noise (rad/s per wheel and tick; cruise is ~4.9 rad/s).
+      # The paper's one fixed condition: --set sim.start_shift=0 --set sim.start_jitter=0
+      # --set sim.wheel_noise=0.
+      start_shift: 1.0
+      start_jitter: 0.1
+      wheel_noise: 0.2
       speed: 0.1
   scout1: {graph: scout.yaml, params: {index: 2}}
   scout2: {graph: scout.yaml, params: {index: 3}}

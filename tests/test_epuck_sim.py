@@ -22,8 +22,8 @@ P = 3.2
 DT = 0.1
 
 
-def sim(tick_duration=DT, **params):
-    return ModuleHarness(EpuckSim, params=params, tick_duration=tick_duration)
+def sim(tick_duration=DT, seed=0, **params):
+    return ModuleHarness(EpuckSim, params=params, tick_duration=tick_duration, seed=seed)
 
 
 def run(h, ticks, *outputs):
@@ -199,6 +199,51 @@ def test_deterministic():
     assert np.array_equal(a, b)
 
 
+# -- randomness from the seed ------------------------------------------------------------------
+def _start_fractions(h, rows=(0, 1)):
+    """The lap fraction (by arc length, 0..1) where each follower started."""
+    m = h.module
+    return [m._s0[m.followers.index(i)] / m.path_length[i] for i in rows]
+
+
+def test_start_shift_and_jitter_draw_the_start_phases_from_the_seed():
+    params = dict(robots=[[0, 0, 0]] * 2, paths=[RECT, RECT], start=[0.0, 0.5], start_shift=1.0,
+                  start_jitter=0.2)
+    phases = {seed: _start_fractions(sim(seed=seed, **params)) for seed in range(6)}
+    assert phases[0] == _start_fractions(sim(seed=0, **params))              # same seed, same phases
+    assert len({tuple(p) for p in phases.values()}) == 6                      # every seed its own
+    for a, b in phases.values():                                              # relative phase 0.5 +- 0.2
+        assert 0.3 - 1e-12 <= (b - a) % 1.0 <= 0.7 + 1e-12
+    h = sim(seed=4, **params)                                                 # placed on the path there
+    assert distance_to_polyline(h["positions"][:2], RECT).max() < 1e-12
+    # without shift and jitter the phases are exactly start, whatever the seed
+    for seed in (0, 1):
+        assert _start_fractions(sim(seed=seed, robots=[[0, 0, 0]] * 2, paths=[RECT, RECT],
+                                    start=[0.0, 0.5])) == [0.0, 0.5]
+
+
+def test_start_jitter_only_moves_followers_with_a_start_fraction():
+    h = sim(seed=2, robots=[[0.0, -0.25, 0.0], [0, 0, 0]], paths=[RECT, RECT], start=[None, 0.25],
+            start_jitter=0.5)
+    assert h["poses"][0].tolist() == [0.0, -0.25, 0.0]
+    assert _start_fractions(h, rows=(1,))[0] != 0.25
+
+
+def test_wheel_noise_follows_the_seed_and_the_path_still_holds():
+    params = dict(robots=[[0, 0, 0], [0.2, 0.0, 1.0]], paths=[RECT], wheel_noise=0.5)
+    a = run(sim(seed=1, **params), 700, "poses", "wheel_speeds")
+    b = run(sim(seed=1, **params), 700, "poses", "wheel_speeds")
+    c = run(sim(seed=2, **params), 700, "poses", "wheel_speeds")
+    quiet = run(sim(seed=1, **{**params, "wheel_noise": 0.0}), 700, "poses")
+    assert a["poses"].tobytes() == b["poses"].tobytes()                      # bit-identical for one seed
+    assert not np.array_equal(a["poses"], c["poses"])                        # another seed, another run
+    assert not np.array_equal(a["poses"], quiet["poses"])
+    assert np.all(a["poses"][:, 1] == [0.2, 0.0, 1.0])                       # stationary robots get none
+    # noise makes each tick's motion differ from the commanded wheels, pure pursuit keeps it on the path
+    assert distance_to_polyline(a["poses"][:, 0, :2], RECT).max() < 0.03
+    assert np.abs(a["wheel_speeds"]).max() <= WMAX
+
+
 def test_two_point_path_goes_there_and_back():
     h = sim(robots=[[0, 0, 0]], paths=[[[0.0, 0.0], [0.5, 0.0]]])
     rec = run(h, int(2 * 1.0 / 0.1 / DT) + 30, "poses", "laps")
@@ -221,6 +266,10 @@ def test_two_point_path_goes_there_and_back():
     ({"wheel_radius": -1.0}, "wheel_radius"),
     ({"start": [1.5], "paths": [RECT]}, "start"),
     ({"start": [0.0, 0.0]}, "start"),
+    ({"start_shift": 1.5}, "start_shift"),
+    ({"start_jitter": -0.1}, "start_jitter"),
+    ({"wheel_noise": -1.0}, "wheel_noise"),
+    ({"wheel_noise": float("inf")}, "wheel_noise"),
 ])
 def test_bad_parameters_are_graph_errors(params, where):
     with pytest.raises(GraphError, match=f"parameter '{where}'"):

@@ -22,12 +22,16 @@ from ikaros_py.sweep import load_spec, load_sweep, run_sweep
 
 ROOT = Path(__file__).parent.parent
 TICKS = 1400
+# The paper's one fixed starting condition (guards at lap fractions 0 and 0.5, no wheel
+# noise): these tests check single runs against the paper's figures; how the claims hold
+# over the seeds' random phases and noise is a question for sweeps over seeds.
+FIXED = {"sim.start_shift": 0.0, "sim.start_jitter": 0.0, "sim.wheel_noise": 0.0}
 
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("multi") / "run"
-    rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"))
+    rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml", overrides=FIXED))
     rt.run(TICKS, record=out)
     return out
 
@@ -64,6 +68,7 @@ def sweep(tmp_path, spec_name, variants=None):
     spec = load_spec(ROOT / "experiments" / spec_name)
     if variants:
         spec["variants"] = {k: v for k, v in spec["variants"].items() if k in variants}
+    spec["variants"] = {k: {**FIXED, **v} for k, v in spec["variants"].items()}
     run_sweep(spec, tmp_path / spec_name, workers=2, ticks=TICKS)
     return load_sweep(tmp_path / spec_name)
 
@@ -95,11 +100,14 @@ def test_fig5_draws_the_arena_from_the_recording(run_dir, tmp_path):
     assert len(numbers["obstacles"]) == 6
 
 
-def test_same_seed_same_recording(tmp_path):
-    for name in ("a", "b"):
-        Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"), seed=3).run(300, record=tmp_path / name)
-    a, b = load_recording(tmp_path / "a"), load_recording(tmp_path / "b")
+def test_same_seed_same_recording_other_seed_other_run(tmp_path):
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"), seed=seed).run(300, record=tmp_path / name)
+    a, b, c = (load_recording(tmp_path / k) for k in "abc")
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+    # the seed moves the guards (start phases, wheel noise), and so what the scouts see and predict
+    for k in ("sim.positions", "scout1.visual_filter.certainties", "scout1.attentive_tracker.prediction"):
+        assert not np.array_equal(a[k], c[k]), k
 
 
 def test_fig9_pooling_by_the_most_certain_scout_beats_every_scout(tmp_path):

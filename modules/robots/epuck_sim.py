@@ -116,7 +116,24 @@ class EpuckSim(Module):
     separation ``axle``, wheel speeds limited to +-``max_wheel_speed``).  A robot with
     a path (a closed polyline in the world frame) follows it forever by pure pursuit
     at ``speed``; a robot without one stays where it is (wheel speeds 0).  Kinematics
-    only: no collisions, no noise; deterministic.
+    only: no collisions.
+
+    Randomness (what a real experiment would not control), drawn from ``self.rng``
+    (seeded from the run seed and the instance name: same seed, same run, bit for
+    bit; with all three parameters 0 nothing is drawn and the run is the old
+    deterministic one):
+
+    * ``start_shift``: one lap fraction u ~ U[0, start_shift) added to every path
+      follower's start (all guards shifted together: where they are when the scouts
+      start watching);
+    * ``start_jitter``: each path follower's own lap fraction ~ U[-start_jitter/2,
+      start_jitter/2) added to its start (the guards' relative phase); the sum is
+      wrapped to [0, 1); a ``start`` entry of null is not moved;
+    * ``wheel_noise``: each tick, every path follower's two wheel speeds get
+      independent Gaussian noise of this standard deviation (rad/s) after the
+      saturation, clipped again to +-max_wheel_speed; the robot moves with the noisy
+      speeds, ``wheel_speeds`` shows the commanded ones, and pure pursuit corrects the
+      drift from the next tick on.
 
     Frames and units: world frame, metres, x right, y up; headings in radians,
     counter-clockwise from +x, wrapped to (-pi, pi]; wheel speeds rad/s; time
@@ -142,7 +159,8 @@ class EpuckSim(Module):
        (:func:`diff_drive_step`).
 
     A path follower starts ON its path at lap fraction ``start[i]`` (measured by arc
-    length from the path's first vertex), heading along the path; its [x, y, theta]
+    length from the path's first vertex; plus the random shift and jitter above, if
+    any), heading along the path; its [x, y, theta]
     from ``robots`` is then ignored.  A ``start`` entry of null keeps the robot's
     pose from ``robots`` and starts s at the nearest point of the path.  Pure pursuit
     cuts polyline corners: by about lookahead/5 at a right angle (1.2 cm at the
@@ -169,7 +187,19 @@ class EpuckSim(Module):
     start = Parameter(default=[], type="list",
                       doc="lap fraction 0..1 (by arc length from the first vertex) where each path follower "
                           "starts, one entry per robot; the robot is placed on its path there, heading along "
-                          "it; null keeps the pose from robots; missing entries are 0")
+                          "it; null keeps the pose from robots; missing entries are 0; exact unless "
+                          "start_shift or start_jitter is set")
+    start_shift = Parameter(default=0.0,
+                            doc="width of a random shift of the start, lap fraction 0..1, drawn once from "
+                                "rng, the same for every path follower: U[0, start_shift) (1 = anywhere on "
+                                "the lap; 0 = none)")
+    start_jitter = Parameter(default=0.0,
+                             doc="width of each path follower's own random start offset, lap fraction 0..1, "
+                                 "drawn from rng: U[-start_jitter/2, start_jitter/2) (changes the followers' "
+                                 "relative phase; 0 = none)")
+    wheel_noise = Parameter(default=0.0,
+                            doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
+                                "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
 
     poses = Output(shape=_n_robots, doc="(n, 3) [x, y, theta] of every robot: metres, radians, world frame")
     positions = Output(shape=_n_robots_2, doc="(n, 2) [x, y] of every robot, metres, world frame")
@@ -190,6 +220,11 @@ class EpuckSim(Module):
         if not (math.isfinite(self.speed) and 0 < self.speed <= self.max_linear_speed * (1 + 1e-12)):
             raise self.parameter_error("speed", f"must be in (0, {self.max_linear_speed:.4g}] m/s (wheel_radius x "
                                        f"max_wheel_speed, the robot's top speed), got {self.speed!r}")
+        for name, top in (("start_shift", 1.0), ("start_jitter", 1.0), ("wheel_noise", math.inf)):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= top):
+                raise self.parameter_error(name, f"must be a number in [0, {top:g}], got {value!r}" if top < math.inf
+                                           else f"must be a non-negative number, got {value!r}")
         paths = self._check_paths(n)
         starts = self._check_start(n)
         pose[:, 2] = wrap_angle(pose[:, 2])
@@ -225,6 +260,7 @@ class EpuckSim(Module):
 
         # Arc-length state: s (unwrapped, monotonic) and s0 (at the start).
         self._s = np.zeros(f)
+        starts = self._random_starts(starts)
         for row, i in enumerate(self.followers):
             frac = starts[i]
             if frac is None:
@@ -262,6 +298,7 @@ class EpuckSim(Module):
         self._ok = np.zeros(w, bool)
         self._nok = np.zeros(w, bool)
         self._q = np.zeros(w + (2,))
+        self._noise = np.zeros((f, 2))
         self._write_outputs()
 
     def _check_paths(self, n):
@@ -289,6 +326,20 @@ class EpuckSim(Module):
             if len(arr) < 2:
                 raise self.parameter_error("paths", f"entry {i} needs at least 2 distinct points, got {p!r}")
             out.append(arr)
+        return out
+
+    def _random_starts(self, starts):
+        """``starts`` with the random shift and jitter added (lap fractions wrapped to [0, 1));
+        draws nothing when both are 0, so that the phases are exactly ``start``."""
+        if not self.followers or (self.start_shift == 0.0 and self.start_jitter == 0.0):
+            return starts
+        shift = self.rng.uniform(0.0, self.start_shift) if self.start_shift > 0 else 0.0
+        jitter = (self.rng.uniform(-0.5 * self.start_jitter, 0.5 * self.start_jitter, len(self.followers))
+                  if self.start_jitter > 0 else np.zeros(len(self.followers)))
+        out = list(starts)
+        for row, i in enumerate(self.followers):
+            if out[i] is not None:
+                out[i] = float((out[i] + shift + jitter[row]) % 1.0)
         return out
 
     def _check_start(self, n):
@@ -420,3 +471,18 @@ class EpuckSim(Module):
         self._wheels[fidx, 1] = right
         self._v[fidx] = scale * v
         self._omega[fidx] = omega
+        if self.wheel_noise > 0.0:
+            self._add_wheel_noise(left, right)
+
+    def _add_wheel_noise(self, left, right):
+        """(v, omega) of the followers from their commanded wheel speeds plus Gaussian noise
+        (wheel_noise rad/s), clipped to +-max_wheel_speed; ``_wheels`` keeps the command."""
+        noise = self._noise
+        self.rng.standard_normal(out=noise)
+        noise *= self.wheel_noise
+        noise[:, 0] += left
+        noise[:, 1] += right
+        np.clip(noise, -self.max_wheel_speed, self.max_wheel_speed, out=noise)
+        r = self.wheel_radius
+        self._v[self._fidx] = r * (noise[:, 1] + noise[:, 0]) / 2.0
+        self._omega[self._fidx] = r * (noise[:, 1] - noise[:, 0]) / self.axle
