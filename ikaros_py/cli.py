@@ -44,13 +44,15 @@ def cmd_run(args) -> int:
     rt = Runtime(graph, seed=args.seed)
     try:
         ticks = rt.run(args.ticks, record=args.record, signals=signals, progress=not args.quiet,
-                       realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite)
+                       realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite,
+                       speed=args.speed)
     finally:
         rt.close()
     if not args.quiet:
         where = f"; recorded {len(rt.recorder.names)} signals to {args.record}" if rt.recorder else ""
         stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""
-        print(f"ran {ticks} ticks{stop}{where}", file=sys.stderr)
+        late = f"; {rt.pacer.summary()}" if rt.pacer is not None and rt.pacer.late_ticks else ""
+        print(f"ran {ticks} ticks{stop}{where}{late}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -250,7 +252,8 @@ def make_parser() -> argparse.ArgumentParser:
         sp.add_argument("graph", help="the YAML graph file")
         if with_set:
             sp.add_argument("--set", action="append", metavar="NAME.PARAM=VALUE",
-                            help="override a module or group parameter (repeatable)")
+                            help="override a module or group parameter, a graph parameter, or the "
+                                 "graph's tick_duration or ticks (repeatable)")
         sp.add_argument("--plugin", action="append", metavar="FILE|MODULE",
                         help="load module classes from a file or importable module (repeatable)")
 
@@ -261,7 +264,11 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
-    r.add_argument("--realtime", action="store_true", help="pace ticks to tick_duration")
+    r.add_argument("--realtime", action="store_true",
+                   help="keep ticks on the wall clock at tick_duration; falling behind is reported "
+                        "(stderr, progress line, meta.json)")
+    r.add_argument("--speed", type=float, metavar="X",
+                   help="run at X times real time (implies --realtime; 0.5 = half speed)")
     r.add_argument("--check-finite", action="store_true", help="stop at the first NaN/Inf in any output")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)

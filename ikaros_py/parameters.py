@@ -8,6 +8,7 @@ except for ``str`` parameters, which take the text as it is.
 from __future__ import annotations
 
 import numbers
+import re
 
 import numpy as np
 import yaml
@@ -19,6 +20,20 @@ TYPES = ("float", "int", "bool", "str", "list", "array")
 
 class RawText(str):
     """A value typed on the command line, not yet parsed."""
+
+
+_EXPONENT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def parse_text(text: str):
+    """Command-line text as a value: a YAML scalar or list (``2`` → int, ``[1, 2]`` → list).
+
+    A number in exponent notation without a dot (``1e-3``), which YAML 1.1 reads as a
+    string, is a float.  Raises yaml.YAMLError on text YAML cannot read."""
+    value = yaml.safe_load(str(text))
+    if isinstance(value, str) and _EXPONENT_RE.fullmatch(value.strip()):
+        return float(value)
+    return value
 
 
 class ConversionError(ValueError):
@@ -97,7 +112,7 @@ class Parameter:
             return None
         if isinstance(value, RawText) and self.type != "str":
             try:
-                value = yaml.safe_load(str(value))
+                value = parse_text(value)
             except yaml.YAMLError:
                 raise ConversionError(f"expects {self._a()}, got {str(value)!r}") from None
             if value is None and self.default is None:

@@ -26,6 +26,7 @@ import numpy as np
 from .build import Network, build, init_modules
 from .errors import GraphError, RunError, Stopped
 from .graph.model import Graph
+from .pacing import Pacer
 from .recording import RecordingWriter
 
 HOUSEKEEPING_TICKS = 256   # progress, stop and rebinding checks happen this often
@@ -52,6 +53,7 @@ class Runtime:
         self._rebind_checked = False
         self.clock = self.net.clock
         self.recorder: RecordingWriter | None = None
+        self.pacer: Pacer | None = None      # the last run's pacing numbers (realtime runs)
         self._closed = False
         init_modules(self.net)
 
@@ -171,17 +173,24 @@ class Runtime:
                         f"or np.add(a, b, out=self.{a})", name, tick)
 
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
-            realtime: bool = False, check_finite: bool = False, overwrite: bool = False) -> int:
+            realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
+            speed: float | None = None) -> int:
         """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
 
         ``record`` is a directory to stream ``signals`` (glob patterns; default the
-        graph's ``record:``) into.  Returns the number of ticks run.  Raises
-        RunError if a module raises (the recording stays readable up to the tick
-        before) and Stopped on SIGINT/SIGTERM.
+        graph's ``record:``) into.  ``realtime`` keeps ticks on the wall clock at
+        ``tick_duration``; ``speed`` (implies realtime) at ``speed`` times real time.
+        Falling behind is warned about once; ``self.pacer`` holds the lag numbers,
+        which also go into the recording's ``meta.json`` (``realtime``).  Returns the
+        number of ticks run.  Raises RunError if a module raises (the recording stays
+        readable up to the tick before) and Stopped on SIGINT/SIGTERM.
         """
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
             raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
+        realtime = realtime or speed is not None
+        pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
+            if realtime else None
         recorder = None
         if record is not None:
             names = self.match_signals(self.graph.record if signals is None else signals)
@@ -193,27 +202,28 @@ class Runtime:
         start_tick, t0 = self.clock.tick, time.perf_counter()
         status, reason = "complete", None
         old_term = _install_sigterm()
+        if pacer is not None:
+            pacer.start()
         try:
             remaining = ticks
             while remaining is None or remaining > 0:
                 n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
                 if realtime or check_finite:
                     n = 1      # pacing and NaN checks are per tick
-                    due = t0 + (self.clock.tick - start_tick + 1) * self.clock.dt
                 done = self._run_ticks(n, recorder)
                 if check_finite:
                     self._check_finite()
                 if remaining is not None:
                     remaining -= done
                 if bar is not None:
+                    if pacer is not None:
+                        bar.set_postfix_str(pacer.status(), refresh=False)
                     bar.update(done)
                 if self.clock.stop_reason is not None:
                     reason = self.clock.stop_reason
                     break
-                if realtime:
-                    delay = due - time.perf_counter()
-                    if delay > 0:
-                        time.sleep(delay)
+                if pacer is not None:
+                    pacer.after_tick(self.clock.tick - start_tick)
         except KeyboardInterrupt:
             status, reason = "incomplete", "stopped by SIGINT"
             raise Stopped("SIGINT", 130) from None
@@ -227,8 +237,9 @@ class Runtime:
             if recorder is not None:
                 ran = self.clock.tick - start_tick
                 elapsed = time.perf_counter() - t0
+                extra = {"realtime": pacer.report()} if pacer is not None else {}
                 try:
-                    recorder.close(status, reason, ticks_run=ran, seconds=round(elapsed, 3))
+                    recorder.close(status, reason, ticks_run=ran, seconds=round(elapsed, 3), **extra)
                 except OSError:
                     pass  # the directory vanished or the disk is full: what was flushed stays
         return self.clock.tick - start_tick

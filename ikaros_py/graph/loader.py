@@ -9,12 +9,15 @@ classes.  Shapes are the builder's business (see ``build.py``).
 from __future__ import annotations
 
 import hashlib
+import math
 import numbers
 import re
 from pathlib import Path
 
+import yaml
+
 from ..errors import GraphError, did_you_mean
-from ..parameters import ConversionError, RawText
+from ..parameters import ConversionError, RawText, parse_text
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
@@ -25,6 +28,7 @@ CONNECTION_KEYS = ("from", "to", "delay")
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
 OVERRIDE_WHERE = "--set"
+GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
 
 
 class _Scope:
@@ -66,6 +70,8 @@ class _Loader:
         self.registry = registry
         self.overrides = {k: (RawText(v) if isinstance(v, str) and not isinstance(v, RawText) else v)
                           for k, v in overrides.items()}
+        # `--set ticks=N` / `--set tick_duration=S` set the graph's own keys, not parameters.
+        self.key_overrides = {k: self.overrides.pop(k) for k in GRAPH_KEYS if k in self.overrides}
         for key in self.overrides:
             if not isinstance(key, str) or not all(NAME_RE.match(p) for p in key.split(".")):
                 raise GraphError(f"--set {key}: expected NAME.PARAM=VALUE with dotted names", OVERRIDE_WHERE)
@@ -83,16 +89,34 @@ class _Loader:
         doc, file = self._read(path, stack=())
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
-        ticks = doc.get("ticks")
+        ticks = self._graph_key(doc, file, "ticks", None)
         if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
-            raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
-        dt = doc.get("tick_duration", 1.0)
-        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or dt <= 0:
-            raise GraphError(f"'tick_duration' must be a positive number of seconds, got {dt!r}",
-                             file, line_of(doc, "tick_duration"))
+            raise self._key_error("ticks", f"'ticks' must be a positive integer, got {ticks!r}", doc, file)
+        dt = self._graph_key(doc, file, "tick_duration", 1.0)
+        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0:
+            raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
+                                  f"got {dt!r}", doc, file)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
                      tick_duration=float(dt), sources=self.sources)
+
+    def _graph_key(self, doc, file, key, default):
+        """A top-level key's value: ``--set KEY=VALUE`` over the file's over ``default``."""
+        if key not in self.key_overrides:
+            return doc.get(key, default)
+        value = self.key_overrides[key]
+        if isinstance(value, RawText):
+            try:
+                value = parse_text(value)
+            except yaml.YAMLError:
+                pass         # stays text: the key's check names it
+        return value
+
+    def _key_error(self, key, message, doc, file) -> GraphError:
+        """A bad graph key, located where it was set (the file's line, or --set)."""
+        if key in self.key_overrides:
+            return GraphError(f"{message} (--set {key}={self.key_overrides[key]})", OVERRIDE_WHERE)
+        return GraphError(message, file, line_of(doc, key))
 
     def _read(self, path: Path, stack):
         doc, text = load_yaml_file(path)
