@@ -68,6 +68,29 @@ def check_module_class(cls) -> list[str]:
     return problems
 
 
+def builtin_catalog() -> dict[str, str]:
+    """The built-in package's ``CATALOG``; its absence is an error saying how to install.
+
+    The built-in modules live in the checkout's ``modules/`` folder, which only an
+    install maps to ``ikaros_py.modules`` (``[tool.setuptools.package-dir]``): a kernel
+    imported from an uninstalled checkout finds no built-in module at all.
+    """
+    try:
+        package = importlib.import_module(BUILTIN_PACKAGE)
+    except ModuleNotFoundError as exc:
+        if exc.name is None or not BUILTIN_PACKAGE.startswith(exc.name):
+            raise
+        import ikaros_py
+        raise GraphError(f"the built-in modules ({BUILTIN_PACKAGE}) are not installed: ikaros_py is imported "
+                         f"from {Path(ikaros_py.__file__).parent}, which is not an installed ikaros-py; "
+                         "install it (in the checkout: pip install -e .)", "ikaros_py") from None
+    catalog = getattr(package, "CATALOG", None)
+    if not isinstance(catalog, dict):
+        raise GraphError(f"{BUILTIN_PACKAGE} ({package.__file__}) has no CATALOG of module classes",
+                         "ikaros_py")
+    return catalog
+
+
 class Registry:
     """Module classes by name, in lookup order (built-ins, plugins, entry points)."""
 
@@ -83,11 +106,7 @@ class Registry:
 
     # -- sources --------------------------------------------------------------------
     def _add_builtins(self):
-        try:
-            catalog = importlib.import_module(BUILTIN_PACKAGE).CATALOG
-        except (ImportError, AttributeError):
-            return
-        self._builtin.update(catalog)
+        self._builtin.update(builtin_catalog())
 
     def _add_entry_points(self):
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
