@@ -19,17 +19,11 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
 
+from ..geometry import wrap_angle_scalar as wrap_angle
+
 __all__ = ["EpistemicAction", "wrap_angle", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE"]
 
 TRACK, ANTICIPATE, LINGER, EXPLORE = 0, 1, 2, 3
-_TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: float) -> float:
-    """a wrapped to (-pi, pi] (pi stays pi, -pi becomes pi); exact when already inside."""
-    if -math.pi < a <= math.pi:
-        return a
-    return math.pi - (math.pi - a) % _TWO_PI
 
 
 class EpistemicAction(Module):

@@ -13,7 +13,7 @@ import numpy as np
 
 from ikaros_py import Module, Output, Parameter
 
-from .geometry import wrap_angle
+from ..geometry import ClosedPolyline, wrap_angle
 
 __all__ = ["EpuckSim", "diff_drive_step", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
 
@@ -199,7 +199,7 @@ class EpuckSim(Module):
         self.path_length = [0.0] * n
         f = len(self.followers)
         self._fidx = np.array(self.followers, dtype=np.intp)
-        smax = max([len(paths[i]) for i in self.followers], default=1)
+        smax = max([len(paths[i].points) for i in self.followers], default=1)
         # Padded per-follower segment tables (f, smax): start point, direction, length,
         # arc length at the segment start; padding has length 0 and is never used.
         self._A = np.zeros((f, smax, 2))
@@ -209,17 +209,15 @@ class EpuckSim(Module):
         self._cum_lookup = np.full((f, smax), np.inf)
         self._nseg = np.zeros(f, dtype=np.intp)
         self._L = np.zeros(f)
-        for row, i in enumerate(self.followers):
-            pts = paths[i]
-            seg = np.roll(pts, -1, axis=0) - pts
-            length = np.hypot(seg[:, 0], seg[:, 1])
-            s = len(pts)
-            self._A[row, :s], self._D[row, :s], self._len[row, :s] = pts, seg, length
-            self._cum[row, :s] = np.concatenate([[0.0], np.cumsum(length)[:-1]])
-            self._cum_lookup[row, :s] = self._cum[row, :s]
+        self._lines = [paths[i] for i in self.followers]
+        for row, line in enumerate(self._lines):
+            s = len(line.points)
+            self._A[row, :s], self._D[row, :s], self._len[row, :s] = line.points, line.segments, line.lengths
+            self._cum[row, :s] = line.starts
+            self._cum_lookup[row, :s] = line.starts
             self._nseg[row] = s
-            self._L[row] = length.sum()
-            self.path_length[i] = float(self._L[row])
+            self._L[row] = line.length
+            self.path_length[self.followers[row]] = line.length
         self._len2 = np.where(self._len > 0, self._len ** 2, 1.0)
         self._valid = self._len > 0
 
@@ -280,14 +278,10 @@ class EpuckSim(Module):
                     isinstance(q, (list, tuple)) and len(q) == 2 and all(_is_number(v) for v in q) for q in p)):
                 raise self.parameter_error("paths", f"entry {i} must be [] or a list of [x, y] points (metres), "
                                            f"got {p!r}")
-            arr = np.array(p, dtype=np.float64)
-            keep = np.ones(len(arr), bool)
-            keep[1:] = np.any(arr[1:] != arr[:-1], axis=1)       # drop repeated points
-            arr = arr[keep]
-            if len(arr) > 1 and np.all(arr[-1] == arr[0]):       # an explicitly closed loop
-                arr = arr[:-1]
-            if len(arr) < 2:
-                raise self.parameter_error("paths", f"entry {i} needs at least 2 distinct points, got {p!r}")
+            try:
+                arr = ClosedPolyline(p, min_points=2)
+            except ValueError as exc:
+                raise self.parameter_error("paths", f"entry {i} {exc}, got {p!r}") from None
             out.append(arr)
         return out
 
@@ -307,26 +301,17 @@ class EpuckSim(Module):
     # -- path geometry ------------------------------------------------------------------------
     def _point_at(self, row, s):
         """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
-        u = s % self._L[row]
-        nseg = self._nseg[row]
-        j = min(int(np.searchsorted(self._cum[row, :nseg], u, side="right")) - 1, nseg - 1)
-        frac = (u - self._cum[row, j]) / self._len[row, j]
-        xy = self._A[row, j] + frac * self._D[row, j]
-        return xy, math.atan2(self._D[row, j, 1], self._D[row, j, 0])
+        line = self._lines[row]
+        return np.array(line.point_at(s)), line.heading_at(s)
 
     def _nearest_arc(self, row, p):
         """Arc length of the nearest path point to p (a global search, used once at set-up)."""
-        nseg = self._nseg[row]
-        A, D, ln = self._A[row, :nseg], self._D[row, :nseg], self._len[row, :nseg]
-        t = np.clip(np.einsum("ij,ij->i", p - A, D) / ln ** 2, 0.0, 1.0)
-        near = A + t[:, None] * D
-        j = int(np.argmin(np.hypot(*(p - near).T)))
-        return float(self._cum[row, j] + t[j] * ln[j])
+        return float(self._lines[row].project(p)[0][0])
 
     def path_points(self, i) -> np.ndarray:
         """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""
         p = self._paths[i]
-        return np.zeros((0, 2)) if p is None else p.copy()
+        return np.zeros((0, 2)) if p is None else p.points.copy()
 
     def progress(self, i) -> float:
         """Arc length (m) robot i has driven along its path since the start (0 if stationary)."""
@@ -400,23 +385,16 @@ class EpuckSim(Module):
         pose = self._pose[fidx]
         alpha = np.arctan2(goal[:, 1] - pose[:, 1], goal[:, 0] - pose[:, 0]) - pose[:, 2]
         wrap_angle(alpha, out=alpha)
-        # kappa = 2 sin(alpha) / lookahead, omega = v kappa; wheels as twist_to_wheels.
-        # A goal behind (|alpha| > pi/2) turns at the largest curvature, 2 / lookahead,
-        # toward it (sin alone would fall to 0 at alpha = pi: a reversing path).
-        v = self.speed
+        # kappa = 2 sin(alpha) / lookahead, omega = v kappa.  A goal behind
+        # (|alpha| > pi/2) turns at the largest curvature, 2 / lookahead, toward it
+        # (sin alone would fall to 0 at alpha = pi: a reversing path).
         omega = np.sin(alpha)
         np.copyto(omega, np.where(alpha >= 0.0, 1.0, -1.0), where=np.abs(alpha) > 0.5 * math.pi)
-        omega *= 2.0 * v / self.lookahead
-        half = omega * (0.5 * self.axle)
-        left = (v - half) / self.wheel_radius
-        right = (v + half) / self.wheel_radius
-        # saturate_wheels: one factor for both wheels (peak > 0 since v > 0); scaling
-        # the wheels scales v and omega by the same factor (wheels_to_twist is linear)
-        scale = np.minimum(1.0, self.max_wheel_speed / np.maximum(np.abs(left), np.abs(right)))
-        left *= scale
-        right *= scale
-        omega *= scale
+        omega *= 2.0 * self.speed / self.lookahead
+        left, right = twist_to_wheels(self.speed, omega, self.wheel_radius, self.axle)
+        left, right = saturate_wheels(left, right, self.max_wheel_speed)   # slower, same curvature
+        v, omega = wheels_to_twist(left, right, self.wheel_radius, self.axle)
         self._wheels[fidx, 0] = left
         self._wheels[fidx, 1] = right
-        self._v[fidx] = scale * v
+        self._v[fidx] = v
         self._omega[fidx] = omega

@@ -8,7 +8,7 @@ import math
 
 from ikaros_py import Input, Module, Output, Parameter
 
-from .geometry import wrap_angle_scalar
+from ..geometry import wrap_angle_scalar
 
 __all__ = ["RobotHead"]
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
 
-from .geometry import SegmentRectTest, in_visual_field
+from ..geometry import SegmentRectTest, in_visual_field
 
 __all__ = ["VisualFilter"]
 

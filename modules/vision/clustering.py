@@ -13,8 +13,8 @@ take the largest as the target, and code how sure the detection is as a certaint
   keeping its output slot from frame to frame by nearest previous position;
 * :class:`ClusterTracker` - both of the above plus the certainty rule, writing a
   tracker's outputs in place;
-* :func:`tracker_outputs` / :func:`cluster_parameters` - the ports and parameters the
-  two tracker modules declare alike.
+The ports and parameters the two tracker modules declare alike are their base class,
+:class:`~ikaros_py.modules.vision.localiser.Localiser`.
 
 Coordinates are pixels in the image frame: x to the right (column), y down (row), the
 centre of pixel (row i, column j) at (x, y) = (j, i), as OpenCV reports centroids.
@@ -25,7 +25,6 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ikaros_py import Output, Parameter
 
 # Grana's BBDT labelling: measured on 640x480 masks with one OpenCV thread (OpenCV 5.1),
 # connectedComponentsWithStats takes ~0.55 ms with BBDT against ~1.55 ms with the default
@@ -246,59 +245,3 @@ class ClusterTracker:
 
 
 # -- the ports and parameters both trackers declare -------------------------------------
-
-def _slots_shape(module):
-    """(max_targets, 2)"""
-    return (_slot_count(module)[0], 2)
-
-
-def _slot_count(module):
-    """(max_targets,)"""
-    n = module.max_targets
-    if n < 1:
-        raise module.parameter_error("max_targets", f"must be at least 1, got {n}")
-    return (n,)
-
-
-def _image_plane(module):
-    """(H, W) of image"""
-    return tuple(module.input_shape("image")[:2])
-
-
-def tracker_outputs():
-    """position, certainty, positions, certainties: declare in a tracker class body as
-    ``position, certainty, positions, certainties = tracker_outputs()``."""
-    return (
-        Output(shape=(2,), doc="[x, y] pixels (image frame, x right, y down) of the largest cluster's "
-                               "centroid; the last position while nothing is found (initially the "
-                               "image centre)"),
-        Output(shape=(1,), doc="largest cluster's area / expected_area, saturating at 1; 0 when no "
-                               "cluster is found"),
-        Output(shape=_slots_shape, doc="multi-target: [x, y] pixels of the largest max_targets clusters, "
-                                       "each kept in its slot by nearest previous position; a slot "
-                                       "whose target vanished keeps its last position"),
-        Output(shape=_slot_count, doc="certainty of each slot of positions (0 for a vanished target)"),
-    )
-
-
-def mask_output(doc: str) -> Output:
-    """The (H, W) uint8 mask output of a tracker (255 = marked pixel)."""
-    return Output(shape=_image_plane, dtype="uint8", doc=doc)
-
-
-def cluster_parameters(merge_distance: float = 0.0):
-    """min_area, merge_distance, expected_area, max_targets, match_radius: declare in a
-    tracker class body as ``min_area, merge_distance, expected_area, max_targets,
-    match_radius = cluster_parameters()`` (``merge_distance``: that parameter's default)."""
-    return (
-        Parameter(default=20, min=0, doc="pixels: smaller clusters are ignored (specks, noise)"),
-        Parameter(default=float(merge_distance), min=0.0,
-                  doc="pixels: clusters whose bounding boxes are at most this far apart are one "
-                      "target (its pieces); 0 = off, every connected component is a cluster"),
-        Parameter(default=0.0, min=0.0, doc="pixels: area of a fully visible target, for certainty; "
-                                            "0 = automatic, the largest cluster area seen so far"),
-        Parameter(default=1, doc="number of target slots in positions/certainties (>= 1)"),
-        Parameter(default=64.0, min=0.0, doc="pixels: a cluster farther than this from a tracked "
-                                             "target's last position is a new target (0 = any "
-                                             "distance); used when max_targets > 1"),
-    )

@@ -6,14 +6,14 @@ import math
 import cv2
 import numpy as np
 
-from ikaros_py import Input, Module, Parameter
+from ikaros_py import Output, Parameter
 
-from .clustering import ClusterTracker, cluster_parameters, mask_output, tracker_outputs
+from .localiser import Localiser
 
 STRIPE_BYTES = 1 << 20   # work-buffer bytes per stripe: well inside a 2 MB L2 cache
 
 
-class ColorTracker(Module):
+class ColorTracker(Localiser):
     """Finds the target by its colour: rgI transform, per-pixel classification, clustering.
 
     1. rgI: I = R + G + B (0..765), r = R/I, g = G/I (chromaticity, unitless, 0..1;
@@ -26,20 +26,17 @@ class ColorTracker(Module):
     Image frame: x right, y down, pixels; the image is RGB (not OpenCV's BGR).
     """
 
-    image = Input(shape=(None, None, 3), dtype="uint8", doc="RGB image (H, W, 3), row 0 at the top")
-
     target_rgb = Parameter(default=[220, 30, 30], type="array",
                            doc="[R, G, B] 0..255 of the target; only its chromaticity (r0, g0) is used")
     tolerance = Parameter(default=0.06, doc="radius (> 0) around (r0, g0) in the rg chromaticity plane")
     min_intensity = Parameter(default=60.0, min=0.0, max=765.0,
                               doc="darker pixels (R+G+B, 0..765) are not target colour: their "
                                   "chromaticity is noise")
-    min_area, merge_distance, expected_area, max_targets, match_radius = cluster_parameters()
     clean = Parameter(default=False, doc="remove 1-2 px specks from the mask (3x3 morphological opening)")
 
-    position, certainty, positions, certainties = tracker_outputs()
-    mask = mask_output("255 = target colour: the classified pixels that are clustered "
-                       "(after the opening when clean is true)")
+    mask = Output(shape=Localiser.mask.shape, dtype="uint8",
+                  doc="255 = target colour: the classified pixels that are clustered (after the opening "
+                      "when clean is true)")
 
     def init(self):
         rgb = self.target_rgb
@@ -48,7 +45,6 @@ class ColorTracker(Module):
                                                      f"got {rgb.tolist()}")
         if not self.tolerance > 0:
             raise self.parameter_error("tolerance", f"must be > 0, got {self.tolerance}")
-        # max_targets >= 1 is checked by the shape rule of positions, before init.
         h, w = self.mask.shape
         r0, g0 = rgb[0] / rgb.sum(), rgb[1] / rgb.sum()
         tol = self.tolerance
@@ -77,9 +73,7 @@ class ColorTracker(Module):
             self._stripes.append((top, top + n, self._rgb[:n], self._abc[:n], self._plane[:n],
                                   self._bright[:n], self.mask[top:top + n]))
         self._kernel = np.ones((3, 3), np.uint8)
-        self._clusters = ClusterTracker((h, w), self.min_area, self.expected_area, self.max_targets,
-                                        self.match_radius, self.merge_distance)
-        self._clusters.reset_outputs(self.position, self.certainty, self.positions, self.certainties)
+        self.init_clusters()
 
     def tick(self):
         # Classification as float32 OpenCV passes (SIMD), exact up to float32 rounding (checked

@@ -4,12 +4,12 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ikaros_py import Input, Module, Parameter
+from ikaros_py import Output, Parameter
 
-from .clustering import ClusterTracker, cluster_parameters, mask_output, tracker_outputs
+from .localiser import Localiser
 
 
-class MotionTracker(Module):
+class MotionTracker(Localiser):
     """Finds the target as the largest region of change in the image.
 
     1. grey = luminance of the RGB image (0..255);
@@ -28,8 +28,6 @@ class MotionTracker(Module):
     Image frame: x right, y down, pixels; the image is RGB (not OpenCV's BGR).
     """
 
-    image = Input(shape=(None, None, 3), dtype="uint8", doc="RGB image (H, W, 3), row 0 at the top")
-
     mode = Parameter(default="frame", choices=["frame", "background"],
                      doc="reference for change: the previous frame, or an adapting background")
     threshold = Parameter(default=25, min=0, max=255, doc="grey levels: larger changes count as motion")
@@ -42,16 +40,14 @@ class MotionTracker(Module):
     # merge_distance on by default: a moving uniform object shows as its leading and trailing
     # edge, about its length apart.  32 px joins them for objects up to ~30 px long (the
     # TrackScene car, 24 px: median error 10.7 px unmerged, 2.0 px merged, ~half a step behind).
-    min_area, merge_distance, expected_area, max_targets, match_radius = cluster_parameters(32.0)
+    merge_distance = Parameter(default=32.0, min=0.0, doc=Localiser.merge_distance.doc)
 
-    position, certainty, positions, certainties = tracker_outputs()
-    mask = mask_output("255 = changed pixel: the thresholded, cleaned and dilated change "
-                       "that is clustered")
+    mask = Output(shape=Localiser.mask.shape, dtype="uint8",
+                  doc="255 = changed pixel: the thresholded, cleaned and dilated change that is clustered")
 
     def init(self):
         if not 0.0 < self.adaptation <= 1.0:
             raise self.parameter_error("adaptation", f"must be in (0, 1], got {self.adaptation}")
-        # max_targets >= 1 is checked by the shape rule of positions, before init.
         h, w = self.mask.shape
         self._grey = np.empty((h, w), np.uint8)
         self._previous = np.empty((h, w), np.uint8)      # mode frame: last tick's grey
@@ -64,9 +60,7 @@ class MotionTracker(Module):
         d = 2 * self.dilate + 1
         self._dilate_kernel = np.ones((d, d), np.uint8)
         self._started = False
-        self._clusters = ClusterTracker((h, w), self.min_area, self.expected_area, self.max_targets,
-                                        self.match_radius, self.merge_distance)
-        self._clusters.reset_outputs(self.position, self.certainty, self.positions, self.certainties)
+        self.init_clusters()
 
     def tick(self):
         grey = self._grey

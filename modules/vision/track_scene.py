@@ -2,7 +2,6 @@
 paper's video of section 2 (Fig. 2), with exact ground truth."""
 from __future__ import annotations
 
-import bisect
 import math
 import numbers
 
@@ -10,6 +9,8 @@ import cv2
 import numpy as np
 
 from ikaros_py import Module, Output, Parameter
+
+from ..geometry import ClosedPolyline
 
 # Scene colours (RGB).  None of them is red-ish in rg chromaticity, so a colour
 # tracker looking for the car sees only the car.
@@ -144,24 +145,12 @@ class TrackScene(Module):
                 all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in p)
                 for p in pts):
             raise self.parameter_error("track", f"must be a list of [x, y] pixel points, got {pts!r}")
-        arr = np.array(pts, dtype=np.float64)
-        # Drop repeated consecutive points (zero-length segments), including last == first.
-        keep = np.ones(len(arr), dtype=bool)
-        if len(arr):
-            keep[1:] = np.any(arr[1:] != arr[:-1], axis=1)
-        arr = arr[keep]
-        if len(arr) > 1 and np.all(arr[-1] == arr[0]):
-            arr = arr[:-1]
-        if len(arr) < 3:
-            raise self.parameter_error("track", f"needs at least 3 distinct [x, y] points, got {len(arr)}")
-        self.track_points = arr
-        seg = np.roll(arr, -1, axis=0) - arr
-        length = np.hypot(seg[:, 0], seg[:, 1])
-        self._seg = seg
-        self._seg_len = length
-        self._cum = np.concatenate([[0.0], np.cumsum(length)])
-        self._cum_list = self._cum.tolist()
-        self.lap_length = float(self._cum[-1])
+        try:
+            self.track_line = ClosedPolyline(pts, min_points=3)
+        except ValueError as exc:
+            raise self.parameter_error("track", f"{exc} ([x, y] points)") from None
+        self.track_points = self.track_line.points
+        self.lap_length = self.track_line.length
 
         tunnels = self.tunnels
         if not isinstance(tunnels, list) or not all(
@@ -276,11 +265,7 @@ class TrackScene(Module):
 
     # -- geometry helpers ---------------------------------------------------------------
     def _point_at_arc(self, s: float):
-        s %= self.lap_length
-        i = min(bisect.bisect_right(self._cum_list, s) - 1, len(self._seg_len) - 1)
-        t = (s - self._cum_list[i]) / self._seg_len[i]
-        p, d = self.track_points[i], self._seg[i]
-        return (float(p[0] + t * d[0]), float(p[1] + t * d[1]))
+        return self.track_line.point_at(s)
 
     def point_at(self, fraction: float):
         """The track point (x, y), pixels, at lap ``fraction`` (taken modulo 1)."""
@@ -288,10 +273,7 @@ class TrackScene(Module):
 
     def heading_at(self, fraction: float):
         """Unit direction of travel (dx, dy) of the track segment at lap ``fraction``."""
-        s = (fraction * self.lap_length) % self.lap_length
-        i = min(bisect.bisect_right(self._cum_list, s) - 1, len(self._seg_len) - 1)
-        d = self._seg[i] / self._seg_len[i]
-        return (float(d[0]), float(d[1]))
+        return self.track_line.direction_at(fraction * self.lap_length)
 
     def in_tunnel(self, fraction: float) -> bool:
         """Whether lap ``fraction`` (modulo 1) lies inside a tunnel interval (ends included)."""
@@ -303,18 +285,7 @@ class TrackScene(Module):
 
     def _sub_polyline(self, a: float, b: float) -> list:
         """Track points from lap fraction a forward to b (wrapping past 0 when a > b)."""
-        L = self.lap_length
-        sa, sb = a * L, b * L
-        if sb <= sa:
-            sb += L
-        path = [np.array(self._point_at_arc(sa))]
-        for lap in (0, 1):
-            for i, s in enumerate(self._cum_list[:-1]):
-                s += lap * L
-                if sa < s < sb:
-                    path.append(self.track_points[i].copy())
-        path.append(np.array(self._point_at_arc(sb)))
-        return path
+        return self.track_line.between(a * self.lap_length, b * self.lap_length)
 
     # -- per tick -----------------------------------------------------------------------
     def tick(self):

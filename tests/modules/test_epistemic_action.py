@@ -11,7 +11,8 @@ import pytest
 
 from ikaros_py import Runtime, check_module_class, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.attention.epistemic_action import EpistemicAction, wrap_angle
+from ikaros_py.modules.attention.epistemic_action import EpistemicAction
+from ikaros_py.modules.geometry import wrap_angle_scalar as wrap_angle
 from ikaros_py.testing import ModuleHarness
 
 DT = 0.1

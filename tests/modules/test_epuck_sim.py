@@ -12,7 +12,7 @@ import pytest
 from ikaros_py.errors import GraphError
 from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, saturate_wheels, twist_to_wheels,
                                                 wheels_to_twist)
-from ikaros_py.modules.robots.geometry import distance_to_polyline
+from ikaros_py.modules.geometry import distance_to_polyline
 from ikaros_py.testing import ModuleHarness
 
 R, L, WMAX = 0.0205, 0.052, 6.28

@@ -10,7 +10,7 @@ import pytest
 
 from ikaros_py import Runtime, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.robots.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
+from ikaros_py.modules.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
                                                segment_rect_intervals, segments_hit_rects, wrap_angle,
                                                wrap_angle_scalar)
 from ikaros_py.modules.robots.visual_filter import VisualFilter
