@@ -461,6 +461,6 @@ class EpuckSim(Module):
         noise[:, 0] += left
         noise[:, 1] += right
         np.clip(noise, -self.max_wheel_speed, self.max_wheel_speed, out=noise)
-        r = self.wheel_radius
-        self._v[self._fidx] = r * (noise[:, 1] + noise[:, 0]) / 2.0
-        self._omega[self._fidx] = r * (noise[:, 1] - noise[:, 0]) / self.axle
+        v, omega = wheels_to_twist(noise[:, 0], noise[:, 1], self.wheel_radius, self.axle)
+        self._v[self._fidx] = v
+        self._omega[self._fidx] = omega
