@@ -23,6 +23,7 @@ import numpy as np
 from .errors import GraphError
 from .graph.model import ConnectionSpec, Graph
 from .module import Module, Unresolved, _Clock
+from .parameters import is_integer
 
 
 @dataclass
@@ -67,7 +68,7 @@ def _label(inst) -> str:
 
 def _param_dim(module, spec_where, pname) -> int:
     value = module.__dict__.get(pname)
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0:
+    if is_integer(value) and value >= 0:
         return int(value)
     if isinstance(value, float) and value.is_integer() and value >= 0:
         return int(value)

@@ -7,6 +7,7 @@ except for ``str`` parameters, which take the text as it is.
 """
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
@@ -15,6 +16,20 @@ import yaml
 REQUIRED = object()  # sentinel: the parameter has no default and must be given
 
 TYPES = ("float", "int", "bool", "str", "list", "array")
+ITEM_TYPES = ("float", "int", "bool", "str")
+
+
+def is_number(v) -> bool:
+    """A real number that is not a bool (YAML's true is an int to Python)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def is_integer(v) -> bool:
+    """An integral number that is not a bool."""
+    return isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
+
+
+_ARTICLE = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string"}
 
 
 class RawText(str):
@@ -47,18 +62,45 @@ class Parameter:
     ``type`` is one of ``float, int, bool, str, list, array`` (``array``: a number or a
     nested list of numbers, delivered as a float64 numpy array).  It is inferred from
     ``default`` when not given.  ``choices`` restricts the allowed values; ``min`` and
-    ``max`` bound numeric ones.  A default of ``None`` makes the parameter optional.
+    ``max`` bound numeric ones (for a list or array: every number in it).  A default of
+    ``None`` makes the parameter optional.
+
+    A list or array may declare what it holds:
+
+    - ``shape``: a tuple, one entry per nesting level, an int for a fixed length or
+      None for any, e.g. ``shape=(None, 4)`` for rows of four numbers (a list row may
+      stop early as an empty list: ``paths`` of ``shape=(None, None, 2)`` takes ``[]``
+      for a robot without a path);
+    - ``items`` (lists): the type of the innermost values, ``float``, ``int``, ``bool``
+      or ``str``, with a trailing ``?`` when null is allowed too (``"float?"``).  Items
+      are converted (``1`` to ``1.0`` for ``float``); numbers must be finite.
+
+    ``unit`` (e.g. ``"m"``, ``"px"``, ``"deg"``) is shown by ``describe``.  Values are
+    checked when the graph is loaded, so a bad one is reported at its file and line.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
-                 min=None, max=None, doc: str = ""):
+                 min=None, max=None, doc: str = "", items: str | None = None, shape=None,
+                 unit: str | None = None):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
             type = _type_of_default(default)
         if type not in TYPES:
             raise TypeError(f"unknown parameter type {type!r}; use one of {', '.join(TYPES)}")
+        if items is not None and (type != "list" or items.rstrip("?") not in ITEM_TYPES):
+            raise TypeError(f"items= is for type='list', one of {', '.join(ITEM_TYPES)} (optionally with '?'), "
+                            f"got {items!r}")
+        if shape is not None:
+            if type not in ("list", "array"):
+                raise TypeError("shape= is for type='list' or 'array'")
+            shape = tuple(shape)
+            if not all(d is None or (is_integer(d) and d >= 0) for d in shape):
+                raise TypeError(f"shape= entries are lengths (int >= 0) or None, got {shape!r}")
         self.type = type
+        self.items = items
+        self.shape = shape
+        self.unit = unit
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
         self.doc = doc
@@ -82,12 +124,18 @@ class Parameter:
 
     def describe_type(self) -> str:
         text = self.type
+        if self.shape is not None:
+            text += " " + self._shape_text()
+        if self.items is not None:
+            text += f" of {self.items.rstrip('?')}" + (" or null" if self.items.endswith("?") else "")
         if self.choices is not None:
             text += " in {" + ", ".join(map(str, self.choices)) + "}"
         if self.min is not None or self.max is not None:
             lo = "" if self.min is None else self.min
             hi = "" if self.max is None else self.max
             text += f" [{lo}, {hi}]"
+        if self.unit:
+            text += f" {self.unit}"
         return text
 
     # -- conversion -----------------------------------------------------------------
@@ -107,11 +155,78 @@ class Parameter:
             raise ConversionError(
                 f"must be one of {', '.join(map(repr, self.choices))}, got {value!r}")
         if self.type in ("float", "int"):
-            if self.min is not None and converted < self.min:
-                raise ConversionError(f"must be >= {self.min}, got {converted!r}")
-            if self.max is not None and converted > self.max:
-                raise ConversionError(f"must be <= {self.max}, got {converted!r}")
+            self._check_bounds(converted, "")
+        elif self.type == "list" and (self.shape is not None or self.items is not None):
+            converted = self._check_nested(converted, 0, "")
+        elif self.type == "array":
+            self._check_array(converted)
         return converted
+
+    def _check_bounds(self, v, where: str):
+        if self.min is not None and v < self.min:
+            raise ConversionError(f"{where}must be >= {self.min}, got {v!r}")
+        if self.max is not None and v > self.max:
+            raise ConversionError(f"{where}must be <= {self.max}, got {v!r}")
+
+    def _check_nested(self, v, depth: int, path: str):
+        """The list ``v`` at nesting ``depth`` against ``shape`` and ``items``; returns it converted."""
+        where = f"entry {path} " if path else ""
+        shape = self.shape
+        if shape is not None and depth < len(shape):
+            if not isinstance(v, (list, tuple)):
+                raise ConversionError(f"{where}must be a list{self._expected()}, got {v!r}")
+            want = shape[depth]
+            if want is not None and len(v) != want:
+                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {v!r}")
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
+        if self.items is None:
+            return v
+        if shape is None and isinstance(v, (list, tuple)):      # items without a shape: any nesting
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
+        return self._check_item(v, where)
+
+    def _check_item(self, v, where: str):
+        kind = self.items.rstrip("?")
+        if v is None and self.items.endswith("?"):
+            return None
+        ok = {"float": is_number, "int": lambda x: is_integer(x) or (is_number(x) and float(x).is_integer()),
+              "bool": lambda x: isinstance(x, (bool, np.bool_)), "str": lambda x: isinstance(x, str)}[kind](v)
+        if ok and kind in ("float", "int") and not math.isfinite(v):
+            ok = False
+        if not ok:
+            raise ConversionError(f"{where}must be {_ARTICLE[kind]}{' or null' if self.items.endswith('?') else ''}"
+                                  f"{self._expected()}, got {v!r}")
+        v = {"float": float, "int": int, "bool": bool, "str": str}[kind](v)
+        if kind in ("float", "int"):
+            self._check_bounds(v, where)
+        return v
+
+    def _check_array(self, arr):
+        if self.shape is not None:
+            dims = self.shape
+            if arr.ndim != len(dims) or any(d is not None and n != d for n, d in zip(arr.shape, dims)):
+                raise ConversionError(f"must have shape {self._shape_text()}, got {arr.tolist()!r}")
+        if (self.min is not None or self.max is not None or self.shape is not None) and arr.size:
+            if not np.all(np.isfinite(arr)):
+                raise ConversionError(f"must hold finite numbers, got {arr.tolist()!r}")
+            if self.min is not None and arr.min() < self.min:
+                raise ConversionError(f"values must be >= {self.min}, got {arr.tolist()!r}")
+            if self.max is not None and arr.max() > self.max:
+                raise ConversionError(f"values must be <= {self.max}, got {arr.tolist()!r}")
+
+    def _shape_text(self) -> str:
+        return "(" + ", ".join("n" if d is None else str(d) for d in self.shape) + ("," if len(self.shape) == 1 else "") + ")"
+
+    def _expected(self) -> str:
+        """' (a list of shape (n, 2) of float)': the declaration, for error messages."""
+        if self.shape is None and self.items is None:
+            return ""
+        text = " (a list"
+        if self.shape is not None:
+            text += f" of shape {self._shape_text()}"
+        if self.items is not None:
+            text += f" of {self.items.rstrip('?')}"
+        return text + ")"
 
     def _a(self) -> str:
         return {"float": "a number", "int": "an integer", "bool": "true or false",
@@ -121,12 +236,12 @@ class Parameter:
         raise ConversionError(f"expects {self._a()}, got {value!r}")
 
     def _to_float(self, v):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        if not is_number(v):
             self._fail(v)
         return float(v)
 
     def _to_int(self, v):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        if not is_number(v):
             self._fail(v)
         if isinstance(v, numbers.Integral):
             return int(v)

@@ -28,6 +28,7 @@ import numpy as np
 from .build import Network, build, init_modules
 from .errors import GraphError, RunError, Stopped
 from .graph.model import Graph
+from .parameters import is_integer
 from .recording import RecordingWriter
 
 HOUSEKEEPING_TICKS = 256   # progress, stop and rebinding checks happen this often
@@ -182,7 +183,7 @@ class Runtime:
         before) and Stopped on SIGINT/SIGTERM.
         """
         ticks = self.graph.ticks if ticks is None else ticks
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+        if ticks is not None and not (is_integer(ticks) and ticks > 0):
             raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
         recorder = None
         if record is not None:

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import GraphError
 from .graph.model import ConnectionSpec, Graph, InstanceSpec, Where
 from .module import Module, Output
+from .parameters import ConversionError
 from .runtime import Runtime
 
 
@@ -39,7 +41,11 @@ class ModuleHarness:
         values = {}
         for pname, decl in cls.parameters.items():
             if params and pname in params:
-                values[pname] = decl.convert(params[pname])
+                try:
+                    values[pname] = decl.convert(params[pname])
+                except ConversionError as exc:       # as the loader reports it
+                    raise GraphError(f"module '{name}' ({cls.__name__}): parameter '{pname}' {exc}",
+                                     where.file) from None
             elif decl.required:
                 raise ValueError(f"parameter '{pname}' of {cls.__name__} is required")
             else:

@@ -9,12 +9,11 @@ classes.  Shapes are the builder's business (see ``build.py``).
 from __future__ import annotations
 
 import hashlib
-import numbers
 import re
 from pathlib import Path
 
 from ..errors import GraphError, did_you_mean
-from ..parameters import ConversionError, RawText
+from ..parameters import ConversionError, RawText, is_integer, is_number
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
@@ -84,10 +83,10 @@ class _Loader:
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = doc.get("ticks")
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+        if ticks is not None and not (is_integer(ticks) and ticks > 0):
             raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
         dt = doc.get("tick_duration", 1.0)
-        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or dt <= 0:
+        if not (is_number(dt) and dt > 0):
             raise GraphError(f"'tick_duration' must be a positive number of seconds, got {dt!r}",
                              file, line_of(doc, "tick_duration"))
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
@@ -291,7 +290,7 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        if not (is_integer(delay) and delay >= 0):
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
                              file, line_of(conn, "delay", line))
         src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,

@@ -13,7 +13,6 @@ counted in ticks.
 """
 from __future__ import annotations
 
-import numbers
 
 import numpy as np
 
@@ -70,7 +69,7 @@ class TargetTracker(Module):
                                 doc="ticks until the expected reappearance (>= 0); -1 when visible or no expectation")
     visible = Output(shape=_values, doc="1 while the target counts as visible (after hysteresis), else 0")
 
-    center = Parameter(default=[320.0, 240.0], type="list",
+    center = Parameter(default=[320.0, 240.0], type="list", items="float", shape=(2,),
                        doc="[x, y] fallback focus and prediction for never-seen targets (image centre of 640x480)")
     disappear_threshold = Parameter(default=0.2, min=0.0, max=1.0,
                                     doc="a visible target is hidden when its certainty falls below this")
@@ -85,10 +84,7 @@ class TargetTracker(Module):
         if self.appear_threshold < self.disappear_threshold:
             raise self.parameter_error("appear_threshold", f"({self.appear_threshold}) must not be below "
                                        f"disappear_threshold ({self.disappear_threshold})")
-        c = self.center
-        if len(c) != 2 or not all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in c):
-            raise self.parameter_error("center", f"must be a list of two numbers [x, y], got {c!r}")
-        self._center = np.array(c, dtype=np.float64)
+        self._center = np.array(self.center, dtype=np.float64)
 
         n = self.n = self.prediction.shape[0]
         self._pos = np.zeros((n, 2))             # this tick's detections

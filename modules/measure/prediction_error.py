@@ -4,7 +4,6 @@ Positions in the WORLD frame, metres; the error is a Euclidean distance in metre
 """
 from __future__ import annotations
 
-import numbers
 
 import numpy as np
 
@@ -34,7 +33,7 @@ class PredictionError(Module):
                                           "EpuckSim.positions; only the first two columns are read, so "
                                           "(N, 3) poses work too")
 
-    targets = Parameter(default=[], type="list",
+    targets = Parameter(default=[], type="list", items="int", shape=(None,), min=0,
                         doc="the row of truth each prediction row is compared with (n indices); "
                             "[] = rows 0..n-1")
 
@@ -56,7 +55,7 @@ class PredictionError(Module):
             raise self.parameter_error("targets", f"lists {len(idx)} rows but prediction has {n}: give one "
                                        "truth row per prediction row")
         for i in idx:
-            if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < N:
+            if not i < N:
                 raise self.parameter_error("targets", f"has {i!r}: each entry must be a row of truth, an "
                                            f"integer in 0..{N - 1}")
         self._idx = np.array(idx, dtype=np.intp)

@@ -7,7 +7,6 @@ tick.
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
@@ -78,20 +77,10 @@ def diff_drive_step(pose, v, omega, dt, out=None):
     return out
 
 
-# -- parameter checks --------------------------------------------------------------------
-def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _robot_poses(module) -> np.ndarray:
-    robots = module.robots
-    if not isinstance(robots, list) or not robots:
-        raise module.parameter_error("robots", f"must be a non-empty list of [x, y, theta] poses, got {robots!r}")
-    for i, pose in enumerate(robots):
-        if not (isinstance(pose, (list, tuple)) and len(pose) == 3 and all(_is_number(v) for v in pose)):
-            raise module.parameter_error("robots", f"entry {i} must be [x, y, theta] (metres, metres, radians), "
-                                         f"got {pose!r}")
-    return np.array(robots, dtype=np.float64)
+    if not module.robots:
+        raise module.parameter_error("robots", "must list at least one [x, y, theta] pose")
+    return np.array(module.robots, dtype=np.float64)
 
 
 def _n_robots(module):
@@ -172,9 +161,9 @@ class EpuckSim(Module):
     robot i, m) and ``path_points(i)`` ((n, 2) vertices, or an empty (0, 2) array).
     """
 
-    robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list",
+    robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list", items="float", shape=(None, 3),
                        doc="initial poses, one [x, y, theta] per robot (world frame: metres, metres, radians)")
-    paths = Parameter(default=[], type="list",
+    paths = Parameter(default=[], type="list", items="float", shape=(None, None, 2), unit="m",
                       doc="one entry per robot: a closed polyline [[x, y], ...] (metres, world frame, >= 2 "
                           "points, last joined to first) the robot follows forever, or [] for a robot that "
                           "stays where it is; a shorter list leaves the remaining robots stationary")
@@ -184,7 +173,7 @@ class EpuckSim(Module):
     axle = Parameter(default=AXLE, doc="wheel separation, m (e-puck: 0.052)")
     max_wheel_speed = Parameter(default=MAX_WHEEL_SPEED, doc="wheel speed limit, rad/s (e-puck: 6.28)")
     lookahead = Parameter(default=0.06, doc="pure-pursuit lookahead, m of arc length along the path")
-    start = Parameter(default=[], type="list",
+    start = Parameter(default=[], type="list", items="float?", shape=(None,), min=0.0, max=1.0,
                       doc="lap fraction 0..1 (by arc length from the first vertex) where each path follower "
                           "starts, one entry per robot; the robot is placed on its path there, heading along "
                           "it; null keeps the pose from robots; missing entries are 0; exact unless "
@@ -301,20 +290,14 @@ class EpuckSim(Module):
 
     def _check_paths(self, n):
         paths = self.paths
-        if not isinstance(paths, list):
-            raise self.parameter_error("paths", f"must be a list with one path (or []) per robot, got {paths!r}")
         if len(paths) > n:
             raise self.parameter_error("paths", f"has {len(paths)} entries but there are {n} robots")
         out = []
         for i in range(n):
             p = paths[i] if i < len(paths) else None
-            if p is None or (isinstance(p, (list, tuple)) and len(p) == 0):
+            if not p:
                 out.append(None)
                 continue
-            if not (isinstance(p, (list, tuple)) and all(
-                    isinstance(q, (list, tuple)) and len(q) == 2 and all(_is_number(v) for v in q) for q in p)):
-                raise self.parameter_error("paths", f"entry {i} must be [] or a list of [x, y] points (metres), "
-                                           f"got {p!r}")
             try:
                 arr = ClosedPolyline(p, min_points=2)
             except ValueError as exc:
@@ -338,16 +321,9 @@ class EpuckSim(Module):
 
     def _check_start(self, n):
         start = self.start
-        if not isinstance(start, list) or len(start) > n:
-            raise self.parameter_error("start", f"must be a list of at most {n} lap fractions (0..1) or nulls, "
-                                       f"got {start!r}")
-        out = []
-        for i in range(n):
-            v = start[i] if i < len(start) else 0.0
-            if v is not None and not (_is_number(v) and 0.0 <= v <= 1.0):
-                raise self.parameter_error("start", f"entry {i} must be a lap fraction in [0, 1] or null, got {v!r}")
-            out.append(None if v is None else float(v))
-        return out
+        if len(start) > n:
+            raise self.parameter_error("start", f"has {len(start)} entries but there are {n} robots")
+        return [start[i] if i < len(start) else 0.0 for i in range(n)]
 
     # -- path geometry ------------------------------------------------------------------------
     def _point_at(self, row, s):

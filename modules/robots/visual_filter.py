@@ -6,7 +6,6 @@ from +x (``fov`` is given in degrees).
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
@@ -34,14 +33,6 @@ def _count(module) -> int:
     if targets:
         return len(targets)
     return max(module.input_shape("poses")[0] - 1, 0)     # raises Unresolved until poses is known
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, numbers.Integral) and not isinstance(v, bool)
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
 
 
 class VisualFilter(Module):
@@ -81,12 +72,12 @@ class VisualFilter(Module):
                     doc="(1,) direction the scout looks, world frame, rad (its virtual head, e.g. "
                         "RobotHead.direction); unconnected: the scout's body heading")
 
-    self_index = Parameter(default=0, doc="the scout's row in poses")
-    targets = Parameter(default=[], type="list",
+    self_index = Parameter(default=0, min=0, doc="the scout's row in poses")
+    targets = Parameter(default=[], type="list", items="int", shape=(None,), min=0,
                         doc="rows of poses to watch, in output order; [] = every robot except the scout")
     fov = Parameter(default=60.0, doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
     range = Parameter(default=3.0, doc="how far the visual field reaches, metres (radius of the sector)")
-    obstacles = Parameter(default=[], type="list",
+    obstacles = Parameter(default=[], type="list", items="float", shape=(None, 4), unit="m",
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
                               "block the line of sight (xmin <= xmax, ymin <= ymax; equal makes a thin wall)")
     body_radius = Parameter(default=0.037,
@@ -109,12 +100,12 @@ class VisualFilter(Module):
     # -- set-up ------------------------------------------------------------------------------
     def init(self):
         n = self.poses.shape[0]
-        if not (_is_int(self.self_index) and 0 <= self.self_index < n):
+        if not self.self_index < n:
             raise self.parameter_error("self_index", f"must be a row of poses, 0..{n - 1}, got {self.self_index!r}")
         targets = self.targets
         if targets:
             for t in targets:
-                if not (_is_int(t) and 0 <= t < n):
+                if not t < n:
                     raise self.parameter_error("targets", f"entries must be rows of poses, 0..{n - 1}, got {t!r}")
                 if t == self.self_index:
                     raise self.parameter_error("targets", f"must not contain the scout itself (row {t})")
@@ -126,11 +117,11 @@ class VisualFilter(Module):
             if not rows:
                 raise self.parameter_error("targets", "is empty and poses has no robot besides the scout: "
                                            "nothing to watch")
-        if not (_is_number(self.fov) and 0.0 < self.fov <= 360.0):
+        if not (math.isfinite(self.fov) and 0.0 < self.fov <= 360.0):
             raise self.parameter_error("fov", f"must be in (0, 360] degrees, got {self.fov!r}")
-        if not (_is_number(self.range) and self.range > 0):
+        if not (math.isfinite(self.range) and self.range > 0):
             raise self.parameter_error("range", f"must be a positive number of metres, got {self.range!r}")
-        if not (_is_number(self.body_radius) and self.body_radius >= 0):
+        if not (math.isfinite(self.body_radius) and self.body_radius >= 0):
             raise self.parameter_error("body_radius", f"must be a non-negative number of metres, "
                                        f"got {self.body_radius!r}")
         rects = self._check_obstacles()
@@ -155,13 +146,7 @@ class VisualFilter(Module):
 
     def _check_obstacles(self) -> np.ndarray:
         obstacles = self.obstacles
-        if not isinstance(obstacles, list):
-            raise self.parameter_error("obstacles", f"must be a list of [xmin, ymin, xmax, ymax] rectangles, "
-                                       f"got {obstacles!r}")
         for i, r in enumerate(obstacles):
-            if not (isinstance(r, (list, tuple)) and len(r) == 4 and all(_is_number(v) for v in r)):
-                raise self.parameter_error("obstacles", f"entry {i} must be [xmin, ymin, xmax, ymax] (metres), "
-                                           f"got {r!r}")
             if r[0] > r[2] or r[1] > r[3]:
                 raise self.parameter_error("obstacles", f"entry {i} {list(r)!r} has xmin > xmax or ymin > ymax")
         return np.array(obstacles, dtype=np.float64).reshape(-1, 4)

@@ -26,7 +26,7 @@ class ColorTracker(Localiser):
     Image frame: x right, y down, pixels; the image is RGB (not OpenCV's BGR).
     """
 
-    target_rgb = Parameter(default=[220, 30, 30], type="array",
+    target_rgb = Parameter(default=[220, 30, 30], type="array", shape=(3,), min=0, max=255,
                            doc="[R, G, B] 0..255 of the target; only its chromaticity (r0, g0) is used")
     tolerance = Parameter(default=0.06, doc="radius (> 0) around (r0, g0) in the rg chromaticity plane")
     min_intensity = Parameter(default=60.0, min=0.0, max=765.0,
@@ -40,8 +40,8 @@ class ColorTracker(Localiser):
 
     def init(self):
         rgb = self.target_rgb
-        if rgb.shape != (3,) or np.any(rgb < 0) or np.any(rgb > 255) or not rgb.any():
-            raise self.parameter_error("target_rgb", f"must be three values 0..255, not all zero, "
+        if not rgb.any():
+            raise self.parameter_error("target_rgb", f"must not be all zero (black has no chromaticity), "
                                                      f"got {rgb.tolist()}")
         if not self.tolerance > 0:
             raise self.parameter_error("tolerance", f"must be > 0, got {self.tolerance}")

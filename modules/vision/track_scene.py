@@ -94,16 +94,16 @@ class TrackScene(Module):
 
     width = Parameter(default=640, min=1, doc="image width, pixels")
     height = Parameter(default=480, min=1, doc="image height, pixels")
-    track = Parameter(default=None, type="list",
+    track = Parameter(default=None, type="list", items="float", shape=(None, 2), unit="px",
                       doc="closed polyline of [x, y] waypoints, pixels, image frame (closed from the last "
                           "point back to the first); default: a stadium-shaped oval centred in the image")
-    tunnels = Parameter(default=[[0.07, 0.19]], type="list",
+    tunnels = Parameter(default=[[0.07, 0.19]], type="list", items="float", shape=(None, 2), min=0.0, max=1.0,
                         doc="list of [start, end] lap fractions (0..1) covered by a tunnel; start > end wraps "
                             "past 0; default: one tunnel over the default track's bottom straight")
-    speed = Parameter(default=4.0, type="array",
+    speed = Parameter(default=4.0, type="array", min=0.0, unit="px/tick",
                       doc="pixels of arc per tick: a number, or a speed profile, values at equally spaced lap "
                           "fractions k/n, linearly interpolated, periodic")
-    car_color = Parameter(default=[220, 30, 30], type="list", doc="car colour [R, G, B], 0..255")
+    car_color = Parameter(default=[220, 30, 30], type="list", items="int", shape=(3,), min=0, max=255, doc="car colour [R, G, B], 0..255")
     car_size = Parameter(default=24.0, min=2.0, doc="car length, pixels (the car is a rectangle 0.6x as wide)")
     track_width = Parameter(default=0.0, min=0.0, doc="width of the grey road, pixels (0: 1.25 x car_size)")
     tunnel_width = Parameter(default=0.0, min=0.0,
@@ -140,11 +140,6 @@ class TrackScene(Module):
 
     def _check_parameters(self):
         pts = self.track if self.track is not None else default_track(self.width, self.height)
-        if not isinstance(pts, list) or not all(
-                isinstance(p, (list, tuple)) and len(p) == 2 and
-                all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in p)
-                for p in pts):
-            raise self.parameter_error("track", f"must be a list of [x, y] pixel points, got {pts!r}")
         try:
             self.track_line = ClosedPolyline(pts, min_points=3)
         except ValueError as exc:
@@ -153,25 +148,13 @@ class TrackScene(Module):
         self.lap_length = self.track_line.length
 
         tunnels = self.tunnels
-        if not isinstance(tunnels, list) or not all(
-                isinstance(t, (list, tuple)) and len(t) == 2 and
-                all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in t) for t in tunnels):
-            raise self.parameter_error("tunnels", f"must be a list of [start, end] lap fractions, e.g. "
-                                                  f"[[0.2, 0.35]], got {tunnels!r}")
         for a, b in tunnels:
-            if not (0.0 <= a <= 1.0 and 0.0 <= b <= 1.0):
-                raise self.parameter_error("tunnels", f"fractions must lie in [0, 1], got [{a}, {b}]")
             if a == b or {a, b} == {0.0, 1.0}:
                 raise self.parameter_error("tunnels", f"[{a}, {b}] is empty or covers the whole lap")
         self.tunnel_intervals = [(float(a), float(b)) for a, b in tunnels]
 
-        color = self.car_color
-        if not (isinstance(color, list) and len(color) == 3 and
-                all(isinstance(c, numbers.Real) and not isinstance(c, bool) and 0 <= c <= 255 for c in color)):
-            raise self.parameter_error("car_color", f"must be [R, G, B] with values in 0..255, got {color!r}")
-
         speed = np.asarray(self.speed, dtype=np.float64)
-        if speed.ndim > 1 or speed.size == 0 or not np.all(np.isfinite(speed)) or np.any(speed < 0):
+        if speed.ndim > 1 or speed.size == 0:
             raise self.parameter_error("speed", "must be a non-negative number or a non-empty list of "
                                                 f"non-negative numbers, got {speed.tolist()!r}")
         self._profile = speed.reshape(-1).tolist()

@@ -54,7 +54,7 @@ def test_nan_prediction_gives_nan():
     ([0], r"targets.*lists 1 rows but prediction has 2"),
     ([0, 1, 2], r"targets.*lists 3 rows but prediction has 2"),
     ([0, 4], r"targets.*4.*0\.\.3"),
-    ([-1, 0], r"targets.*-1.*0\.\.3"),
+    ([-1, 0], r"targets.*entry \[0\] must be >= 0, got -1"),
     ([0, 1.5], r"targets.*1\.5"),
     ([True, 0], r"targets.*True"),
 ])

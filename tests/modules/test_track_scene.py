@@ -240,15 +240,16 @@ def test_tunnel_over_a_hairpin_reverses_the_cars_direction():
 
 @pytest.mark.parametrize("param, value, words", [
     ("track", [[0, 0], [10, 10]], "at least 3"),
-    ("track", [[0, 0], [10, 10], [20, 30, 4]], "[x, y]"),
-    ("track", ["a", "b", "c"], "[x, y]"),
+    ("track", [[0, 0], [10, 10], [20, 30, 4]], "entry [2] must have 2 entries"),
+    ("track", ["a", "b", "c"], "entry [0] must be a list (a list of shape (n, 2) of float)"),
     ("track", [[0, 0], [0, 0], [0, 0], [0, 0]], "at least 3"),
-    ("tunnels", [[0.2, 1.5]], "[0, 1]"),
-    ("tunnels", [[-0.1, 0.2]], "[0, 1]"),
-    ("tunnels", [0.2, 0.3], "[start, end]"),
-    ("car_color", [300, 0, 0], "0..255"),
-    ("car_color", [255, 0], "0..255"),
-    ("speed", [1.0, -2.0], "non-negative"),
+    ("tunnels", [[0.2, 1.5]], "entry [0][1] must be <= 1.0"),
+    ("tunnels", [[-0.1, 0.2]], "entry [0][0] must be >= 0.0"),
+    ("tunnels", [0.2, 0.3], "entry [0] must be a list"),
+    ("tunnels", [[0.3, 0.3]], "is empty"),
+    ("car_color", [300, 0, 0], "entry [0] must be <= 255"),
+    ("car_color", [255, 0], "must have 3 entries"),
+    ("speed", [1.0, -2.0], "must be >= 0"),
 ])
 def test_bad_parameters_are_graph_errors(param, value, words):
     with pytest.raises(GraphError) as info:
