@@ -29,6 +29,7 @@ from .build import Network, build, init_modules
 from .errors import GraphError, RunError, Stopped
 from .graph.model import Graph
 from .pacing import Pacer
+from .parameters import is_integer
 from .recording import RecordingWriter
 
 HOUSEKEEPING_TICKS = 256   # progress, stop and rebinding checks happen this often
@@ -188,7 +189,7 @@ class Runtime:
         readable up to the tick before) and Stopped on SIGINT/SIGTERM.
         """
         ticks = self.graph.ticks if ticks is None else ticks
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+        if ticks is not None and not (is_integer(ticks) and ticks > 0):
             raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
         realtime = realtime or speed is not None
         pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
