@@ -51,7 +51,7 @@ def main(argv=None):
 
     specs = {f"m{i}": InstanceSpec(f"m{i}", Trivial, {}, w) for i in range(args.modules)}
     rt = Runtime(make_graph(specs, []))
-    bound = [m.tick for m in rt.net.modules.values()]
+    bound = [m.tick for m in rt.built.modules.values()]
 
     def bare():
         for _ in range(args.ticks):
@@ -59,7 +59,7 @@ def main(argv=None):
                 f()
 
     t_bare = best(bare, args.repeats)
-    t_rt = best(lambda: rt._run_ticks(args.ticks, None), args.repeats)
+    t_rt = best(lambda: rt.executor.step(args.ticks), args.repeats)
     t_run = best(lambda: rt.run(args.ticks), args.repeats)
 
     # delayed connections: a chain of Scale modules, delay 0 vs delay 1
@@ -72,8 +72,8 @@ def main(argv=None):
             conns.append(ConnectionSpec("m0" if i == 1 else f"s{i-1}", "y", f"s{i}", "x", delay, w))
         return Runtime(make_graph(specs, conns))
     c0, c1 = chain(0), chain(1)
-    t_c0 = best(lambda: c0._run_ticks(args.ticks, None), args.repeats)
-    t_c1 = best(lambda: c1._run_ticks(args.ticks, None), args.repeats)
+    t_c0 = best(lambda: c0.executor.step(args.ticks), args.repeats)
+    t_c1 = best(lambda: c1.executor.step(args.ticks), args.repeats)
 
     rate = lambda t: args.ticks / t
     print(f"{args.modules} trivial modules, {args.ticks} ticks, best of {args.repeats}")

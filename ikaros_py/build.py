@@ -1,20 +1,28 @@
-"""Graph description → a built network: instances, resolved shapes, buffers, order.
+"""Graph description -> a built graph: instances, resolved shapes, buffers, order.
 
-Steps, in this order:
+``build`` runs these steps, in this order (each a function below):
 
-1. instantiate every module class and give it its parameters, ``rng`` and clock;
-2. resolve output shapes and dtypes by propagation until nothing changes (an
-   output may depend on parameters, on connected inputs, on a rule);
-3. check inputs against what they declare and allocate every output once;
-4. bind inputs: delay 0 → a read-only view of the source array (zero copy);
-   delay d ≥ 1 → a read-only view of a per-connection buffer the runtime fills;
-5. order modules topologically over delay-0 edges (checked first: a delay-0
-   cycle is an error);
-6. call each module's ``init`` in that order (``init_modules``).
+1. ``instantiate``: every module class, with its parameters, ``rng`` (seeded from
+   the run seed and the full instance name) and its :class:`~ikaros_py.module.Binding`
+   (the kernel's per-instance state, in the one reserved attribute ``_binding``);
+2. ``order_modules``: topological order over the delay-0 edges (checked first: a
+   delay-0 cycle would otherwise look like an unresolved shape);
+3. ``resolve_shapes``: output shapes and dtypes by propagation until nothing changes
+   (an output may depend on parameters, on connected inputs, on a rule);
+4. ``check_inputs``: inputs against what they declare; every output resolved;
+5. ``allocate_outputs``: every output once, in tick order;
+6. ``bind_inputs``: delay 0 -> a read-only view of the source array (zero copy);
+   delay d >= 1 -> a read-only view of a per-connection buffer the executor fills;
+   a multiple input -> a view of a stack the executor gathers into;
+7. ``init_modules`` (called by the Runtime once its executor exists): each module's
+   ``init`` in tick order.
+
+The result, a :class:`BuiltGraph`, is data: what an executor runs.
 """
 from __future__ import annotations
 
 import hashlib
+import warnings
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -22,7 +30,7 @@ import numpy as np
 
 from .errors import GraphError
 from .graph.model import ConnectionSpec, Graph
-from .module import Module, Unresolved, _Clock
+from .module import BINDING_ATTRIBUTE, Binding, Module, Unresolved, _Clock
 from .parameters import is_integer
 
 
@@ -30,8 +38,8 @@ from .parameters import is_integer
 class DelayLine:
     """One source output feeding one or more delayed inputs.
 
-    ``history[k]`` holds the value from k+1 ticks ago once the runtime has pushed
-    (a ring of ``depth - 1`` slots is needed only for delays ≥ 2).
+    ``targets`` are (buffer, delay) pairs; a ring of ``depth - 1`` past values of the
+    source is needed only for delays >= 2 (``ring`` is None otherwise).
     """
 
     source: np.ndarray
@@ -41,7 +49,12 @@ class DelayLine:
 
 
 @dataclass
-class Network:
+class BuiltGraph:
+    """A graph built for running: instances in tick order, their arrays and buffers.
+
+    (Not the description: that is :class:`~ikaros_py.graph.model.Graph`.)
+    """
+
     graph: Graph
     modules: dict[str, Module]          # in tick order
     outputs: dict[str, np.ndarray]      # 'inst.port' -> the output array
@@ -53,6 +66,13 @@ class Network:
     @property
     def order(self) -> list[str]:
         return list(self.modules)
+
+
+def __getattr__(name):
+    if name == "Network":        # the old name of BuiltGraph
+        warnings.warn("ikaros_py.build.Network is now BuiltGraph", DeprecationWarning, stacklevel=2)
+        return BuiltGraph
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def instance_seed(seed: int, name: str) -> np.random.SeedSequence:
@@ -117,20 +137,35 @@ def _resolve(dtype_rule, module):
     return np.dtype(dtype_rule)
 
 
-def build(graph: Graph, seed: int = 0) -> Network:
+def build(graph: Graph, seed: int = 0) -> BuiltGraph:
+    """The steps of the module docstring, 1-6 (``init_modules`` comes later)."""
     clock = _Clock(graph.tick_duration)
+    modules = instantiate(graph, seed, clock)
+    order = order_modules(graph, modules)
+    incoming = incoming_connections(graph, modules)
+    shapes, dtypes = resolve_shapes(graph, modules, incoming)
+    check_inputs(graph, modules, incoming, shapes)
+    outputs = allocate_outputs(graph, modules, order, shapes, dtypes)
+    delay_lines, gathers = bind_inputs(modules, incoming, outputs)
+    ordered = {name: modules[name] for name in order}
+    return BuiltGraph(graph, ordered, outputs, delay_lines, clock, seed, gathers)
+
+
+def instantiate(graph: Graph, seed: int, clock: _Clock) -> dict[str, Module]:
+    """1. One instance per spec: parameters, name, rng, binding (in graph order)."""
     modules: dict[str, Module] = {}
     for spec in graph.instances.values():
         obj = spec.cls()
         obj.__dict__.update(spec.params)
         obj.name = spec.name
         obj.rng = np.random.default_rng(instance_seed(seed, spec.name))
-        obj._clock = clock
-        obj._input_shapes, obj._input_dtypes, obj._connected = {}, {}, set()
-        obj._where, obj._param_where = spec.where, spec.param_where
+        obj.__dict__[BINDING_ATTRIBUTE] = Binding(clock, spec.where, spec.param_where)
         modules[spec.name] = obj
+    return modules
 
-    # -- 5. order, first: a cycle would otherwise look like an unresolved shape --------
+
+def order_modules(graph: Graph, modules: dict[str, Module]) -> list[str]:
+    """2. Tick order: topological over delay-0 edges, ties in graph order; a cycle is an error."""
     index = {name: i for i, name in enumerate(modules)}
     dag = nx.DiGraph()
     dag.add_nodes_from(modules)
@@ -146,26 +181,34 @@ def build(graph: Graph, seed: int = 0) -> Network:
         where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
         raise GraphError("zero-delay cycle: " + " -> ".join(names) +
                          "; give one of these connections 'delay: 1'", where.file, where.line)
-    order = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
+    return list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
 
+
+def incoming_connections(graph: Graph, modules: dict[str, Module]) -> dict[tuple[str, str], list[ConnectionSpec]]:
+    """(target, input) -> its connections, in file order; marks the inputs connected."""
     incoming: dict[tuple[str, str], list[ConnectionSpec]] = {}
     for c in graph.connections:
         incoming.setdefault((c.target, c.input), []).append(c)
-        modules[c.target]._connected.add(c.input)
+        modules[c.target]._binding.connected.add(c.input)
+    return incoming
+
+
+def resolve_shapes(graph: Graph, modules: dict[str, Module], incoming) -> tuple[dict, dict]:
+    """3. Output shapes and dtypes ('inst.port' -> ...) by propagation until nothing changes;
+    inputs learn theirs from their sources on the way (``Binding.input_shapes``)."""
     shapes: dict[str, tuple] = {}
     dtypes: dict[str, np.dtype] = {}
-
-    # -- 2. propagate shapes until nothing changes ------------------------------------
     changed = True
     while changed:
         changed = False
         for name, mod in modules.items():
             spec = graph.instances[name]
+            bound = mod._binding
             for iname, decl in type(mod).inputs.items():
                 conns = incoming.get((name, iname))
-                if conns and iname not in mod._input_shapes and all(c.source_port in shapes for c in conns):
+                if conns and iname not in bound.input_shapes and all(c.source_port in shapes for c in conns):
                     shape, dtype = _incoming_shape(conns, decl, shapes, dtypes)
-                    mod._input_shapes[iname], mod._input_dtypes[iname] = shape, dtype
+                    bound.input_shapes[iname], bound.input_dtypes[iname] = shape, dtype
                     changed = True
             for oname, out in type(mod).outputs.items():
                 key = f"{name}.{oname}"
@@ -186,10 +229,14 @@ def build(graph: Graph, seed: int = 0) -> Network:
                                      f"shape {shape}", spec.where.file, spec.where.line)
                 shapes[key], dtypes[key] = shape, dtype
                 changed = True
+    return shapes, dtypes
 
-    # -- 3. check what stayed unresolved, inputs against declarations ----------------
+
+def check_inputs(graph: Graph, modules: dict[str, Module], incoming, shapes) -> None:
+    """4. Required inputs connected, inputs as they declare, every output resolved."""
     for name, mod in modules.items():
         spec = graph.instances[name]
+        bound = mod._binding
         for iname, decl in type(mod).inputs.items():
             conns = incoming.get((name, iname))
             if conns is None:
@@ -198,10 +245,10 @@ def build(graph: Graph, seed: int = 0) -> Network:
                                      "(connect it, or declare it Input(optional=True))",
                                      spec.where.file, spec.where.line)
                 continue
-            if iname not in mod._input_shapes:
+            if iname not in bound.input_shapes:
                 continue  # its source is unresolved: reported below
             conn = conns[0]
-            got, got_dtype = mod._input_shapes[iname], mod._input_dtypes[iname]
+            got, got_dtype = bound.input_shapes[iname], bound.input_dtypes[iname]
             if decl.shape is not None:
                 try:
                     want = _eval_shape(decl.shape, mod, spec.param_where, allow_wildcards=True)
@@ -225,9 +272,12 @@ def build(graph: Graph, seed: int = 0) -> Network:
                                  f"it depends on {needs}, whose shape is unknown (is it connected, and "
                                  "is its source resolvable?)", spec.where.file, spec.where.line)
 
-    # -- allocate outputs ---------------------------------------------------------------
+
+def allocate_outputs(graph: Graph, modules: dict[str, Module], order, shapes, dtypes) -> dict[str, np.ndarray]:
+    """5. Every output array once ('inst.port' -> array), in tick order (so "the first bad
+    output" means something), stored on its module under the port's attribute."""
     outputs: dict[str, np.ndarray] = {}
-    for name in order:                       # tick order: "the first bad output" means something
+    for name in order:
         mod = modules[name]
         for oname, decl in type(mod).outputs.items():
             key = f"{name}.{oname}"
@@ -241,14 +291,18 @@ def build(graph: Graph, seed: int = 0) -> Network:
                                  "that size it", where.file, where.line) from None
             mod.__dict__[decl.attr] = arr
             outputs[key] = arr
+    return outputs
 
-    # -- 4. bind inputs ------------------------------------------------------------------
+
+def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[DelayLine], dict]:
+    """6. Every input's read-only view (None for an unconnected optional one); returns the
+    delay lines and the gathers (module -> [(stack row, source)]) an executor keeps filled."""
     lines: dict[str, DelayLine] = {}
     gathers: dict[str, list] = {}
 
     def delivered(conn):
         """What a connection delivers: the source array itself (delay 0) or a buffer the
-        runtime fills with the delayed value."""
+        executor fills with the delayed value."""
         src = outputs[conn.source_port]
         if conn.delay == 0:
             return src
@@ -259,13 +313,14 @@ def build(graph: Graph, seed: int = 0) -> Network:
         return buf
 
     for name, mod in modules.items():
+        bound = mod._binding
         for iname, decl in type(mod).inputs.items():
             conns = incoming.get((name, iname))
             if conns is None:
                 mod.__dict__[decl.attr] = None
                 continue
             if decl.multiple:
-                stack = np.zeros(mod._input_shapes[iname], dtype=mod._input_dtypes[iname])
+                stack = np.zeros(bound.input_shapes[iname], dtype=bound.input_dtypes[iname])
                 gathers.setdefault(name, []).extend((stack[i, ...], delivered(c)) for i, c in enumerate(conns))
                 view = stack.view()
             else:
@@ -275,13 +330,11 @@ def build(graph: Graph, seed: int = 0) -> Network:
     for line in lines.values():
         if line.depth >= 2:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
-
-    ordered = {name: modules[name] for name in order}
-    return Network(graph, ordered, outputs, list(lines.values()), clock, seed, gathers)
+    return list(lines.values()), gathers
 
 
-def init_modules(net: Network) -> None:
-    """Call every module's init() in tick order.
+def init_modules(net: BuiltGraph) -> None:
+    """7. Call every module's init() in tick order.
 
     A failure here means the graph cannot be set up, so it is reported as bad input at the
     instance's place in the graph file: a GraphError gets that place if it has none; any
@@ -292,10 +345,12 @@ def init_modules(net: Network) -> None:
         try:
             mod.init()
         except GraphError as exc:
+            where = mod._binding.where
             if exc.file is None:
-                exc.file, exc.line = mod._where.file, mod._where.line
+                exc.file, exc.line = where.file, where.line
                 exc.message = f"module {_label(mod)}: {exc.message}"
             raise
         except Exception as exc:
+            where = mod._binding.where
             raise GraphError(f"module {_label(mod)}: init failed: {type(exc).__name__}: {exc}",
-                             mod._where.file, mod._where.line) from exc
+                             where.file, where.line) from exc

@@ -61,7 +61,7 @@ def cmd_validate(args) -> int:
     graph = _load(args)
     rt = Runtime(graph, seed=0)          # builds and calls every init: modules check their parameters there
     rt.close()
-    net = rt.net
+    net = rt.built
     print(f"{graph.path}: {len(graph.instances)} modules, {len(graph.connections)} connections, "
           f"tick_duration {graph.tick_duration} s, ticks {graph.ticks}")
     print("schedule (tick order):")

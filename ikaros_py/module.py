@@ -123,6 +123,26 @@ class _Clock:
         self.record_dir = None     # set by Runtime.run(record=...)
 
 
+BINDING_ATTRIBUTE = "_binding"   # the one attribute name the kernel reserves on a module instance
+
+
+class Binding:
+    """The kernel's per-instance state of a built module, kept in one reserved attribute
+    (``BINDING_ATTRIBUTE``) so that nothing else the kernel needs lands on a user's
+    object: the shared clock, the resolved input shapes and dtypes, the connected
+    inputs, and where the instance and each of its parameters were set (for errors)."""
+
+    __slots__ = ("clock", "input_shapes", "input_dtypes", "connected", "where", "param_where")
+
+    def __init__(self, clock: _Clock, where, param_where: dict):
+        self.clock = clock
+        self.input_shapes: dict[str, tuple] = {}
+        self.input_dtypes: dict[str, np.dtype] = {}
+        self.connected: set[str] = set()
+        self.where = where
+        self.param_where = param_where
+
+
 class Module:
     """Base class of every module.
 
@@ -152,34 +172,33 @@ class Module:
     # Filled in by the builder; defaults make an unbuilt instance inspectable.
     name: str = "?"
     rng: np.random.Generator
-    _clock: _Clock
-    _input_shapes: dict
+    _binding: Binding              # BINDING_ATTRIBUTE: set by the builder, reserved
 
     @property
     def tick_index(self) -> int:
-        return self._clock.tick
+        return self._binding.clock.tick
 
     @property
     def dt(self) -> float:
-        return self._clock.dt
+        return self._binding.clock.dt
 
     def request_stop(self, reason: str = "") -> None:
         """End the run cleanly once the current tick is complete."""
-        self._clock.stop_reason = reason or f"{self.name} requested stop"
+        self._binding.clock.stop_reason = reason or f"{self.name} requested stop"
 
     def input_shape(self, name: str) -> tuple:
         """The resolved shape of input ``name`` (for shape rules); raises Unresolved."""
-        shape = self._input_shapes.get(name)
+        shape = self._binding.input_shapes.get(name)
         if shape is None:
             raise Unresolved(f"input '{name}'")
         return shape
 
     def is_connected(self, name: str) -> bool:
         """Whether input ``name`` has a connection (usable in shape rules and init)."""
-        return name in self._connected
+        return name in self._binding.connected
 
     def input_dtype(self, name: str) -> np.dtype:
-        dtype = self._input_dtypes.get(name)
+        dtype = self._binding.input_dtypes.get(name)
         if dtype is None:
             raise Unresolved(f"input '{name}'")
         return dtype
@@ -190,7 +209,7 @@ class Module:
         Raise it from ``init`` (``raise self.parameter_error("path", "file not found")``):
         the CLI reports it as bad input (exit 2) with the graph file and line.
         """
-        where = self._param_where.get(param) or self._where
+        where = self._binding.param_where.get(param) or self._binding.where
         return GraphError(f"module '{self.name}' ({type(self).__name__}): parameter '{param}' {message}",
                           where.file, where.line)
 
@@ -205,17 +224,17 @@ class Module:
         """
         from pathlib import Path
         value = str(self.__dict__[param])
-        where = self._param_where.get(param)
+        where = self._binding.param_where.get(param)
         if where is None or where.file == "--set":
             return Path(value)
         rel = Path(value)
         if rel.is_absolute() or ".." in rel.parts:
             raise self.parameter_error(param, f"'{value}': a graph file may only name files inside the record "
                                        "directory (a relative path without '..'); give an absolute path with --set")
-        if self._clock.record_dir is None:
+        if self._binding.clock.record_dir is None:
             raise self.parameter_error(param, f"'{value}': a file named in a graph is written inside the record "
                                        "directory; run with --record DIR, or give the path with --set")
-        return Path(self._clock.record_dir) / rel
+        return Path(self._binding.clock.record_dir) / rel
 
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""

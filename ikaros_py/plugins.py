@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GraphError, did_you_mean
-from .module import Module
+from .module import BINDING_ATTRIBUTE, Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
 ENTRY_POINT_GROUP = "ikaros_py.modules"
@@ -36,6 +36,11 @@ def check_module_class(cls) -> list[str]:
     if not (inspect.isclass(cls) and issubclass(cls, Module)):
         return [f"{cls!r} is not a subclass of ikaros_py.Module"]
     problems = []
+    if BINDING_ATTRIBUTE in vars(cls) or any(BINDING_ATTRIBUTE in (p.attr, p.name) for p in
+                                              (*cls.inputs.values(), *cls.outputs.values())) \
+            or BINDING_ATTRIBUTE in cls.parameters:
+        problems.append(f"{cls.__name__} uses the name '{BINDING_ATTRIBUTE}', which the kernel reserves for its "
+                        "per-instance state; rename it")
     if cls.tick is Module.tick:
         problems.append(f"{cls.__name__} does not implement tick(self)")
     attrs = [p.attr for p in cls.inputs.values()] + [p.attr for p in cls.outputs.values()] + list(cls.parameters)

@@ -1,16 +1,11 @@
-"""The scheduler: runs a built network tick by tick.
+"""The runtime: a built graph, its executor, and what goes around the tick loop.
 
-One tick is one straight walk:
-
-1. call every module's bound ``tick`` in topological order (delay-0 inputs are
-   views of their sources, so nothing is copied);
-2. copy delayed values: each delayed input's buffer gets the value its source had
-   ``delay - 1`` ticks ago (one array copy per delayed connection), then push the
-   source's current value into its ring (only for delays ≥ 2);
-3. advance the clock; the recorder copies the recorded outputs into its chunk.
-
-Delayed values before the start are zero, so a delay-1 value produced at tick t
-is seen at t+1 (as in Ikaros).
+``Runtime(graph, seed)`` builds the graph (:mod:`ikaros_py.build`), makes a
+:class:`~ikaros_py.executor.SerialExecutor` over it (the tick loop: order, gathers,
+delayed copies, the module contract) and calls every module's ``init``.  ``run``
+adds what is not the loop's: recording, progress, real-time pacing, NaN checks,
+signals and the recording's metadata.  Housekeeping runs between batches of
+``HOUSEKEEPING_TICKS`` ticks (every tick with pacing or NaN checks).
 """
 from __future__ import annotations
 
@@ -25,8 +20,9 @@ from importlib import metadata
 
 import numpy as np
 
-from .build import Network, build, init_modules
+from .build import BuiltGraph, build, init_modules
 from .errors import GraphError, RunError, Stopped
+from .executor import SerialExecutor
 from .graph.model import Graph
 from .pacing import Pacer
 from .parameters import is_integer
@@ -41,24 +37,27 @@ class Runtime:
     >>> rt = Runtime(load_graph("graphs/demo.yaml"), seed=0)
     >>> rt.run(100, record="runs/demo")
     >>> rt["acc.y"]           # the live output array (read-only view)
+
+    ``executor`` makes the executor from the built graph (default
+    :class:`~ikaros_py.executor.SerialExecutor`; see :mod:`ikaros_py.executor` for the
+    interface another one provides).  ``built`` is the built graph, ``executor`` runs it.
     """
 
-    def __init__(self, graph: Graph, seed: int = 0):
+    def __init__(self, graph: Graph, seed: int = 0, executor=SerialExecutor):
         self.graph = graph
         self.seed = int(seed)
-        self.net: Network = build(graph, self.seed)
-        self._ticks = []
-        for name, mod in self.net.modules.items():
-            if name in self.net.gathers:     # stack a multiple input's sources just before it runs
-                self._ticks.append(_Gather(self.net.gathers[name]).tick)
-            self._ticks.append(mod.tick)
-        self._plan = self._delay_plan()
-        self._rebind_checked = False
-        self.clock = self.net.clock
+        self.built: BuiltGraph = build(graph, self.seed)
+        self.executor = executor(self.built)
+        self.clock = self.built.clock
         self.recorder: RecordingWriter | None = None
         self.pacer: Pacer | None = None      # the last run's pacing numbers (realtime runs)
         self._closed = False
-        init_modules(self.net)
+        init_modules(self.built)
+
+    @property
+    def net(self) -> BuiltGraph:
+        """The built graph (the old name of ``built``)."""
+        return self.built
 
     # -- inspection ---------------------------------------------------------------------
     @property
@@ -67,18 +66,18 @@ class Runtime:
 
     @property
     def order(self) -> list[str]:
-        return self.net.order
+        return self.built.order
 
     @property
     def outputs(self) -> dict[str, np.ndarray]:
-        return self.net.outputs
+        return self.built.outputs
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
-            view = self.net.outputs[name].view()
+            view = self.built.outputs[name].view()
         except KeyError:
             from .errors import did_you_mean
-            raise KeyError(f"no output '{name}'{did_you_mean(name, self.net.outputs)}") from None
+            raise KeyError(f"no output '{name}'{did_you_mean(name, self.built.outputs)}") from None
         view.flags.writeable = False
         return view
 
@@ -91,89 +90,26 @@ class Runtime:
         chosen = []
         for item in patterns:
             pattern, where = item if isinstance(item, tuple) else (item, None)
-            hits = [n for n in self.net.outputs if fnmatch.fnmatchcase(n, pattern)]
+            hits = [n for n in self.built.outputs if fnmatch.fnmatchcase(n, pattern)]
             if not hits:
                 loc = f"{where}: " if where is not None and str(where) else ""
                 warnings.warn(f"{loc}record pattern '{pattern}' matches no output", RuntimeWarning, stacklevel=2)
             chosen.extend(h for h in hits if h not in chosen)
         return chosen
 
-    # -- the tick loop --------------------------------------------------------------------
-    def _delay_plan(self):
-        """Flat (buffer, source) pairs for delay 1; ring entries for deeper delays."""
-        direct, rings = [], []
-        for line in self.net.delay_lines:
-            direct += [(buf, line.source) for buf, d in line.targets if d == 1]
-            if line.ring is not None:
-                rings.append([line.source, line.ring, [(buf, d - 1) for buf, d in line.targets if d >= 2], 0])
-        self._direct, self._rings = direct, rings
-        return direct or rings
-
-    def _copy_delayed(self):
-        copyto = np.copyto
-        for dst, src in self._direct:
-            copyto(dst, src)
-        for entry in self._rings:
-            source, ring, aged, pos = entry
-            n = ring.shape[0]
-            for dst, age in aged:
-                copyto(dst, ring[(pos - age) % n, ...])
-            copyto(ring[pos, ...], source)
-            entry[3] = (pos + 1) % n
-
+    # -- running ----------------------------------------------------------------------------
     def step(self) -> None:
         """Run exactly one tick."""
-        self._run_ticks(1, None)
+        self._step(1, None)
 
-    def _run_ticks(self, n: int, recorder) -> int:
-        """Run up to n ticks; returns how many ran (fewer if a module requested stop)."""
-        ticks, clock = self._ticks, self.clock
-        copy_delayed = self._copy_delayed if self._plan else None
-        capture = recorder.capture if recorder is not None else None
-        done = 0
+    def _step(self, n: int, recorder) -> int:
+        """``n`` ticks through the executor, the recorder capturing after each; a failure
+        of the recorder (disk full, directory gone) is the run's, not a module's."""
         try:
-            for _ in range(n):
-                for f in ticks:
-                    f()
-                if copy_delayed is not None:
-                    copy_delayed()
-                clock.tick += 1
-                done += 1
-                if capture is not None:
-                    capture()
-                if clock.stop_reason is not None:
-                    break
-                if not self._rebind_checked:
-                    self._check_rebinding()
-        except (GraphError, RunError, Stopped, KeyboardInterrupt):
-            raise
+            return self.executor.step(n, recorder.capture if recorder is not None else None)
         except OSError as exc:
-            if recorder is not None and _from_recorder(exc.__traceback__):
-                raise RunError(f"recording failed at tick {clock.tick}: {exc}", None, clock.tick) from exc
-            raise self._module_error(exc) from exc
-        except Exception as exc:
-            raise self._module_error(exc) from exc
-        return done
-
-    def _module_error(self, exc: BaseException) -> RunError:
-        mod = _module_in_traceback(exc.__traceback__, self.net.modules.values())
-        tick = self.clock.tick
-        who = f"module '{mod.name}' ({type(mod).__name__})" if mod else "a module"
-        return RunError(f"{who} raised at tick {tick}: {type(exc).__name__}: {exc}",
-                        mod.name if mod else None, tick)
-
-    def _check_rebinding(self):
-        """Outputs must be written in place; rebinding breaks every connection to them."""
-        self._rebind_checked = True
-        for name, mod in self.net.modules.items():
-            for oname, decl in type(mod).outputs.items():
-                arr = self.net.outputs[f"{name}.{oname}"]
-                if mod.__dict__.get(decl.attr) is not arr:
-                    tick, a = self.clock.tick - 1, decl.attr
-                    raise RunError(
-                        f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' at tick "
-                        f"{tick} instead of writing into it; write in place, e.g. self.{a}[...] = value "
-                        f"or np.add(a, b, out=self.{a})", name, tick)
+            tick = self.clock.tick
+            raise RunError(f"recording failed at tick {tick}: {exc}", None, tick) from exc
 
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
             realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
@@ -197,7 +133,7 @@ class Runtime:
         recorder = None
         if record is not None:
             names = self.match_signals(self.graph.record if signals is None else signals)
-            recorder = RecordingWriter(record, {n: self.net.outputs[n] for n in names},
+            recorder = RecordingWriter(record, {n: self.built.outputs[n] for n in names},
                                        self._meta(), overwrite=overwrite)
         self.recorder = recorder
         self.clock.record_dir = None if record is None else str(record)
@@ -213,7 +149,7 @@ class Runtime:
                 n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
                 if realtime or check_finite:
                     n = 1      # pacing and NaN checks are per tick
-                done = self._run_ticks(n, recorder)
+                done = self._step(n, recorder)
                 if check_finite:
                     self._check_finite()
                 if remaining is not None:
@@ -250,15 +186,15 @@ class Runtime:
     def _check_finite(self):
         """Report the first output (in tick order) holding NaN or Inf after this tick."""
         tick = self.clock.tick - 1
-        for name, arr in self.net.outputs.items():
+        for name, arr in self.built.outputs.items():
             if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
                 inst = name.rpartition(".")[0]
-                cls = type(self.net.modules[inst]).__name__
+                cls = type(self.built.modules[inst]).__name__
                 raise RunError(f"output '{name}' of module '{inst}' ({cls}) holds a non-finite value "
                                f"(NaN or Inf) after tick {tick}", inst, tick)
 
     def _meta(self) -> dict:
-        classes = {type(m) for m in self.net.modules.values()}
+        classes = {type(m) for m in self.built.modules.values()}
         versions = distribution_versions({__name__.partition(".")[0]} | {c.__module__.partition(".")[0] for c in classes})
         return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
                 "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
@@ -270,7 +206,7 @@ class Runtime:
         if self._closed:
             return
         self._closed = True
-        for mod in self.net.modules.values():
+        for mod in self.built.modules.values():
             mod.close()
 
     def __enter__(self):
@@ -278,18 +214,6 @@ class Runtime:
 
     def __exit__(self, *exc):
         self.close()
-
-
-class _Gather:
-    """Copies the sources of a multiple input into its stack (one copy per connection)."""
-
-    def __init__(self, pairs):
-        self.pairs = pairs
-
-    def tick(self):
-        copyto = np.copyto
-        for dst, src in self.pairs:
-            copyto(dst, src)
 
 
 def distribution_versions(packages) -> dict[str, str]:
@@ -321,29 +245,6 @@ def _packages_distributions():
 def _jsonable(v):
     from .recording import jsonable
     return jsonable(v)
-
-
-def _module_in_traceback(tb, modules):
-    """The module whose method raised: the first frame below the tick loop with a
-    ``self`` that is one of our modules (free: costs nothing on the hot path)."""
-    ids = {id(m): m for m in modules}
-    while tb is not None:
-        obj = tb.tb_frame.f_locals.get("self")
-        if obj is not None and id(obj) in ids:
-            return ids[id(obj)]
-        tb = tb.tb_next
-    return None
-
-
-def _from_recorder(tb) -> bool:
-    """Whether the exception passed through the recording module's code."""
-    from . import recording
-    namespace = vars(recording)
-    while tb is not None:
-        if tb.tb_frame.f_globals is namespace:
-            return True
-        tb = tb.tb_next
-    return False
 
 
 def _progress(total):

@@ -64,9 +64,9 @@ class ModuleHarness:
         graph = Graph(path="<harness>", instances=instances, connections=connections, groups={},
                       record=[], params={}, ticks=None, tick_duration=tick_duration, sources={})
         self.runtime = Runtime(graph, seed=seed)
-        self.module = self.runtime.net.modules[name]
+        self.module = self.runtime.built.modules[name]
         self._name = name
-        self._feeds = {i: self.runtime.net.outputs[f"feed_{i}.y"] for i in (inputs or {})}
+        self._feeds = {i: self.runtime.built.outputs[f"feed_{i}.y"] for i in (inputs or {})}
         for iname, example in (inputs or {}).items():
             self._feeds[iname][...] = example
 

@@ -105,7 +105,7 @@ def test_unconnected_required_input_is_an_error_optional_is_none(write, plugin_f
         connections: [{{from: c.y, to: w.x}}]
     """)
     rt = run(g2, 1)
-    assert rt.net.modules["w"].extra is None
+    assert rt.built.modules["w"].extra is None
     np.testing.assert_array_equal(rt["w.y"], [1, 2])
 
 
@@ -303,8 +303,8 @@ def test_inputs_are_read_only_views_zero_copy_for_delay_zero(write, plugin_file)
         connections: [{{from: c.y, to: a.x}}]
     """)
     rt = Runtime(load_graph(g))
-    x = rt.net.modules["a"].x
-    assert np.shares_memory(x, rt.net.outputs["c.y"])
+    x = rt.built.modules["a"].x
+    assert np.shares_memory(x, rt.built.outputs["c.y"])
     with pytest.raises(ValueError):
         x[0] = 5
 

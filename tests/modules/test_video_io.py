@@ -157,7 +157,7 @@ def test_writer_without_path_writes_nothing(tmp_path, video, monkeypatch):
     rt = Runtime(load_graph(graph))
     rt.run(30)
     rt.close()
-    assert rt.net.modules["writer"].frames_written == 0
+    assert rt.built.modules["writer"].frames_written == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(before + ["graph.yaml"])
 
 

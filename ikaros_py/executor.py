@@ -1,0 +1,168 @@
+"""Executors: what runs a built graph tick by tick.
+
+:class:`SerialExecutor` is the reference: one thread, one straight walk per tick:
+
+1. for each module in tick order: gather its multiple inputs (one copy per
+   connection into the input's stack), then call its bound ``tick`` (delay-0 inputs
+   are views of their sources, so nothing else is copied);
+2. copy delayed values: each delayed input's buffer gets the value its source had
+   ``delay - 1`` ticks ago (one array copy per delayed connection), then push the
+   source's current value into its ring (only for delays >= 2);
+3. advance the clock, then call ``after_tick`` (the recorder's capture) if given.
+
+Delayed values before the start are zero, so a delay-1 value produced at tick t is
+seen at t+1 (as in Ikaros).
+
+The interface another executor (batched, threaded, compiled) provides:
+``step(n, after_tick=None) -> ticks run``, ``order`` (instance names in tick
+order), ``outputs`` (full output name -> array), ``buffers`` (the delay buffers,
+(buffer, source, delay) triples) and ``clock``.  The executor owns the module
+contract inside the loop: an exception in a module becomes a :class:`RunError`
+naming it and the tick, and an output rebound instead of written in place is caught
+after the first tick.  An exception raised by ``after_tick`` passes through as it
+is: it is the caller's.  Recording, progress, pacing, signals and metadata are the
+:class:`~ikaros_py.runtime.Runtime`'s.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .build import BuiltGraph
+from .errors import GraphError, RunError, Stopped
+
+__all__ = ["SerialExecutor"]
+
+
+class SerialExecutor:
+    """Runs a :class:`~ikaros_py.build.BuiltGraph` in tick order, in this thread."""
+
+    def __init__(self, built: BuiltGraph):
+        self.built = built
+        self.clock = built.clock
+        self._ticks: list[Callable[[], None]] = []
+        for name, mod in built.modules.items():
+            if name in built.gathers:     # stack a multiple input's sources just before it runs
+                self._ticks.append(_Gather(built.gathers[name]).tick)
+            self._ticks.append(mod.tick)
+        direct, rings = [], []
+        for line in built.delay_lines:
+            direct += [(buf, line.source) for buf, d in line.targets if d == 1]
+            if line.ring is not None:
+                rings.append([line.source, line.ring, [(buf, d - 1) for buf, d in line.targets if d >= 2], 0])
+        self._direct, self._rings = direct, rings
+        self._rebind_checked = False
+
+    # -- what it runs -----------------------------------------------------------------
+    @property
+    def order(self) -> list[str]:
+        """Instance names in tick order."""
+        return self.built.order
+
+    @property
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Full output name ('inst.port') -> its array (written in place every tick)."""
+        return self.built.outputs
+
+    @property
+    def buffers(self) -> list[tuple[np.ndarray, np.ndarray, int]]:
+        """(buffer, source, delay) of every delayed connection: the buffer is what the
+        target input views; it holds the source's value from ``delay`` ticks ago."""
+        return [(buf, line.source, d) for line in self.built.delay_lines for buf, d in line.targets]
+
+    # -- running --------------------------------------------------------------------------
+    def step(self, n: int = 1, after_tick: Callable[[], None] | None = None) -> int:
+        """Run up to ``n`` ticks; returns how many ran (fewer if a module requested stop)."""
+        ticks, clock = self._ticks, self.clock
+        copy_delayed = self._copy_delayed if (self._direct or self._rings) else None
+        done = 0
+        try:
+            for _ in range(n):
+                for f in ticks:
+                    f()
+                if copy_delayed is not None:
+                    copy_delayed()
+                clock.tick += 1
+                done += 1
+                if after_tick is not None:
+                    after_tick()
+                if clock.stop_reason is not None:
+                    break
+                if not self._rebind_checked:
+                    self._check_rebinding()
+        except (GraphError, RunError, Stopped, KeyboardInterrupt):
+            raise
+        except Exception as exc:
+            if after_tick is not None and _passed_through(exc.__traceback__, after_tick):
+                raise
+            raise self.module_error(exc) from exc
+        return done
+
+    def _copy_delayed(self):
+        copyto = np.copyto
+        for dst, src in self._direct:
+            copyto(dst, src)
+        for entry in self._rings:
+            source, ring, aged, pos = entry
+            n = ring.shape[0]
+            for dst, age in aged:
+                copyto(dst, ring[(pos - age) % n, ...])
+            copyto(ring[pos, ...], source)
+            entry[3] = (pos + 1) % n
+
+    # -- the module contract ------------------------------------------------------------
+    def module_error(self, exc: BaseException) -> RunError:
+        """A RunError naming the module whose code raised ``exc`` and the tick."""
+        mod = _module_in_traceback(exc.__traceback__, self.built.modules.values())
+        tick = self.clock.tick
+        who = f"module '{mod.name}' ({type(mod).__name__})" if mod else "a module"
+        return RunError(f"{who} raised at tick {tick}: {type(exc).__name__}: {exc}",
+                        mod.name if mod else None, tick)
+
+    def _check_rebinding(self):
+        """Outputs must be written in place; rebinding breaks every connection to them."""
+        self._rebind_checked = True
+        for name, mod in self.built.modules.items():
+            for oname, decl in type(mod).outputs.items():
+                arr = self.built.outputs[f"{name}.{oname}"]
+                if mod.__dict__.get(decl.attr) is not arr:
+                    tick, a = self.clock.tick - 1, decl.attr
+                    raise RunError(
+                        f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' at tick "
+                        f"{tick} instead of writing into it; write in place, e.g. self.{a}[...] = value "
+                        f"or np.add(a, b, out=self.{a})", name, tick)
+
+
+class _Gather:
+    """Copies the sources of a multiple input into its stack (one copy per connection)."""
+
+    def __init__(self, pairs):
+        self.pairs = pairs
+
+    def tick(self):
+        copyto = np.copyto
+        for dst, src in self.pairs:
+            copyto(dst, src)
+
+
+def _module_in_traceback(tb, modules):
+    """The module whose method raised: the first frame below the tick loop with a
+    ``self`` that is one of our modules (free: costs nothing on the hot path)."""
+    ids = {id(m): m for m in modules}
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("self")
+        if obj is not None and id(obj) in ids:
+            return ids[id(obj)]
+        tb = tb.tb_next
+    return None
+
+
+def _passed_through(tb, fn) -> bool:
+    """Whether the traceback passes through the code of ``fn`` (a function or bound method)."""
+    code = getattr(getattr(fn, "__func__", fn), "__code__", None)
+    while tb is not None:
+        if tb.tb_frame.f_code is code:
+            return True
+        tb = tb.tb_next
+    return False

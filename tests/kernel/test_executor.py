@@ -1,0 +1,110 @@
+"""The executor seam: a serial executor over the built graph with a small public interface;
+the built graph's named steps; the kernel's per-instance state in one reserved binding."""
+import warnings
+
+import pytest
+
+from ikaros_py import Module, Output, Runtime, check_module_class, load_graph
+from ikaros_py.build import BuiltGraph
+from ikaros_py.errors import RunError
+from ikaros_py.executor import SerialExecutor
+from ikaros_py.module import BINDING_ATTRIBUTE
+
+GRAPH = """
+plugins: [{plugins}]
+modules:
+  c: {{class: Counter}}
+  a: {{class: Accumulate}}
+  b: {{class: Accumulate}}
+connections:
+  - {{from: c.y, to: a.x}}
+  - {{from: c.y, to: b.x, delay: 2}}
+"""
+
+
+@pytest.fixture
+def rt(write, plugin_file):
+    rt = Runtime(load_graph(write("g.yaml", GRAPH.format(plugins=plugin_file))))
+    yield rt
+    rt.close()
+
+
+def test_the_executor_steps_ticks_and_shows_its_order_outputs_and_buffers(rt):
+    ex = rt.executor
+    assert isinstance(ex, SerialExecutor) and isinstance(rt.built, BuiltGraph)
+    assert ex.order == ["c", "a", "b"]
+    assert ex.step(5) == 5 and rt.tick_index == 5
+    [(buf, source, delay)] = ex.buffers
+    assert delay == 2 and source is ex.outputs["c.y"]
+    # Counter: y = tick.  After ticks 0..4 the buffer is what b sees at tick 5: c at tick 3
+    assert source[()] == 4 and buf[()] == 3
+    assert ex.outputs["a.y"][()] == sum(range(5)) and ex.outputs["b.y"][()] == sum(range(3))
+
+
+def test_a_runtime_runs_the_executor_it_is_given(write, plugin_file):
+    made = []
+
+    class Counting(SerialExecutor):
+        def step(self, n=1, after_tick=None):
+            made.append(n)
+            return super().step(n, after_tick)
+
+    rt = Runtime(load_graph(write("g.yaml", GRAPH.format(plugins=plugin_file))), executor=Counting)
+    assert rt.run(10) == 10 and sum(made) == 10
+    rt.step()
+    assert made[-1] == 1
+
+
+def test_a_module_error_names_the_module_and_the_tick():
+    class Fails(Module):
+        """Raises at tick 3."""
+        y = Output(shape=(1,))
+
+        def tick(self):
+            if self.tick_index == 3:
+                raise ValueError("boom")
+
+    from ikaros_py.graph.model import Graph, InstanceSpec, Where
+    g = Graph(path="<t>", instances={"f": InstanceSpec("f", Fails, {}, Where("<t>"))}, connections=[],
+              groups={}, record=[], params={}, ticks=None, tick_duration=1.0, sources={})
+    rt = Runtime(g)
+    with pytest.raises(RunError, match=r"module 'f' \(Fails\) raised at tick 3: ValueError: boom"):
+        rt.executor.step(10)
+    assert rt.tick_index == 3
+
+
+def test_the_kernel_writes_one_reserved_attribute_on_a_module(rt):
+    for mod in rt.built.modules.values():
+        private = {k for k in vars(mod) if k.startswith("_")}
+        assert private == {BINDING_ATTRIBUTE}, (mod.name, private)
+        assert mod._binding.clock is rt.clock
+
+
+def test_a_class_using_the_reserved_name_is_rejected():
+    class Clash(Module):
+        """Uses the kernel's name."""
+        y = Output(shape=(1,))
+        _binding = None
+
+        def tick(self):
+            pass
+
+    problems = check_module_class(Clash)
+    assert any("'_binding'" in p and "reserves" in p for p in problems)
+
+
+def test_network_is_a_deprecated_name_of_the_built_graph():
+    import ikaros_py.build as b
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert b.Network is BuiltGraph
+    assert caught and caught[0].category is DeprecationWarning
+
+
+def test_the_build_steps_run_in_their_documented_order():
+    import ikaros_py.build as b
+    doc = b.__doc__
+    steps = ["instantiate", "order_modules", "resolve_shapes", "check_inputs", "allocate_outputs",
+             "bind_inputs", "init_modules"]
+    assert [doc.index(f"``{s}``") for s in steps] == sorted(doc.index(f"``{s}``") for s in steps)
+    assert all(callable(getattr(b, s)) for s in steps)
