@@ -227,16 +227,19 @@ def cmd_sweep(args) -> int:
         raise GraphError(f"the spec names no known 'figure' to draw (known: {', '.join(sorted(figures))})",
                          args.spec)
     out = args.out or str(Path("runs") / Path(args.spec).stem)
-    summary = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
-                        overwrite=args.overwrite)
-    failed = {n: r["error"] for n, r in summary["results"].items() if r["status"] != "complete"}
+    index = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
+                      overwrite=args.overwrite, resume=args.resume, record=not args.no_recordings,
+                      executor=args.executor, address=args.address)
+    runs = index["runs"]
+    failed = {n: r.get("error", r["status"]) for n, r in runs.items() if r["status"] != "complete"}
     for name, error in failed.items():
-        print(f"error: variant '{name}': {error}", file=sys.stderr)
+        print(f"error: run '{name}': {error}", file=sys.stderr)
     if not args.quiet:
-        print(f"ran {len(summary['results']) - len(failed)} of {len(summary['results'])} variants into {out}",
-              file=sys.stderr)
-    if args.plot and not failed:
-        return _draw(figures, spec["figure"], load_sweep(out), args.plot, out)
+        print(f"ran {len(runs) - len(failed)} of {len(runs)} runs ({len(spec['variants'])} variants x "
+              f"{len(spec['seeds'])} seeds) into {out}; table {Path(out) / 'results.csv'}", file=sys.stderr)
+    if args.plot and len(failed) < len(runs):
+        code = _draw(figures, spec["figure"], load_sweep(out), args.plot, out)
+        return EXIT_RUN if failed else code
     return EXIT_RUN if failed else EXIT_OK
 
 
@@ -302,14 +305,25 @@ def make_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=cmd_plot)
 
     sw = sub.add_parser("sweep", help="run a graph under several sets of overrides (a sweep spec)",
-                        description="Run every variant of a sweep spec into OUT/<variant>/ (in parallel), "
-                                    "then optionally draw the spec's figure.")
+                        description="Run every variant x seed of a sweep spec into OUT/<variant>/seed<k>/ (in "
+                                    "parallel), write OUT/results.csv as runs finish and OUT/sweep.json (the "
+                                    "index), then optionally draw the spec's figure. Exit 1 if a run failed, "
+                                    "130/143 on SIGINT/SIGTERM (finished runs are kept: --resume goes on).")
     sw.add_argument("spec", help="the sweep spec (YAML), e.g. experiments/fig7.yaml")
     sw.add_argument("--out", help="sweep directory (default runs/<spec name>)")
-    sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    sw.add_argument("--workers", type=int, default=2, help="runs at once (default 2): worker processes")
     sw.add_argument("--ticks", type=int, help="override the spec's ticks (e.g. a quick look)")
     sw.add_argument("--plot", metavar="OUT.png", help="draw the spec's figure into this file when done")
     sw.add_argument("--overwrite", action="store_true", help="allow a non-sweep directory as --out")
+    sw.add_argument("--resume", action="store_true",
+                    help="skip the runs already complete in --out (the same spec; a changed one is refused)")
+    sw.add_argument("--no-recordings", action="store_true",
+                    help="keep no recordings, only results.csv (figures that need traces cannot be drawn)")
+    sw.add_argument("--executor", choices=("local", "dask"), default="local",
+                    help="local: worker processes on this machine (default); dask: a Dask cluster "
+                         "(needs the 'dask' extra)")
+    sw.add_argument("--address", metavar="tcp://HOST:PORT",
+                    help="the scheduler of an existing Dask cluster (default: a LocalCluster of --workers)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     sw.set_defaults(func=cmd_sweep)
 

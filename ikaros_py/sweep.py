@@ -1,47 +1,136 @@
-"""Sweeps: one graph run under several sets of overrides, each into its own recording.
+"""Sweeps: one graph run under several sets of overrides and seeds, one tidy results table.
 
-A sweep spec (YAML, e.g. ``experiments/fig7.yaml``)::
+A sweep spec (YAML, e.g. ``experiments/fig7.yaml``) is data, loaded and checked like a graph::
 
     description: Fig. 7 - width of the visual field
     graph: ../graphs/multi_agent.yaml     # relative to the spec file
     ticks: 4000                           # optional: else the graph's
-    seed: 0
+    seeds: 10                             # a count (seeds 0..9) or a list [0, 3, 7]; default [seed] (0)
     signals: ["*.prediction"]             # optional: else the graph's record list
     set: {guards.speed: 0.1}              # overrides shared by every variant
     variants:                             # name -> overrides ...
       narrow: {scout1.visual_filter.fov: 30}
     grid:                                 # ... and/or the cartesian product of value lists
       scout1.visual_filter.fov: [60, 360]
+    results: multi_agent                  # optional: which results function makes the table's rows
     figure: fig7                          # what `ikaros-py plot` draws from the sweep
 
-``run_sweep`` records each variant into ``OUT/<variant>/`` and writes ``OUT/sweep.json``;
-``load_sweep(OUT)`` gives the recordings by variant name.  Variants run in parallel in
-worker processes; a variant that fails is reported and the others still run.
+Runs are variants × seeds.  ``run_sweep`` records run ``(variant, k)`` into
+``OUT/<variant>/seed<k>/`` (unless ``record=False``), keeps the sweep index
+``OUT/sweep.json`` (the spec, its fingerprint, every run's status) current, and writes
+``OUT/results.csv`` as runs finish: the rows of every complete run, in the spec's order
+(variant, then seed), so the file is the same whatever the number of workers or the
+executor.  The rows are made in the worker by a *results function* and come back through
+the executor, so the table needs no shared file system.
+
+Results functions belong to the paper layer, not the kernel: an installed package
+registers ``NAME = "pkg.module:function"`` in the entry-point group ``ikaros_py.results``;
+``function(recording)`` returns a list of row dicts, or None when the recording does not
+hold what it needs.  The spec's ``results:`` picks one; without it, the first (by name)
+that returns rows is used.  The kernel adds the columns ``run, variant, seed`` and one
+``NAME.PARAM`` column per overridden parameter in front.
+
+Executors: ``local`` (default) runs each run in its own forked worker process, at most
+``workers`` at once, so a killed worker is that run's failure and stopping the sweep stops
+exactly the running runs; ``dask`` submits the runs to a Dask cluster (``address``, else a
+``distributed.LocalCluster`` of ``workers`` processes).
 """
 from __future__ import annotations
 
+import csv
+import hashlib
+import importlib
+import importlib.metadata
+import io
 import itertools
 import json
+import math
+import os
 import re
+import shutil
+import signal
+import sys
+import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from pathlib import Path
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath, PureWindowsPath
 
-from .errors import GraphError, IkarosError, did_you_mean
-from .graph.yaml_lines import MarkedDict, line_of, load_yaml_file
+from .errors import GraphError, IkarosError, Stopped, did_you_mean
+from .graph.model import Where
+from .graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
 from .recording import is_recording, jsonable, load_recording, prepare_directory
 
-SPEC_KEYS = ("description", "graph", "ticks", "seed", "signals", "set", "variants", "grid", "figure")
+SPEC_KEYS = ("description", "graph", "ticks", "seed", "seeds", "signals", "set", "variants", "grid",
+             "results", "figure")
 SWEEP_FILE = "sweep.json"
+RESULTS_FILE = "results.csv"
+RESULTS_GROUP = "ikaros_py.results"
+ID_COLUMNS = ("run", "variant", "seed")
+EXECUTORS = ("local", "dask")
+_RESERVED = {SWEEP_FILE, RESULTS_FILE}
+_STOP_WAIT = 5.0            # seconds a stopped worker gets to flush its recording before SIGKILL
 
 
+# -- the spec --------------------------------------------------------------------------------
 def _label(value) -> str:
     text = json.dumps(jsonable(value), separators=(",", ":"))
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_") or "x"
 
 
+def check_variant_name(name, file, line) -> str:
+    """A variant name becomes a directory name: one plain path component, nothing else."""
+    text = str(name)
+    bad = (not text or text in (".", "..") or text in _RESERVED or "\0" in text
+           or PurePosixPath(text).is_absolute() or PureWindowsPath(text).is_absolute()
+           or len(PurePosixPath(text).parts) != 1 or len(PureWindowsPath(text).parts) != 1
+           or text.startswith("-") or any(ord(c) < 32 for c in text))
+    if bad:
+        raise GraphError(f"variant name {text!r} cannot be a directory name: use letters, digits and . _ - "
+                         "(no path separators, no '..', not absolute"
+                         f"{', not ' + ' or '.join(sorted(_RESERVED)) if text in _RESERVED else ''})", file, line)
+    return text
+
+
+def _seeds(doc, file) -> list[int]:
+    if "seeds" in doc and "seed" in doc:
+        raise GraphError("give 'seeds:' (a count or a list) or 'seed:', not both", file, line_of(doc, "seeds"))
+    if "seeds" not in doc:
+        seed = doc.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise GraphError(f"'seed' must be an integer, got {seed!r}", file, line_of(doc, "seed"))
+        return [seed]
+    seeds, line = doc["seeds"], line_of(doc, "seeds")
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds <= 0:
+            raise GraphError(f"'seeds' as a count must be positive, got {seeds}", file, line)
+        return list(range(seeds))
+    if (isinstance(seeds, list) and seeds
+            and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)):
+        if len(set(seeds)) != len(seeds):
+            raise GraphError(f"'seeds' lists a seed twice: {seeds}", file, line)
+        return list(seeds)
+    raise GraphError(f"'seeds' must be a count (10 = seeds 0..9) or a non-empty list of non-negative "
+                     f"integers, got {seeds!r}", file, line)
+
+
+def _overrides(mapping, what, file, line) -> tuple[dict, dict]:
+    """Check NAME.PARAM -> value; returns the values and the spec line of each."""
+    if not isinstance(mapping, dict):
+        raise GraphError(f"{what} must map NAME.PARAM to values", file, line)
+    values, lines = {}, {}
+    for key, value in mapping.items():
+        if not isinstance(key, str) or not key:
+            raise GraphError(f"{what}: {key!r} is not a NAME.PARAM", file, line_of(mapping, key, line))
+        values[key] = value
+        lines[key] = line_of(mapping, key, line)
+    return values, lines
+
+
 def load_spec(path) -> dict:
-    """Read and check a sweep spec; returns a plain dict with 'variants' expanded."""
+    """Read and check a sweep spec; returns a plain dict with 'variants' expanded.
+
+    Every problem is a GraphError naming the spec file and line (exit 2 on the command line).
+    """
     path = Path(path)
     doc, _ = load_yaml_file(path)
     file = str(path)
@@ -52,18 +141,24 @@ def load_spec(path) -> dict:
             raise GraphError(f"unknown key '{key}'{did_you_mean(key, SPEC_KEYS)}", file, line_of(doc, key))
     if "graph" not in doc:
         raise GraphError("a sweep spec needs 'graph:' (the graph file, relative to the spec)", file, 1)
-    graph = (path.parent / str(doc["graph"])).resolve()
+    if not isinstance(doc["graph"], str):
+        raise GraphError("'graph' must be a file name", file, line_of(doc, "graph"))
+    graph = (path.parent / doc["graph"]).resolve()
     if not graph.is_file():
         raise GraphError(f"graph file not found: {graph}", file, line_of(doc, "graph"))
-    common = doc.get("set", {}) or {}
-    if not isinstance(common, dict):
-        raise GraphError("'set' must map NAME.PARAM to values", file, line_of(doc, "set"))
+    common, common_lines = _overrides(doc.get("set") or {}, "'set'", file, line_of(doc, "set"))
     variants: dict[str, dict] = {}
-    for name, overrides in (doc.get("variants") or {}).items():
-        if not isinstance(overrides, dict):
-            raise GraphError(f"variant '{name}' must map NAME.PARAM to values", file,
-                             line_of(doc["variants"], name))
-        variants[str(name)] = dict(overrides)
+    lines: dict[str, dict] = {}
+    given = doc.get("variants")
+    if given is not None and not isinstance(given, dict):
+        kind = "a list" if isinstance(given, (list, MarkedList)) else type(given).__name__
+        raise GraphError(f"'variants' must map variant names to overrides (name: {{NAME.PARAM: value}}), "
+                         f"got {kind}", file, line_of(doc, "variants"))
+    for name, overrides in (given or {}).items():
+        line = line_of(given, name, line_of(doc, "variants"))
+        name = check_variant_name(name, file, line)
+        values, where = _overrides(overrides if overrides is not None else {}, f"variant '{name}'", file, line)
+        variants[name], lines[name] = values, where
     grid = doc.get("grid") or {}
     if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
         raise GraphError("'grid' must map NAME.PARAM to non-empty lists of values", file, line_of(doc, "grid"))
@@ -71,89 +166,523 @@ def load_spec(path) -> dict:
         keys = list(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
             name = "__".join(f"{k.rsplit('.', 1)[-1]}={_label(v)}" for k, v in zip(keys, combo))
+            name = check_variant_name(name, file, line_of(doc, "grid"))
+            if name in variants:
+                raise GraphError(f"grid variant '{name}' has the name of a variant above", file, line_of(doc, "grid"))
             variants[name] = dict(zip(keys, combo))
+            lines[name] = {k: line_of(grid, k, line_of(doc, "grid")) for k in keys}
     if not variants:
         raise GraphError("a sweep spec needs 'variants:' or 'grid:'", file, 1)
     ticks = doc.get("ticks")
     if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
         raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
-    seed = doc.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise GraphError(f"'seed' must be an integer, got {seed!r}", file, line_of(doc, "seed"))
+    seeds = _seeds(doc, file)
     signals = doc.get("signals")
     if signals is not None and not (isinstance(signals, list) and all(isinstance(s, str) for s in signals)):
         raise GraphError("'signals' must be a list of output patterns", file, line_of(doc, "signals"))
+    for key in ("figure", "results"):
+        if doc.get(key) is not None and not isinstance(doc[key], str):
+            raise GraphError(f"'{key}' must be one name, got {doc[key]!r}", file, line_of(doc, key))
+    results = doc.get("results")
+    if results is not None and results not in results_catalog():
+        known = results_catalog()
+        raise GraphError(f"unknown results function '{results}'{did_you_mean(results, known)} (registered in "
+                         f"the entry-point group {RESULTS_GROUP}: {', '.join(sorted(known)) or 'none'})",
+                         file, line_of(doc, "results"))
     return {"spec": file, "description": doc.get("description", ""), "graph": str(graph), "ticks": ticks,
-            "seed": seed, "signals": signals, "figure": doc.get("figure"),
-            "variants": {n: {**common, **o} for n, o in variants.items()}}
+            "seeds": seeds, "signals": signals, "figure": doc.get("figure"), "results": results,
+            "variants": {n: {**common, **o} for n, o in variants.items()},
+            "lines": {n: {**common_lines, **lines[n]} for n in variants}}
 
 
-def _run_variant(graph, overrides, ticks, seed, signals, out) -> dict:
-    """One variant, in a worker process: returns its status (never raises)."""
+def check_variants(spec: dict) -> dict:
+    """Load the graph once per variant (cheap) so a typo fails before hours of running.
+
+    Returns the content hashes of the graph files (for the sweep's fingerprint)."""
+    from .graph import load_graph
+    sources = {}
+    for name, overrides in spec["variants"].items():
+        try:
+            graph = load_graph(spec["graph"], overrides=overrides)
+        except GraphError as exc:
+            line = _line_of_error(spec, name, exc)
+            raise GraphError(f"variant '{name}': {exc}", spec["spec"], line) from None
+        sources.update(graph.sources)
+    return sources
+
+
+def _line_of_error(spec, name, exc) -> int | None:
+    """The spec line of the override an error names (``--set KEY: ...``)."""
+    lines = spec.get("lines", {}).get(name, {})
+    for key, line in lines.items():
+        if key in str(exc):
+            return line
+    return None
+
+
+@dataclass(frozen=True)
+class Run:
+    variant: str
+    seed: int
+
+    @property
+    def id(self) -> str:
+        return f"{self.variant}/seed{self.seed}"
+
+
+def runs_of(spec: dict) -> list[Run]:
+    """Variants × seeds, in the spec's order: variant, then seed."""
+    return [Run(v, s) for v in spec["variants"] for s in spec["seeds"]]
+
+
+def fingerprint(spec: dict, ticks, sources: dict) -> str:
+    """What makes two sweeps the same experiment: graph contents, runs, ticks, signals, results."""
+    key = {"sources": sorted(sources.values()), "variants": jsonable(spec["variants"]), "seeds": spec["seeds"],
+           "ticks": ticks, "signals": spec["signals"], "results": spec["results"]}
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# -- results functions (registered by the paper layer) --------------------------------------
+def results_catalog() -> dict[str, str]:
+    """Registered results functions: name -> "module:function" (entry-point group ikaros_py.results)."""
+    return {ep.name: ep.value for ep in importlib.metadata.entry_points(group=RESULTS_GROUP)}
+
+
+def _import(target: str):
+    mod, _, attr = target.partition(":")
+    return getattr(importlib.import_module(mod), attr)
+
+
+def results_rows(rec, name: str | None = None) -> tuple[str | None, list[dict]]:
+    """The rows of one run: the named results function's, else the first that applies."""
+    catalog = results_catalog()
+    for candidate in ([name] if name else sorted(catalog)):
+        rows = _import(catalog[candidate])(rec)
+        if rows is not None:
+            return candidate, [dict(r) for r in rows]
+    return None, []
+
+
+# -- one run, in a worker --------------------------------------------------------------------
+def _locate_overrides(graph, spec_file: str, lines: dict) -> None:
+    """Parameters set by the spec are located at the spec's lines, not at ``--set``: a path in a
+    sweep spec is data and is confined by ``Module.output_path`` as a path in a graph file is."""
+    def line_for(instance, pname):
+        exact = lines.get(f"{instance}.{pname}")
+        if exact is not None:
+            return exact
+        # a group or graph parameter this instance inherits: the innermost override of that name
+        inherited = [k for k in lines if k.rsplit(".", 1)[-1] == pname
+                     and (k == pname or instance.startswith(k.rsplit(".", 1)[0] + "."))]
+        return lines[max(inherited, key=len)] if inherited else None
+
+    for inst in graph.instances.values():
+        for pname, where in inst.param_where.items():
+            if where.file == "--set":
+                inst.param_where[pname] = Where(spec_file, line_for(inst.name, pname))
+
+
+def run_one(job: dict) -> dict:
+    """One run (a variant at a seed): returns its status and result rows; never raises.
+
+    ``job`` holds plain data only (it travels to another process or machine): graph, overrides,
+    lines, spec, ticks, seed, signals, record (a directory or None), results."""
     from .graph import load_graph
     from .runtime import Runtime
     t0 = time.perf_counter()
+    scratch = None
     try:
-        rt = Runtime(load_graph(graph, overrides=overrides), seed=seed)
+        graph = load_graph(job["graph"], overrides=job["overrides"])
+        _locate_overrides(graph, job["spec"], job["lines"])
+        record = job["record"]
+        if record is None:         # the rows still come from a recording: a private scratch one
+            scratch = record = tempfile.mkdtemp(prefix="ikaros-run-")
+        rt = Runtime(graph, seed=job["seed"])
         try:
-            ran = rt.run(ticks, record=out, signals=signals)
+            ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=scratch is not None)
         finally:
             rt.close()
-        return {"status": "complete", "ticks": ran, "seconds": round(time.perf_counter() - t0, 2)}
+        used, rows = results_rows(load_recording(record), job["results"])
+        return {"status": "complete", "ticks": ran, "seconds": round(time.perf_counter() - t0, 3),
+                "results": used, "rows": jsonable(rows)}
+    except (Stopped, KeyboardInterrupt) as exc:
+        return {"status": "stopped", "error": str(exc) if isinstance(exc, Stopped) else "stopped by SIGINT"}
     except IkarosError as exc:
         return {"status": "failed", "error": str(exc)}
-    except Exception as exc:  # a worker must report, not die: the other variants go on
+    except Exception as exc:  # a worker must report, not die: the other runs go on
         return {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
 
 
-def check_variants(spec: dict) -> None:
-    """Load the graph once per variant (cheap) so a typo fails before hours of running."""
-    from .graph import load_graph
-    for name, overrides in spec["variants"].items():
+# -- executors -------------------------------------------------------------------------------
+def _child(conn, job):
+    # a forked child inherits the sweep's handlers: Ctrl-C interrupts the run, SIGTERM ends it
+    # (the runtime turns it into a clean stop once the run has started)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    result = run_one(job)
+    try:
+        conn.send(result)
+    finally:
+        conn.close()
+
+
+class LocalExecutor:
+    """Each run in its own forked worker process, at most ``workers`` at once."""
+
+    name = "local"
+
+    def __init__(self, workers: int):
+        import multiprocessing
+        methods = multiprocessing.get_all_start_methods()
+        self._mp = multiprocessing.get_context("fork" if "fork" in methods else methods[0])
+        self.capacity = max(1, int(workers))
+        self.running: dict[str, tuple] = {}
+
+    def submit(self, run_id: str, job: dict) -> dict:
+        recv, send = self._mp.Pipe(duplex=False)
+        proc = self._mp.Process(target=_child, args=(send, job), name=f"ikaros-run {run_id}", daemon=True)
+        proc.start()
+        send.close()
+        self.running[run_id] = (proc, recv)
+        return {"pid": proc.pid}
+
+    def wait(self, timeout: float) -> list[tuple[str, dict]]:
+        from multiprocessing.connection import wait
+        if not self.running:
+            return []
+        handles = [h for proc, conn in self.running.values() for h in (conn, proc.sentinel)]
+        wait(handles, timeout)
+        done = []
+        for run_id, (proc, conn) in list(self.running.items()):
+            result = None
+            try:
+                if conn.poll():
+                    result = conn.recv()
+            except (EOFError, OSError):
+                result = None
+            if result is None and proc.is_alive():
+                continue
+            proc.join(_STOP_WAIT)
+            conn.close()
+            del self.running[run_id]
+            if result is None:
+                code = proc.exitcode
+                how = f"killed by signal {-code}" if code is not None and code < 0 else f"exit code {code}"
+                result = {"status": "failed", "error": f"the worker process died ({how}) before the run ended"}
+            done.append((run_id, result))
+        return done
+
+    def stop(self) -> list[str]:
+        """Stop every running run (SIGTERM, then SIGKILL after a grace period); returns their ids."""
+        stopped = list(self.running)
+        for proc, _ in self.running.values():
+            if proc.is_alive():
+                proc.terminate()
+        deadline = time.monotonic() + _STOP_WAIT
+        for proc, conn in self.running.values():
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+            conn.close()
+        self.running.clear()
+        return stopped
+
+    def close(self):
+        self.stop()
+
+
+class DaskExecutor:
+    """Runs on a Dask cluster: ``address`` (tcp://HOST:PORT), else a LocalCluster of ``workers``."""
+
+    name = "dask"
+
+    def __init__(self, workers: int, address: str | None = None):
         try:
-            load_graph(spec["graph"], overrides=overrides)
-        except GraphError as exc:
-            raise GraphError(f"variant '{name}': {exc}", spec["spec"]) from None
+            import dask
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise GraphError("--executor dask needs Dask: pip install 'ikaros-py[dask]' "
+                             "(in a clone: pip install -e '.[dask]')", "--executor") from None
+        import logging
+        self.capacity = math.inf            # the scheduler queues and places the runs
+        self.cluster = None
+        self.futures: dict = {}
+        # a worker that dies takes its run with it: report it, do not retry it elsewhere
+        dask.config.set({"distributed.scheduler.allowed-failures": 0})
+        try:
+            if address:
+                self.client = Client(address, timeout=10)
+            else:
+                self.cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+        except (OSError, TimeoutError) as exc:
+            raise GraphError(f"cannot reach the Dask scheduler: {exc}", address or "--executor") from None
+
+    def submit(self, run_id: str, job: dict) -> dict:
+        self.futures[run_id] = self.client.submit(run_one, job, key=f"ikaros-run-{run_id}-{os.getpid()}-"
+                                                  f"{time.monotonic_ns()}", pure=False)
+        return {}
+
+    @property
+    def running(self):
+        return self.futures
+
+    def wait(self, timeout: float) -> list[tuple[str, dict]]:
+        from distributed import wait
+        if not self.futures:
+            return []
+        try:
+            wait(list(self.futures.values()), timeout=timeout, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            return []
+        done = []
+        for run_id, fut in list(self.futures.items()):
+            if not fut.done():
+                continue
+            del self.futures[run_id]
+            try:
+                result = fut.result()
+            except Exception as exc:  # KilledWorker, a lost connection: that run's failure
+                result = {"status": "failed", "error": f"on the Dask cluster: {type(exc).__name__}: {exc}"}
+            done.append((run_id, result))
+        return done
+
+    def stop(self) -> list[str]:
+        stopped = list(self.futures)
+        if self.futures:
+            self.client.cancel(list(self.futures.values()), force=True)
+        self.futures.clear()
+        return stopped
+
+    def close(self):
+        self.stop()
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()        # ends the worker processes (and any run still in them)
 
 
+def make_executor(name: str, workers: int, address: str | None = None):
+    if name not in EXECUTORS:
+        raise GraphError(f"unknown executor '{name}'{did_you_mean(name, EXECUTORS)} (local or dask)", "--executor")
+    if address and name != "dask":
+        raise GraphError("--address is for --executor dask", "--address")
+    return DaskExecutor(workers, address) if name == "dask" else LocalExecutor(workers)
+
+
+# -- the results table -----------------------------------------------------------------------
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, (list, tuple, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return str(value)
+
+
+class ResultsTable:
+    """The rows of every complete run, kept in the spec's run order and written as a whole."""
+
+    def __init__(self, spec: dict, path: Path):
+        self.path = path
+        self.order = [r.id for r in runs_of(spec)]
+        self.params = list(dict.fromkeys(k for o in spec["variants"].values() for k in o))
+        self.variants = spec["variants"]
+        self.rows: dict[str, list[dict]] = {}
+
+    def load_existing(self, keep: set) -> None:
+        """Rows of earlier runs (``--resume``) as the text they were written as."""
+        if not self.path.is_file():
+            return
+        with open(self.path, newline="", encoding="utf-8") as fh:
+            for row in csv.DictReader(fh):
+                if row.get("run") in keep:
+                    self.rows.setdefault(row["run"], []).append(row)
+
+    def add(self, run: Run, rows: list[dict]) -> None:
+        head = {"run": run.id, "variant": run.variant, "seed": run.seed}
+        head.update({p: self.variants[run.variant].get(p) for p in self.params})
+        self.rows[run.id] = [{**head, **{k: v for k, v in r.items() if k not in head}} for r in rows]
+
+    def columns(self) -> list[str]:
+        cols = list(ID_COLUMNS) + self.params
+        for run_id in self.order:
+            for row in self.rows.get(run_id, []):
+                cols += [k for k in row if k not in cols]
+        return cols
+
+    def write(self) -> None:
+        buf = io.StringIO()
+        cols = self.columns()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(cols)
+        for run_id in self.order:
+            for row in self.rows.get(run_id, []):
+                writer.writerow([_cell(row.get(c)) for c in cols])
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
+        os.replace(tmp, self.path)
+
+
+def _write_index(out: Path, index: dict) -> None:
+    tmp = out / (SWEEP_FILE + ".tmp")
+    tmp.write_text(json.dumps(jsonable(index), indent=1), encoding="utf-8")
+    os.replace(tmp, out / SWEEP_FILE)
+
+
+def _raise_sigterm(signum, frame):
+    raise Stopped("SIGTERM", 143)
+
+
+# -- the sweep ----------------------------------------------------------------------------------
 def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progress: bool = False,
-              overwrite: bool = False) -> dict:
-    """Run every variant of ``spec`` (from load_spec) into ``out/<variant>``."""
-    check_variants(spec)
+              overwrite: bool = False, resume: bool = False, record: bool = True, executor: str = "local",
+              address: str | None = None) -> dict:
+    """Run every (variant, seed) of ``spec`` (from load_spec); returns the sweep index.
+
+    ``resume`` skips runs already complete in ``out`` (the spec must be the same one);
+    ``record=False`` keeps no recordings (results.csv still gets every row).  Raises Stopped
+    on SIGINT/SIGTERM after stopping the running runs; what finished is in the index and in
+    results.csv.
+    """
+    sources = check_variants(spec)
     out = Path(out)
-    if out.is_dir() and any(out.iterdir()) and not (out / SWEEP_FILE).exists() and not overwrite:
+    ticks = ticks or spec["ticks"]
+    stamp = fingerprint(spec, ticks, sources)
+    previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None
+    if out.is_dir() and any(out.iterdir()) and previous is None and not overwrite:
         raise GraphError(f"sweep directory {out} exists and is not a sweep; choose another or pass --overwrite",
                          str(out))
+    if resume and previous is not None and previous.get("fingerprint") != stamp:
+        raise GraphError(f"--resume: {out} holds a sweep of a different spec ({_what_changed(previous, spec, ticks)});"
+                         " run without --resume to start it afresh, or choose another --out", str(out / SWEEP_FILE))
+    runs = runs_of(spec)
+    done_before = {}
+    if resume and previous is not None:
+        for run in runs:
+            status = previous.get("runs", {}).get(run.id, {})
+            if status.get("status") == "complete" and (not status.get("recorded") or is_recording(out / run.id)):
+                done_before[run.id] = status
     out.mkdir(parents=True, exist_ok=True)
-    ticks = ticks or spec["ticks"]
-    summary = {**spec, "ticks": ticks, "results": {}}
-    jobs = {}
-    for name in spec["variants"]:
-        prepare_directory(out / name, overwrite=True)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(spec["variants"]), unit="run", desc="sweep", leave=False)
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        for name, overrides in spec["variants"].items():
-            jobs[pool.submit(_run_variant, spec["graph"], overrides, ticks, spec["seed"], spec["signals"],
-                             str(out / name))] = name
-        for fut in as_completed(jobs):
-            summary["results"][jobs[fut]] = fut.result()
-            (out / SWEEP_FILE).write_text(json.dumps(jsonable(summary), indent=1))
+    table = ResultsTable(spec, out / RESULTS_FILE)
+    table.load_existing(set(done_before))
+    index = {k: v for k, v in spec.items() if k != "lines"}
+    index.update(ticks=ticks, fingerprint=stamp, executor=executor, recorded=record,
+                 runs={r.id: done_before.get(r.id, {"status": "pending"}) for r in runs})
+    todo = [r for r in runs if r.id not in done_before]
+    if not resume:
+        for stale in [p for p in out.iterdir() if p.is_dir() and p.name not in spec["variants"]
+                      and previous is not None and p.name in previous.get("variants", {})]:
+            shutil.rmtree(stale, ignore_errors=True)   # variants of the sweep this one replaces
+    for run in todo:               # an older recording of a run about to be redone (made when it starts)
+        if is_recording(out / run.id):
+            shutil.rmtree(out / run.id, ignore_errors=True)
+    table.write()
+    _write_index(out, index)
+    by_id = {r.id: r for r in runs}
+    bar = _bar(len(runs), len(done_before)) if progress else None
+    failures = 0
+    pool = make_executor(executor, workers, address)
+    old_term = signal.signal(signal.SIGTERM, _raise_sigterm) if _main_thread() else None
+    pending = list(todo)
+    try:
+        while pending or pool.running:
+            while pending and len(pool.running) < pool.capacity:
+                run = pending.pop(0)
+                if record:
+                    prepare_directory(out / run.variant / f"seed{run.seed}", overwrite=True)
+                where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
+                index["runs"][run.id] = {"status": "running", **where}
+                _write_index(out, index)
+            for run_id, result in pool.wait(0.5):
+                rows = result.pop("rows", None)
+                if result["status"] == "complete":
+                    table.add(by_id[run_id], rows or [])
+                    table.write()
+                    result["recorded"] = record
+                    result["rows"] = len(rows or [])
+                else:
+                    failures += 1
+                index["runs"][run_id] = result
+                _write_index(out, index)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(f"failed {failures}" if failures else "", refresh=True)
+    except (KeyboardInterrupt, Stopped) as exc:
+        stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
+        for run_id in pool.stop():
+            index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
+        _write_index(out, index)
+        raise stop from None
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+        try:
+            pool.close()
+        finally:
             if bar is not None:
-                bar.update(1)
-    if bar is not None:
-        bar.close()
-    summary["results"] = {n: summary["results"][n] for n in spec["variants"]}
-    (out / SWEEP_FILE).write_text(json.dumps(jsonable(summary), indent=1))
-    return summary
+                bar.close()
+    return index
+
+
+def _job(spec, run: Run, ticks, out) -> dict:
+    return {"graph": spec["graph"], "overrides": spec["variants"][run.variant], "lines": spec["lines"][run.variant],
+            "spec": spec["spec"], "ticks": ticks, "seed": run.seed, "signals": spec["signals"],
+            "record": None if out is None else str((out / run.variant / f"seed{run.seed}").resolve()),
+            "results": spec["results"]}
+
+
+def _what_changed(previous, spec, ticks) -> str:
+    changed = [k for k, now in (("variants", jsonable(spec["variants"])), ("seeds", spec["seeds"]),
+                                ("ticks", ticks), ("signals", spec["signals"]), ("results", spec["results"]))
+               if previous.get(k) != now]
+    return "changed: " + ", ".join(changed) if changed else "the graph files changed"
+
+
+def _main_thread() -> bool:
+    import threading
+    return threading.current_thread() is threading.main_thread()
+
+
+def _bar(total, initial):
+    from tqdm import tqdm
+    tqdm.monitor_interval = 0       # no monitor thread: the workers are forked
+    return tqdm(total=total, initial=initial, unit="run", desc="sweep", file=sys.stderr, dynamic_ncols=True,
+                leave=False)
+
+
+# -- reading a sweep back ---------------------------------------------------------------------
+def _read_index(path: Path) -> dict:
+    file = path / SWEEP_FILE
+    try:
+        meta = json.loads(file.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise GraphError(f"not a sweep directory: {exc}", str(path)) from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("variants"), dict):
+        raise GraphError("not a sweep index: it has no 'variants' mapping (written by ikaros-py sweep)", str(file))
+    if not isinstance(meta.get("runs", {}), dict):
+        raise GraphError("not a sweep index: 'runs' must be a mapping of run ids", str(file))
+    return meta
 
 
 class Sweep(dict):
-    """Variant name -> Recording, in the spec's order; ``meta`` is sweep.json."""
+    """Variant name -> Recording of its first complete seed, in the spec's order.
+
+    ``runs[variant][seed]`` holds every complete run's recording; ``meta`` is sweep.json;
+    ``path`` the sweep directory (``load_results(sweep.path)`` gives its table)."""
 
     meta: dict
+    runs: dict
+    path: Path
 
 
 def is_sweep(path) -> bool:
@@ -161,14 +690,43 @@ def is_sweep(path) -> bool:
 
 
 def load_sweep(path) -> Sweep:
+    """The complete runs of a (possibly partial) sweep directory."""
     path = Path(path)
-    try:
-        meta = json.loads((path / SWEEP_FILE).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise GraphError(f"not a sweep directory: {exc}", str(path)) from None
+    meta = _read_index(path)
     sweep = Sweep()
+    sweep.meta, sweep.path, sweep.runs = meta, path, {}
+    statuses = meta.get("runs", {})
     for name in meta["variants"]:
-        if is_recording(path / name) and meta.get("results", {}).get(name, {}).get("status") == "complete":
-            sweep[name] = load_recording(path / name)
-    sweep.meta = meta
+        check_variant_name(name, str(path / SWEEP_FILE), None)
+        for seed in meta.get("seeds", [meta.get("seed", 0)]):
+            run_id = f"{name}/seed{seed}"
+            if statuses.get(run_id, {}).get("status") == "complete" and is_recording(path / run_id):
+                sweep.runs.setdefault(name, {})[seed] = load_recording(path / run_id)
+        if name in sweep.runs:
+            sweep[name] = next(iter(sweep.runs[name].values()))
     return sweep
+
+
+def _number(text: str):
+    if text == "":
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def load_results(path):
+    """``OUT/results.csv`` of a sweep: a pandas DataFrame if pandas is installed (the ``results``
+    extra), else a list of dicts with numbers converted (an empty cell is None)."""
+    file = Path(path) / RESULTS_FILE if Path(path).is_dir() else Path(path)
+    if not file.is_file():
+        raise GraphError(f"no {RESULTS_FILE} here (written by ikaros-py sweep)", str(path))
+    try:
+        import pandas
+    except ImportError:
+        with open(file, newline="", encoding="utf-8") as fh:
+            return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+    return pandas.read_csv(file)
