@@ -412,7 +412,10 @@ class DaskExecutor:
         self.cluster = None
         self.futures: dict = {}
         # a worker that dies takes its run with it: report it, do not retry it elsewhere
-        dask.config.set({"distributed.scheduler.allowed-failures": 0})
+        dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                         # the worker's sampling profiler walks every thread's stack each 10 ms:
+                         # it doubles the time of a tick loop of small numpy calls
+                         "distributed.worker.profile.enabled": False})
         try:
             if address:
                 self.client = Client(address, timeout=10)
