@@ -98,9 +98,9 @@ def test_bad_specs(write, graph, text, words):
 def test_every_shipped_experiment_loads_and_names_a_known_figure():
     from pathlib import Path
 
-    from ikaros_py.plugins import figure_catalog
+    from ikaros_py.figures import figure_catalog
     from ikaros_py.sweep import check_variants
-    specs = sorted((Path(__file__).parent.parent / "experiments").glob("*.yaml"))
+    specs = sorted((Path(__file__).parents[2] / "experiments").glob("*.yaml"))
     assert {p.stem for p in specs} >= {"fig3", "fig6", "fig7", "fig8", "fig9", "uturn"}
     for path in specs:
         spec = load_spec(path)
@@ -135,7 +135,7 @@ def test_seeds_as_a_count_or_a_list(write, graph):
 
 
 def test_a_path_in_the_spec_is_confined_to_the_run_directory(tmp_path, write):
-    car = Path(__file__).parent.parent / "graphs" / "car_color.yaml"
+    car = Path(__file__).parents[2] / "graphs" / "car_color.yaml"
     outside = tmp_path / "outside.mp4"
     spec = write("sweep.yaml", f"""
         graph: {car}
@@ -169,7 +169,7 @@ CAR_SPEC = """
 
 @pytest.fixture
 def car_spec(write):
-    return write("car.yaml", CAR_SPEC.format(graph=Path(__file__).parent.parent / "graphs" / "car_color.yaml"))
+    return write("car.yaml", CAR_SPEC.format(graph=Path(__file__).parents[2] / "graphs" / "car_color.yaml"))
 
 
 def _rows(out):
