@@ -31,8 +31,13 @@ def _overrides(items) -> dict:
 
 def _load(args):
     from .graph import load_graph
-    return load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
-                      plugins=getattr(args, "plugin", None) or [])
+    graph = load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
+                       plugins=getattr(args, "plugin", None) or [])
+    if getattr(args, "replay", None):
+        from .graph.replay import parse_replay, replay
+        for item in args.replay:
+            graph = replay(graph, *parse_replay(item))
+    return graph
 
 
 def cmd_run(args) -> int:
@@ -263,6 +268,9 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
+    r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR",
+                   help="play INSTANCE's connected outputs from the recording in RUN_DIR instead of running "
+                        "it (repeatable); the run ends with the recording")
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "

@@ -217,6 +217,26 @@ class Module:
                                        "directory; run with --record DIR, or give the path with --set")
         return Path(self._clock.record_dir) / rel
 
+    @classmethod
+    def specialize(cls, params: dict, locate) -> type:
+        """The class to build for these parameters (called by the loader once per instance).
+
+        A module whose ports depend on its parameters (RecordingSource: one output per
+        recorded signal, as an Ikaros file-input module has a column per output) returns a
+        subclass declaring them.  ``params`` are the converted parameter values;
+        ``locate(param, message)`` gives the GraphError to raise for a bad one (placed
+        where the parameter was set).  Default: the class itself.
+        """
+        return cls
+
+    def available_ticks(self) -> int | None:
+        """How many ticks of data this module has to give (None: no end).
+
+        A source that plays finite data (a recording) says so after ``init``; the runtime
+        warns before the first tick when a run asks for more.
+        """
+        return None
+
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""
 

@@ -188,6 +188,7 @@ class Runtime:
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
             raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
+        self._warn_short_sources(ticks)
         realtime = realtime or speed is not None
         pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
             if realtime else None
@@ -243,6 +244,19 @@ class Runtime:
                 except OSError:
                     pass  # the directory vanished or the disk is full: what was flushed stays
         return self.clock.tick - start_tick
+
+    def _warn_short_sources(self, ticks):
+        """Say before the first tick that a source's data ends before the run would (it then
+        ends the run, as a video file does)."""
+        if ticks is None:
+            return
+        for name, mod in self.net.modules.items():
+            left = mod.available_ticks()
+            if left is not None and left < ticks:
+                where = f"{mod._where}: " if str(mod._where) else ""
+                warnings.warn(f"{where}module '{name}' ({type(mod).__name__}) has data for {left} ticks, fewer "
+                              f"than the {ticks} this run asks for: the run ends after {left}",
+                              RuntimeWarning, stacklevel=3)
 
     def _check_finite(self):
         """Report the first output (in tick order) holding NaN or Inf after this tick."""

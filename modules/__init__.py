@@ -13,6 +13,7 @@ CATALOG = {
     "Delay": "ikaros_py.modules.basic.delay:Delay",
     "Print": "ikaros_py.modules.basic.print:Print",
     "Counter": "ikaros_py.modules.basic.counter:Counter",
+    "RecordingSource": "ikaros_py.modules.basic.recording_source:RecordingSource",
     # vision (paper Fig. 1)
     "TrackScene": "ikaros_py.modules.vision.track_scene:TrackScene",
     "VideoSource": "ikaros_py.modules.vision.video_source:VideoSource",

@@ -51,6 +51,14 @@ class _Scope:
         return False, None, None
 
 
+def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
+    """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
+    def locate(param, message):
+        at = param_where.get(param, where)
+        return GraphError(f"module '{full}' ({cls.__name__}): parameter '{param}' {message}", at.file, at.line)
+    return cls.specialize(values, locate)
+
+
 def load_graph(path, overrides: dict | None = None, plugins=(), registry: Registry | None = None) -> Graph:
     """Load and check a graph file.
 
@@ -254,6 +262,7 @@ class _Loader:
                 param = key[len(full) + 1:]
                 raise GraphError(f"--set {key}: {label} has no parameter '{param}'"
                                  f"{did_you_mean(param, cls.parameters)}", OVERRIDE_WHERE)
+        cls = specialize(cls, full, values, param_where, Where(file, line))
         self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
                                             group=scope.name)
 
