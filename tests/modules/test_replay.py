@@ -8,7 +8,7 @@ from ikaros_py import load_graph, load_recording, Runtime
 from ikaros_py.cli import main
 from ikaros_py.recording import RecordingWriter
 
-ROOT = Path(__file__).parent.parent
+ROOT = Path(__file__).parents[2]
 CAR = ROOT / "graphs" / "car_color.yaml"
 TICKS = 40
 
