@@ -3,6 +3,7 @@
 #   ikaros-py sweep experiments/fig8.yaml --plot fig8.png
 description: Fig. 8 - size of the openings between the obstacles
 graph: ../graphs/multi_agent.yaml
+seeds: 10                  # the guards' starting phases and wheel noise differ per seed: mean ± sd over 10
 variants:
   narrow_0.10m:
     obstacles: [[-1.0, 0.40, -0.55, 0.50], [-0.45, 0.40, -0.05, 0.50], [0.05, 0.40, 0.45, 0.50],

@@ -3,6 +3,7 @@
 #   ikaros-py sweep experiments/fig9.yaml --plot fig9.png
 description: Fig. 9 - cooperating scouts
 graph: ../graphs/multi_agent.yaml
+seeds: 10                  # the guards' starting phases and wheel noise differ per seed: mean ± sd over 10
 variants:
   weighted: {fusion.method: certainty}
   most_certain: {fusion.method: best}

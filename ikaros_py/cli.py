@@ -194,21 +194,61 @@ def cmd_plot(args) -> int:
     from .sweep import is_sweep, load_sweep
     rec = load_sweep(args.run) if is_sweep(args.run) else load_recording(args.run)
     default_out = f"{args.figure.rpartition(':')[2]}.png"
-    return _draw(draw, args.figure, rec, args.output or default_out, str(args.run))
+    options = {}
+    if args.tick is not None:
+        import inspect
+        if "tick" not in inspect.signature(draw).parameters:
+            raise GraphError(f"--tick: figure '{args.figure}' draws no single moment (fig5 does)", "--tick")
+        options["tick"] = args.tick
+    return _draw(draw, args.figure, rec, args.output or default_out, str(args.run), **options)
 
 
-def _draw(draw, figure, rec, out, where) -> int:
+def _figure_list() -> str:
+    """The registered figures with the first line of their docstrings (for ``plot --help``)."""
+    from .figures import figure_catalog, load_figure
+    lines = ["", "figures (entry-point group ikaros_py.figures):"]
+    for name in sorted(figure_catalog()):
+        try:
+            doc = (load_figure(name).__doc__ or "").strip().splitlines()
+        except GraphError as exc:
+            doc = [f"(cannot load: {exc.message})"]
+        lines.append(f"  {name:10s} {doc[0] if doc else ''}")
+    return "\n".join(lines) + "\n"
+
+
+def summary_lines(result: dict, limit: int = 24) -> list[str]:
+    """A short text summary of a figure's numbers: its ``table`` (columns, rows) if it has one,
+    else its top-level scalar values (everything else is in the JSON file)."""
+    table = result.get("table") if isinstance(result, dict) else None
+    if isinstance(table, dict) and table.get("columns") and isinstance(table.get("rows"), list):
+        cells = [[str(c) for c in table["columns"]]] + [[str(c) for c in row] for row in table["rows"][:limit]]
+        widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(len(cells[0]))]
+        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
+        lines.insert(1, "  ".join("-" * w for w in widths))
+        if len(table["rows"]) > limit:
+            lines.append(f"... {len(table['rows']) - limit} more rows")
+        return lines
+    lines = []
+    for key, value in (result or {}).items():
+        if isinstance(value, (int, float, str, bool)) or value is None:
+            lines.append(f"{key}: {value}")
+        elif isinstance(value, (list, dict)):
+            lines.append(f"{key}: {len(value)} {'entries' if isinstance(value, dict) else 'items'}")
+    return lines[:limit]
+
+
+def _draw(draw, figure, rec, out, where, **options) -> int:
     from .recording import jsonable
     try:
-        result = draw(rec, out)
+        result = draw(rec, out, **options)
     except (KeyError, ValueError) as exc:
         raise GraphError(f"cannot draw {figure} from this recording: {exc.args[0] if exc.args else exc}",
                          where) from None
-    text = json.dumps(jsonable(result), indent=1)
-    with open(str(out).rsplit(".", 1)[0] + ".json", "w") as fh:
-        fh.write(text + "\n")
-    print(text)
-    print(f"wrote {out}", file=sys.stderr)
+    numbers = str(out).rsplit(".", 1)[0] + ".json"
+    with open(numbers, "w") as fh:
+        fh.write(json.dumps(jsonable(result), indent=1) + "\n")
+    print("\n".join(summary_lines(jsonable(result))))
+    print(f"wrote {out}; the numbers behind it in {numbers}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -295,9 +335,12 @@ def make_parser() -> argparse.ArgumentParser:
                                     "it are printed and written next to the image as JSON.")
     pl.add_argument("figure", help="which figure: a name registered in the entry-point group "
                     "ikaros_py.figures (the paper's figures are), or package.module:function, or file.py:function")
-    pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record)")
+    pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record) or a sweep directory")
+    pl.add_argument("--tick", type=int, metavar="N", help="the moment to draw, for figures of one moment (fig5)")
     pl.add_argument("-o", "--output", help="image file (default FIGURE.png); numbers go to the same name .json")
     pl.set_defaults(func=cmd_plot)
+    plain_help = pl.format_help
+    pl.format_help = lambda: plain_help() + _figure_list()     # only when asked: it imports the figures
 
     sw = sub.add_parser("sweep", help="run a graph under several sets of overrides (a sweep spec)",
                         description="Run every variant x seed of a sweep spec into OUT/<variant>/seed<k>/ (in "

@@ -66,6 +66,7 @@ SWEEP_FILE = "sweep.json"
 RESULTS_FILE = "results.csv"
 RESULTS_GROUP = "ikaros_py.results"
 ID_COLUMNS = ("run", "variant", "seed")
+TEXT_COLUMNS = ("run", "variant")      # never read back as numbers (a variant may be called "1")
 EXECUTORS = ("local", "dask")
 _RESERVED = {SWEEP_FILE, RESULTS_FILE}
 _STOP_WAIT = 5.0            # seconds a stopped worker gets to flush its recording before SIGKILL
@@ -721,15 +722,25 @@ def _number(text: str):
     return text
 
 
-def load_results(path):
-    """``OUT/results.csv`` of a sweep: a pandas DataFrame if pandas is installed (the ``results``
-    extra), else a list of dicts with numbers converted (an empty cell is None)."""
+def _results_file(path) -> Path:
     file = Path(path) / RESULTS_FILE if Path(path).is_dir() else Path(path)
     if not file.is_file():
         raise GraphError(f"no {RESULTS_FILE} here (written by ikaros-py sweep)", str(path))
+    return file
+
+
+def read_results(path) -> list[dict]:
+    """``OUT/results.csv`` as a list of dicts, numbers converted (an empty cell is None)."""
+    with open(_results_file(path), newline="", encoding="utf-8") as fh:
+        return [{k: v if k in TEXT_COLUMNS else _number(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def load_results(path):
+    """``OUT/results.csv`` of a sweep: a pandas DataFrame if pandas is installed (the ``results``
+    extra), else a list of dicts with numbers converted (an empty cell is None)."""
+    file = _results_file(path)
     try:
         import pandas
     except ImportError:
-        with open(file, newline="", encoding="utf-8") as fh:
-            return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+        return read_results(file)
     return pandas.read_csv(file)

@@ -16,7 +16,34 @@ from . import occlusion
 from .signals import find, single
 
 
+def _annotated(rgb, out, tick, lap, dt) -> None:
+    """The annotated frame with pixel axes and a legend of VideoWriter's marks."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    h, w = rgb.shape[:2]
+    fig, ax = plt.subplots(figsize=(w / 80 + 0.6, h / 80 + 1.1))
+    ax.imshow(rgb, extent=(0, w, h, 0))
+    ax.set_xlabel("x (px, image frame)")
+    ax.set_ylabel("y (px, down)")
+    marks = [Line2D([], [], color="k", lw=2, label="predicted path (the last 200 predictions)"),
+             Line2D([], [], color="w", marker="+", ls="", ms=10, mew=2, markeredgecolor="w",
+                    label="prediction (car hidden in the tunnel)"),
+             Line2D([], [], color="w", marker="o", ls="", ms=12, mfc="none", mew=2, label="attended place")]
+    legend = ax.legend(handles=marks, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=8,
+                       facecolor="0.55", framealpha=1.0)
+    for text in legend.get_texts():
+        text.set_color("w")
+    ax.set_title(f"Fig. 2: tick {tick} (t = {tick * dt:.1f} s), lap {lap}: the car is in the tunnel and "
+                 "attention waits at its exit", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
 def plot(rec, out, tracker: str = "attentive_tracker") -> dict:
+    """The annotated frame of Fig. 2: the car in the tunnel, prediction, path and attention."""
     from ikaros_py.modules.vision.track_scene import TrackScene
     from ikaros_py.modules.vision.video_writer import VideoWriter
     from ikaros_py.testing import ModuleHarness
@@ -47,11 +74,13 @@ def plot(rec, out, tracker: str = "attentive_tracker") -> dict:
     writer.feed(attention=att[tick])
     bgr = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
     mod.draw(bgr)
-    if not cv2.imwrite(str(out), bgr):
-        raise ValueError(f"cannot write the image {out}")
+    frame = str(out).rsplit(".", 1)[0] + "_frame.png"      # the bare annotated camera frame, pixel for pixel
+    if not cv2.imwrite(frame, bgr):
+        raise ValueError(f"cannot write the image {frame}")
+    _annotated(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), out, tick, ep.lap + 1, float(rec.meta.get("tick_duration", 1.0)))
     scene.close()
     writer.close()
     p = np.asarray(pred[tick]).reshape(-1, 2)[0]
-    return {"tick": int(tick), "lap": ep.lap, "true_position_px": truth[tick].tolist(),
+    return {"tick": int(tick), "lap": ep.lap + 1, "frame": frame, "true_position_px": truth[tick].tolist(),
             "prediction_px": p.tolist(), "attention_px": np.asarray(att[tick]).tolist(),
             "tunnel_exit_px": list(ep.exit)}

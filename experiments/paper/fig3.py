@@ -47,7 +47,7 @@ def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> di
         p = pred[t0:t1] if t1 > t0 else pred[ep.ticks]
         near = np.flatnonzero(np.linalg.norm(att[t0:t1, :2] - np.asarray(ep.exit), axis=1) <= radius)
         rows.append({
-            "lap": ep.lap, "start": ep.start, "hidden_ticks": ep.end - ep.start,
+            "lap": ep.lap + 1, "start": ep.start, "hidden_ticks": ep.end - ep.start,
             "tunnel_length_px": float(np.linalg.norm(np.subtract(ep.exit, ep.entry))),
             "certainty_min": float(c.min()), "certainty_mean": float(c.mean()),
             "certainty_end": float(c[-1]),
@@ -62,6 +62,7 @@ def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> di
 
 
 def plot(rec, out, radius: float = 30.0) -> dict:
+    """The four panels of Fig. 3 (certainties, predicted and attended x) and per-passage numbers."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -96,4 +97,11 @@ def plot(rec, out, radius: float = 30.0) -> dict:
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
-    return numbers(rec, radius)
+    result = numbers(rec, radius)
+    result["table"] = {"columns": ["passage", "lap", "hidden ticks", "certainty min", "error while hidden (px)",
+                                   "prediction travel (px)", "attention latency (ticks)"],
+                       "rows": [[i + 1, e["lap"], e["hidden_ticks"], f"{e['certainty_min']:.2f}",
+                                 f"{e['error_mean_px']:.1f}", f"{e['prediction_travel_px']:.0f}",
+                                 "-" if e["attention_latency_ticks"] is None else e["attention_latency_ticks"]]
+                                for i, e in enumerate(result["episodes"])]}
+    return result

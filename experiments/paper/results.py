@@ -25,6 +25,8 @@ moved while the tracker considered the car hidden), ``detection_delay`` (ticks) 
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from . import fig3, occlusion
@@ -32,9 +34,14 @@ from .laps import lap_means
 from .tracker_comparison import trackers_in
 
 
-def _scouts(rec) -> list[str]:
-    from .multi_agent_figures import scouts_in
-    return scouts_in(rec)
+def natural_sorted(names) -> list[str]:
+    """scout2 before scout10."""
+    return sorted(names, key=lambda s: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", s)])
+
+
+def scouts_in(rec) -> list[str]:
+    """The scout groups of a recording: the instances with a recorded ``*.error.error``."""
+    return natural_sorted(k[: -len(".error.error")] for k in rec if re.fullmatch(r".+\.error\.error", k))
 
 
 def _targets_of(rec, instance: str, n: int) -> list[int]:
@@ -59,7 +66,7 @@ def _rows_for(observer, errors, certainty, seen, laps, targets) -> list[dict]:
 
 def multi_agent(rec):
     """Per observer × target × lap: mean_error (m), mean_certainty, seen_fraction."""
-    scouts = [s for s in _scouts(rec) if f"{s}.visual_filter.certainties" in rec
+    scouts = [s for s in scouts_in(rec) if f"{s}.visual_filter.certainties" in rec
               and f"{s}.attentive_tracker.certainty" in rec]
     if "sim.laps" not in rec or not scouts:
         return None

@@ -29,7 +29,7 @@ def numbers(rec, from_lap: int = 1) -> dict:
            if e.lap >= from_lap]
     if not eps:
         raise ValueError(f"no complete hidden episode from lap {from_lap} on: run more ticks")
-    out = {"from_lap": from_lap, "episodes": len(eps), "mean_hidden_error_px": {}}
+    out = {"from_lap": from_lap + 1, "episodes": len(eps), "mean_hidden_error_px": {}}
     for name in trackers_in(rec):
         pred = find(rec, f"{name}.prediction").reshape(len(truth), -1)[:, :2]
         out["mean_hidden_error_px"][name] = float(np.mean([occlusion.hidden_error(pred, truth, e) for e in eps]))
@@ -39,6 +39,7 @@ def numbers(rec, from_lap: int = 1) -> dict:
 
 
 def plot(rec, out, from_lap: int = 1) -> dict:
+    """Trackers compared while the target is hidden: their paths and mean errors (px)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -58,15 +59,22 @@ def plot(rec, out, from_lap: int = 1) -> dict:
         ax1.plot(pred[ep.ticks, 0], pred[ep.ticks, 1], lw=1.5, marker=".", ms=3, label=name)
     ax1.invert_yaxis()
     ax1.set_aspect("equal", adjustable="datalim")
-    ax1.set_title(f"predictions while hidden (lap {ep.lap + 1}); image frame, px", fontsize=9)
+    ax1.set_title(f"predictions while hidden (lap {ep.lap + 1}), one dot per tick", fontsize=9)
+    ax1.set_xlabel("x (px, image frame)")
+    ax1.set_ylabel("y (px, down)")
     ax1.legend(fontsize=7)
     names = list(result["mean_hidden_error_px"])
     vals = [result["mean_hidden_error_px"][n] for n in names]
     ax2.bar(range(len(names)), vals, color=["k" if n == "attentive_tracker" else "0.6" for n in names])
     ax2.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=8)
     ax2.set_ylabel("mean error while hidden (px)")
-    ax2.set_title(f"laps {from_lap + 1}+ ({result['episodes']} episodes)", fontsize=9)
+    ax2.set_title(f"mean over the hidden ticks of laps {from_lap + 1}+ ({result['episodes']} passages); "
+                  "black: AttentiveTracker", fontsize=8)
+    fig.suptitle("Trackers through the tunnel: grey, the true path; dotted, where the car is hidden; "
+                 "each tracker's predictions while hidden", fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
+    result["table"] = {"columns": ["tracker", f"mean error while hidden, laps {from_lap + 1}+ (px)"],
+                       "rows": [[k, f"{v:.1f}"] for k, v in result["mean_hidden_error_px"].items()]}
     return result

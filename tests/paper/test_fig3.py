@@ -46,7 +46,7 @@ def motion_run(tmp_path_factory):
 def check_paper_observations(rec):
     result = fig3.numbers(rec)
     eps = result["episodes"]
-    assert [e["lap"] for e in eps][:3] == [0, 1, 2]
+    assert [e["lap"] for e in eps][:3] == [1, 2, 3]                 # laps are 1-based in the numbers
     first, later = eps[0], eps[1:]
     assert first["certainty_min"] < 0.05
     assert first["prediction_travel_px"] < 5
@@ -87,7 +87,10 @@ def test_fig3_command_draws_the_four_panels_and_writes_the_numbers(color_run, tm
     assert out.stat().st_size > 20000
     numbers = json.loads((tmp_path / "fig3.json").read_text())
     assert numbers["localiser"] == "color_tracker" and len(numbers["episodes"]) >= 3
-    assert json.loads(capsys.readouterr().out) == numbers
+    # the command prints a short table, one row per passage; the full numbers are in the JSON
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].split()[:2] == ["passage", "lap"] and len(printed) == 2 + len(numbers["episodes"])
+    assert printed[2].split()[:2] == ["1", str(numbers["episodes"][0]["lap"])]
 
 
 def test_plot_errors_are_clear(tmp_path, capsys, color_run):
@@ -138,8 +141,9 @@ def test_fig2_renders_the_annotated_frame_while_the_car_is_in_the_tunnel(color_r
     out = tmp_path / "fig2.png"
     assert main(["plot", "fig2", str(run_dir), "-o", str(out)]) == 0
     numbers = json.loads((tmp_path / "fig2.json").read_text())
-    assert numbers["lap"] == 1
-    img = cv2.imread(str(out))
+    assert numbers["lap"] == 2
+    assert cv2.imread(str(out)).shape[0] > 480                       # the frame with axes and a legend
+    img = cv2.imread(numbers["frame"])                                # the bare annotated frame
     assert img.shape == (480, 640, 3)
     # the prediction (white cross) is near the hidden car, attention (white circle) at the exit
     x, y = map(int, numbers["prediction_px"])

@@ -69,13 +69,14 @@ def sweep(tmp_path, spec_name, variants=None):
     if variants:
         spec["variants"] = {k: v for k, v in spec["variants"].items() if k in variants}
     spec["variants"] = {k: {**FIXED, **v} for k, v in spec["variants"].items()}
+    spec["seeds"] = [0]          # the paper's fixed condition: one seed is the whole distribution
     run_sweep(spec, tmp_path / spec_name, workers=2, ticks=TICKS)
     return load_sweep(tmp_path / spec_name)
 
 
 def test_fig7_wider_field_learns_faster_then_they_meet(tmp_path):
     s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"})
-    curves = figs._sweep_curves(s, ["scout1"])
+    curves = {v: c["mean"] for v, c in figs.variant_curves(s, ["scout1"]).items()}
     narrow, wide = curves["fov=30"], curves["fov=360"]
     assert wide[0] < 0.6 * narrow[0]
     assert abs(wide[2] - narrow[2]) < 0.15 * narrow[2]
@@ -84,7 +85,7 @@ def test_fig7_wider_field_learns_faster_then_they_meet(tmp_path):
 
 def test_fig8_wider_openings_predict_better(tmp_path):
     s = sweep(tmp_path, "fig8.yaml", {"narrow_0.10m", "wide_0.35m"})
-    curves = figs._sweep_curves(s, None)
+    curves = {v: c["mean"] for v, c in figs.variant_curves(s, None).items()}
     assert curves["wide_0.35m"][1] < curves["narrow_0.10m"][1]
 
 
@@ -98,6 +99,15 @@ def test_fig5_draws_the_arena_from_the_recording(run_dir, tmp_path):
     numbers = json.loads((tmp_path / "fig5.json").read_text())
     assert numbers["guards"] == [0, 1] and numbers["scouts"] == [2, 3, 4, 5]
     assert len(numbers["obstacles"]) == 6
+
+
+def test_fig5_tick_picks_the_moment_and_other_figures_refuse_it(run_dir, tmp_path, capsys):
+    assert main(["plot", "fig5", str(run_dir), "--tick", "100", "-o", str(tmp_path / "fig5.png")]) == 0
+    assert json.loads((tmp_path / "fig5.json").read_text())["tick"] == 100
+    assert main(["plot", "fig5", str(run_dir), "--tick", str(TICKS), "-o", str(tmp_path / "x.png")]) == 2
+    assert f"outside the recording (ticks 0..{TICKS - 1})" in capsys.readouterr().err
+    assert main(["plot", "fig6", str(run_dir), "--tick", "100", "-o", str(tmp_path / "x.png")]) == 2
+    assert "draws no single moment" in capsys.readouterr().err
 
 
 def test_same_seed_same_recording_other_seed_other_run(tmp_path):
