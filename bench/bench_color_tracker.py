@@ -31,8 +31,7 @@ import time
 import cv2
 import numpy as np
 
-from ikaros_py import Module, Output, Runtime
-from ikaros_py.graph.model import ConnectionSpec, Graph, InstanceSpec, Where
+from ikaros_py import Module, Output, Runtime, load_graph
 from ikaros_py.modules.vision.clustering import CCL_ALGORITHM
 from ikaros_py.modules.vision.color_tracker import STRIPE_BYTES, ColorTracker
 from ikaros_py.modules.vision.motion_tracker import MotionTracker
@@ -76,15 +75,12 @@ def source_class(frames: list[np.ndarray]) -> type:
 
 
 def make_runtime(cls, params: dict, frames) -> Runtime:
-    """A graph 'source -> tracker' (the way ModuleHarness builds its graphs)."""
-    where = Where("<bench>", None)
-    values = {name: decl.convert(params[name]) if name in params else decl.default
-              for name, decl in cls.parameters.items()}
-    instances = {"source": InstanceSpec("source", source_class(frames), {}, where),
-                 "tracker": InstanceSpec("tracker", cls, values, where)}
-    connections = [ConnectionSpec("source", "image", "tracker", "image", 0, where)]
-    graph = Graph(path="<bench>", instances=instances, connections=connections, groups={}, record=[],
-                  params={}, ticks=None, tick_duration=1.0, sources={})
+    """A graph 'source -> tracker', through load_graph like any other."""
+    source = source_class(frames)
+    graph = load_graph({"plugins": [source, cls],
+                        "modules": {"source": {"class": source.__name__},
+                                    "tracker": {"class": cls.__name__, "params": dict(params)}},
+                        "connections": [{"from": "source.image", "to": "tracker.image"}]})
     return Runtime(graph, seed=0)
 
 

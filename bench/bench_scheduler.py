@@ -13,9 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ikaros_py import Module, Output, Runtime
-from ikaros_py.graph.model import ConnectionSpec, Graph, InstanceSpec, Where
-from ikaros_py.modules.basic.scale import Scale
+from ikaros_py import Module, Output, Runtime, load_graph
 
 
 class Trivial(Module):
@@ -25,11 +23,6 @@ class Trivial(Module):
 
     def tick(self):
         self.y[0] = 1.0
-
-
-def make_graph(specs, connections) -> Graph:
-    return Graph(path="<bench>", instances=specs, connections=connections, groups={}, record=[], params={},
-                 ticks=None, tick_duration=1.0, sources={})
 
 
 def best(fn, repeats):
@@ -47,10 +40,8 @@ def main(argv=None):
     ap.add_argument("--modules", type=int, default=100)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
-    w = Where("<bench>")
-
-    specs = {f"m{i}": InstanceSpec(f"m{i}", Trivial, {}, w) for i in range(args.modules)}
-    rt = Runtime(make_graph(specs, []))
+    modules = {f"m{i}": {"class": "Trivial"} for i in range(args.modules)}
+    rt = Runtime(load_graph({"plugins": [Trivial], "modules": modules}))
     bound = [m.tick for m in rt.built.modules.values()]
 
     def bare():
@@ -65,12 +56,12 @@ def main(argv=None):
     # delayed connections: a chain of Scale modules, delay 0 vs delay 1
     n = args.modules
     def chain(delay):
-        specs = {"m0": InstanceSpec("m0", Trivial, {}, w)}
+        modules = {"m0": {"class": "Trivial"}}
         conns = []
         for i in range(1, n):
-            specs[f"s{i}"] = InstanceSpec(f"s{i}", Scale, {"factor": 1.0, "offset": 0.0}, w)
-            conns.append(ConnectionSpec("m0" if i == 1 else f"s{i-1}", "y", f"s{i}", "x", delay, w))
-        return Runtime(make_graph(specs, conns))
+            modules[f"s{i}"] = {"class": "Scale", "params": {"factor": 1.0, "offset": 0.0}}
+            conns.append({"from": f"{'m0' if i == 1 else f's{i - 1}'}.y", "to": f"s{i}.x", "delay": delay})
+        return Runtime(load_graph({"plugins": [Trivial], "modules": modules, "connections": conns}))
     c0, c1 = chain(0), chain(1)
     t_c0 = best(lambda: c0.executor.step(args.ticks), args.repeats)
     t_c1 = best(lambda: c1.executor.step(args.ticks), args.repeats)

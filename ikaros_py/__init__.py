@@ -4,6 +4,7 @@ The public API::
 
     from ikaros_py import Module, Input, Output, Parameter      # writing modules
     from ikaros_py import load_graph, Runtime, load_recording   # running graphs
+    from ikaros_py import ModuleHarness                         # testing one module
 """
 from .errors import GraphError, IkarosError, RunError, Stopped
 from .graph import Graph, load_graph
@@ -11,9 +12,10 @@ from .module import Input, Module, Output, Parameter, Unresolved
 from .plugins import Registry, check_module_class
 from .recording import load_recording
 from .runtime import Runtime
+from .testing import ModuleHarness
 
 __version__ = "0.1.0"
 
 __all__ = ["Module", "Input", "Output", "Parameter", "Unresolved", "load_graph", "Graph", "Runtime",
            "load_recording", "Registry", "check_module_class", "GraphError", "RunError", "Stopped",
-           "IkarosError"]
+           "IkarosError", "ModuleHarness"]

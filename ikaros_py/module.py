@@ -225,7 +225,7 @@ class Module:
         from pathlib import Path
         value = str(self.__dict__[param])
         where = self._binding.param_where.get(param)
-        if where is None or where.file == "--set":
+        if where is None or where.user_given:
             return Path(value)
         rel = Path(value)
         if rel.is_absolute() or ".." in rel.parts:

@@ -102,6 +102,7 @@ class Registry:
     def __init__(self, entry_points: bool = True):
         self._builtin: dict[str, str] = {}
         self._plugin: dict[str, tuple[type, str]] = {}
+        self._code: dict[str, tuple[type, str]] = {}       # classes given in code: looked up first
         self._entry: dict[str, importlib.metadata.EntryPoint] = {}
         self._loaded: dict[str, type] = {}
         self._plugin_sources: set[str] = set()
@@ -135,11 +136,25 @@ class Registry:
             raise GraphError(f"plugin {origin} defines no Module subclass", file, line)
         return found
 
+    def add_class(self, cls, file=None, line=None) -> str:
+        """Register a Module class given in code (a graph mapping's ``plugins:``)."""
+        problems = check_module_class(cls)
+        if problems:
+            raise GraphError(f"plugin class {getattr(cls, '__qualname__', cls)!r}: " + "; ".join(problems), file, line)
+        origin = f"{cls.__module__}.{cls.__qualname__}"
+        known = self._code.get(cls.__name__)
+        if known is not None and known[0] is not cls:
+            raise GraphError(f"two plugin classes are named '{cls.__name__}': {known[1]} and {origin}", file, line)
+        self._code[cls.__name__] = (cls, origin)
+        return cls.__name__
+
     # -- lookup ---------------------------------------------------------------------
     def names(self) -> list[str]:
-        return sorted(set(self._builtin) | set(self._plugin) | set(self._entry))
+        return sorted(set(self._code) | set(self._builtin) | set(self._plugin) | set(self._entry))
 
     def origin(self, name: str) -> str:
+        if name in self._code:
+            return self._code[name][1]
         if name in self._builtin:
             return "built-in"
         if name in self._plugin:
@@ -151,6 +166,8 @@ class Registry:
     def get(self, name: str, file=None, line=None) -> type:
         if name in self._loaded:
             return self._loaded[name]
+        if name in self._code:              # the very class the caller gave: checked when added
+            return self._code[name][0]
         try:
             if name in self._builtin:
                 mod_path, _, attr = self._builtin[name].partition(":")

@@ -11,16 +11,18 @@ whole (two-module) graph through the ordinary builder and scheduler.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from .errors import GraphError
-from .graph.model import ConnectionSpec, Graph, InstanceSpec, Where
+from .graph.loader import load_graph
 from .module import Module, Output
-from .parameters import ConversionError
 from .runtime import Runtime
 
+__all__ = ["ModuleHarness"]
 
-def _feed_class(example: np.ndarray) -> type:
+
+def _feed_class(input_name: str, example: np.ndarray) -> type:
     shape, dtype = tuple(example.shape), example.dtype
 
     class Feed(Module):
@@ -31,43 +33,42 @@ def _feed_class(example: np.ndarray) -> type:
         def tick(self):
             pass
 
+    Feed.__name__ = Feed.__qualname__ = f"HarnessFeed_{input_name}"
     return Feed
 
 
 class ModuleHarness:
+    """One module class in a graph of its own, its inputs fed from the test.
+
+    ``params`` are the module's parameter values (checked and converted as a graph
+    file's are; a bad one is a GraphError), ``inputs`` an example array per input
+    (its shape and dtype are the feed's).  The graph goes through ``load_graph`` (a
+    mapping, the class in ``plugins:``), the builder and the executor like any other.
+    ``module`` is the built instance, ``runtime`` the Runtime, ``h["out"]`` an output.
+    """
+
     def __init__(self, cls: type, params: dict | None = None, inputs: dict | None = None,
                  seed: int = 0, tick_duration: float = 1.0, name: str = "m"):
-        where = Where("<harness>", None)
-        values = {}
-        for pname, decl in cls.parameters.items():
-            if params and pname in params:
-                try:
-                    values[pname] = decl.convert(params[pname])
-                except ConversionError as exc:       # as the loader reports it
-                    raise GraphError(f"module '{name}' ({cls.__name__}): parameter '{pname}' {exc}",
-                                     where.file) from None
-            elif decl.required:
-                raise ValueError(f"parameter '{pname}' of {cls.__name__} is required")
-            else:
-                values[pname] = decl.default
-        unknown = set(params or {}) - set(cls.parameters)
-        if unknown:
-            raise ValueError(f"{cls.__name__} has no parameters {sorted(unknown)}")
-        instances, connections = {}, []
-        for iname, example in (inputs or {}).items():
+        inputs = {k: np.asarray(v) for k, v in (inputs or {}).items()}
+        for iname in inputs:
             if iname not in cls.inputs:
                 raise ValueError(f"{cls.__name__} has no input '{iname}'")
-            feed = f"feed_{iname}"
-            instances[feed] = InstanceSpec(feed, _feed_class(np.asarray(example)), {}, where)
-            connections.append(ConnectionSpec(feed, "y", name, iname, 0, where))
-        instances[name] = InstanceSpec(name, cls, values, where)
-        graph = Graph(path="<harness>", instances=instances, connections=connections, groups={},
-                      record=[], params={}, ticks=None, tick_duration=tick_duration, sources={})
+        feeds = {iname: _feed_class(iname, example) for iname, example in inputs.items()}
+        local = name.rpartition(".")[2]      # a dotted name (a module inside groups) is given after loading
+        modules = {f"feed_{i}": {"class": f.__name__} for i, f in feeds.items()}
+        modules[local] = {"class": cls.__name__, "params": dict(params or {})}
+        graph = load_graph({"tick_duration": tick_duration, "plugins": [cls, *feeds.values()],
+                            "modules": modules,
+                            "connections": [{"from": f"feed_{i}.y", "to": f"{local}.{i}"} for i in feeds]})
+        if local != name:                    # the full name seeds the module's rng, as in the graph it is from
+            graph.instances = {(name if k == local else k): (replace(v, name=name) if k == local else v)
+                               for k, v in graph.instances.items()}
+            graph.connections = [replace(c, target=name) for c in graph.connections]
         self.runtime = Runtime(graph, seed=seed)
         self.module = self.runtime.built.modules[name]
         self._name = name
-        self._feeds = {i: self.runtime.built.outputs[f"feed_{i}.y"] for i in (inputs or {})}
-        for iname, example in (inputs or {}).items():
+        self._feeds = {i: self.runtime.built.outputs[f"feed_{i}.y"] for i in inputs}
+        for iname, example in inputs.items():
             self._feeds[iname][...] = example
 
     def feed(self, **values) -> "ModuleHarness":

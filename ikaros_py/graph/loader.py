@@ -18,15 +18,12 @@ import yaml
 from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
-from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
-from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
+from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
+from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
+from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
-TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
-MODULE_KEYS = ("class", "graph", "params", "description")
-CONNECTION_KEYS = ("from", "to", "delay")
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
-OVERRIDE_WHERE = "--set"
 GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
 
 
@@ -50,18 +47,62 @@ class _Scope:
         return False, None, None
 
 
-def load_graph(path, overrides: dict | None = None, plugins=(), registry: Registry | None = None) -> Graph:
-    """Load and check a graph file.
+def load_graph(source, overrides: dict | None = None, plugins=(), registry: Registry | None = None,
+               base_dir=None) -> Graph:
+    """Load and check a graph: the one way in, for files, code and tests alike.
 
-    ``overrides`` maps ``instance.param`` (or ``group.param``, or a top-level graph
-    parameter name) to a value; strings are parsed like command-line text.
-    ``plugins`` are extra plugin files or import paths, as ``--plugin`` gives them.
-    Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad input.
+    ``source`` is a graph file (a path), a mapping with the keys of a graph file, or
+    YAML text (a string holding a newline or starting with ``{``).  A mapping or
+    text is checked exactly as a file is; its relative plugin files and group graph
+    files are found from ``base_dir`` (default: the current directory) and errors
+    name it ``<graph>``.  ``overrides`` maps ``instance.param`` (or ``group.param``,
+    or a top-level graph parameter name) to a value; strings are parsed like
+    command-line text.  ``plugins`` are extra plugin files, import paths or Module
+    classes (as ``--plugin`` gives them; a mapping's ``plugins:`` may list classes
+    too).  Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad
+    input.
     """
     registry = registry or Registry()
     for spec in plugins:
-        registry.add_plugin(spec, base_dir=Path.cwd(), file="--plugin")
-    return _Loader(registry, overrides or {}).load(Path(path))
+        _add_plugin(registry, spec, Path.cwd(), "--plugin", None)
+    loader = _Loader(registry, overrides or {})
+    if base_dir is not None:
+        loader.code_dir = Path(base_dir)
+    if isinstance(source, dict):
+        return loader.load(CODE_LABEL, doc=_marked(source), text=_fingerprint(source))
+    if isinstance(source, str) and ("\n" in source or source.lstrip().startswith("{")):
+        return loader.load(CODE_LABEL, doc=load_yaml_text(source, CODE_LABEL), text=source)
+    return loader.load(Path(source))
+
+
+def _marked(value):
+    """A mapping from code as the YAML loader's containers (no lines: errors give none)."""
+    if isinstance(value, dict):
+        out = MarkedDict((k, _marked(v)) for k, v in value.items())
+        out.lines = {}
+        return out
+    if isinstance(value, (list, tuple)):
+        out = MarkedList(_marked(v) for v in value)
+        out.lines = []
+        return out
+    return value
+
+
+def _fingerprint(doc) -> str:
+    """Text standing for a mapping's content in the recording's ``sources`` hashes."""
+    import json
+    return json.dumps(doc, sort_keys=True, default=lambda v: f"{getattr(v, '__module__', '')}."
+                      f"{getattr(v, '__qualname__', repr(v))}")
+
+
+def _add_plugin(registry: Registry, spec, base_dir, file, line):
+    """A plugin file or import path (a string), or a Module class given in code."""
+    if isinstance(spec, type):
+        registry.add_class(spec, file=file, line=line)
+    elif isinstance(spec, (str, Path)):
+        registry.add_plugin(str(spec), base_dir=base_dir, file=file, line=line)
+    else:
+        raise GraphError(f"plugin entries are file paths, module names or Module classes, got {spec!r}", file, line)
 
 
 class _Loader:
@@ -81,11 +122,12 @@ class _Loader:
         self.targets: dict[str, Where] = {}
         self.record: list = []
         self.sources: dict[str, str] = {}
+        self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
 
     # -- entry ----------------------------------------------------------------------
-    def load(self, path: Path) -> Graph:
+    def load(self, path: Path, doc=None, text=None) -> Graph:
         top = _Scope("", None)
-        doc, file = self._read(path, stack=())
+        doc, file = self._read(path, stack=()) if doc is None else self._check_top(doc, str(path), text)
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
@@ -119,7 +161,9 @@ class _Loader:
 
     def _read(self, path: Path, stack):
         doc, text = load_yaml_file(path)
-        file = str(path)
+        return self._check_top(doc, str(path), text)
+
+    def _check_top(self, doc, file, text):
         self.sources[file] = hashlib.sha256(text.encode()).hexdigest()
         if not isinstance(doc, MarkedDict):
             raise GraphError("a graph file must be a mapping with 'modules:' (and optionally "
@@ -130,16 +174,17 @@ class _Loader:
         return doc, file
 
     # -- expansion ------------------------------------------------------------------
+    def _dir_of(self, file) -> Path:
+        """Where relative plugin and group files of ``file`` are found."""
+        return self.code_dir if file == CODE_LABEL else Path(file).parent
+
     def _expand(self, doc, file, prefix, scope, entry_params, entry_file, stack):
-        base_dir = Path(file).parent
+        base_dir = self._dir_of(file)
         plugins = doc.get("plugins", [])
         if not isinstance(plugins, list):
             raise GraphError("'plugins' must be a list of files or module names", file, line_of(doc, "plugins"))
         for i, spec in enumerate(plugins):
-            if not isinstance(spec, str):
-                raise GraphError(f"plugin entries are file paths or module names, got {spec!r}",
-                                 file, line_of(plugins, i))
-            self.registry.add_plugin(spec, base_dir=base_dir, file=file, line=line_of(plugins, i))
+            _add_plugin(self.registry, spec, base_dir, file, line_of(plugins, i))
 
         self._fill_scope(doc, file, prefix, scope, entry_params, entry_file)
 
@@ -261,7 +306,7 @@ class _Loader:
         gline = line_of(entry, "graph", line)
         if not isinstance(ref, str):
             raise GraphError(f"'graph' of '{full}' must be a file path", file, gline)
-        child = Path(file).parent / self._substitute(ref, scope, Where(file, gline))
+        child = self._dir_of(file) / self._substitute(ref, scope, Where(file, gline))
         child_key = str(child.resolve())
         if any(str(Path(s).resolve()) == child_key for s in stack):
             chain = " -> ".join(Path(s).name for s in stack + (str(child),))

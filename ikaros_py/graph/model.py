@@ -9,12 +9,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
+OVERRIDE_WHERE = "--set"  # the "file" of a value given with --set or as an override
+CODE_LABEL = "<graph>"    # the "file" of a graph given in code: a mapping or YAML text
+
+
 @dataclass(frozen=True)
 class Where:
     """A place in a graph file (or ``--set``/API for overrides)."""
 
     file: str | None
     line: int | None = None
+
+    @property
+    def user_given(self) -> bool:
+        """Set by the user (``--set``, a graph given in code), not read from a data file."""
+        return self.file in (OVERRIDE_WHERE, CODE_LABEL)
 
     def __str__(self) -> str:
         return f"{self.file}:{self.line}" if self.file and self.line else (self.file or "")

@@ -9,22 +9,62 @@ NAME = "^[A-Za-z_][A-Za-z0-9_]*$"
 PORT = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$"
 
 
+def _params() -> dict:
+    return {"type": "object", "description": "parameter values; strings may use ${name}",
+            "propertyNames": {"pattern": NAME}}
+
+
+def _module_properties(class_prop=None) -> dict:
+    """The keys of a module entry (the loader accepts exactly these)."""
+    return {
+        "class": class_prop or {"type": "string", "description": "module class (see `ikaros-py modules`)"},
+        "graph": {"type": "string", "description": "a group: another graph file, relative to this one"},
+        "params": _params(),
+        "description": {"type": "string"},
+    }
+
+
+def _connection_properties() -> dict:
+    """The keys of a connection (the loader accepts exactly these)."""
+    return {
+        "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT"},
+        "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT"},
+        "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
+                  "description": "ticks; 0 = same tick (default)"},
+    }
+
+
+def _top_properties(module=None, connection=None) -> dict:
+    """The top-level keys of a graph file (the loader accepts exactly these)."""
+    return {
+        "description": {"type": "string"},
+        "params": dict(_params(), description="graph (group) parameters, inherited by modules inside"),
+        "tick_duration": {"type": "number", "exclusiveMinimum": 0, "description": "seconds per tick"},
+        "ticks": {"type": "integer", "minimum": 1, "description": "default run length"},
+        "plugins": {"type": "array", "items": {"type": "string"},
+                    "description": "plugin files (relative to this file) or module names"},
+        "modules": {"type": "object", "propertyNames": {"pattern": NAME}, "additionalProperties": module or {}},
+        "connections": {"type": "array", "items": connection or {}},
+        "record": {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}],
+                   "description": "glob patterns over full output names"},
+    }
+
+
+# The one list of keys: the loader checks graph files against these.
+TOP_KEYS = tuple(_top_properties())
+MODULE_KEYS = tuple(_module_properties())
+CONNECTION_KEYS = tuple(_connection_properties())
+
+
 def graph_schema(class_names=None) -> dict:
     class_prop = {"type": "string", "description": "module class (see `ikaros-py modules`)"}
     if class_names:
         # Built-ins are offered for completion; plugin classes (any name) stay valid.
         class_prop["anyOf"] = [{"enum": sorted(class_names)}, {"pattern": NAME}]
-    params = {"type": "object", "description": "parameter values; strings may use ${name}",
-              "propertyNames": {"pattern": NAME}}
     module = {
         "type": "object",
         "additionalProperties": False,
-        "properties": {
-            "class": class_prop,
-            "graph": {"type": "string", "description": "a group: another graph file, relative to this one"},
-            "params": params,
-            "description": {"type": "string"},
-        },
+        "properties": _module_properties(class_prop),
         "oneOf": [{"required": ["class"], "not": {"required": ["graph"]}},
                   {"required": ["graph"], "not": {"required": ["class"]}}],
     }
@@ -32,29 +72,12 @@ def graph_schema(class_names=None) -> dict:
         "type": "object",
         "additionalProperties": False,
         "required": ["from", "to"],
-        "properties": {
-            "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT"},
-            "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT"},
-            "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
-                      "description": "ticks; 0 = same tick (default)"},
-        },
+        "properties": _connection_properties(),
     }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "ikaros-py graph file",
         "type": "object",
         "additionalProperties": False,
-        "properties": {
-            "description": {"type": "string"},
-            "params": dict(params, description="graph (group) parameters, inherited by modules inside"),
-            "tick_duration": {"type": "number", "exclusiveMinimum": 0, "description": "seconds per tick"},
-            "ticks": {"type": "integer", "minimum": 1, "description": "default run length"},
-            "plugins": {"type": "array", "items": {"type": "string"},
-                        "description": "plugin files (relative to this file) or module names"},
-            "modules": {"type": "object", "propertyNames": {"pattern": NAME},
-                        "additionalProperties": module},
-            "connections": {"type": "array", "items": connection},
-            "record": {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}],
-                       "description": "glob patterns over full output names"},
-        },
+        "properties": _top_properties(module, connection),
     }

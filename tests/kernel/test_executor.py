@@ -64,10 +64,7 @@ def test_a_module_error_names_the_module_and_the_tick():
             if self.tick_index == 3:
                 raise ValueError("boom")
 
-    from ikaros_py.graph.model import Graph, InstanceSpec, Where
-    g = Graph(path="<t>", instances={"f": InstanceSpec("f", Fails, {}, Where("<t>"))}, connections=[],
-              groups={}, record=[], params={}, ticks=None, tick_duration=1.0, sources={})
-    rt = Runtime(g)
+    rt = Runtime(load_graph({"plugins": [Fails], "modules": {"f": {"class": "Fails"}}}))
     with pytest.raises(RunError, match=r"module 'f' \(Fails\) raised at tick 3: ValueError: boom"):
         rt.executor.step(10)
     assert rt.tick_index == 3
