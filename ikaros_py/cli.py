@@ -262,9 +262,9 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
-    r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR",
-                   help="play INSTANCE's connected outputs from the recording in RUN_DIR instead of running "
-                        "it (repeatable); the run ends with the recording")
+    replay_help = ("play INSTANCE's connected outputs from the recording in RUN_DIR instead of running it "
+                   "(repeatable); the run ends with the recording")
+    r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR", help=replay_help)
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "
@@ -277,6 +277,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("validate", help="load a graph, resolve shapes and print the schedule")
     graph_args(v)
+    v.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR", help=replay_help)
     v.set_defaults(func=cmd_validate)
 
     m = sub.add_parser("modules", help="list the module classes found")

@@ -86,6 +86,12 @@ def test_bad_replays_are_one_line_exit_2(car_run, capsys, replay, message):
     assert err.startswith(message.format(run=car_run)) and err.count("\n") == 1, err
 
 
+def test_validate_checks_a_replay_and_shows_the_source(car_run, capsys):
+    assert main(["validate", str(CAR), "--replay", f"color_tracker={car_run}"]) == 0
+    out = capsys.readouterr().out
+    assert "color_tracker (RecordingSource) -> position(2,), certainty(1,)" in out
+
+
 def test_a_recording_lacking_a_connected_output_says_what_to_record(tmp_path, capsys):
     run = write_recording(tmp_path / "partial", {"color_tracker.position": np.zeros(2)})
     assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={run}"]) == 2
