@@ -145,6 +145,7 @@ def test_a_graph_written_around_a_recording(car_run, write, tmp_path):
 
 @pytest.mark.parametrize("params,message", [
     ('{path: nowhere}', "parameter 'path' 'nowhere': not a recording"),
+    ('{path: "RUN", signals: [1]}', "parameter 'signals' entry [0] must be a string"),
     ('{path: "RUN", signals: [scene.image]}', "parameter 'signals' names 'scene.image', which the recording "
                                               "does not hold"),
     ('{path: "RUN", signals: [color_tracker.position, attentive_tracker.certainty, color_tracker.certainty]}',
