@@ -43,6 +43,12 @@ def _load(args):
 def cmd_run(args) -> int:
     from .runtime import Runtime
     graph = _load(args)
+    if args.record and args.replay:
+        from .graph.replay import parse_replay
+        for item in args.replay:
+            if Path(parse_replay(item)[1]).resolve() == Path(args.record).resolve():
+                raise GraphError(f"--record {args.record} is the recording --replay {item} plays: "
+                                 "record into another directory", "--record")
     signals = None
     if args.signals:
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]

@@ -113,6 +113,13 @@ def test_a_recording_of_another_shape_or_dtype_is_refused(tmp_path, capsys, posi
     assert capsys.readouterr().err == f"--replay color_tracker={run}: {what}\n"
 
 
+def test_recording_over_the_replayed_recording_is_refused(car_run, capsys):
+    assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={car_run}",
+                 "--record", str(car_run)]) == 2
+    assert "is the recording --replay" in capsys.readouterr().err
+    assert load_recording(car_run).ticks == TICKS           # untouched
+
+
 def test_not_a_recording_is_refused(tmp_path, capsys):
     assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={tmp_path}"]) == 2
     err = capsys.readouterr().err
