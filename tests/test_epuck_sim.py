@@ -153,8 +153,7 @@ def test_two_followers_stay_half_a_lap_apart():
     assert (m.progress(1) - m.progress(0)) == pytest.approx(0.0, abs=0.02 * P)    # both drove the same
     # half a lap apart: opposite corners of the loop -> the rectangle's diagonal, or
     # opposite sides' points -> about its height/width; the gap in arc length is P/2
-    s0 = m._s[0] % P
-    s1 = m._s[1] % P
+    s0, s1 = m.arc_position(0), m.arc_position(1)
     assert ((s1 - s0) % P) == pytest.approx(P / 2, abs=0.02 * P)
     sep = np.hypot(*(rec["positions"][:, 1] - rec["positions"][:, 0]).T)
     assert sep.min() > 0.55                                   # never close to each other
@@ -203,7 +202,7 @@ def test_deterministic():
 def _start_fractions(h, rows=(0, 1)):
     """The lap fraction (by arc length, 0..1) where each follower started."""
     m = h.module
-    return [m._s0[m.followers.index(i)] / m.path_length[i] for i in rows]
+    return [m.start_fraction(i) for i in rows]
 
 
 def test_start_shift_and_jitter_draw_the_start_phases_from_the_seed():

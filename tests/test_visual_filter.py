@@ -11,7 +11,8 @@ import pytest
 from ikaros_py import Runtime, load_graph
 from ikaros_py.errors import GraphError
 from ikaros_py.modules.robots.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
-                                               segment_rect_intervals, segments_hit_rects, wrap_angle,
+                                               in_visual_field_scalar, segment_rect_intervals,
+                                               segments_hit_rects, sight_blocked, wrap_angle,
                                                wrap_angle_scalar)
 from ikaros_py.modules.robots.visual_filter import VisualFilter
 from ikaros_py.testing import ModuleHarness
@@ -221,6 +222,33 @@ def test_segment_rect_test_against_brute_force_sampling():
     assert inside_both.sum() > 5 and np.all(got[inside_both])
 
 
+def test_plain_float_tests_agree_with_the_vectorised_ones():
+    rng = np.random.default_rng(7)
+    m = 600
+    p0 = rng.uniform(-1, 1, (m, 2))
+    p1 = p0 + rng.uniform(-0.8, 0.8, (m, 2)) * rng.choice([0.05, 1.0], (m, 1))
+    p1[:40, 0] = p0[:40, 0]
+    p1[40:80, 1] = p0[40:80, 1]
+    p1[80:90] = p0[80:90]
+    c = rng.uniform(-1, 1, (6, 2))
+    half = rng.uniform(0.05, 0.5, (6, 2))
+    rects = np.concatenate([c - half, c + half], axis=1)
+    rects[5, 2] = rects[5, 0]                                               # a thin wall
+    want = segments_hit_rects(p0, p1, rects).any(axis=1)
+    tuples = [tuple(map(float, r)) for r in rects]
+    got = [sight_blocked(*map(float, a), *map(float, b), tuples) for a, b in zip(p0, p1)]
+    assert got == want.tolist() and 100 < sum(got) < m - 100
+    assert not sight_blocked(0.0, 0.0, 1.0, 1.0, [])
+    for fov in (10.0, 90.0, 359.0, 360.0):
+        heading = float(rng.uniform(-4, 4))
+        want = in_visual_field(p0[0], heading, p1, math.radians(fov), 0.9)
+        got = [in_visual_field_scalar(*map(float, p0[0]), heading, *map(float, q), 0.5 * math.radians(fov), 0.9)
+               for q in p1]
+        assert got == want.tolist()
+    assert in_visual_field_scalar(0.0, 0.0, math.nan, 0.0, 0.0, 0.5, 1.0)          # the origin itself
+    assert not in_visual_field_scalar(0.0, 0.0, math.nan, 0.5, 0.0, 0.5, 1.0)      # NaN heading sees nothing
+
+
 def test_segment_rect_edge_cases():
     rect = np.array([[0.0, 0.0, 1.0, 1.0]])
     cases = [
@@ -240,6 +268,10 @@ def test_segment_rect_edge_cases():
     assert segments_hit_rects(p0, p1, rect)[:, 0].tolist() == [c[2] for c in cases]
     # reversed segments give the same answer
     assert segments_hit_rects(p1, p0, rect)[:, 0].tolist() == [c[2] for c in cases]
+    box = [tuple(map(float, rect[0]))]
+    for a, b, hit in cases:
+        assert sight_blocked(*map(float, a), *map(float, b), box) == hit
+        assert sight_blocked(*map(float, b), *map(float, a), box) == hit
 
 
 def test_segment_rect_test_reuses_its_arrays():

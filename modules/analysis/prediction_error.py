@@ -4,12 +4,13 @@ Positions in the WORLD frame, metres; the error is a Euclidean distance in metre
 """
 from __future__ import annotations
 
+import math
 import numbers
 
-import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
+from ikaros_py.flat import flat_view
 
 __all__ = ["PredictionError"]
 
@@ -59,12 +60,15 @@ class PredictionError(Module):
             if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < N:
                 raise self.parameter_error("targets", f"has {i!r}: each entry must be a row of truth, an "
                                            f"integer in 0..{N - 1}")
-        self._idx = np.array(idx, dtype=np.intp)
-        self._true = np.zeros((n, cols))
-        self._diff = np.zeros((n, 2))
+        # plain Python on flat views: two distances are ~10x cheaper than five numpy calls
+        self._pairs = [(2 * k, cols * i) for k, i in enumerate(idx)]
+        self._prediction, self._truth = flat_view(self.prediction), flat_view(self.truth)
+        self._error, self._mean = flat_view(self.error), flat_view(self.mean_error)
 
     def tick(self):
-        np.take(self.truth, self._idx, axis=0, out=self._true)
-        np.subtract(self.prediction, self._true[:, :2], out=self._diff)
-        np.hypot(self._diff[:, 0], self._diff[:, 1], out=self.error)
-        self.mean_error[0] = self.error.mean()
+        pred, truth, error, hypot = self._prediction, self._truth, self._error, math.hypot
+        total = 0.0
+        for k, (p, t) in enumerate(self._pairs):
+            e = error[k] = hypot(pred[p] - truth[t], pred[p + 1] - truth[t + 1])
+            total += e
+        self._mean[0] = total / len(self._pairs)

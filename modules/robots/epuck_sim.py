@@ -6,14 +6,16 @@ tick.
 """
 from __future__ import annotations
 
+import bisect
 import math
 import numbers
 
 import numpy as np
 
 from ikaros_py import Module, Output, Parameter
+from ikaros_py.flat import flat_view
 
-from .geometry import wrap_angle
+from .geometry import wrap_angle, wrap_angle_scalar
 
 __all__ = ["EpuckSim", "diff_drive_step", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
 
@@ -169,7 +171,9 @@ class EpuckSim(Module):
 
     After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
     (indices of path followers), ``progress(i)`` (arc length driven along the path by
-    robot i, m) and ``path_points(i)`` ((n, 2) vertices, or an empty (0, 2) array).
+    robot i, m), ``arc_position(i)`` (where it is along its path, m), ``start_fraction(i)``
+    (where it started, lap fraction) and ``path_points(i)`` ((n, 2) vertices, or an empty
+    (0, 2) array).
     """
 
     robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list",
@@ -232,74 +236,38 @@ class EpuckSim(Module):
         self.followers = [i for i, p in enumerate(paths) if p is not None]
         self._paths = paths
         self.path_length = [0.0] * n
-        f = len(self.followers)
-        self._fidx = np.array(self.followers, dtype=np.intp)
-        smax = max([len(paths[i]) for i in self.followers], default=1)
-        # Padded per-follower segment tables (f, smax): start point, direction, length,
-        # arc length at the segment start; padding has length 0 and is never used.
-        self._A = np.zeros((f, smax, 2))
-        self._D = np.zeros((f, smax, 2))
-        self._len = np.zeros((f, smax))
-        self._cum = np.zeros((f, smax))
-        self._cum_lookup = np.full((f, smax), np.inf)
-        self._nseg = np.zeros(f, dtype=np.intp)
-        self._L = np.zeros(f)
-        for row, i in enumerate(self.followers):
-            pts = paths[i]
-            seg = np.roll(pts, -1, axis=0) - pts
-            length = np.hypot(seg[:, 0], seg[:, 1])
-            s = len(pts)
-            self._A[row, :s], self._D[row, :s], self._len[row, :s] = pts, seg, length
-            self._cum[row, :s] = np.concatenate([[0.0], np.cumsum(length)[:-1]])
-            self._cum_lookup[row, :s] = self._cum[row, :s]
-            self._nseg[row] = s
-            self._L[row] = length.sum()
-            self.path_length[i] = float(self._L[row])
-        self._len2 = np.where(self._len > 0, self._len ** 2, 1.0)
-        self._valid = self._len > 0
+        self._tracks = [_Track(i, paths[i]) for i in self.followers]
+        for track in self._tracks:
+            self.path_length[track.robot] = track.L
 
         # Arc-length state: s (unwrapped, monotonic) and s0 (at the start).
-        self._s = np.zeros(f)
         starts = self._random_starts(starts)
-        for row, i in enumerate(self.followers):
-            frac = starts[i]
+        for track in self._tracks:
+            i, frac = track.robot, starts[track.robot]
             if frac is None:
-                self._s[row] = self._nearest_arc(row, pose[i, :2])
+                track.s = track.nearest_arc(pose[i, :2])
             else:
-                s = frac * self._L[row]
-                xy, heading = self._point_at(row, s)
-                self._s[row] = s
-                pose[i, :2] = xy
-                pose[i, 2] = heading
-        self._s0 = self._s.copy()
+                track.s = frac * track.L
+                (pose[i, 0], pose[i, 1]), pose[i, 2] = track.point_at(track.s)
+            track.s0 = track.s
+            # search window of the projection, relative to s (see the class docstring)
+            track.back = min(self.lookahead, 0.25 * track.L)
+            track.ahead = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
+                              0.5 * track.L - track.back)
 
-        # Search window of the projection, relative to s (see the class docstring).
-        self._back = np.minimum(self.lookahead, 0.25 * self._L)
-        self._ahead = np.minimum(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
-                                 0.5 * self._L - self._back)
-
-        self._pose = pose                       # the state (the outputs show it each tick)
-        self._v = np.zeros(n)
-        self._omega = np.zeros(n)
-        self._wheels = np.zeros((n, 2))
-        self._rows = np.arange(f)
-        # two copies of each segment's relative start (rel and rel - L) cover the wrap
-        self._A2 = np.concatenate([self._A, self._A], axis=1)
-        self._D2 = np.concatenate([self._D, self._D], axis=1)
-        self._len_2 = np.concatenate([self._len, self._len], axis=1)
-        self._len2_2 = np.concatenate([self._len2, self._len2], axis=1)
-        self._lensafe_2 = np.sqrt(self._len2_2)
-        self._valid2 = np.concatenate([self._valid, self._valid], axis=1)
-        self._cum2 = np.concatenate([self._cum, self._cum], axis=1)
-        self._shift2 = np.concatenate([np.zeros((f, smax)), np.ones((f, smax))], axis=1) * self._L[:, None]
-        w = (f, 2 * smax)
-        self._rel, self._lo, self._hi, self._t = (np.zeros(w) for _ in range(4))
-        self._tlo, self._thi, self._dist = (np.zeros(w) for _ in range(3))
-        self._ok = np.zeros(w, bool)
-        self._nok = np.zeros(w, bool)
-        self._q = np.zeros(w + (2,))
-        self._noise = np.zeros((f, 2))
-        self._write_outputs()
+        self._pose = pose                       # initial poses (the followers' state is in _tracks)
+        for track in self._tracks:
+            track.x, track.y, track.theta = (float(v) for v in pose[track.robot])
+        self.poses[...] = pose
+        self.positions[...] = pose[:, :2]
+        self.laps[...] = 0.0
+        self.wheel_speeds[...] = 0.0
+        # Per-tick access from plain Python (issue 10: a few robots are ~10x cheaper in
+        # float arithmetic than in numpy calls); stationary robots' rows never change.
+        self._out_poses, self._out_laps = flat_view(self.poses), flat_view(self.laps)
+        self._out_positions, self._out_wheels = flat_view(self.positions), flat_view(self.wheel_speeds)
+        self._noise = np.zeros((len(self._tracks), 2))
+        self._noise_flat = flat_view(self._noise)
 
     def _check_paths(self, n):
         paths = self.paths
@@ -355,25 +323,6 @@ class EpuckSim(Module):
             out.append(None if v is None else float(v))
         return out
 
-    # -- path geometry ------------------------------------------------------------------------
-    def _point_at(self, row, s):
-        """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
-        u = s % self._L[row]
-        nseg = self._nseg[row]
-        j = min(int(np.searchsorted(self._cum[row, :nseg], u, side="right")) - 1, nseg - 1)
-        frac = (u - self._cum[row, j]) / self._len[row, j]
-        xy = self._A[row, j] + frac * self._D[row, j]
-        return xy, math.atan2(self._D[row, j, 1], self._D[row, j, 0])
-
-    def _nearest_arc(self, row, p):
-        """Arc length of the nearest path point to p (a global search, used once at set-up)."""
-        nseg = self._nseg[row]
-        A, D, ln = self._A[row, :nseg], self._D[row, :nseg], self._len[row, :nseg]
-        t = np.clip(np.einsum("ij,ij->i", p - A, D) / ln ** 2, 0.0, 1.0)
-        near = A + t[:, None] * D
-        j = int(np.argmin(np.hypot(*(p - near).T)))
-        return float(self._cum[row, j] + t[j] * ln[j])
-
     def path_points(self, i) -> np.ndarray:
         """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""
         p = self._paths[i]
@@ -383,106 +332,168 @@ class EpuckSim(Module):
         """Arc length (m) robot i has driven along its path since the start (0 if stationary)."""
         if i not in self.followers:
             return 0.0
-        row = self.followers.index(i)
-        return float(self._s[row] - self._s0[row])
+        track = self._tracks[self.followers.index(i)]
+        return float(track.s - track.s0)
+
+    def arc_position(self, i) -> float:
+        """Where robot i is along its path now: arc length from the first vertex, m, in [0, L)
+        (0 if stationary)."""
+        if i not in self.followers:
+            return 0.0
+        track = self._tracks[self.followers.index(i)]
+        return track.s % track.L
+
+    def start_fraction(self, i) -> float:
+        """The lap fraction (0..1, by arc length) where robot i started, after any random
+        shift and jitter (0 if stationary)."""
+        if i not in self.followers:
+            return 0.0
+        track = self._tracks[self.followers.index(i)]
+        return track.s0 / track.L
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
-        if self.followers:
-            self._project()
-        self._write_outputs()
-        if self.followers:
-            self._pursue()
-        self.wheel_speeds[...] = self._wheels
-        diff_drive_step(self._pose, self._v, self._omega, self.dt, out=self._pose)
+        """Per follower: project onto the path, show the state, pure pursuit, move.
 
-    def _write_outputs(self):
-        self.poses[...] = self._pose
-        self.positions[...] = self._pose[:, :2]
-        if self.followers:
-            self.laps[self._fidx] = np.floor((self._s - self._s0) / self._L)
+        Plain-Python floats: two followers on 4-segment paths are a few hundred flops,
+        which numpy would spend ~1 us per call on (measured: 318 us per tick vectorised
+        over the followers, see bench/bench_multi_agent.py)."""
+        poses, positions, laps, wheels = self._out_poses, self._out_positions, self._out_laps, self._out_wheels
+        noisy = self.wheel_noise > 0.0
+        if noisy and self._tracks:
+            self.rng.standard_normal(out=self._noise)       # one draw per tick: (followers, 2), row-major
+            noise = self._noise_flat
+        v_cruise, lookahead, r, axle = self.speed, self.lookahead, self.wheel_radius, self.axle
+        wmax, wn, dt = self.max_wheel_speed, self.wheel_noise, self.dt
+        gain = 2.0 * v_cruise / lookahead
+        for k, track in enumerate(self._tracks):
+            i = track.robot
+            x, y, theta = track.x, track.y, track.theta
+            track.project(x, y)
+            poses[3 * i], poses[3 * i + 1], poses[3 * i + 2] = x, y, theta
+            positions[2 * i], positions[2 * i + 1] = x, y
+            laps[i] = math.floor((track.s - track.s0) / track.L)
+            # pure pursuit toward the path point lookahead metres of arc beyond s
+            gx, gy = track.point_at_arc(track.s + lookahead)
+            alpha = wrap_angle_scalar(math.atan2(gy - y, gx - x) - theta)
+            # kappa = 2 sin(alpha) / lookahead, omega = v kappa.  A goal behind (|alpha| >
+            # pi/2) turns at the largest curvature, 2 / lookahead, toward it (sin alone would
+            # fall to 0 at alpha = pi: a reversing path).
+            omega = (1.0 if alpha >= 0.0 else -1.0) if abs(alpha) > HALF_PI else math.sin(alpha)
+            omega *= gain
+            half = omega * (0.5 * axle)
+            left = (v_cruise - half) / r
+            right = (v_cruise + half) / r
+            # saturate_wheels: one factor for both wheels (peak > 0 since v > 0); scaling the
+            # wheels scales v and omega by the same factor (wheels_to_twist is linear)
+            scale = min(1.0, wmax / max(abs(left), abs(right)))
+            left *= scale
+            right *= scale
+            omega *= scale
+            v = scale * v_cruise
+            wheels[2 * i], wheels[2 * i + 1] = left, right
+            if noisy:       # the wheels do the command plus noise (wheel_speeds shows the command)
+                nl = min(max(noise[2 * k] * wn + left, -wmax), wmax)
+                nr = min(max(noise[2 * k + 1] * wn + right, -wmax), wmax)
+                v = r * (nr + nl) / 2.0
+                omega = r * (nr - nl) / axle
+            track.x, track.y, track.theta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
 
-    def _project(self):
-        """Advance s by projecting each follower onto its path within the window around s."""
-        p = self._pose[self._fidx, :2]                         # (f, 2)
-        s, L = self._s, self._L[:, None]
-        rel, lo, hi, t, ok = self._rel, self._lo, self._hi, self._t, self._ok
-        back, ahead = self._back[:, None], self._ahead[:, None]
-        # relative arc length of each segment start, in [-back, L - back), and a copy - L
-        np.subtract(self._cum2, s[:, None], out=rel)
-        np.add(rel, back, out=rel)
-        np.mod(rel, L, out=rel)
-        np.subtract(rel, back, out=rel)
-        np.subtract(rel, self._shift2, out=rel)
-        # the part of each segment inside the window [-back, ahead]
-        np.maximum(rel, -back, out=lo)
-        np.add(rel, self._len_2, out=hi)
-        np.minimum(hi, ahead, out=hi)
-        np.less_equal(lo, hi, out=ok)
-        np.logical_and(ok, self._valid2, out=ok)
-        # closest point of that part: the projection parameter clipped to it
-        np.subtract(lo, rel, out=self._tlo)
-        np.divide(self._tlo, self._lensafe_2, out=self._tlo)
-        np.subtract(hi, rel, out=self._thi)
-        np.divide(self._thi, self._lensafe_2, out=self._thi)
-        np.subtract(p[:, None, :], self._A2, out=self._q)
-        np.einsum("fsk,fsk->fs", self._q, self._D2, out=t)
-        np.divide(t, self._len2_2, out=t)
-        np.clip(t, self._tlo, self._thi, out=t)
-        np.multiply(t[..., None], self._D2, out=self._q)
-        np.add(self._q, self._A2, out=self._q)
-        np.subtract(self._q, p[:, None, :], out=self._q)
-        np.hypot(self._q[..., 0], self._q[..., 1], out=self._dist)
-        np.logical_not(ok, out=self._nok)
-        np.copyto(self._dist, np.inf, where=self._nok)
-        j = np.argmin(self._dist, axis=1)
-        rows = self._rows
-        delta = rel[rows, j] + t[rows, j] * self._len_2[rows, j]
-        np.add(s, np.maximum(delta, 0.0), out=s)
 
-    def _pursue(self):
-        """Pure-pursuit command of every follower -> saturated wheel speeds and (v, omega)."""
-        rows, fidx = self._rows, self._fidx
-        # the goal: the path point lookahead metres of arc beyond s
-        u = np.mod(self._s + self.lookahead, self._L)
-        j = np.sum(self._cum_lookup <= u[:, None], axis=1) - 1       # segment holding u
-        frac = (u - self._cum[rows, j]) / self._len[rows, j]
-        goal = self._A[rows, j] + frac[:, None] * self._D[rows, j]
-        pose = self._pose[fidx]
-        alpha = np.arctan2(goal[:, 1] - pose[:, 1], goal[:, 0] - pose[:, 0]) - pose[:, 2]
-        wrap_angle(alpha, out=alpha)
-        # kappa = 2 sin(alpha) / lookahead, omega = v kappa; wheels as twist_to_wheels.
-        # A goal behind (|alpha| > pi/2) turns at the largest curvature, 2 / lookahead,
-        # toward it (sin alone would fall to 0 at alpha = pi: a reversing path).
-        v = self.speed
-        omega = np.sin(alpha)
-        np.copyto(omega, np.where(alpha >= 0.0, 1.0, -1.0), where=np.abs(alpha) > 0.5 * math.pi)
-        omega *= 2.0 * v / self.lookahead
-        half = omega * (0.5 * self.axle)
-        left = (v - half) / self.wheel_radius
-        right = (v + half) / self.wheel_radius
-        # saturate_wheels: one factor for both wheels (peak > 0 since v > 0); scaling
-        # the wheels scales v and omega by the same factor (wheels_to_twist is linear)
-        scale = np.minimum(1.0, self.max_wheel_speed / np.maximum(np.abs(left), np.abs(right)))
-        left *= scale
-        right *= scale
-        omega *= scale
-        self._wheels[fidx, 0] = left
-        self._wheels[fidx, 1] = right
-        self._v[fidx] = scale * v
-        self._omega[fidx] = omega
-        if self.wheel_noise > 0.0:
-            self._add_wheel_noise(left, right)
+HALF_PI = 0.5 * math.pi
 
-    def _add_wheel_noise(self, left, right):
-        """(v, omega) of the followers from their commanded wheel speeds plus Gaussian noise
-        (wheel_noise rad/s), clipped to +-max_wheel_speed; ``_wheels`` keeps the command."""
-        noise = self._noise
-        self.rng.standard_normal(out=noise)
-        noise *= self.wheel_noise
-        noise[:, 0] += left
-        noise[:, 1] += right
-        np.clip(noise, -self.max_wheel_speed, self.max_wheel_speed, out=noise)
-        r = self.wheel_radius
-        self._v[self._fidx] = r * (noise[:, 1] + noise[:, 0]) / 2.0
-        self._omega[self._fidx] = r * (noise[:, 1] - noise[:, 0]) / self.axle
+
+def diff_drive_step_scalar(x: float, y: float, theta: float, v: float, omega: float, dt: float):
+    """:func:`diff_drive_step` for one robot in plain floats: the new (x, y, theta)."""
+    half = omega * (0.5 * dt)
+    chord = (math.sin(half) / half if half != 0.0 else 1.0) * v * dt
+    mid = theta + half
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), wrap_angle_scalar(mid + half)
+
+
+class _Track:
+    """One path follower's closed path (segments cached as plain floats) and its
+    arc-length state s (unwrapped, monotonic) and pose (x, y, theta)."""
+
+    __slots__ = ("robot", "segs", "cum", "L", "s", "s0", "back", "ahead", "x", "y", "theta", "rels")
+
+    def __init__(self, robot: int, points: np.ndarray):
+        self.robot = robot
+        seg = np.roll(points, -1, axis=0) - points
+        length = np.hypot(seg[:, 0], seg[:, 1])
+        cum = np.concatenate([[0.0], np.cumsum(length)[:-1]])
+        # (ax, ay, dx, dy, length, length^2, arc length at the start); zero-length
+        # segments cannot occur (repeated points are dropped) but are skipped if they do
+        self.segs = [(float(a[0]), float(a[1]), float(d[0]), float(d[1]), float(ln), float(ln * ln), float(c))
+                     for a, d, ln, c in zip(points, seg, length, cum) if ln > 0]
+        self.cum = [sg[6] for sg in self.segs]
+        self.rels = [0.0] * len(self.segs)        # scratch of project()
+        self.L = float(length.sum())
+
+    def point_at(self, s: float):
+        """((x, y), heading rad) of the path at arc length s (m)."""
+        ax, ay, dx, dy, ln, _, c = self.segs[self._segment(s % self.L)]
+        frac = (s % self.L - c) / ln
+        return (ax + frac * dx, ay + frac * dy), math.atan2(dy, dx)
+
+    def point_at_arc(self, s: float):
+        """(x, y) of the path at arc length s (m), wrapped onto the loop."""
+        u = s % self.L
+        ax, ay, dx, dy, ln, _, c = self.segs[self._segment(u)]
+        frac = (u - c) / ln
+        return ax + frac * dx, ay + frac * dy
+
+    def _segment(self, u: float) -> int:
+        return max(bisect.bisect_right(self.cum, u) - 1, 0)
+
+    def nearest_arc(self, p) -> float:
+        """Arc length of the path point nearest to p (a global search, used once at set-up)."""
+        px, py = float(p[0]), float(p[1])
+        best, arc = math.inf, 0.0
+        for ax, ay, dx, dy, ln, ln2, c in self.segs:
+            t = min(max(((px - ax) * dx + (py - ay) * dy) / ln2, 0.0), 1.0)
+            d = math.hypot(ax + t * dx - px, ay + t * dy - py)
+            if d < best:
+                best, arc = d, c + t * ln
+        return arc
+
+    def project(self, px: float, py: float) -> None:
+        """Advance s to the nearest path point to (px, py) within the window [s - back,
+        s + ahead] of arc length (never backwards).
+
+        Each segment is considered at its arc length relative to s, in [-back, L - back),
+        and once more one lap earlier (covering the wrap); on each, the part inside the
+        window; the closest point of that part is the projection clipped to it.  Ties go to
+        the first candidate (segments in path order, then the copies a lap earlier).
+        """
+        s, L, back, ahead = self.s, self.L, self.back, self.ahead
+        best, delta = math.inf, 0.0
+        rels = self.rels
+        for k, (ax, ay, dx, dy, ln, ln2, c) in enumerate(self.segs):
+            rel = rels[k] = (c - s + back) % L - back
+            hi = rel + ln
+            if hi > ahead:
+                hi = ahead
+            if rel > hi:                                  # (lo = rel: rel >= -back here)
+                continue
+            t = ((px - ax) * dx + (py - ay) * dy) / ln2
+            tlo, thi = 0.0 if rel > -back else (-back - rel) / ln, (hi - rel) / ln
+            t = tlo if t < tlo else thi if t > thi else t
+            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
+            if d < best:
+                best, delta = d, rel + t * ln
+        for k, (ax, ay, dx, dy, ln, ln2, c) in enumerate(self.segs):   # the copies a lap earlier
+            rel = rels[k] - L                             # < -back, so lo = -back
+            hi = rel + ln
+            if hi > ahead:
+                hi = ahead
+            if -back > hi:
+                continue
+            t = ((px - ax) * dx + (py - ay) * dy) / ln2
+            tlo, thi = (-back - rel) / ln, (hi - rel) / ln
+            t = tlo if t < tlo else thi if t > thi else t
+            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
+            if d < best:
+                best, delta = d, rel + t * ln
+        if delta > 0.0:
+            self.s = s + delta

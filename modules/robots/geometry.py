@@ -5,9 +5,12 @@ Frame: the world frame, metres, x right, y up; angles in radians, counter-clockw
 from +x, wrapped to (-pi, pi].  Obstacles are closed axis-aligned rectangles
 ``[xmin, ymin, xmax, ymax]`` (a zero width or height makes a thin wall).
 
-Everything is vectorised with numpy.  The per-tick entry points take ``out=`` and,
-where they need scratch space, a preallocated work object, so a module that calls
-them every tick allocates nothing of its size.
+The array functions are vectorised with numpy; their per-tick entry points take
+``out=`` and, where they need scratch space, a preallocated work object, so a module
+that calls them every tick allocates nothing of its size.  ``sight_blocked`` and
+``in_visual_field_scalar`` are the same tests for one segment or point in plain
+floats: for a few sight lines they are several times faster than numpy calls (which
+cost ~1 us each however small the array), and tests check that they agree.
 """
 from __future__ import annotations
 
@@ -16,7 +19,8 @@ import math
 import numpy as np
 
 __all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "SegmentRectTest", "segments_hit_rects",
-           "segment_rect_intervals", "in_visual_field", "distance_to_polyline"]
+           "segment_rect_intervals", "sight_blocked", "in_visual_field", "in_visual_field_scalar",
+           "distance_to_polyline"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -147,6 +151,35 @@ def segment_rect_intervals(p0, p1, rects) -> tuple[np.ndarray, np.ndarray]:
     return test.enter.copy(), test.exit.copy()
 
 
+def sight_blocked(x0: float, y0: float, x1: float, y1: float, rects) -> bool:
+    """Whether the segment (x0, y0) -> (x1, y1) meets any of ``rects``, a sequence of
+    (xmin, ymin, xmax, ymax) float tuples: :class:`SegmentRectTest`'s slab test for one
+    segment in plain floats, after a bounding-box check (a segment cannot meet a
+    rectangle its bounding box misses)."""
+    dx, dy = x1 - x0, y1 - y0
+    lox, hix = (x0, x1) if x0 <= x1 else (x1, x0)
+    loy, hiy = (y0, y1) if y0 <= y1 else (y1, y0)
+    for xmin, ymin, xmax, ymax in rects:
+        if xmin > hix or xmax < lox or ymin > hiy or ymax < loy:
+            continue
+        # the t-intervals inside the x slab and the y slab, and their overlap with [0, 1]
+        if dx != 0.0:
+            ax, bx = (xmin - x0) / dx, (xmax - x0) / dx
+            if ax > bx:
+                ax, bx = bx, ax
+        else:                            # parallel to y: inside the x slab for every t (bbox passed)
+            ax, bx = -math.inf, math.inf
+        if dy != 0.0:
+            ay, by = (ymin - y0) / dy, (ymax - y0) / dy
+            if ay > by:
+                ay, by = by, ay
+        else:
+            ay, by = -math.inf, math.inf
+        if max(ax, ay, 0.0) <= min(bx, by, 1.0):
+            return True
+    return False
+
+
 # -- visual field ------------------------------------------------------------------------
 def in_visual_field(origin, heading: float, points, fov: float, reach: float, out=None,
                     work=None) -> np.ndarray:
@@ -179,6 +212,19 @@ def in_visual_field(origin, heading: float, points, fov: float, reach: float, ou
     np.logical_or(tmp, dist == 0.0, out=tmp)
     np.logical_and(out, tmp, out=out)
     return out
+
+
+def in_visual_field_scalar(ox: float, oy: float, heading: float, x: float, y: float, half_fov: float,
+                           reach: float) -> bool:
+    """:func:`in_visual_field` for one point (x, y) in plain floats; ``half_fov`` is half
+    the full angle, rad (>= pi: all around)."""
+    dx, dy = x - ox, y - oy
+    dist = math.hypot(dx, dy)
+    if not dist <= reach:
+        return False
+    if half_fov >= math.pi or dist == 0.0:
+        return True
+    return abs(wrap_angle_scalar(math.atan2(dy, dx) - heading)) <= half_fov
 
 
 # -- polylines --------------------------------------------------------------------------

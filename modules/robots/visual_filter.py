@@ -11,8 +11,9 @@ import numbers
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py.flat import flat_view
 
-from .geometry import SegmentRectTest, in_visual_field
+from .geometry import in_visual_field_scalar, sight_blocked
 
 __all__ = ["VisualFilter"]
 
@@ -135,20 +136,17 @@ class VisualFilter(Module):
                                        f"got {self.body_radius!r}")
         rects = self._check_obstacles()
 
-        m = len(rows)
-        self._rows = np.array(rows, dtype=np.intp)
+        self._rows = list(rows)
         self._fov = math.radians(self.fov)
         self._half = 0.5 * self._fov
-        self._sight = SegmentRectTest(rects, m)
-        self._tpose = np.zeros((m, 3))
-        self._tpos = self._tpose[:, :2]            # a view: follows _tpose
-        self._blocked = np.zeros(m, bool)
-        self._infield = np.zeros(m, bool)
-        self._vis = np.zeros(m, bool)
-        self._vis_col = self._vis[:, None]         # a view: follows _vis
-        self._seen = np.zeros(m, bool)
-        self._unseen_col = np.zeros((m, 1), bool)
-        self._work = (np.zeros((m, 2)), np.zeros(m), np.zeros(m), np.zeros(m, bool))
+        self._rects = [tuple(float(v) for v in r) for r in rects]     # cached edges, plain floats
+        self._seen = [False] * len(rows)
+        # Plain-Python tick on flat views (issue 10: two targets and six rectangles are
+        # ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
+        self._in_poses = flat_view(self.poses)
+        self._in_heading = None if self.heading is None else flat_view(self.heading)
+        self._out_positions, self._out_certainties = flat_view(self.positions), flat_view(self.certainties)
+        self._out_line_of_sight, self._out_field = flat_view(self.line_of_sight), flat_view(self.field)
         self.line_of_sight[...] = 1.0
         self.positions[...] = self.poses[self.self_index, :2]   # a source's init may have written poses
         self.field[...] = self.poses[self.self_index, :2]
@@ -168,30 +166,26 @@ class VisualFilter(Module):
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
-        me = self.poses[self.self_index]
-        own = me[:2]
-        heading = float(me[2]) if self.heading is None else float(self.heading[0])
-        np.take(self.poses, self._rows, axis=0, out=self._tpose)
-        tpos = self._tpos
-
-        self._sight.blocked(own, tpos, out=self._blocked)
-        np.logical_not(self._blocked, out=self._vis)
-        np.copyto(self.line_of_sight, self._vis)
-        in_visual_field(own, heading, tpos, self._fov, self.range, out=self._infield, work=self._work)
-        np.logical_and(self._vis, self._infield, out=self._vis)
-
-        np.copyto(self.certainties, self._vis)
-        np.copyto(self.positions, tpos, where=self._vis_col)
-        np.logical_or(self._seen, self._vis, out=self._seen)
-        np.logical_not(self._seen[:, None], out=self._unseen_col)
-        np.copyto(self.positions, own, where=self._unseen_col)
-
-        f = self.field
-        f[0] = own
-        reach = self.range
-        a = heading + self._half
-        f[1, 0] = own[0] + reach * math.cos(a)
-        f[1, 1] = own[1] + reach * math.sin(a)
-        a = heading - self._half
-        f[2, 0] = own[0] + reach * math.cos(a)
-        f[2, 1] = own[1] + reach * math.sin(a)
+        poses, me = self._in_poses, 3 * self.self_index
+        ox, oy = poses[me], poses[me + 1]
+        heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
+        positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
+        rects, seen, half, reach = self._rects, self._seen, self._half, self.range
+        for k, row in enumerate(self._rows):
+            x, y = poses[3 * row], poses[3 * row + 1]
+            clear = not sight_blocked(ox, oy, x, y, rects)
+            line_of_sight[k] = 1.0 if clear else 0.0
+            if clear and in_visual_field_scalar(ox, oy, heading, x, y, half, reach):
+                certainties[k] = 1.0
+                positions[2 * k], positions[2 * k + 1] = x, y
+                seen[k] = True
+            else:
+                certainties[k] = 0.0
+                if not seen[k]:
+                    positions[2 * k], positions[2 * k + 1] = ox, oy
+        f = self._out_field
+        f[0], f[1] = ox, oy
+        a = heading + half
+        f[2], f[3] = ox + reach * math.cos(a), oy + reach * math.sin(a)
+        a = heading - half
+        f[4], f[5] = ox + reach * math.cos(a), oy + reach * math.sin(a)

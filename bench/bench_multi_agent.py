@@ -1,0 +1,115 @@
+"""Speed of the multi-robot system (issue 10): graphs/multi_agent.yaml, whole and per module.
+
+    python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--executor serial|batched]
+
+Prints the tick rate of the whole graph (goal: >= 5000 ticks/s = 500x real time at 0.1 s
+ticks), the cost per instance and tick of each module class (timed by wrapping each
+instance's tick in a separate pass), and, as a machine-independent unit measured in the
+same run, the cost of one small numpy ufunc call (np.add on 3 elements with out=): the
+tick's cost in those calls is a ratio that holds from machine to machine better than
+microseconds do.  Best of ``--repeats``; the load average is printed because the machine
+may be shared.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def ufunc_cost(n=200_000) -> float:
+    """Seconds per np.add(a, b, out=c) on 3-element arrays (best of 5)."""
+    a, b, c = np.ones(3), np.ones(3), np.empty(3)
+    add = np.add
+    best = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            add(a, b, out=c)
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best
+
+
+def build(graph_file, overrides=None, executor=None):
+    from ikaros_py import Runtime, load_graph
+    graph = load_graph(ROOT / graph_file, overrides=overrides or {})
+    kwargs = {"executor": executor} if executor else {}
+    return Runtime(graph, seed=0, **kwargs)
+
+
+def whole_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        rt = build(graph_file, overrides, executor)
+        rt.run(50)                                   # warm-up: first-tick checks, caches
+        t0 = time.perf_counter()
+        rt.run(ticks)
+        best = min(best, time.perf_counter() - t0)
+        rt.close()
+    return ticks / best
+
+
+def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]:
+    """class name -> (instances, seconds per instance and tick): each class's tick wrapped
+    in a timer (patched on the class before the build, so every executor calls it)."""
+    from ikaros_py import Runtime, load_graph
+    graph = load_graph(ROOT / graph_file, overrides=overrides or {})
+    classes = {spec.cls for spec in graph.instances.values()}
+    spent, count = defaultdict(float), defaultdict(int)
+    for spec in graph.instances.values():
+        count[spec.class_name] += 1
+    clock = time.perf_counter
+    originals = {cls: cls.__dict__.get("tick") for cls in classes}
+
+    def timed(cls, original):
+        name = cls.__name__
+
+        def tick(self):
+            t0 = clock()
+            original(self)
+            spent[name] += clock() - t0
+        return tick
+    try:
+        for cls in classes:
+            cls.tick = timed(cls, cls.tick)
+        rt = Runtime(graph, seed=0)
+        rt.run(50)
+        spent.clear()
+        rt.run(ticks)
+    finally:
+        for cls, original in originals.items():
+            if original is None:
+                del cls.tick
+            else:
+                cls.tick = original
+    return {c: (count[c], spent[c] / ticks / count[c]) for c in spent}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ticks", type=int, default=3000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--graph", default="graphs/multi_agent.yaml")
+    args = ap.parse_args(argv)
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
+          f"numpy {np.__version__}")
+    unit = ufunc_cost()
+    print(f"one small numpy ufunc call: {unit * 1e6:.2f} us (the unit below)")
+    rate = whole_rate(args.graph, args.ticks, args.repeats)
+    dt = build(args.graph).clock.dt
+    tick = 1.0 / rate
+    print(f"{args.graph}: {rate:.0f} ticks/s = {rate * dt:.0f}x real time (goal >= 500x); "
+          f"{tick * 1e6:.0f} us per tick = {tick / unit:.0f} ufunc calls")
+    for cname, (n, sec) in sorted(per_class(args.graph, args.ticks).items(), key=lambda kv: -kv[1][1]):
+        print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
+
+
+if __name__ == "__main__":
+    main()
