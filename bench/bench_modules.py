@@ -2,7 +2,7 @@
 
     python bench/bench_modules.py [--repeats 5]
 
-For every instance in tests/reference_recordings/*.npz, the module class as it is now and
+For every instance in tests/modules/reference_recordings/*.npz, the module class as it is now and
 as it was at the commit that made the recording (its source read with ``git show``,
 imported as a throw-away package) are each fed the recorded inputs tick by tick; only the
 ``tick`` calls are timed.  Both run in the same process, interleaved, best of
@@ -26,13 +26,17 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-REFS = ROOT / "tests" / "reference_recordings"
+REFS = ROOT / "tests" / "modules" / "reference_recordings"
 
 
 def baseline_class(cls, commit: str, cache: dict):
     """``cls`` as defined at ``commit``: its package directory extracted into a temporary
     package (with an empty ``__init__``, so that only what the module imports is loaded)."""
     src = Path(inspect.getsourcefile(cls)).resolve().relative_to(ROOT)
+    tracked = subprocess.run(["git", "ls-tree", "-r", "--name-only", commit, "modules/"], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout.split()
+    if str(src) not in tracked:          # moved since: the file of that name then
+        src = Path(next(f for f in tracked if Path(f).name == src.name))
     pkg_dir = src.parent
     key = (commit, str(pkg_dir))
     if key not in cache:
