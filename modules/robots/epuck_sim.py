@@ -482,7 +482,7 @@ class _Track:
             d = math.hypot(t * dx + ax - px, t * dy + ay - py)
             if d < best:
                 best, delta = d, rel + t * ln
-        for k, (ax, ay, dx, dy, ln, ln2, c) in enumerate(self.segs):   # the copies a lap earlier
+        for k, (ax, ay, dx, dy, ln, ln2, _c) in enumerate(self.segs):   # the copies a lap earlier
             rel = rels[k] - L                             # < -back, so lo = -back
             hi = rel + ln
             if hi > ahead:
