@@ -31,6 +31,10 @@ modules:
       start_jitter: 0.1
       wheel_noise: 0.2
       speed: 0.1
+      # The obstacles are visual occluders (the paper's "visual obstacles"): the guards drive
+      # behind them, and at x = +-0.8 through the wall's ends, so they are not solid here.
+      # Robots still never overlap each other (body_radius 0.037 m).
+      obstacles: []
   scout1: {graph: scout.yaml, params: {index: 2}}
   scout2: {graph: scout.yaml, params: {index: 3}}
   scout3: {graph: scout.yaml, params: {index: 4}}

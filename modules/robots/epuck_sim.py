@@ -117,8 +117,19 @@ class EpuckSim(Module):
     Each robot is a differential-drive e-puck (wheel radius ``wheel_radius``, wheel
     separation ``axle``, wheel speeds limited to +-``max_wheel_speed``).  A robot with
     a path (a closed polyline in the world frame) follows it forever by pure pursuit
-    at ``speed``; a robot without one stays where it is (wheel speeds 0).  Kinematics
-    only: no collisions.
+    at ``speed``; a robot without one stays where it is (wheel speeds 0).
+
+    Bodies: every robot is a disc of radius ``body_radius``; ``obstacles`` are closed
+    axis-aligned rectangles.  Robots never overlap each other or an obstacle (touching
+    is allowed): a robot whose step would make its disc overlap another robot's or an
+    obstacle *waits* -- it does not move that tick (pose unchanged, ``wheel_speeds`` 0)
+    and tries again the next one, so a guard behind a stopped robot queues until the
+    way is free, and two robots driving head-on into each other wait for ever (no
+    sliding, no path planning).  Path followers move in row order, each checked against
+    the others' poses as they are at that moment, so no two final poses overlap.
+    Starting poses that overlap are a parameter error.  The paper's obstacles are
+    visual occluders the guards drive behind (and through): graphs/multi_agent.yaml
+    gives the simulator no obstacles (``obstacles: []``).
 
     Randomness (what a real experiment would not control), drawn from ``self.rng``
     (seeded from the run seed and the instance name: same seed, same run, bit for
@@ -201,6 +212,12 @@ class EpuckSim(Module):
                              doc="width of each path follower's own random start offset, lap fraction 0..1, "
                                  "drawn from rng: U[-start_jitter/2, start_jitter/2) (changes the followers' "
                                  "relative phase; 0 = none)")
+    obstacles = Parameter(default=[], type="list",
+                          doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that no "
+                              "robot's body may overlap (a robot about to waits); [] = an open floor")
+    body_radius = Parameter(default=0.037, doc="radius of every robot's body, metres (e-puck: 0.037); robots "
+                                               "keep their centres >= 2 body_radius apart, >= body_radius "
+                                               "from obstacles (0: points, nothing collides)")
     wheel_noise = Parameter(default=0.0,
                             doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
                                 "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
@@ -231,6 +248,7 @@ class EpuckSim(Module):
                                            else f"must be a non-negative number, got {value!r}")
         paths = self._check_paths(n)
         starts = self._check_start(n)
+        self._rects = self._check_bodies()
         pose[:, 2] = wrap_angle(pose[:, 2])
 
         self.followers = [i for i, p in enumerate(paths) if p is not None]
@@ -268,6 +286,10 @@ class EpuckSim(Module):
         self._out_positions, self._out_wheels = flat_view(self.positions), flat_view(self.wheel_speeds)
         self._noise = np.zeros((len(self._tracks), 2))
         self._noise_flat = flat_view(self._noise)
+        # bodies: centres of every robot as plain floats (followers' kept current), obstacles
+        self._centres = [float(v) for v in pose[:, :2].ravel()]
+        self._reach2 = (2.0 * self.body_radius) ** 2
+        self._check_start_overlaps(pose)
 
     def _check_paths(self, n):
         paths = self.paths
@@ -309,6 +331,37 @@ class EpuckSim(Module):
             if out[i] is not None:
                 out[i] = float((out[i] + shift + jitter[row]) % 1.0)
         return out
+
+    def _check_bodies(self):
+        """Obstacles as (xmin, ymin, xmax, ymax) float tuples; body_radius checked."""
+        if not (_is_number(self.body_radius) and self.body_radius >= 0):
+            raise self.parameter_error("body_radius", f"must be a non-negative number of metres, "
+                                       f"got {self.body_radius!r}")
+        obstacles = self.obstacles
+        if not isinstance(obstacles, list):
+            raise self.parameter_error("obstacles", f"must be a list of [xmin, ymin, xmax, ymax] rectangles, "
+                                       f"got {obstacles!r}")
+        for k, rect in enumerate(obstacles):
+            if not (isinstance(rect, (list, tuple)) and len(rect) == 4 and all(_is_number(v) for v in rect)):
+                raise self.parameter_error("obstacles", f"entry {k} must be [xmin, ymin, xmax, ymax] (metres), "
+                                           f"got {rect!r}")
+            if rect[0] > rect[2] or rect[1] > rect[3]:
+                raise self.parameter_error("obstacles", f"entry {k} {list(rect)!r} has xmin > xmax or ymin > ymax")
+        return [tuple(float(v) for v in rect) for rect in obstacles]
+
+    def _check_start_overlaps(self, pose):
+        """Robots may touch at the start, not overlap (each other or an obstacle)."""
+        for i in range(self.n):
+            x, y = float(pose[i, 0]), float(pose[i, 1])
+            for j in range(i):
+                d = math.hypot(x - pose[j, 0], y - pose[j, 1])
+                if d * d < self._reach2:
+                    raise self.parameter_error("robots", f"robots {j} and {i} overlap at the start: centres "
+                                               f"{d:.3g} m apart, bodies need {2 * self.body_radius:g} m "
+                                               "(2 x body_radius)")
+            if self._in_obstacle(x, y):
+                raise self.parameter_error("obstacles", f"robot {i} at ({x:.3g}, {y:.3g}) overlaps an "
+                                           f"obstacle at the start (body_radius {self.body_radius:g} m)")
 
     def _check_start(self, n):
         start = self.start
@@ -359,6 +412,7 @@ class EpuckSim(Module):
         which numpy would spend ~1 us per call on (measured: 318 us per tick vectorised
         over the followers, see bench/bench_multi_agent.py)."""
         poses, positions, laps, wheels = self._out_poses, self._out_positions, self._out_laps, self._out_wheels
+        centres = self._centres
         noisy = self.wheel_noise > 0.0
         if noisy and self._tracks:
             self.rng.standard_normal(out=self._noise)       # one draw per tick: (followers, 2), row-major
@@ -391,14 +445,42 @@ class EpuckSim(Module):
             right *= scale
             omega *= scale
             v = scale * v_cruise
-            wheels[2 * i], wheels[2 * i + 1] = left, right
             if noisy:       # the wheels do the command plus noise (wheel_speeds shows the command)
                 nl = min(max(noise[2 * k] * wn + left, -wmax), wmax)
                 nr = min(max(noise[2 * k + 1] * wn + right, -wmax), wmax)
                 v = r * (nr + nl) / 2.0
                 omega = r * (nr - nl) / axle
-            track.x, track.y, track.theta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
+            nx, ny, ntheta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
+            if self._overlaps(i, nx, ny):
+                left = right = 0.0                          # waits (see the class docstring)
+            else:
+                track.x, track.y, track.theta = nx, ny, ntheta
+                centres[2 * i], centres[2 * i + 1] = nx, ny
+            wheels[2 * i], wheels[2 * i + 1] = left, right
 
+    def _overlaps(self, i: int, x: float, y: float) -> bool:
+        """Whether robot i's body at (x, y) would overlap another robot's body (at its
+        current position) or an obstacle.  Touching is not overlapping."""
+        reach2 = self._reach2
+        if reach2 > 0.0:
+            centres = self._centres
+            for j in range(self.n):
+                if j != i:
+                    dx, dy = centres[2 * j] - x, centres[2 * j + 1] - y
+                    if dx * dx + dy * dy < reach2:
+                        return True
+        return bool(self._rects) and self._in_obstacle(x, y)
+
+    def _in_obstacle(self, x: float, y: float) -> bool:
+        """Whether a body at (x, y) overlaps an obstacle (its distance to the closed
+        rectangle is below body_radius)."""
+        r2 = self.body_radius * self.body_radius
+        for xmin, ymin, xmax, ymax in self._rects:
+            dx = xmin - x if x < xmin else x - xmax if x > xmax else 0.0
+            dy = ymin - y if y < ymin else y - ymax if y > ymax else 0.0
+            if dx * dx + dy * dy < r2:
+                return True
+        return False
 
 HALF_PI = 0.5 * math.pi
 

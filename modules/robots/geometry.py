@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 __all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "SegmentRectTest", "segments_hit_rects",
-           "segment_rect_intervals", "sight_blocked", "in_visual_field", "in_visual_field_scalar",
+           "segment_rect_intervals", "sight_blocked", "sight_blocked_by_bodies", "in_visual_field", "in_visual_field_scalar",
            "distance_to_polyline"]
 
 TWO_PI = 2.0 * math.pi
@@ -176,6 +176,28 @@ def sight_blocked(x0: float, y0: float, x1: float, y1: float, rects) -> bool:
         else:
             ay, by = -math.inf, math.inf
         if max(ax, ay, 0.0) <= min(bx, by, 1.0):
+            return True
+    return False
+
+
+def sight_blocked_by_bodies(x0: float, y0: float, x1: float, y1: float, poses, rows, radius: float) -> bool:
+    """Whether the segment (x0, y0) -> (x1, y1) comes within ``radius`` (closed) of the
+    centre of any robot in ``rows`` of ``poses`` (a flat sequence of [x, y, theta] triples,
+    e.g. a :func:`ikaros_py.flat.flat_view` of an (n, 3) array): robot bodies as discs."""
+    dx, dy = x1 - x0, y1 - y0
+    lox, hix = (x0, x1) if x0 <= x1 else (x1, x0)
+    loy, hiy = (y0, y1) if y0 <= y1 else (y1, y0)
+    lox, hix, loy, hiy = lox - radius, hix + radius, loy - radius, hiy + radius
+    length2 = dx * dx + dy * dy
+    r2 = radius * radius
+    for j in rows:
+        cx, cy = poses[3 * j], poses[3 * j + 1]
+        if cx < lox or cx > hix or cy < loy or cy > hiy:
+            continue
+        t = ((cx - x0) * dx + (cy - y0) * dy) / length2 if length2 > 0.0 else 0.0
+        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        ex, ey = x0 + t * dx - cx, y0 + t * dy - cy
+        if ex * ex + ey * ey <= r2:
             return True
     return False
 

@@ -13,7 +13,7 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.flat import flat_view
 
-from .geometry import in_visual_field_scalar, sight_blocked
+from .geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 
 __all__ = ["VisualFilter"]
 
@@ -47,7 +47,7 @@ def _is_number(v) -> bool:
 
 class VisualFilter(Module):
     """One scout's view of the other robots: the visual field "curtains" the world
-    (paper section 3.1, Fig. 5), and obstacles block the line of sight.
+    (paper section 3.1, Fig. 5), and obstacles and other robots block the line of sight.
 
     Frames and units: world frame, metres, x right, y up; angles in radians,
     counter-clockwise from +x; ``fov`` in degrees.
@@ -64,12 +64,14 @@ class VisualFilter(Module):
       is all around),
     * the sight line, the segment from the scout's centre to the target's centre,
       meets no obstacle (closed axis-aligned rectangles; a sight line that only
-      touches an obstacle's edge counts as blocked, as does one lying wholly inside).
+      touches an obstacle's edge counts as blocked, as does one lying wholly inside),
+    * and, with ``robots_occlude`` (the default), passes no other robot's body: the
+      disc of radius ``body_radius`` around the centre of every row of ``poses``
+      except the scout and the target (touching counts as blocked, as for obstacles).
 
-    Targets are points at their centres: ``body_radius`` does not enter the test
-    (a partly visible robot whose centre is hidden counts as hidden); it is
-    checked and kept as the documented size of the robots.  Other robots do not
-    occlude.  A NaN heading sees nothing (unless fov is 360).
+    Targets are seen at their centres: a partly visible robot whose centre is hidden
+    counts as hidden.  ``robots_occlude: false`` gives the paper's rule, where only
+    obstacles hide (robots are points).  A NaN heading sees nothing (unless fov is 360).
 
     ``positions``/``certainties`` connect to AttentiveTracker's inputs of the same
     names: the exact world position and 1.0 while visible, the last seen position
@@ -91,16 +93,19 @@ class VisualFilter(Module):
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
                               "block the line of sight (xmin <= xmax, ymin <= ymax; equal makes a thin wall)")
     body_radius = Parameter(default=0.037,
-                            doc="robot body radius, metres (e-puck: 0.037); visibility uses the centres, so "
-                                "this does not change what is seen (see the class docstring)")
+                            doc="robot body radius, metres (e-puck: 0.037): the disc by which another robot "
+                                "blocks a sight line (with robots_occlude)")
+    robots_occlude = Parameter(default=True,
+                               doc="other robots' bodies block the line of sight like obstacles (false: only "
+                                   "obstacles do, robots are points, as in the paper)")
 
     positions = Output(shape=_n_targets, doc="(m, 2) target positions as the scout sees them, world metres: "
                                              "exact while visible, last seen while not (initially the "
                                              "scout's own position)")
     certainties = Output(shape=_n_targets_1, doc="(m,) 1.0 while the target is visible, 0.0 while not")
     line_of_sight = Output(shape=_n_targets_1,
-                           doc="(m,) 1.0 where no obstacle blocks the segment scout -> target, whatever the "
-                               "visual field (diagnostics)")
+                           doc="(m,) 1.0 where no obstacle (and, with robots_occlude, no other robot's body) "
+                               "blocks the segment scout -> target, whatever the visual field (diagnostics)")
     field = Output(shape=(3, 2), doc="the visual field as a triangle [apex, left corner, right corner], world "
                                      "metres: the scout's position and the points at distance range at "
                                      "heading + fov/2 (left) and heading - fov/2 (right); for plots only; for "
@@ -141,6 +146,9 @@ class VisualFilter(Module):
         self._half = 0.5 * self._fov
         self._rects = [tuple(float(v) for v in r) for r in rects]     # cached edges, plain floats
         self._seen = [False] * len(rows)
+        # per target: the rows whose bodies may block its sight line (all but scout and target)
+        self._blockers = [[j for j in range(n) if j not in (self.self_index, row)] if self.robots_occlude else []
+                          for row in rows]
         # Plain-Python tick on flat views (issue 10: two targets and six rectangles are
         # ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
         self._in_poses = flat_view(self.poses)
@@ -171,9 +179,11 @@ class VisualFilter(Module):
         heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
         positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
         rects, seen, half, reach = self._rects, self._seen, self._half, self.range
+        radius, blockers = self.body_radius, self._blockers
         for k, row in enumerate(self._rows):
             x, y = poses[3 * row], poses[3 * row + 1]
-            clear = not sight_blocked(ox, oy, x, y, rects)
+            clear = not (sight_blocked(ox, oy, x, y, rects) or
+                         (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
             line_of_sight[k] = 1.0 if clear else 0.0
             if clear and in_visual_field_scalar(ox, oy, heading, x, y, half, reach):
                 certainties[k] = 1.0

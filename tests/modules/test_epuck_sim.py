@@ -198,6 +198,60 @@ def test_deterministic():
     assert np.array_equal(a, b)
 
 
+# -- bodies: robots never overlap ------------------------------------------------------------
+R_BODY = 0.037
+
+
+def centre_gaps(rec):
+    """(ticks, n, n) distances between robot centres, the diagonal at infinity."""
+    p = rec["positions"]
+    d = np.hypot(*(p[:, :, None, :] - p[:, None, :, :]).transpose(3, 0, 1, 2))
+    d[:, np.arange(p.shape[1]), np.arange(p.shape[1])] = np.inf
+    return d
+
+
+def test_robots_driving_head_on_stop_before_they_touch_and_wait():
+    # two followers on the same line in opposite directions, one more sitting in the middle of
+    # a third one's path
+    params = dict(robots=[[0, 0, 0]] * 3 + [[0.5, 1.0, 0.0]],
+                  paths=[[[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 1.0]]])
+    rec = run(sim(**params), 200, "positions", "wheel_speeds", "laps")
+    gaps = centre_gaps(rec)
+    assert gaps.min() >= 2 * R_BODY                                         # never overlap
+    assert gaps[:, 0, 1].min() < 2 * R_BODY + 0.02                          # but they did come close
+    assert gaps[:, 2, 3].min() < 2 * R_BODY + 0.02
+    # from then on they wait: positions frozen, wheels at 0, no lap completed
+    assert np.all(rec["positions"][-50:] == rec["positions"][-1])
+    assert np.all(rec["wheel_speeds"][-50:, :3] == 0.0) and np.all(rec["laps"] == 0)
+    # points pass through each other: the same run with body_radius 0 completes laps
+    free = run(sim(body_radius=0.0, **params), 200, "laps")
+    assert free["laps"][-1, :3].tolist() == [1, 1, 1]
+
+
+def test_a_guard_queues_behind_a_waiting_one():
+    # guard 1 follows guard 0 closely on a loop that a stationary robot blocks: guard 0 waits
+    # at the robot, guard 1 behind guard 0, without an overlap
+    loop = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.6], [0.0, 0.6]]
+    blocked = run(sim(robots=[[0, 0, 0], [0, 0, 0], [1.0, 0.3, 0.0]], paths=[loop, loop], start=[0.05, 0.0]),
+                  400, "positions", "laps")
+    gaps = centre_gaps(blocked)
+    assert gaps.min() >= 2 * R_BODY
+    assert gaps[-1, 0, 2] < 2 * R_BODY + 0.02 and gaps[-1, 1, 0] < 2 * R_BODY + 0.02    # a queue
+    assert np.all(blocked["laps"][-1] == 0)
+
+
+def test_robots_never_enter_an_obstacle():
+    wall = [0.45, -0.5, 0.55, 0.5]
+    rec = run(sim(robots=[[0, 0, 0]], paths=[[[0.0, 0.0], [1.0, 0.0]]], obstacles=[wall]), 150, "positions")
+    x = rec["positions"][:, 0, 0]
+    assert x.max() <= wall[0] - R_BODY + 1e-12 and x.max() > wall[0] - R_BODY - 0.02
+    with pytest.raises(GraphError, match="overlaps an obstacle at the start"):
+        sim(robots=[[0.5, 0.0, 0.0]], obstacles=[wall])
+    with pytest.raises(GraphError, match="robots 0 and 1 overlap at the start"):
+        sim(robots=[[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    sim(robots=[[0.0, 0.0, 0.0], [2 * R_BODY, 0.0, 0.0]])                  # touching is allowed
+
+
 # -- randomness from the seed ------------------------------------------------------------------
 def _start_fractions(h, rows=(0, 1)):
     """The lap fraction (by arc length, 0..1) where each follower started."""
@@ -222,7 +276,7 @@ def test_start_shift_and_jitter_draw_the_start_phases_from_the_seed():
 
 
 def test_start_jitter_only_moves_followers_with_a_start_fraction():
-    h = sim(seed=2, robots=[[0.0, -0.25, 0.0], [0, 0, 0]], paths=[RECT, RECT], start=[None, 0.25],
+    h = sim(seed=2, robots=[[0.0, -0.25, 0.0], [0, 0, 0]], paths=[RECT, [[5, 5], [6, 5]]], start=[None, 0.25],
             start_jitter=0.5)
     assert h["poses"][0].tolist() == [0.0, -0.25, 0.0]
     assert _start_fractions(h, rows=(1,))[0] != 0.25
@@ -269,6 +323,9 @@ def test_two_point_path_goes_there_and_back():
     ({"start_jitter": -0.1}, "start_jitter"),
     ({"wheel_noise": -1.0}, "wheel_noise"),
     ({"wheel_noise": float("inf")}, "wheel_noise"),
+    ({"body_radius": -0.01}, "body_radius"),
+    ({"obstacles": [[0, 0, 1]]}, "obstacles"),
+    ({"obstacles": [[1, 0, 0, 1]]}, "obstacles"),
 ])
 def test_bad_parameters_are_graph_errors(params, where):
     with pytest.raises(GraphError, match=f"parameter '{where}'"):

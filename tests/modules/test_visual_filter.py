@@ -12,7 +12,8 @@ from ikaros_py import Runtime, load_graph
 from ikaros_py.errors import GraphError
 from ikaros_py.modules.robots.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
                                                in_visual_field_scalar, segment_rect_intervals,
-                                               segments_hit_rects, sight_blocked, wrap_angle,
+                                               segments_hit_rects, sight_blocked, sight_blocked_by_bodies,
+                                               wrap_angle,
                                                wrap_angle_scalar)
 from ikaros_py.modules.robots.visual_filter import VisualFilter
 from ikaros_py.testing import ModuleHarness
@@ -63,6 +64,48 @@ def test_range_boundary_is_inclusive():
     assert h["certainties"][0] == 1.0
     h.step(poses=poses([0, 0, 0], [2.0 + 1e-9, 0.0, 0]))
     assert h["certainties"][0] == 0.0
+
+
+def test_another_robots_body_blocks_the_sight_line_unless_turned_off():
+    r = 0.037
+    # scout at 0, targets straight ahead (row 1) and up at 45 degrees (row 2); robot 3 on the
+    # first sight line, robot 4 just over a body radius beside the second one
+    p = poses([0, 0, 0], [1.0, 0.0, 0], [1.0, 1.0, 0], [0.5, 0.0, 0], [0.5, 0.5 + (r + 1e-6) * math.sqrt(2), 0])
+    h = vf(p, fov=120, targets=[1, 2])
+    h.step()
+    assert h["certainties"].tolist() == [0.0, 1.0] and h["line_of_sight"].tolist() == [0.0, 1.0]
+    # touching the sight line (distance exactly r... minus a hair) blocks, as for obstacles
+    p[4, 1] = 0.5 + (r - 1e-6) * math.sqrt(2)
+    h.step(poses=p)
+    assert h["certainties"].tolist() == [0.0, 0.0]
+    # a blocker behind the target or behind the scout does not hide it
+    p[3] = [1.0 + 2 * r, 0.0, 0]
+    p[4] = [-2 * r, 0.0, 0]
+    h.step(poses=p)
+    assert h["certainties"][0] == 1.0
+    # the paper's rule: robots are points, only obstacles hide
+    h = vf(poses([0, 0, 0], [1.0, 0.0, 0], [0.5, 0.0, 0]), targets=[1], robots_occlude=False)
+    h.step()
+    assert h["certainties"].tolist() == [1.0]
+    # the body size is a parameter: a thin robot beside the line no longer blocks
+    h = vf(poses([0, 0, 0], [1.0, 0.0, 0], [0.5, 0.02, 0]), targets=[1], body_radius=0.01)
+    h.step()
+    assert h["certainties"].tolist() == [1.0]
+
+
+def test_bodies_test_against_sampling():
+    rng = np.random.default_rng(3)
+    flat = rng.uniform(-1, 1, (30, 3))
+    for _ in range(300):
+        a, b = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+        radius = float(rng.uniform(0.01, 0.2))
+        t = np.linspace(0, 1, 4001)[:, None]
+        pts = a + t * (b - a)
+        want = bool((np.hypot(*(pts[:, None, :] - flat[None, :, :2]).transpose(2, 0, 1)) <= radius).any())
+        got = sight_blocked_by_bodies(*map(float, a), *map(float, b), flat.ravel().tolist(), range(30), radius)
+        if got != want:                   # only where sampling misses a graze by < one sample step
+            d = np.min(np.hypot(*(pts[:, None, :] - flat[None, :, :2]).transpose(2, 0, 1)))
+            assert got and d - radius < np.hypot(*(b - a)) / 4000
 
 
 def test_an_obstacle_between_blocks_and_one_beside_does_not():
@@ -123,11 +166,11 @@ def test_visibility_toggles_at_exactly_half_the_fov(fov):
 
 def test_targets_default_to_everyone_but_the_scout():
     p = poses([0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0])
-    h = vf(p, self_index=2, fov=360)
+    h = vf(p, self_index=2, fov=360, robots_occlude=False)       # (row 1 would hide row 0)
     assert h["positions"].shape == (3, 2)
     h.step()
     assert h["positions"].tolist() == [[0, 0], [1, 0], [3, 0]]
-    h2 = vf(p, self_index=2, targets=[3, 0], fov=360)
+    h2 = vf(p, self_index=2, targets=[3, 0], fov=360, robots_occlude=False)
     h2.step()
     assert h2["positions"].tolist() == [[3, 0], [0, 0]]
 
