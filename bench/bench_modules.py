@@ -1,11 +1,13 @@
 """Per-module speed against the baseline version, on the reference recordings' inputs.
 
-    python bench/bench_modules.py [--repeats 5]
+    python bench/bench_modules.py [--repeats 5] [--baseline COMMIT]
 
-For every instance in tests/modules/reference_recordings/*.npz, the module class as it is now and
-as it was at the commit that made the recording (its source read with ``git show``,
-imported as a throw-away package) are each fed the recorded inputs tick by tick; only the
-``tick`` calls are timed.  Both run in the same process, interleaved, best of
+For every instance in tests/modules/reference_recordings/*.npz, the module class as it is
+now and as it was at the baseline commit (default: the last one before issue 10's speed
+work; its source read with ``git show``, imported as a throw-away package) are each fed
+the recorded inputs tick by tick; only the ``tick`` calls are timed.  Parameters the
+baseline does not know (added since, e.g. VisualFilter's robots_occlude) are left out
+for it, so it may do less work than today's version.  Both run in the same process, interleaved, best of
 ``--repeats``: the ratio baseline / now is what this benchmark reports (microseconds
 depend on the machine and its load, printed too).  Needs the git history.
 """
@@ -27,6 +29,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 REFS = ROOT / "tests" / "modules" / "reference_recordings"
+BASELINE = "16d7ac8df40a2fe728f3fa4768e295bcf3e41075"     # seeds added, nothing optimised yet
 
 
 def baseline_class(cls, commit: str, cache: dict):
@@ -61,7 +64,8 @@ def time_instance(cls, entry, index, data) -> float:
     """Seconds per tick of one instance of ``cls`` fed its recorded inputs."""
     from ikaros_py.testing import ModuleHarness
     inputs = {port: data[key] for port, key in entry["inputs"].items()}
-    h = ModuleHarness(cls, params=entry["params"], inputs={p: v[0] for p, v in inputs.items()},
+    params = {k: v for k, v in entry["params"].items() if k in cls.parameters}
+    h = ModuleHarness(cls, params=params, inputs={p: v[0] for p, v in inputs.items()},
                       seed=index["seed"], tick_duration=index["tick_duration"], name=entry["name"])
     h.step(**{p: v[0] for p, v in inputs.items()})        # first tick: rebinding check, caches
     tick, clock, spent = h.module.tick, time.perf_counter, 0.0
@@ -76,6 +80,7 @@ def time_instance(cls, entry, index, data) -> float:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--baseline", default=BASELINE, help="commit to compare with (default: %(default).10s)")
     args = ap.parse_args(argv)
     from ikaros_py.plugins import Registry
     registry, cache = Registry(), {}
@@ -83,7 +88,7 @@ def main(argv=None):
     for path in sorted(REFS.glob("*.npz")):
         data = np.load(path)
         index = json.loads(str(data["index"]))
-        commit = index["commit"].split("+")[0]
+        commit = args.baseline
         now, before = defaultdict(lambda: float("inf")), defaultdict(lambda: float("inf"))
         counts = defaultdict(int)
         for name, entry in index["instances"].items():

@@ -287,7 +287,7 @@ class EpuckSim(Module):
         self._noise = np.zeros((len(self._tracks), 2))
         self._noise_flat = flat_view(self._noise)
         # bodies: centres of every robot as plain floats (followers' kept current), obstacles
-        self._centres = [float(v) for v in pose[:, :2].ravel()]
+        self._cx, self._cy = [float(v) for v in pose[:, 0]], [float(v) for v in pose[:, 1]]
         self._reach2 = (2.0 * self.body_radius) ** 2
         self._check_start_overlaps(pose)
 
@@ -412,7 +412,7 @@ class EpuckSim(Module):
         which numpy would spend ~1 us per call on (measured: 318 us per tick vectorised
         over the followers, see bench/bench_multi_agent.py)."""
         poses, positions, laps, wheels = self._out_poses, self._out_positions, self._out_laps, self._out_wheels
-        centres = self._centres
+        cx, cy = self._cx, self._cy
         noisy = self.wheel_noise > 0.0
         if noisy and self._tracks:
             self.rng.standard_normal(out=self._noise)       # one draw per tick: (followers, 2), row-major
@@ -455,7 +455,7 @@ class EpuckSim(Module):
                 left = right = 0.0                          # waits (see the class docstring)
             else:
                 track.x, track.y, track.theta = nx, ny, ntheta
-                centres[2 * i], centres[2 * i + 1] = nx, ny
+                cx[i], cy[i] = nx, ny
             wheels[2 * i], wheels[2 * i + 1] = left, right
 
     def _overlaps(self, i: int, x: float, y: float) -> bool:
@@ -463,12 +463,12 @@ class EpuckSim(Module):
         current position) or an obstacle.  Touching is not overlapping."""
         reach2 = self._reach2
         if reach2 > 0.0:
-            centres = self._centres
-            for j in range(self.n):
-                if j != i:
-                    dx, dy = centres[2 * j] - x, centres[2 * j + 1] - y
-                    if dx * dx + dy * dy < reach2:
-                        return True
+            j = 0
+            for cx, cy in zip(self._cx, self._cy):
+                dx, dy = cx - x, cy - y
+                if dx * dx + dy * dy < reach2 and j != i:
+                    return True
+                j += 1
         return bool(self._rects) and self._in_obstacle(x, y)
 
     def _in_obstacle(self, x: float, y: float) -> bool:
