@@ -7,14 +7,15 @@ description: a scout - visual filter, attentive tracker, epistemic action, robot
 params:
   index: 2                 # the scout's row in the simulator's poses
   heading: 1.5708          # initial head direction, rad (world frame: pi/2 looks up, +y)
+  targets: [0, 1]          # the guards' rows in the simulator's poses
 modules:
-  visual_filter:     {class: VisualFilter, params: {self_index: "${index}", targets: [0, 1], fov: 60}}
+  visual_filter:     {class: VisualFilter, params: {self_index: "${index}", targets: "${targets}", fov: 60}}
   attentive_tracker:
     class: AttentiveTracker
     params: {matching_radius: 0.15, alpha: 0.97, fallback: last_seen, center: [0.0, 0.0]}
   epistemic_action:  {class: EpistemicAction, params: {self_index: "${index}"}}
   head:              {class: RobotHead, params: {initial_direction: "${heading}"}}
-  error:             {class: PredictionError, params: {targets: [0, 1]}}
+  error:             {class: PredictionError, params: {targets: "${targets}"}}
 connections:
   - {from: visual_filter.positions, to: attentive_tracker.positions}
   - {from: visual_filter.certainties, to: attentive_tracker.certainties}

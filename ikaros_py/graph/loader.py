@@ -8,6 +8,7 @@ classes.  Shapes are the builder's business (see ``build.py``).
 """
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import math
 import numbers
@@ -19,14 +20,19 @@ import yaml
 from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText, parse_text
 from ..plugins import Registry
+from .arithmetic import ExpressionError, evaluate
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
 
 TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
-MODULE_KEYS = ("class", "graph", "params", "description")
+MODULE_KEYS = ("class", "graph", "params", "description", "count")
 CONNECTION_KEYS = ("from", "to", "delay")
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
+SUBST_RE = re.compile(r"\$\{([^{}]*)\}")           # ${name} or ${arithmetic}, see arithmetic.py
+NAME_ONLY_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*$")
+GLOB_CHARS = re.compile(r"[*?\[]")
+COUNT_KEYS = {"count", "item"}         # a list item {count: N, item: X} becomes N items (see _substitute)
+MAX_COUNT = 100_000
 OVERRIDE_WHERE = "--set"
 GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
 
@@ -49,6 +55,16 @@ class _Scope:
                 return True, scope.values[key], scope.where[key]
             scope = scope.parent
         return False, None, None
+
+
+class _Index(_Scope):
+    """The scope of one copy of a ``count:`` entry (or list item): ``i`` = 1..N, all else
+    from the enclosing scope."""
+
+    def __init__(self, parent: "_Scope | None", i: int):
+        super().__init__(parent.name if parent is not None else "", parent)
+        self.values["i"], self.where["i"] = i, Where("count")
+        self.declared.add("i")
 
 
 def load_graph(path, overrides: dict | None = None, plugins=(), registry: Registry | None = None) -> Graph:
@@ -152,28 +168,16 @@ class _Loader:
             line = line_of(modules, name)
             if not isinstance(name, str) or not NAME_RE.match(name):
                 raise GraphError(f"invalid instance name {name!r}: use letters, digits and _", file, line)
-            full = prefix + name
-            if full in self.instances or full in self.groups:
-                raise GraphError(f"duplicate instance name '{full}'", file, line)
             if not isinstance(entry, dict):
-                raise GraphError(f"module '{full}' must be a mapping with 'class:' or 'graph:'", file, line)
-            for key in entry:
-                if key not in MODULE_KEYS:
-                    raise GraphError(f"unknown key '{key}' in module '{full}'{did_you_mean(key, MODULE_KEYS)}",
-                                     file, line_of(entry, key, line))
-            has_class, has_graph = "class" in entry, "graph" in entry
-            if has_class == has_graph:
-                what = "both 'class' and 'graph'" if has_class else "neither 'class' nor 'graph'"
-                raise GraphError(f"module '{full}' has {what}: give exactly one", file, line)
-            params = entry.get("params", MarkedDict())
-            if params is None:
-                params = MarkedDict()
-            if not isinstance(params, dict):
-                raise GraphError(f"'params' of '{full}' must be a mapping", file, line_of(entry, "params", line))
-            if has_class:
-                self._add_instance(full, entry, params, file, line, scope)
+                raise GraphError(f"module '{prefix + name}' must be a mapping with 'class:' or 'graph:'", file, line)
+            if "count" in entry:
+                # count: N makes instances NAME1 .. NAMEN; ${i} is 1 .. N inside the entry
+                n = self._count(entry["count"], scope, Where(file, line_of(entry, "count", line)),
+                                f"'count' of module '{prefix + name}'")
+                for k in range(1, n + 1):
+                    self._add_entry(prefix, f"{name}{k}", entry, file, line, _Index(scope, k), stack)
             else:
-                self._add_group(full, entry, params, file, line, scope, stack)
+                self._add_entry(prefix, name, entry, file, line, scope, stack)
 
         connections = doc.get("connections", [])
         if not isinstance(connections, list):
@@ -191,6 +195,43 @@ class _Loader:
             if not isinstance(pattern, str):
                 raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
+
+    def _add_entry(self, prefix, name, entry, file, line, scope, stack):
+        """One module or group entry of a ``modules:`` mapping under its (full) name."""
+        full = prefix + name
+        if full in self.instances or full in self.groups:
+            raise GraphError(f"duplicate instance name '{full}'", file, line)
+        for key in entry:
+            if key not in MODULE_KEYS:
+                raise GraphError(f"unknown key '{key}' in module '{full}'{did_you_mean(key, MODULE_KEYS)}",
+                                 file, line_of(entry, key, line))
+        has_class, has_graph = "class" in entry, "graph" in entry
+        if has_class == has_graph:
+            what = "both 'class' and 'graph'" if has_class else "neither 'class' nor 'graph'"
+            raise GraphError(f"module '{full}' has {what}: give exactly one", file, line)
+        params = entry.get("params", MarkedDict())
+        if params is None:
+            params = MarkedDict()
+        if not isinstance(params, dict):
+            raise GraphError(f"'params' of '{full}' must be a mapping", file, line_of(entry, "params", line))
+        if has_class:
+            self._add_instance(full, entry, params, file, line, scope)
+        else:
+            self._add_group(full, entry, params, file, line, scope, stack)
+
+    def _count(self, value, scope, where, what) -> int:
+        """A repetition count: a non-negative integer, or ${...} giving one."""
+        value = self._substitute(value, scope, where)
+        if isinstance(value, RawText):
+            try:
+                value = parse_text(value)
+            except yaml.YAMLError:
+                pass
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_COUNT:
+            raise GraphError(f"{what} must be an integer in 0..{MAX_COUNT}, got {value!r}", where.file, where.line)
+        return value
 
     def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
         """A group's parameters: file defaults < instantiating entry < --set."""
@@ -318,31 +359,68 @@ class _Loader:
         if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
                              file, line_of(conn, "delay", line))
-        src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,
-                                  line_of(conn, "from", line), prefix)
-        dst, inp = self._endpoint(self._substitute(conn["to"], scope, Where(file, line)), "to", file,
-                                  line_of(conn, "to", line), prefix)
-        target = f"{dst}.{inp}"
-        if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
-            raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
-                             file, line)
-        self.targets[target] = Where(file, line)
-        self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+        ends = {}
+        for kind in ("from", "to"):
+            text = self._substitute(conn[kind], scope, Where(file, line))
+            ends[kind] = self._endpoints(text, kind, file, line_of(conn, kind, line), prefix)
+        if len(ends["from"]) > 1 and len(ends["to"]) > 1:
+            raise GraphError("a connection may use a pattern on one side only (many outputs to one multiple "
+                             "input, or one output to many inputs)", file, line)
+        if len(ends["from"]) > 1:
+            for dst, inp in ends["to"]:
+                if not self.instances[dst].cls.inputs[inp].multiple:
+                    raise GraphError(f"connection from '{conn['from']}': the pattern matches {len(ends['from'])} "
+                                     f"outputs, but input '{dst}.{inp}' ({self.instances[dst].class_name}) takes "
+                                     "one connection (it is not a multiple input)", file, line_of(conn, "from", line))
+        for src, out in ends["from"]:
+            for dst, inp in ends["to"]:
+                target = f"{dst}.{inp}"
+                if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
+                    raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
+                                     file, line)
+                self.targets[target] = Where(file, line)
+                self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+
+    def _endpoints(self, text, kind, file, line, prefix):
+        """[(instance, port)] named by ``text``: one INSTANCE.PORT, or a glob pattern over
+        full port names (``scout*.attentive_tracker.prediction``) in graph order."""
+        if not isinstance(text, str) or not GLOB_CHARS.search(text):
+            return [self._endpoint(text, kind, file, line, prefix)]
+        pattern = prefix + text
+        found = []
+        for full, inst in self.instances.items():
+            if not full.startswith(prefix):
+                continue
+            for port in (inst.cls.outputs if kind == "from" else inst.cls.inputs):
+                if fnmatch.fnmatchcase(f"{full}.{port}", pattern):
+                    found.append((full, port))
+        if not found:
+            word = "output" if kind == "from" else "input"
+            raise GraphError(f"connection {kind} '{text}': the pattern matches no {word}", file, line)
+        return found
 
     # -- substitution ---------------------------------------------------------------
     def _substitute(self, value, scope, where: Where):
-        """Replace ``${name}`` by a group parameter: the typed value when it is the
-        whole string, plain text otherwise.  Never evaluates anything."""
+        """Replace ``${name}`` by a group parameter and ``${expression}`` by its value
+        (arithmetic over numbers and parameters, see arithmetic.py): the typed value when it
+        is the whole string, plain text otherwise.  In a list, an item ``{count: N, item:
+        X}`` becomes N copies of X with ``${i}`` = 1..N.  Never evaluates code."""
         if isinstance(value, str):
             whole = SUBST_RE.fullmatch(value)
             if whole:
-                return self._lookup(whole.group(1), scope, where)
+                return self._value_of(whole.group(1), scope, where)
 
             def text(match):
-                return str(self._lookup(match.group(1), scope, where))
+                return str(self._value_of(match.group(1), scope, where))
             return type(value)(SUBST_RE.sub(text, value)) if isinstance(value, RawText) else SUBST_RE.sub(text, value)
         if isinstance(value, list):
-            out = MarkedList(self._substitute(v, scope, where) for v in value)
+            out = MarkedList()
+            for v in value:
+                if isinstance(v, dict) and set(v) == COUNT_KEYS:
+                    n = self._count(v["count"], scope, where, "'count' of a list item {count: N, item: X}")
+                    out.extend(self._substitute(v["item"], _Index(scope, k), where) for k in range(1, n + 1))
+                else:
+                    out.append(self._substitute(v, scope, where))
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", [])
             return out
         if isinstance(value, dict):
@@ -350,6 +428,25 @@ class _Loader:
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
             return out
         return value
+
+    def _value_of(self, text, scope, where):
+        """What ``${text}`` stands for: a parameter's value, or an arithmetic result."""
+        name = NAME_ONLY_RE.fullmatch(text)
+        if name:
+            return self._lookup(name.group(1), scope, where)
+
+        def number(n):
+            value = self._lookup(n, scope, where)
+            if isinstance(value, RawText):           # from --set: read as YAML
+                try:
+                    value = parse_text(value)
+                except yaml.YAMLError:
+                    pass
+            return value
+        try:
+            return evaluate(text, number)
+        except ExpressionError as exc:
+            raise GraphError(f"'${{{text}}}': {exc}", where.file, where.line) from None
 
     def _lookup(self, name, scope, where):
         found, value, _ = scope.lookup(name) if scope is not None else (False, None, None)

@@ -6,7 +6,7 @@ plugin at it.  Module class names are listed from the registry when given.
 from __future__ import annotations
 
 NAME = "^[A-Za-z_][A-Za-z0-9_]*$"
-PORT = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$"
+PORT = r"^[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*(\.[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*)+$"   # glob patterns too
 
 
 def graph_schema(class_names=None) -> dict:
@@ -24,6 +24,8 @@ def graph_schema(class_names=None) -> dict:
             "graph": {"type": "string", "description": "a group: another graph file, relative to this one"},
             "params": params,
             "description": {"type": "string"},
+            "count": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
+                      "description": "make N instances NAME1..NAMEN; ${i} is 1..N in the entry"},
         },
         "oneOf": [{"required": ["class"], "not": {"required": ["graph"]}},
                   {"required": ["graph"], "not": {"required": ["class"]}}],
@@ -33,8 +35,10 @@ def graph_schema(class_names=None) -> dict:
         "additionalProperties": False,
         "required": ["from", "to"],
         "properties": {
-            "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT"},
-            "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT"},
+            "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT, or a glob pattern over outputs "
+                     "(scout*.attentive_tracker.prediction) feeding a multiple input"},
+            "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT, or a glob pattern over inputs "
+                   "(scout*.visual_filter.poses) that one output feeds"},
             "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
                       "description": "ticks; 0 = same tick (default)"},
         },
