@@ -1,6 +1,5 @@
 """Graph files: `count:` instantiates an entry N times with ${i}, arithmetic in ${...},
 list items {count: N, item: X}, and connections by glob pattern."""
-import numpy as np
 import pytest
 
 from ikaros_py import Runtime, load_graph
