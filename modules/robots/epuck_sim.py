@@ -15,9 +15,9 @@ import numpy as np
 from ikaros_py import Module, Output, Parameter
 from ikaros_py.flat import flat_view
 
-from .geometry import wrap_angle, wrap_angle_scalar
+from ..geometry import ClosedPolyline, wrap_angle, wrap_angle_scalar
 
-__all__ = ["EpuckSim", "diff_drive_step", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
+__all__ = ["EpuckSim", "diff_drive_step", "diff_drive_step_scalar", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
 
 # e-puck constants (shared/notes/anchors.md, "e-puck (for EpuckSim)")
 WHEEL_RADIUS = 0.0205      # m
@@ -26,15 +26,20 @@ MAX_WHEEL_SPEED = 6.28     # rad/s (1000 steps/s)
 
 
 # -- differential drive: pure functions ----------------------------------------------------
+# Each takes arrays (elementwise) or two Python floats; floats take a plain-float path
+# (EpuckSim's per-tick use: a numpy call costs ~1 us whatever its size).
 def wheels_to_twist(left, right, wheel_radius=WHEEL_RADIUS, axle=AXLE):
     """Wheel speeds (rad/s) -> (v m/s, omega rad/s): v = r (wR + wL) / 2, omega = r (wR - wL) / L."""
+    if type(left) is float and type(right) is float:
+        return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
     left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
     return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
 
 
 def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
     """(v m/s, omega rad/s) -> (left, right) wheel speeds, rad/s (the inverse of wheels_to_twist)."""
-    v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
+    if not (type(v) is float and type(omega) is float):
+        v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
     half = 0.5 * omega * axle
     return (v - half) / wheel_radius, (v + half) / wheel_radius
 
@@ -42,6 +47,10 @@ def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
 def saturate_wheels(left, right, max_wheel_speed=MAX_WHEEL_SPEED):
     """Scale each (left, right) pair by one factor <= 1 so that neither exceeds
     ``max_wheel_speed`` in magnitude: the speed drops, the curvature (their ratio) is kept."""
+    if type(left) is float and type(right) is float:
+        peak = max(abs(left), abs(right))
+        scale = max_wheel_speed / peak if peak > max_wheel_speed else 1.0
+        return left * scale, right * scale
     left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
     peak = np.maximum(np.abs(left), np.abs(right))
     scale = np.where(peak > max_wheel_speed, max_wheel_speed / np.where(peak > 0, peak, 1.0), 1.0)
@@ -307,14 +316,10 @@ class EpuckSim(Module):
                     isinstance(q, (list, tuple)) and len(q) == 2 and all(_is_number(v) for v in q) for q in p)):
                 raise self.parameter_error("paths", f"entry {i} must be [] or a list of [x, y] points (metres), "
                                            f"got {p!r}")
-            arr = np.array(p, dtype=np.float64)
-            keep = np.ones(len(arr), bool)
-            keep[1:] = np.any(arr[1:] != arr[:-1], axis=1)       # drop repeated points
-            arr = arr[keep]
-            if len(arr) > 1 and np.all(arr[-1] == arr[0]):       # an explicitly closed loop
-                arr = arr[:-1]
-            if len(arr) < 2:
-                raise self.parameter_error("paths", f"entry {i} needs at least 2 distinct points, got {p!r}")
+            try:
+                arr = ClosedPolyline(p, min_points=2)
+            except ValueError as exc:
+                raise self.parameter_error("paths", f"entry {i} {exc}, got {p!r}") from None
             out.append(arr)
         return out
 
@@ -376,10 +381,15 @@ class EpuckSim(Module):
             out.append(None if v is None else float(v))
         return out
 
+    def _point_at(self, row, s):
+        """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
+        line = self._tracks[row].line
+        return np.array(line.point_at(s)), line.heading_at(s)
+
     def path_points(self, i) -> np.ndarray:
         """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""
         p = self._paths[i]
-        return np.zeros((0, 2)) if p is None else p.copy()
+        return np.zeros((0, 2)) if p is None else p.points.copy()
 
     def progress(self, i) -> float:
         """Arc length (m) robot i has driven along its path since the start (0 if stationary)."""
@@ -435,21 +445,12 @@ class EpuckSim(Module):
             # fall to 0 at alpha = pi: a reversing path).
             omega = (1.0 if alpha >= 0.0 else -1.0) if abs(alpha) > HALF_PI else math.sin(alpha)
             omega *= gain
-            half = omega * (0.5 * axle)
-            left = (v_cruise - half) / r
-            right = (v_cruise + half) / r
-            # saturate_wheels: one factor for both wheels (peak > 0 since v > 0); scaling the
-            # wheels scales v and omega by the same factor (wheels_to_twist is linear)
-            scale = min(1.0, wmax / max(abs(left), abs(right)))
-            left *= scale
-            right *= scale
-            omega *= scale
-            v = scale * v_cruise
+            left, right = twist_to_wheels(v_cruise, omega, r, axle)
+            left, right = saturate_wheels(left, right, wmax)        # slower, same curvature
+            v, omega = wheels_to_twist(left, right, r, axle)
             if noisy:       # the wheels do the command plus noise (wheel_speeds shows the command)
-                nl = min(max(noise[2 * k] * wn + left, -wmax), wmax)
-                nr = min(max(noise[2 * k + 1] * wn + right, -wmax), wmax)
-                v = r * (nr + nl) / 2.0
-                omega = r * (nr - nl) / axle
+                v, omega = wheels_to_twist(min(max(noise[2 * k] * wn + left, -wmax), wmax),
+                                           min(max(noise[2 * k + 1] * wn + right, -wmax), wmax), r, axle)
             nx, ny, ntheta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
             if self._overlaps(i, nx, ny):
                 left = right = 0.0                          # waits (see the class docstring)
@@ -494,29 +495,24 @@ def diff_drive_step_scalar(x: float, y: float, theta: float, v: float, omega: fl
 
 
 class _Track:
-    """One path follower's closed path (segments cached as plain floats) and its
-    arc-length state s (unwrapped, monotonic) and pose (x, y, theta)."""
+    """One path follower's closed path (a :class:`ClosedPolyline`, its segments also cached
+    as plain-float tuples for the per-tick search) and its arc-length state s (unwrapped,
+    monotonic) and pose (x, y, theta)."""
 
-    __slots__ = ("robot", "segs", "cum", "L", "s", "s0", "back", "ahead", "x", "y", "theta", "rels")
+    __slots__ = ("robot", "line", "segs", "cum", "L", "s", "s0", "back", "ahead", "x", "y", "theta", "rels")
 
-    def __init__(self, robot: int, points: np.ndarray):
-        self.robot = robot
-        seg = np.roll(points, -1, axis=0) - points
-        length = np.hypot(seg[:, 0], seg[:, 1])
-        cum = np.concatenate([[0.0], np.cumsum(length)[:-1]])
-        # (ax, ay, dx, dy, length, length^2, arc length at the start); zero-length
-        # segments cannot occur (repeated points are dropped) but are skipped if they do
+    def __init__(self, robot: int, line: ClosedPolyline):
+        self.robot, self.line = robot, line
+        # (ax, ay, dx, dy, length, length^2, arc length at the start); every length > 0
         self.segs = [(float(a[0]), float(a[1]), float(d[0]), float(d[1]), float(ln), float(ln * ln), float(c))
-                     for a, d, ln, c in zip(points, seg, length, cum) if ln > 0]
+                     for a, d, ln, c in zip(line.points, line.segments, line.lengths, line.starts)]
         self.cum = [sg[6] for sg in self.segs]
+        self.L = line.length
         self.rels = [0.0] * len(self.segs)        # scratch of project()
-        self.L = float(length.sum())
 
     def point_at(self, s: float):
         """((x, y), heading rad) of the path at arc length s (m)."""
-        ax, ay, dx, dy, ln, _, c = self.segs[self._segment(s % self.L)]
-        frac = (s % self.L - c) / ln
-        return (ax + frac * dx, ay + frac * dy), math.atan2(dy, dx)
+        return self.line.point_at(s), self.line.heading_at(s)
 
     def point_at_arc(self, s: float):
         """(x, y) of the path at arc length s (m), wrapped onto the loop."""
@@ -530,14 +526,7 @@ class _Track:
 
     def nearest_arc(self, p) -> float:
         """Arc length of the path point nearest to p (a global search, used once at set-up)."""
-        px, py = float(p[0]), float(p[1])
-        best, arc = math.inf, 0.0
-        for ax, ay, dx, dy, ln, ln2, c in self.segs:
-            t = min(max(((px - ax) * dx + (py - ay) * dy) / ln2, 0.0), 1.0)
-            d = math.hypot(ax + t * dx - px, ay + t * dy - py)
-            if d < best:
-                best, arc = d, c + t * ln
-        return arc
+        return float(self.line.project(p)[0][0])
 
     def project(self, px: float, py: float) -> None:
         """Advance s to the nearest path point to (px, py) within the window [s - back,

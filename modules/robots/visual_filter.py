@@ -13,7 +13,7 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.flat import flat_view
 
-from .geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
+from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 
 __all__ = ["VisualFilter"]
 

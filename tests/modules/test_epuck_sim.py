@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, saturate_wheels, twist_to_wheels,
-                                                wheels_to_twist)
-from ikaros_py.modules.robots.geometry import distance_to_polyline
+from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, diff_drive_step_scalar,
+                                                saturate_wheels, twist_to_wheels, wheels_to_twist)
+from ikaros_py.modules.geometry import distance_to_polyline
 from ikaros_py.testing import ModuleHarness
 
 R, L, WMAX = 0.0205, 0.052, 6.28
@@ -52,6 +52,22 @@ def test_exact_step_is_the_anchor_formula():
     np.testing.assert_allclose(got[:, 1], want_y, atol=1e-12)
     np.testing.assert_allclose(got[:, 2], want_th, atol=1e-12)
     assert np.all((got[:, 2] > -math.pi) & (got[:, 2] <= math.pi))
+
+
+def test_the_plain_float_step_and_wheel_functions_agree_with_the_array_ones():
+    rng = np.random.default_rng(5)
+    pose = rng.uniform(-3, 3, (300, 3))
+    v, w = rng.uniform(-0.13, 0.13, 300), rng.uniform(-5, 5, 300)
+    w[:5] = 0.0                                                 # straight lines too
+    want = diff_drive_step(pose, v, w, 0.1)
+    got = [diff_drive_step_scalar(*map(float, p), float(a), float(b), 0.1) for p, a, b in zip(pose, v, w)]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    left, right = rng.uniform(-9, 9, 300), rng.uniform(-9, 9, 300)
+    for fn in (wheels_to_twist, twist_to_wheels, saturate_wheels):
+        arrays = np.transpose(fn(left, right))
+        floats = [fn(float(a), float(b)) for a, b in zip(left, right)]
+        assert all(type(x) is float for pair in floats for x in pair)
+        np.testing.assert_allclose(floats, arrays, rtol=0, atol=1e-12)
 
 
 def test_exact_step_straight_and_tiny_turn():

@@ -10,11 +10,10 @@ import pytest
 
 from ikaros_py import Runtime, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.robots.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
-                                               in_visual_field_scalar, segment_rect_intervals,
-                                               segments_hit_rects, sight_blocked, sight_blocked_by_bodies,
-                                               wrap_angle,
-                                               wrap_angle_scalar)
+from ikaros_py.modules.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
+                                        in_visual_field_scalar, segment_rect_intervals, segments_hit_rects,
+                                        sight_blocked, sight_blocked_by_bodies, wrap_angle,
+                                        wrap_angle_scalar)
 from ikaros_py.modules.robots.visual_filter import VisualFilter
 from ikaros_py.testing import ModuleHarness
 
