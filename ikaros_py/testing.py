@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import GraphError
 from .graph.model import ConnectionSpec, Graph, InstanceSpec, Where
 from .module import Module, Output
+from .parameters import ConversionError
 from .runtime import Runtime
 
 
@@ -39,7 +41,11 @@ class ModuleHarness:
         values = {}
         for pname, decl in cls.parameters.items():
             if params and pname in params:
-                values[pname] = decl.convert(params[pname])
+                try:
+                    values[pname] = decl.convert(params[pname])
+                except ConversionError as exc:       # as the loader reports it
+                    raise GraphError(f"module '{name}' ({cls.__name__}): parameter '{pname}' {exc}",
+                                     where.file) from None
             elif decl.required:
                 raise ValueError(f"parameter '{pname}' of {cls.__name__} is required")
             else:
@@ -58,9 +64,9 @@ class ModuleHarness:
         graph = Graph(path="<harness>", instances=instances, connections=connections, groups={},
                       record=[], params={}, ticks=None, tick_duration=tick_duration, sources={})
         self.runtime = Runtime(graph, seed=seed)
-        self.module = self.runtime.net.modules[name]
+        self.module = self.runtime.built.modules[name]
         self._name = name
-        self._feeds = {i: self.runtime.net.outputs[f"feed_{i}.y"] for i in (inputs or {})}
+        self._feeds = {i: self.runtime.built.outputs[f"feed_{i}.y"] for i in (inputs or {})}
         for iname, example in (inputs or {}).items():
             self._feeds[iname][...] = example
 
