@@ -64,18 +64,27 @@ def test_the_scouts_heads_move_and_every_mode_is_used(run_dir):
     assert set(np.unique(modes)) >= {0, 1}              # tracking and anticipating
 
 
-def sweep(tmp_path, spec_name, variants=None):
+def sweep(tmp_path, spec_name, variants=None, extra=None):
     spec = load_spec(ROOT / "experiments" / spec_name)
     if variants:
         spec["variants"] = {k: v for k, v in spec["variants"].items() if k in variants}
-    spec["variants"] = {k: {**FIXED, **v} for k, v in spec["variants"].items()}
+    spec["variants"] = {k: {**FIXED, **(extra or {}), **v} for k, v in spec["variants"].items()}
     spec["seeds"] = [0]          # the paper's fixed condition: one seed is the whole distribution
     run_sweep(spec, tmp_path / spec_name, workers=2, ticks=TICKS)
     return load_sweep(tmp_path / spec_name)
 
 
+# The paper's visibility rule for Fig. 7: only the obstacles block sight.  With the other
+# robots' bodies blocking too (VisualFilter.robots_occlude, the default since the simulator
+# gave robots bodies), the fixed condition's 30-degree scout 1 has a lap-1 error of 0.26 m
+# instead of 0.45 m (360 degrees: 0.17 m either way; measured with 1400 ticks, seed 0), so the
+# wide field's head start shrinks from 0.38x to 0.66x.  How the claim holds with bodies and
+# over seeds is checked by the claims report, not by this single-condition test.
+PAPER_VISIBILITY = {f"scout{k}.visual_filter.robots_occlude": False for k in range(1, 5)}
+
+
 def test_fig7_wider_field_learns_faster_then_they_meet(tmp_path):
-    s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"})
+    s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"}, extra=PAPER_VISIBILITY)
     curves = {v: c["mean"] for v, c in figs.variant_curves(s, ["scout1"]).items()}
     narrow, wide = curves["fov=30"], curves["fov=360"]
     assert wide[0] < 0.6 * narrow[0]
