@@ -1,10 +1,10 @@
 """Record per-module reference recordings: what chosen modules saw and wrote, tick by tick.
 
-    python tests/reference_recordings/record.py            # rewrite every reference listed below
+    python tests/modules/reference_recordings/record.py            # rewrite every reference listed below
 
 For each graph below, the graph runs ``ticks`` ticks with ``seed``; for every instance of
 the listed classes, its inputs are copied just before its tick and its outputs just
-after.  ``tests/test_reference_recordings.py`` replays the recorded inputs through
+after.  ``tests/modules/test_reference_recordings.py`` replays the recorded inputs through
 ``ModuleHarness`` (same class, parameters, seed and instance name, so the same ``rng``
 draws) and compares the outputs with the recorded ones (within 1e-9; integer-valued
 outputs identical).  If every module's inputs -> outputs is unchanged, so is the whole
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).parent
-ROOT = HERE.parent.parent
+ROOT = HERE.parents[2]
 
 # graph file -> (ticks, seed, classes recorded); the classes are the ones whose speed is
 # being worked on (issue 10), so a faster version must give the same results.

@@ -1,6 +1,6 @@
 """Results do not change: modules replayed on recorded inputs give the recorded outputs.
 
-The references in tests/reference_recordings/ (made by its record.py with the code of the
+The references in tests/modules/reference_recordings/ (made by its record.py with the code of the
 commit named in each file) hold, tick by tick, the inputs and outputs of every instance
 of the classes being made faster.  Each instance is rebuilt here with its parameters,
 seed and full name (so its rng draws the same numbers), fed the recorded inputs one tick
