@@ -49,17 +49,23 @@ def _short(name: str) -> str:
     return name.rpartition(".")[2]
 
 
+def _tree_lines(graph: Graph, node, open_group, close_group) -> list[str]:
+    """The instances and groups as lines, indented by depth: ``node(spec)`` and
+    ``open_group(name)`` give a list of lines each, ``close_group`` is the closing lines."""
+    lines = []
+    for kind, item, depth in _walk(graph):
+        made = node(item) if kind == "node" else open_group(item) if kind == "open" else close_group
+        lines += ["  " * depth + line for line in made]
+    return lines
+
+
 def to_dot(graph: Graph) -> str:
     lines = ["digraph ikaros {", "  rankdir=LR;", "  node [shape=box, fontname=Helvetica];"]
-    for kind, item, depth in _walk(graph):
-        pad = "  " * depth
-        if kind == "node":
-            lines.append(f'{pad}{_node_id(item.name)} [label="{_short(item.name)}\\n({item.class_name})"];')
-        elif kind == "open":
-            lines.append(f'{pad}subgraph cluster_{_node_id(item)} {{')
-            lines.append(f'{pad}  label="{_short(item)}"; style=rounded;')
-        else:
-            lines.append(f"{pad}}}")
+    lines += _tree_lines(
+        graph,
+        lambda n: [f'{_node_id(n.name)} [label="{_short(n.name)}\\n({n.class_name})"];'],
+        lambda g: [f"subgraph cluster_{_node_id(g)} {{", f'  label="{_short(g)}"; style=rounded;'],
+        ["}"])
     for c in graph.connections:
         delay = f" (delay {c.delay})" if c.delay else ""
         style = ", style=dashed" if c.delay else ""
@@ -70,14 +76,10 @@ def to_dot(graph: Graph) -> str:
 
 def to_mermaid(graph: Graph) -> str:
     lines = ["flowchart LR"]
-    for kind, item, depth in _walk(graph):
-        pad = "  " * depth
-        if kind == "node":
-            lines.append(f'{pad}{_node_id(item.name)}["{_short(item.name)}<br/>{item.class_name}"]')
-        elif kind == "open":
-            lines.append(f'{pad}subgraph {_node_id(item)}["{_short(item)}"]')
-        else:
-            lines.append(f"{pad}end")
+    lines += _tree_lines(graph,
+                         lambda n: [f'{_node_id(n.name)}["{_short(n.name)}<br/>{n.class_name}"]'],
+                         lambda g: [f'subgraph {_node_id(g)}["{_short(g)}"]'],
+                         ["end"])
     for c in graph.connections:
         label = f"{c.output}→{c.input}" + (f" (delay {c.delay})" if c.delay else "")
         arrow = "-.->" if c.delay else "-->"

@@ -64,13 +64,8 @@ class Runtime:
     def tick_index(self) -> int:
         return self.clock.tick
 
-    @property
-    def order(self) -> list[str]:
-        return self.built.order
-
-    @property
-    def outputs(self) -> dict[str, np.ndarray]:
-        return self.built.outputs
+    order = property(lambda self: self.executor.order, doc="Instance names in tick order.")
+    outputs = property(lambda self: self.executor.outputs, doc="Full output name -> its live array.")
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
