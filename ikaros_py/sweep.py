@@ -58,6 +58,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from .errors import GraphError, IkarosError, Stopped, did_you_mean
 from .graph.model import Where
 from .graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
+from .parameters import is_integer
 from .recording import is_recording, jsonable, load_recording, prepare_directory
 
 SPEC_KEYS = ("description", "graph", "ticks", "seed", "seeds", "signals", "set", "variants", "grid",
@@ -97,16 +98,16 @@ def _seeds(doc, file) -> list[int]:
         raise GraphError("give 'seeds:' (a count or a list) or 'seed:', not both", file, line_of(doc, "seeds"))
     if "seeds" not in doc:
         seed = doc.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int):
+        if not is_integer(seed):
             raise GraphError(f"'seed' must be an integer, got {seed!r}", file, line_of(doc, "seed"))
         return [seed]
     seeds, line = doc["seeds"], line_of(doc, "seeds")
-    if isinstance(seeds, int) and not isinstance(seeds, bool):
+    if is_integer(seeds):
         if seeds <= 0:
             raise GraphError(f"'seeds' as a count must be positive, got {seeds}", file, line)
         return list(range(seeds))
     if (isinstance(seeds, list) and seeds
-            and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)):
+            and all(is_integer(s) and s >= 0 for s in seeds)):
         if len(set(seeds)) != len(seeds):
             raise GraphError(f"'seeds' lists a seed twice: {seeds}", file, line)
         return list(seeds)
@@ -175,7 +176,7 @@ def load_spec(path) -> dict:
     if not variants:
         raise GraphError("a sweep spec needs 'variants:' or 'grid:'", file, 1)
     ticks = doc.get("ticks")
-    if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+    if ticks is not None and not (is_integer(ticks) and ticks > 0):
         raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
     seeds = _seeds(doc, file)
     signals = doc.get("signals")

@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import GraphError, did_you_mean
+from ..parameters import is_integer
 from ..plugins import Registry
 from ..recording import load_recording
 from .model import Graph, InstanceSpec, Where
@@ -43,7 +44,7 @@ def _static_shape(decl, params):
         value = params.get(d) if isinstance(d, str) else d
         if isinstance(d, str) and d not in params:
             return None          # 'same as input d'
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if not is_integer(value):
             return None
         dims.append(int(value))
     return tuple(dims)
