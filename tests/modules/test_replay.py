@@ -86,6 +86,12 @@ def test_bad_replays_are_one_line_exit_2(car_run, capsys, replay, message):
     assert err.startswith(message.format(run=car_run)) and err.count("\n") == 1, err
 
 
+def test_validate_checks_a_replay_and_shows_the_source(car_run, capsys):
+    assert main(["validate", str(CAR), "--replay", f"color_tracker={car_run}"]) == 0
+    out = capsys.readouterr().out
+    assert "color_tracker (RecordingSource) -> position(2,), certainty(1,)" in out
+
+
 def test_a_recording_lacking_a_connected_output_says_what_to_record(tmp_path, capsys):
     run = write_recording(tmp_path / "partial", {"color_tracker.position": np.zeros(2)})
     assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={run}"]) == 2
@@ -105,6 +111,13 @@ def test_a_recording_of_another_shape_or_dtype_is_refused(tmp_path, capsys, posi
                                              "color_tracker.certainty": np.zeros(1)})
     assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={run}"]) == 2
     assert capsys.readouterr().err == f"--replay color_tracker={run}: {what}\n"
+
+
+def test_recording_over_the_replayed_recording_is_refused(car_run, capsys):
+    assert main(["run", str(CAR), "--ticks", "3", "-q", "--replay", f"color_tracker={car_run}",
+                 "--record", str(car_run)]) == 2
+    assert "is the recording --replay" in capsys.readouterr().err
+    assert load_recording(car_run).ticks == TICKS           # untouched
 
 
 def test_not_a_recording_is_refused(tmp_path, capsys):
@@ -139,6 +152,7 @@ def test_a_graph_written_around_a_recording(car_run, write, tmp_path):
 
 @pytest.mark.parametrize("params,message", [
     ('{path: nowhere}', "parameter 'path' 'nowhere': not a recording"),
+    ('{path: "RUN", signals: [1]}', "parameter 'signals' entry [0] must be a string"),
     ('{path: "RUN", signals: [scene.image]}', "parameter 'signals' names 'scene.image', which the recording "
                                               "does not hold"),
     ('{path: "RUN", signals: [color_tracker.position, attentive_tracker.certainty, color_tracker.certainty]}',
@@ -153,3 +167,23 @@ def test_recording_source_errors_point_at_the_graph_file(car_run, write, capsys,
     assert main(["validate", str(g)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"{g}:2: module 'src' (RecordingSource): {message}") and err.count("\n") == 1, err
+
+
+def test_playing_allocates_nothing_per_tick(car_run):
+    import tracemalloc
+
+    from ikaros_py.graph.replay import replay
+    rt = Runtime(replay(load_graph(CAR), "color_tracker", car_run), seed=3)
+    for _ in range(5):
+        rt.step()                                  # warm up
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        for _ in range(30):
+            rt.step()
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+        rt.close()
+    assert peak < 64 * 1024, f"{peak / 1024:.0f} KB at peak during 30 replayed ticks"
+    assert same_bits(rt["color_tracker.position"], load_recording(car_run)["color_tracker.position"][34])
