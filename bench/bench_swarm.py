@@ -43,10 +43,15 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--scouts", type=int, nargs="+", default=[4, 10, 20, 40])
     ap.add_argument("--guards", type=int, nargs="+", default=[2, 4, 8])
-    ap.add_argument("--executor", default=None, help="executor name for Runtime (default: the runtime's own)")
+    ap.add_argument("--executor", choices=["serial", "batched"], default="serial")
     args = ap.parse_args(argv)
+    if args.executor == "batched":
+        from ikaros_py.batched import BatchedExecutor
+        args.executor = BatchedExecutor
+    else:
+        args.executor = None
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.ticks} ticks, best of "
-          f"{args.repeats}")
+          f"{args.repeats}; executor {getattr(args.executor, '__name__', 'serial')}")
     print(f"{'guards':>6} {'scouts':>6} {'us/tick':>9} {'ticks/s':>8} {'x real time':>11}")
     for g in args.guards:
         ts = []

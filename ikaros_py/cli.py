@@ -41,7 +41,11 @@ def cmd_run(args) -> int:
     signals = None
     if args.signals:
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]
-    rt = Runtime(graph, seed=args.seed)
+    if args.executor == "batched":
+        from .batched import BatchedExecutor
+        rt = Runtime(graph, seed=args.seed, executor=BatchedExecutor)
+    else:
+        rt = Runtime(graph, seed=args.seed)
     try:
         ticks = rt.run(args.ticks, record=args.record, signals=signals, progress=not args.quiet,
                        realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite,
@@ -255,6 +259,9 @@ def make_parser() -> argparse.ArgumentParser:
     graph_args(r)
     r.add_argument("--ticks", type=int, help="number of ticks (default: the graph's 'ticks')")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
+    r.add_argument("--executor", choices=["serial", "batched"], default="serial",
+                   help="serial: one module after another (the reference); batched: instances of a class "
+                        "that offers a batched tick run as one call (same results, faster for many scouts)")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")

@@ -1,0 +1,123 @@
+"""BatchedExecutor: ticks the instances of a class together where the class offers it.
+
+As Nengo's builder merges identical operators, the description keeps the instances
+apart (one VisualFilter per scout, with its own ports and parameters) while this
+executor calls one batched tick for all of them, paying Python's per-call costs once
+per group instead of once per instance.
+
+A module class opts in with a classmethod::
+
+    @classmethod
+    def batch_tick(cls, instances) -> Callable[[], None] | None
+
+called once, after every ``init``, with two or more initialised instances of that class
+(in tick order) that may run at the same moment.  It returns a function that does what
+calling each instance's ``tick`` in that order would do (the same outputs, bit for bit,
+and the same state), or None when it cannot batch these instances (different parameter
+shapes, inputs from different sources ...), and then they run one by one.
+
+Which instances may run together: the delay-0 connections order the modules; a
+module's level is the length of the longest delay-0 path into it.  Modules on one level
+have no delay-0 path between them, so each level's modules may run in any order once
+the levels below have run.  The executor runs level by level; within a level, every
+class with a ``batch_tick`` gets one call for all its instances there (multiple inputs
+are gathered first), the other modules tick one by one in tick order.  Delayed copies,
+the clock, the recorder's capture and the module contract are the serial executor's.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+
+from .build import BuiltGraph
+from .errors import RunError
+from .executor import SerialExecutor, _Gather
+
+__all__ = ["BatchedExecutor", "levels"]
+
+
+def levels(built: BuiltGraph) -> dict[str, int]:
+    """Instance -> its level: the longest delay-0 path into it (sources are level 0)."""
+    preds = defaultdict(list)
+    for c in built.graph.connections:
+        if c.delay == 0:
+            preds[c.target].append(c.source)
+    level: dict[str, int] = {}
+    for name in built.modules:           # tick order is a topological order of the delay-0 edges
+        level[name] = max((level[p] + 1 for p in preds[name]), default=0)
+    return level
+
+
+class _Batch:
+    """One batched call standing for several instances (named in errors)."""
+
+    def __init__(self, cls, instances, run):
+        self.cls, self.instances, self.run = cls, instances, run
+
+    def tick(self):
+        self.run()
+
+
+class BatchedExecutor(SerialExecutor):
+    """A :class:`~ikaros_py.executor.SerialExecutor` whose tick list batches instances of
+    classes with ``batch_tick`` (see the module docstring).  ``batches`` lists, after the
+    first step, (class name, instance names) of every batched call."""
+
+    def __init__(self, built: BuiltGraph):
+        super().__init__(built)
+        self._planned = False
+        self.batches: list[tuple[str, list[str]]] = []
+
+    def step(self, n: int = 1, after_tick=None) -> int:
+        if not self._planned:            # modules are initialised after the executor is made
+            self._plan()
+        return super().step(n, after_tick)
+
+    def _plan(self):
+        self._planned = True
+        built = self.built
+        by_level = defaultdict(list)
+        for name, level in levels(built).items():
+            by_level[level].append(name)
+        ticks = []
+        for level in sorted(by_level):
+            names = by_level[level]                    # in tick order
+            groups = defaultdict(list)
+            for name in names:
+                cls = type(built.modules[name])
+                if callable(getattr(cls, "batch_tick", None)):
+                    groups[cls].append(name)
+            batched = {}
+            for cls, members in groups.items():
+                if len(members) < 2:
+                    continue
+                run = cls.batch_tick([built.modules[m] for m in members])
+                if run is not None:
+                    batched[cls] = _Batch(cls, [built.modules[m] for m in members], run)
+                    self.batches.append((cls.__name__, members))
+            for name in names:                          # gathers first: their sources ran on lower levels
+                if name in built.gathers:
+                    ticks.append(_Gather(built.gathers[name]).tick)
+            done = set()
+            for name in names:
+                cls = type(built.modules[name])
+                if cls in batched:
+                    if cls not in done:
+                        done.add(cls)
+                        ticks.append(batched[cls].tick)
+                else:
+                    ticks.append(built.modules[name].tick)
+        self._ticks = ticks
+
+    def module_error(self, exc: BaseException):
+        """As the serial executor's; an exception inside a batched call names its instances."""
+        err = super().module_error(exc)
+        if err.instance is None:
+            tb = exc.__traceback__
+            while tb is not None:
+                batch = tb.tb_frame.f_locals.get("self")
+                if isinstance(batch, _Batch):
+                    names = ", ".join(m.name for m in batch.instances)
+                    return RunError(f"one of the modules {names} ({batch.cls.__name__}, ticked as a batch) raised "
+                                    f"at tick {self.clock.tick}: {type(exc).__name__}: {exc}", None, self.clock.tick)
+                tb = tb.tb_next
+        return err

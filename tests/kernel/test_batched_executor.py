@@ -1,0 +1,76 @@
+"""BatchedExecutor: the same run as the serial executor, bit for bit, with the scouts'
+VisualFilters ticked as one batch."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ikaros_py import Runtime, load_graph
+from ikaros_py.batched import BatchedExecutor, levels
+from ikaros_py.errors import RunError
+from ikaros_py.executor import SerialExecutor
+
+GRAPHS = Path(__file__).parents[2] / "graphs"
+
+
+def lockstep(graph, ticks, seed=3):
+    """Run serial and batched side by side; every output equal after every tick."""
+    serial = Runtime(graph, seed=seed, executor=SerialExecutor)
+    batched = Runtime(graph, seed=seed, executor=BatchedExecutor)
+    for t in range(ticks):
+        serial.step()
+        batched.step()
+        for name, arr in serial.outputs.items():
+            other = batched.outputs[name]
+            assert arr.tobytes() == other.tobytes(), (name, t, arr, other)
+    return batched
+
+
+@pytest.mark.parametrize("graph, overrides, ticks", [
+    ("multi_agent.yaml", {}, 700),
+    ("swarm.yaml", {"scouts": "8", "guards": "4"}, 500),
+    ("multi_agent.yaml", {"scout2.visual_filter.robots_occlude": "false", "scout3.visual_filter.fov": "360",
+                          "scout4.visual_filter.obstacles": "[]"}, 300),
+])
+def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 24)
+    rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
+    batches = dict((cls, names) for cls, names in rt.executor.batches)
+    # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it)
+    assert batches["VisualFilter"] == [n for n in rt.order if n.endswith(".visual_filter")]
+    # and the scouts did see the guards (the comparison is not of empty outputs)
+    seen = [rt[n].sum() for n in rt.outputs if n.endswith("visual_filter.certainties")]
+    assert sum(seen) > 0
+
+
+def test_levels_follow_the_delay_0_connections():
+    rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"))
+    lv = levels(rt.built)
+    assert lv["sim"] == 0
+    assert lv["scout1.visual_filter"] == lv["scout4.visual_filter"] == 1
+    assert lv["scout1.attentive_tracker"] == 2 and lv["fusion"] > lv["scout1.attentive_tracker"]
+
+
+def test_an_error_in_a_batch_names_its_instances(monkeypatch):
+    from ikaros_py.modules.robots import visual_filter
+    monkeypatch.setattr(visual_filter.VisualFilter, "batch_min_instances", 2)
+    rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"), executor=BatchedExecutor)
+
+    def broken(self):
+        raise ValueError("boom")
+    monkeypatch.setattr(visual_filter._VisualFilterBatch, "tick", broken)
+    with pytest.raises(RunError, match=r"scout1.visual_filter, .*scout4.visual_filter \(VisualFilter, ticked as a "
+                                       r"batch\) raised at tick 0: ValueError: boom"):
+        rt.step()
+    assert np.all(rt["scout1.visual_filter.certainties"] == 0)
+
+
+def test_run_executor_batched_records_what_serial_records(tmp_path):
+    from ikaros_py import load_recording
+    from ikaros_py.cli import main
+    for name in ("serial", "batched"):            # 40 scouts: the filters are batched by default
+        assert main(["run", str(GRAPHS / "swarm.yaml"), "--ticks", "120", "-q", "--executor", name,
+                     "--record", str(tmp_path / name)]) == 0
+    a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "batched")
+    assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
