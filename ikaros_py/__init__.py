@@ -12,9 +12,17 @@ from .module import Input, Module, Output, Parameter, Unresolved
 from .plugins import Registry, check_module_class
 from .recording import load_recording
 from .runtime import Runtime
-from .sweep import load_results, load_sweep
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # the sweep machinery (process pools, csv, ...) is imported on first use: a plain run
+    # does not pay for it at start-up
+    if name in ("load_results", "load_sweep"):
+        from . import sweep
+        return getattr(sweep, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["Module", "Input", "Output", "Parameter", "Unresolved", "load_graph", "Graph", "Runtime",
            "load_recording", "load_results", "load_sweep", "Registry", "check_module_class", "GraphError", "RunError", "Stopped",

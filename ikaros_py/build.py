@@ -22,10 +22,10 @@ The result, a :class:`BuiltGraph`, is data: what an executor runs.
 from __future__ import annotations
 
 import hashlib
+import heapq
 import warnings
 from dataclasses import dataclass, field
 
-import networkx as nx
 import numpy as np
 
 from .errors import GraphError
@@ -165,23 +165,42 @@ def instantiate(graph: Graph, seed: int, clock: _Clock) -> dict[str, Module]:
 
 
 def order_modules(graph: Graph, modules: dict[str, Module]) -> list[str]:
-    """2. Tick order: topological over delay-0 edges, ties in graph order; a cycle is an error."""
+    """2. Tick order: topological over delay-0 edges, ties in graph order; a cycle is an error.
+
+    Kahn's algorithm with a heap on the graph order (what networkx's
+    lexicographical_topological_sort does); networkx, slow to import (~75 ms of a
+    run's start-up), is loaded only to name a cycle."""
     index = {name: i for i, name in enumerate(modules)}
+    succ: dict[str, set] = {name: set() for name in modules}
+    indegree = dict.fromkeys(modules, 0)
+    for c in graph.connections:
+        if c.delay == 0 and c.target not in succ[c.source]:
+            succ[c.source].add(c.target)
+            indegree[c.target] += 1
+    ready = [index[name] for name, d in indegree.items() if d == 0]
+    heapq.heapify(ready)
+    names = list(modules)
+    order = []
+    while ready:
+        name = names[heapq.heappop(ready)]
+        order.append(name)
+        for nxt in succ[name]:
+            indegree[nxt] -= 1
+            if indegree[nxt] == 0:
+                heapq.heappush(ready, index[nxt])
+    if len(order) == len(modules):
+        return order
+    import networkx as nx
     dag = nx.DiGraph()
     dag.add_nodes_from(modules)
     for c in graph.connections:
         if c.delay == 0:
             dag.add_edge(c.source, c.target, where=c.where)
-    try:
-        cycle = nx.find_cycle(dag)
-    except nx.NetworkXNoCycle:
-        cycle = None
-    if cycle:
-        names = [u for u, _ in cycle] + [cycle[0][0]]
-        where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
-        raise GraphError("zero-delay cycle: " + " -> ".join(names) +
-                         "; give one of these connections 'delay: 1'", where.file, where.line)
-    return list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
+    cycle = nx.find_cycle(dag)
+    names = [u for u, _ in cycle] + [cycle[0][0]]
+    where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
+    raise GraphError("zero-delay cycle: " + " -> ".join(names) +
+                     "; give one of these connections 'delay: 1'", where.file, where.line)
 
 
 def incoming_connections(graph: Graph, modules: dict[str, Module]) -> dict[tuple[str, str], list[ConnectionSpec]]:

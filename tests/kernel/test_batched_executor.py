@@ -74,3 +74,27 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
                      "--record", str(tmp_path / name)]) == 0
     a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "batched")
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+
+
+def test_tick_order_is_networkx_lexicographic_topological_order():
+    """build.order_modules sorts without importing networkx: the same order on random DAGs."""
+    import random
+
+    import networkx as nx
+
+    from ikaros_py.build import order_modules
+    from ikaros_py.graph.model import ConnectionSpec, Graph, Where
+    rnd = random.Random(4)
+    for _ in range(30):
+        names = [f"m{i}" for i in range(rnd.randint(1, 25))]
+        rnd.shuffle(names)
+        conns = [ConnectionSpec(a, "y", b, "x", rnd.choice([0, 0, 1]), Where("t"))
+                 for i, a in enumerate(names) for b in names[i + 1:] if rnd.random() < 0.2]
+        graph = Graph(path="t", instances={}, connections=conns, groups={}, record=[], params={}, ticks=None,
+                      tick_duration=1.0, sources={})
+        dag = nx.DiGraph()
+        dag.add_nodes_from(names)
+        dag.add_edges_from((c.source, c.target) for c in conns if c.delay == 0)
+        index = {n: i for i, n in enumerate(names)}
+        want = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
+        assert order_modules(graph, dict.fromkeys(names)) == want
