@@ -225,7 +225,7 @@ class Module:
         from pathlib import Path
         value = str(self.__dict__[param])
         where = self._binding.param_where.get(param)
-        if where is None or where.file == "--set":
+        if where is None or where.user_given:
             return Path(value)
         rel = Path(value)
         if rel.is_absolute() or ".." in rel.parts:
@@ -235,6 +235,26 @@ class Module:
             raise self.parameter_error(param, f"'{value}': a file named in a graph is written inside the record "
                                        "directory; run with --record DIR, or give the path with --set")
         return Path(self._binding.clock.record_dir) / rel
+
+    @classmethod
+    def specialize(cls, params: dict, locate) -> type:
+        """The class to build for these parameters (called by the loader once per instance).
+
+        A module whose ports depend on its parameters (RecordingSource: one output per
+        recorded signal, as an Ikaros file-input module has a column per output) returns a
+        subclass declaring them.  ``params`` are the converted parameter values;
+        ``locate(param, message)`` gives the GraphError to raise for a bad one (placed
+        where the parameter was set).  Default: the class itself.
+        """
+        return cls
+
+    def available_ticks(self) -> int | None:
+        """How many ticks of data this module has to give (None: no end).
+
+        A source that plays finite data (a recording) says so after ``init``; the runtime
+        warns before the first tick when a run asks for more.
+        """
+        return None
 
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""
