@@ -23,3 +23,16 @@ record:
   - color_tracker.position
   - color_tracker.certainty
   - attentive_tracker.*
+# The live page (ikaros-py run graphs/car_color.yaml --serve): Fig. 2 and the Fig. 3 signals.
+views:
+  - type: image
+    title: "Fig. 2 live: camera, localisation (dot), prediction (cross), attention (circle)"
+    image: scene.image
+    overlays:
+      - {output: color_tracker.position, marker: dot, color: "#ffe14d", label: located}
+      - {output: attentive_tracker.prediction, marker: cross, color: "#00e5ff", label: prediction}
+      - {output: attentive_tracker.attention, marker: circle, color: "#ff4dff", label: attention}
+  - {type: plot, title: "certainty (Fig. 3A, B)", signals: [color_tracker.certainty, attentive_tracker.certainty]}
+  - {type: plot, title: "horizontal position, px (Fig. 3C, D)",
+     signals: [scene.true_position, attentive_tracker.prediction, attentive_tracker.attention]}
+  - {type: table, title: tracker, signals: ["attentive_tracker.*", scene.occluded, scene.lap]}

@@ -65,3 +65,20 @@ record:
   - fusion.prediction
   - fusion.certainty
   - fusion_error.error
+# The live page (ikaros-py run graphs/multi_agent.yaml --serve): Fig. 5 live and the errors of Fig. 6.
+views:
+  - type: arena
+    title: "Fig. 5 live: guards (red), scouts (blue) and their visual fields, predictions (x), pooled (o)"
+    bounds: [-1, -1, 1, 1]
+    layers:
+      - {kind: rects, param: obstacles, color: "#555"}
+      - {kind: polylines, param: sim.paths, closed: true, color: "#e8a0a0"}
+      - {kind: polygons, output: "scout*.visual_filter.field", color: "#4f8fd6"}
+      - {kind: bodies, output: sim.poses, radius: 0.037,
+         color: ["#d62728", "#d62728", "#1f77b4", "#1f77b4", "#1f77b4", "#1f77b4"],
+         labels: [guard 0, guard 1, scout1, scout2, scout3, scout4]}
+      - {kind: points, output: "scout*.attentive_tracker.prediction", marker: cross, color: "#1f77b4"}
+      - {kind: points, output: fusion.prediction, marker: circle, color: "#2ca02c"}
+  - {type: plot, title: "prediction error, m (Fig. 6)", window: 60, signals: ["scout*.error.error", fusion_error.error]}
+  - {type: plot, title: "certainty", window: 60, signals: ["scout*.attentive_tracker.certainty", fusion.certainty]}
+  - {type: table, title: scouts, signals: ["scout*.epistemic_action.mode", "scout*.head.direction", sim.laps]}

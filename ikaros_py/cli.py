@@ -41,16 +41,61 @@ def cmd_run(args) -> int:
     signals = None
     if args.signals:
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]
+    if args.paused and not args.serve:
+        raise GraphError("--paused only makes sense with --serve (start paused, play from the page)", "--paused")
     rt = Runtime(graph, seed=args.seed)
     try:
-        ticks = rt.run(args.ticks, record=args.record, signals=signals, progress=not args.quiet,
-                       realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite)
+        run = dict(record=args.record, signals=signals, progress=not args.quiet, realtime=args.realtime,
+                   check_finite=args.check_finite, overwrite=args.overwrite)
+        ticks = _run_served(rt, args, run) if args.serve else rt.run(args.ticks, **run)
     finally:
         rt.close()
     if not args.quiet:
         where = f"; recorded {len(rt.recorder.names)} signals to {args.record}" if rt.recorder else ""
         stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""
         print(f"ran {ticks} ticks{stop}{where}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _run_served(rt, args, run: dict) -> int:
+    """run --serve: the page steers the run; after the last tick it stays up until Stop or Ctrl-C."""
+    from .view.bridge import LiveBridge
+    from .view.server import PageServer
+    bridge = LiveBridge(rt, paused=args.paused, realtime=True)
+    server = PageServer(bridge, args.host, args.port, args.token)
+    server.start()
+    print(f"live page: {server.url}", flush=True)
+    try:
+        ticks = rt.run(args.ticks, controller=bridge, **run)
+        ended = rt.clock.stop_reason or bridge.stop_reason or "all ticks run"
+        bridge.finish(ended)
+        if bridge.stop_reason is None:
+            print(f"the run has ended ({ended}); the page stays up until Stop or Ctrl-C", file=sys.stderr, flush=True)
+            try:
+                bridge.wait_for_stop()
+            except KeyboardInterrupt:
+                pass
+        return ticks
+    finally:
+        if not bridge.finished:
+            bridge.finish("failed")
+        server.close()
+
+
+def cmd_view(args) -> int:
+    from .view.replay import ReplaySource
+    from .view.server import PageServer
+    source = ReplaySource(args.run)
+    server = PageServer(source, args.host, args.port, args.token)
+    server.start()
+    print(f"replay page: {server.url}", flush=True)
+    try:
+        while not source.stop_requested.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.close()
     return EXIT_OK
 
 
@@ -189,6 +234,10 @@ def cmd_schema(args) -> int:
 
 def cmd_plot(args) -> int:
     from .errors import did_you_mean
+    if args.figure == "signals":
+        return _plot_signals(args)
+    if args.signals or args.t_from is not None or args.t_to is not None:
+        raise GraphError("--signals, --from and --to go with 'plot signals'", "plot")
     from .plugins import figure_catalog
     from .recording import load_recording
     figures = figure_catalog()
@@ -198,6 +247,20 @@ def cmd_plot(args) -> int:
     from .sweep import is_sweep, load_sweep
     rec = load_sweep(args.run) if is_sweep(args.run) else load_recording(args.run)
     return _draw(figures, args.figure, rec, args.output or f"{args.figure}.png", str(args.run))
+
+
+def _plot_signals(args) -> int:
+    from .recording import load_recording
+    from .signal_plot import plot_signals
+    if not args.signals:
+        raise GraphError("plot signals needs --signals 'a.b,c.*' (glob patterns over the recorded names)",
+                         "--signals")
+    rec = load_recording(args.run)
+    patterns = [s.strip() for s in args.signals.split(",") if s.strip()]
+    out = args.output or "signals.png"
+    drawn = plot_signals(rec, patterns, out, t_from=args.t_from, t_to=args.t_to, where=str(args.run))
+    print(f"wrote {out} ({len(drawn)} signals)", file=sys.stderr)
+    return EXIT_OK
 
 
 def _draw(figures, figure, rec, out, where) -> int:
@@ -254,6 +317,13 @@ def make_parser() -> argparse.ArgumentParser:
         sp.add_argument("--plugin", action="append", metavar="FILE|MODULE",
                         help="load module classes from a file or importable module (repeatable)")
 
+    def page_args(sp):
+        sp.add_argument("--port", type=int, default=8765, help="port of the page (default 8765; 0: any free one)")
+        sp.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; any other needs a token)")
+        sp.add_argument("--token", help="require this token (default: generated and printed for a non-loopback "
+                                        "--host)")
+
     r = sub.add_parser("run", help="run a graph", description="Run a graph (batch mode: as fast as possible).")
     graph_args(r)
     r.add_argument("--ticks", type=int, help="number of ticks (default: the graph's 'ticks')")
@@ -264,6 +334,12 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--realtime", action="store_true", help="pace ticks to tick_duration")
     r.add_argument("--check-finite", action="store_true", help="stop at the first NaN/Inf in any output")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    served = r.add_argument_group("live page (needs the 'view' extra)")
+    served.add_argument("--serve", action="store_true",
+                        help="serve the live page and its API while running (real time; the page can switch "
+                             "to as fast as possible); after the last tick it stays up until Stop or Ctrl-C")
+    page_args(served)
+    served.add_argument("--paused", action="store_true", help="with --serve: start paused (play from the page)")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="load a graph, resolve shapes and print the schedule")
@@ -296,10 +372,22 @@ def make_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="draw a figure from a recording, print its numbers",
                         description="Draw a figure (fig3, trackers, ...) from a recording; the numbers behind "
                                     "it are printed and written next to the image as JSON.")
-    pl.add_argument("figure", help="which figure (see the FIGURES catalog; e.g. fig3, trackers)")
+    pl.add_argument("figure", help="which figure (see the FIGURES catalog; e.g. fig3, trackers), or 'signals' for any recorded signals against time")
     pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record)")
     pl.add_argument("-o", "--output", help="image file (default FIGURE.png); numbers go to the same name .json")
+    pl.add_argument("--signals", metavar="PATTERN,...",
+                    help="plot signals: which recorded outputs (glob patterns, e.g. 'a.b,c.*')")
+    pl.add_argument("--from", dest="t_from", type=float, metavar="T", help="plot signals: start time, seconds")
+    pl.add_argument("--to", dest="t_to", type=float, metavar="T", help="plot signals: end time, seconds")
     pl.set_defaults(func=cmd_plot)
+
+    vw = sub.add_parser("view", help="replay a recording (or a sweep's) in the live page",
+                        description="Serve the live page over a finished, growing or cut-short recording, "
+                                    "with a timeline to scrub and play back at any speed; a directory of "
+                                    "recordings (a sweep) lists its variants. Stop from the page or Ctrl-C ends it.")
+    vw.add_argument("run", metavar="RUN_DIR", help="a recording directory, or a sweep directory")
+    page_args(vw)
+    vw.set_defaults(func=cmd_view)
 
     sw = sub.add_parser("sweep", help="run a graph under several sets of overrides (a sweep spec)",
                         description="Run every variant of a sweep spec into OUT/<variant>/ (in parallel), "

@@ -220,6 +220,14 @@ class Module:
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""
 
+    def parameters_changed(self, names: set) -> None:
+        """Called between two ticks after parameters declared ``live=True`` got new values.
+
+        ``names`` are the parameters that changed (already in ``self``).  Update what
+        ``init`` derived from them; raise ``self.parameter_error(name, ...)`` to refuse a
+        value (the old values are then restored and this is called again with them).
+        """
+
     def tick(self) -> None:
         """Called once per tick; read inputs, write outputs in place."""
         raise NotImplementedError

@@ -48,10 +48,15 @@ class Parameter:
     nested list of numbers, delivered as a float64 numpy array).  It is inferred from
     ``default`` when not given.  ``choices`` restricts the allowed values; ``min`` and
     ``max`` bound numeric ones.  A default of ``None`` makes the parameter optional.
+
+    ``live=True`` declares the parameter changeable while the graph runs (the live page,
+    ``POST /api/params``, :meth:`Runtime.set_params`): the new value is checked like
+    ``--set``, stored between two ticks, and the module's ``parameters_changed(names)``
+    is called so it can update what it derived from the value in ``init``.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
-                 min=None, max=None, doc: str = ""):
+                 min=None, max=None, doc: str = "", live: bool = False):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
@@ -62,6 +67,7 @@ class Parameter:
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
         self.doc = doc
+        self.live = bool(live)
         self.name = None
         self.default = REQUIRED
         if default is not REQUIRED:
@@ -88,6 +94,8 @@ class Parameter:
             lo = "" if self.min is None else self.min
             hi = "" if self.max is None else self.max
             text += f" [{lo}, {hi}]"
+        if self.live:
+            text += ", live"
         return text
 
     # -- conversion -----------------------------------------------------------------

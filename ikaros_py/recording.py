@@ -119,6 +119,11 @@ class RecordingWriter:
         _write_json(self.path / META, self.meta)
         self._last_flush = time.monotonic()
 
+    def note(self, key: str, entry) -> None:
+        """Append ``entry`` to the list ``meta[key]`` and rewrite meta.json now."""
+        self.meta.setdefault(key, []).append(jsonable(entry))
+        _write_json(self.path / META, self.meta)
+
     def close(self, status: str = "complete", reason: str | None = None, **extra) -> None:
         """Flush what is buffered and mark the recording complete or incomplete."""
         self.meta["status"] = status
@@ -140,6 +145,14 @@ class Recording(dict):
     @property
     def ticks(self) -> int:
         return next(iter(self.values())).shape[0] if self else 0
+
+    @property
+    def time(self) -> np.ndarray:
+        """(ticks,) seconds since the start of the run at each recorded tick: row k holds
+        the outputs of tick ``start_tick + k``, at ``(start_tick + k) * tick_duration``."""
+        dt = float(self.meta.get("tick_duration", 1.0))
+        start = int(self.meta.get("start_tick", 0))
+        return (start + np.arange(self.ticks)) * dt
 
 
 def load_recording(path) -> Recording:

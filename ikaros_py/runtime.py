@@ -170,14 +170,33 @@ class Runtime:
                         f"{tick} instead of writing into it; write in place, e.g. self.{a}[...] = value "
                         f"or np.add(a, b, out=self.{a})", name, tick)
 
+    def set_params(self, changes: dict) -> dict:
+        """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.
+
+        Checked like ``--set``; raises GraphError and changes nothing on a bad value.  A
+        recording being written notes every change with its tick in ``meta.json``
+        (``param_changes``: the first tick that runs with the new value).
+        """
+        from .live import set_live_parameters
+        applied = set_live_parameters(self.net, changes)
+        if self.recorder is not None:
+            self.recorder.note("param_changes", {"tick": self.clock.tick, "values": applied})
+        return applied
+
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
-            realtime: bool = False, check_finite: bool = False, overwrite: bool = False) -> int:
+            realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
+            controller=None) -> int:
         """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
 
         ``record`` is a directory to stream ``signals`` (glob patterns; default the
         graph's ``record:``) into.  Returns the number of ticks run.  Raises
         RunError if a module raises (the recording stays readable up to the tick
         before) and Stopped on SIGINT/SIGTERM.
+
+        ``controller`` (e.g. the live page's bridge, ikaros_py/view) steers the run from
+        between batches of ticks: ``controller.next_batch(runtime, n)`` returns how many
+        ticks to run next (it may wait while paused, and paces real time itself); 0
+        ends the run, marked ``stopped`` with ``controller.stop_reason``.
         """
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
@@ -197,7 +216,12 @@ class Runtime:
             remaining = ticks
             while remaining is None or remaining > 0:
                 n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
-                if realtime or check_finite:
+                if controller is not None:
+                    n = controller.next_batch(self, n if not check_finite else 1)
+                    if n == 0:
+                        status, reason = "stopped", controller.stop_reason
+                        break
+                elif realtime or check_finite:
                     n = 1      # pacing and NaN checks are per tick
                     due = t0 + (self.clock.tick - start_tick + 1) * self.clock.dt
                 done = self._run_ticks(n, recorder)
@@ -210,7 +234,7 @@ class Runtime:
                 if self.clock.stop_reason is not None:
                     reason = self.clock.stop_reason
                     break
-                if realtime:
+                if realtime and controller is None:
                     delay = due - time.perf_counter()
                     if delay > 0:
                         time.sleep(delay)
@@ -253,6 +277,7 @@ class Runtime:
         return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
                 "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
                 "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
+                "views": self.graph.views,
                 "python": sys.version.split()[0], "versions": versions}
 
     def close(self) -> None:

@@ -17,9 +17,11 @@ from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
+from .views import check_views
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
 
-TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
+TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record",
+            "views")
 MODULE_KEYS = ("class", "graph", "params", "description")
 CONNECTION_KEYS = ("from", "to", "delay")
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -75,6 +77,7 @@ class _Loader:
         self.connections: list[ConnectionSpec] = []
         self.targets: dict[str, Where] = {}
         self.record: list = []
+        self.views: list = []          # (views node, file, line, prefix), checked once every module is known
         self.sources: dict[str, str] = {}
 
     # -- entry ----------------------------------------------------------------------
@@ -90,9 +93,24 @@ class _Loader:
         if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or dt <= 0:
             raise GraphError(f"'tick_duration' must be a positive number of seconds, got {dt!r}",
                              file, line_of(doc, "tick_duration"))
+        views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
-                     tick_duration=float(dt), sources=self.sources)
+                     tick_duration=float(dt), sources=self.sources, views=views)
+
+    def _check_views(self, top) -> list[dict]:
+        outputs = [f"{name}.{o}" for name, inst in self.instances.items() for o in inst.cls.outputs]
+
+        def has_param(full):
+            inst, _, param = full.rpartition(".")
+            if not inst:
+                return full in top.values
+            return inst in self.instances and param in self.instances[inst].params
+
+        views = []
+        for node, file, line, prefix in self.views:
+            views += check_views(node, file, line, prefix, outputs, has_param)
+        return views
 
     def _read(self, path: Path, stack):
         doc, text = load_yaml_file(path)
@@ -167,6 +185,8 @@ class _Loader:
             if not isinstance(pattern, str):
                 raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
+        if "views" in doc:
+            self.views.append((doc["views"], file, line_of(doc, "views"), prefix))
 
     def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
         """A group's parameters: file defaults < instantiating entry < --set."""

@@ -73,6 +73,7 @@ class Graph:
     ticks: int | None
     tick_duration: float
     sources: dict[str, str]       # every file read -> sha256 of its text
+    views: list = field(default_factory=list)   # the checked `views:` widgets (graph/views.py)
 
     def describe_params(self) -> dict:
         """All resolved parameters, JSON-ready (for meta.json)."""

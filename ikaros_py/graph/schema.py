@@ -56,5 +56,33 @@ def graph_schema(class_names=None) -> dict:
             "connections": {"type": "array", "items": connection},
             "record": {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}],
                        "description": "glob patterns over full output names"},
+            "views": views_schema(),
         },
     }
+
+
+def views_schema() -> dict:
+    """The ``views:`` list (see ikaros_py/graph/views.py for what each key means)."""
+    from .views import LAYER_KEYS, LAYER_KINDS, MARKERS, OVERLAY_KEYS, WIDGETS
+    names = {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
+    color = {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
+    known = {"type": {"enum": list(WIDGETS)}, "title": {"type": "string"}, "signals": names,
+             "window": {"type": "number", "exclusiveMinimum": 0, "description": "seconds shown"},
+             "image": {"type": "string", "description": "an image output (h, w[, 3]) uint8"},
+             "bounds": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4,
+                        "description": "[xmin, ymin, xmax, ymax], world units"},
+             "overlays": {"type": "array", "items": {
+                 "type": "object", "additionalProperties": False, "required": ["output"],
+                 "properties": {k: {"type": "number"} if k == "size" else {"enum": list(MARKERS)}
+                                if k == "marker" else color if k == "color" else {"type": "string"}
+                                for k in OVERLAY_KEYS}}},
+             "layers": {"type": "array", "items": {
+                 "type": "object", "additionalProperties": False, "required": ["kind"],
+                 "properties": {k: {"enum": list(LAYER_KINDS)} if k == "kind" else {"enum": list(MARKERS)}
+                                if k == "marker" else {"type": "number"} if k == "radius" else
+                                {"type": "boolean"} if k == "closed" else color if k == "color" else
+                                {"type": "array", "items": {"type": "string"}} if k == "labels" else
+                                {"type": "string"} for k in LAYER_KEYS}}}}
+    widget = {"type": "object", "required": ["type"], "properties": known, "additionalProperties": False}
+    return {"type": "array", "items": widget,
+            "description": "the live page's default widgets: plot, image, arena, table"}

@@ -56,7 +56,7 @@ class CooperativeFusion(Module):
                         doc="(k, n) stacked: one connection per scout, its AttentiveTracker.certainty (n,), "
                             "in the same scout order as predictions")
 
-    method = Parameter(default="certainty", choices=["certainty", "best", "mean"],
+    method = Parameter(default="certainty", choices=["certainty", "best", "mean"], live=True,
                        doc="certainty: certainty-weighted mean; best: the most certain scout; mean: plain mean")
     min_certainty = Parameter(default=1e-6, min=0.0,
                               doc="where every scout's certainty is below this, use the plain mean with "

@@ -53,7 +53,7 @@ class AttentiveTracker(TargetTracker):
     Analysis: `self.memory` (EventMemory arrays) and `associations()`.
     """
 
-    matching_radius = Parameter(default=40.0, min=0.0,
+    matching_radius = Parameter(default=40.0, min=0.0, live=True,
                                 doc="two events match when closer than this (same frame as the positions)")
     time_tolerance = Parameter(default=2.0, min=1.0,
                                doc="a reappearance matches within [dt/tol, dt*tol] ticks; after dt*tol a failed trial")
@@ -63,6 +63,10 @@ class AttentiveTracker(TargetTracker):
                                  doc="memory capacity; when full the least used association is dropped")
     fallback = Parameter(default="center", choices=["center", "last_seen"],
                          doc="focus with no visible target and no expectation: center, or where it disappeared")
+
+    def parameters_changed(self, names):
+        if "matching_radius" in names:        # the memory keeps its own copy
+            self.memory.set_radius(self.matching_radius)
 
     def init_tracker(self):
         n, cap = self.n, self.max_associations

@@ -35,12 +35,16 @@ class EventMemory:
     - ``created``    creation order (older = smaller), for eviction among ties
     """
 
+    def set_radius(self, radius: float) -> None:
+        """Events match when closer than ``radius`` (the frame of the positions)."""
+        self.radius = float(radius)
+        self._r2 = self.radius * self.radius
+
     def __init__(self, capacity: int, radius: float):
         if capacity < 1:
             raise ValueError("capacity must be at least 1")
         c = self.capacity = int(capacity)
-        self.radius = float(radius)
-        self._r2 = self.radius * self.radius
+        self.set_radius(radius)
         self.x, self.y, self.x2, self.y2, self.dt, self.p = (np.zeros(c) for _ in range(6))
         self.trials, self.successes, self.count = (np.zeros(c, np.int64) for _ in range(3))
         self.owner = np.full(c, -1, np.int64)

@@ -76,7 +76,7 @@ class TargetTracker(Module):
                                     doc="a visible target is hidden when its certainty falls below this")
     appear_threshold = Parameter(default=0.5, min=0.0, max=1.0,
                                  doc="a hidden target is visible when its certainty rises above this")
-    alpha = Parameter(default=0.97, min=0.0, max=1.0,
+    alpha = Parameter(default=0.97, min=0.0, max=1.0, live=True,
                       doc="certainty decay base per tick while a target is hidden")
 
     # -- set-up ----------------------------------------------------------------------

@@ -84,7 +84,8 @@ class VisualFilter(Module):
     self_index = Parameter(default=0, doc="the scout's row in poses")
     targets = Parameter(default=[], type="list",
                         doc="rows of poses to watch, in output order; [] = every robot except the scout")
-    fov = Parameter(default=60.0, doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
+    fov = Parameter(default=60.0, live=True,
+                    doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
     range = Parameter(default=3.0, doc="how far the visual field reaches, metres (radius of the sector)")
     obstacles = Parameter(default=[], type="list",
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
@@ -165,6 +166,12 @@ class VisualFilter(Module):
             if r[0] > r[2] or r[1] > r[3]:
                 raise self.parameter_error("obstacles", f"entry {i} {list(r)!r} has xmin > xmax or ymin > ymax")
         return np.array(obstacles, dtype=np.float64).reshape(-1, 4)
+
+    def parameters_changed(self, names):
+        if not (_is_number(self.fov) and 0.0 < self.fov <= 360.0):
+            raise self.parameter_error("fov", f"must be in (0, 360] degrees, got {self.fov!r}")
+        self._fov = math.radians(self.fov)
+        self._half = 0.5 * self._fov
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):

@@ -1,0 +1,262 @@
+"""The bridge between a running graph (its thread) and the page's server (another thread).
+
+The tick loop never waits for the page.  The runtime calls :meth:`LiveBridge.next_batch`
+between batches of ticks (``Runtime.run(controller=bridge)``); there, in the loop's own
+thread, the bridge
+
+* copies the outputs some client looked at in the last few seconds into a fresh
+  snapshot, at most ``SNAPSHOT_HZ`` times a second (a pause or a step snapshots at
+  once), and nothing else: encoding images and JSON happens in the server's threads;
+* applies parameter edits that a request queued (checked, all or nothing, between ticks);
+* sizes the next batch so that the loop looks back ~``BATCH_SECONDS`` later, waits while
+  paused, runs single ticks for ``step``, and paces real time when asked.
+
+The server side (:meth:`control`, :meth:`outputs`, :meth:`set_params`) only reads the
+latest snapshot or queues a request and waits for the loop to acknowledge it.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from ..errors import GraphError
+
+SNAPSHOT_HZ = 10.0
+BATCH_SECONDS = 0.02       # a control or a snapshot is never more than this late
+WATCH_SECONDS = 3.0        # an output nobody asked for in this long is no longer copied
+REQUEST_TIMEOUT = 5.0
+
+
+class Snapshot:
+    """Copies of some outputs after tick ``tick - 1`` (``tick`` ticks completed)."""
+
+    __slots__ = ("tick", "values", "taken")
+
+    def __init__(self, tick: int, values: dict, taken: float):
+        self.tick, self.values, self.taken = tick, values, taken
+
+
+class LiveBridge:
+    """Steers a :class:`~ikaros_py.runtime.Runtime` from the page; see the module docstring."""
+
+    def __init__(self, runtime, paused: bool = False, realtime: bool = True, watch=()):
+        self.rt = runtime
+        self._cond = threading.Condition()
+        self.state = "paused" if paused else "running"
+        self.realtime = bool(realtime)
+        self.stop_reason = None
+        self.finished = False           # the loop has returned (ticks done, stopped or failed)
+        self.end_reason = None
+        self._steps = 0
+        self._stop = False
+        self._edits: list = []          # [changes, result, error, done] queued by requests
+        self._watch = {n: float("inf") for n in watch}   # always copied (e.g. the graph's views)
+        self._new_names = False
+        self.snapshot = Snapshot(runtime.clock.tick, {}, 0.0)
+        self._rate_mark = (time.perf_counter(), runtime.clock.tick)
+        self.ticks_per_s = 0.0
+        self._pace = None               # (perf_counter, tick) real time is measured from
+        self._graph_json = None
+
+    # -- the loop's side ---------------------------------------------------------------
+    def next_batch(self, rt, n: int) -> int:
+        """How many ticks to run next (0 = stop).  Called by the runtime between batches."""
+        now = time.perf_counter()
+        self._measure(rt, now)
+        with self._cond:
+            self._apply_edits(rt)
+            if self._due_snapshot(rt, now):
+                self._take_snapshot(rt, now)
+            while not self._stop and self.state == "paused" and not self._steps:
+                self._pace = None
+                self._cond.wait(0.05)
+                self._apply_edits(rt)
+                if self._new_names or self.snapshot.tick != rt.clock.tick:
+                    self._take_snapshot(rt, time.perf_counter())
+            if self._stop:
+                return 0
+            if self.state == "paused":           # a step: exactly one tick, then pause again
+                self._steps -= 1
+                self._cond.notify_all()
+                return 1
+            realtime = self.realtime
+        if realtime:
+            return self._pace_one(rt)
+        return max(1, min(n, int(self.ticks_per_s * BATCH_SECONDS) or 1))
+
+    def _pace_one(self, rt) -> int:
+        """Sleep until the next tick is due in real time; one tick per batch."""
+        now = time.perf_counter()
+        if self._pace is None:
+            self._pace = (now, rt.clock.tick)
+        start, tick0 = self._pace
+        due = start + (rt.clock.tick - tick0) * rt.clock.dt
+        if due > now:
+            time.sleep(min(due - now, 0.25))    # short sleeps: a control never waits long
+        elif now - due > 1.0:                   # far behind (a slow graph): do not race to catch up
+            self._pace = (now, rt.clock.tick)
+        return 1
+
+    def _measure(self, rt, now):
+        t0, k0 = self._rate_mark
+        if now - t0 >= 0.5:
+            self.ticks_per_s = (rt.clock.tick - k0) / (now - t0)
+            self._rate_mark = (now, rt.clock.tick)
+
+    def _due_snapshot(self, rt, now) -> bool:
+        if self._new_names:
+            return True
+        return rt.clock.tick != self.snapshot.tick and now - self.snapshot.taken >= 1.0 / SNAPSHOT_HZ
+
+    def _take_snapshot(self, rt, now):
+        outputs = rt.net.outputs
+        self._watch = {n: t for n, t in self._watch.items() if now - t < WATCH_SECONDS}
+        values = {n: outputs[n].copy() for n in self._watch}
+        self.snapshot = Snapshot(rt.clock.tick, values, now)
+        self._new_names = False
+        self._cond.notify_all()
+
+    def _apply_edits(self, rt):
+        for edit in self._edits:
+            try:
+                edit[1] = rt.set_params(edit[0])
+            except GraphError as exc:
+                edit[2] = exc.message
+            edit[3] = True
+        if self._edits:
+            self._edits = []
+            self._cond.notify_all()
+
+    def finish(self, reason: str | None = None) -> None:
+        """The loop returned: serve the last values from now on (nothing ticks any more)."""
+        with self._cond:
+            self.finished = True
+            self.state = "stopped"
+            self.end_reason = reason
+            self.ticks_per_s = 0.0
+            self._take_snapshot(self.rt, time.perf_counter())
+
+    def wait_for_stop(self) -> None:
+        """Block until ``stop`` is requested (after the run has ended: keep serving till then)."""
+        with self._cond:
+            while not self._stop:
+                self._cond.wait(0.5)
+
+    # -- the server's side ---------------------------------------------------------------
+    def state_dict(self) -> dict:
+        out = {"tick": self.rt.clock.tick, "state": self.state, "ticks_per_s": round(self.ticks_per_s, 2),
+               "realtime": self.realtime, "mode": "live", "time": self.rt.clock.tick * self.rt.clock.dt}
+        if self.end_reason:
+            out["reason"] = self.end_reason
+        return out
+
+    def control(self, body: dict) -> dict:
+        """play, pause, step, stop, realtime (``{"on": bool}``); returns the state after it."""
+        action = body.get("action")
+        with self._cond:
+            if action == "stop":
+                self._stop = True
+                self.stop_reason = "stopped from the page"
+                self.state = "stopped"
+            elif self.finished:
+                if action in ("play", "pause", "step", "realtime"):
+                    raise ValueError("the run has ended; nothing more to run")
+            elif action == "play":
+                self.state = "running"
+            elif action == "pause":
+                self.state = "paused"
+            elif action == "step":
+                if self.state != "paused":
+                    self.state = "paused"
+                target = self.rt.clock.tick + self._steps + 1
+                self._steps += 1
+                self._cond.notify_all()
+                self._wait(lambda: self.rt.clock.tick >= target and self.snapshot.tick >= target)
+            elif action == "realtime":
+                on = body.get("on")
+                if not isinstance(on, bool):
+                    raise ValueError("'realtime' takes {\"on\": true|false}")
+                self.realtime = on
+                self._pace = None
+            else:
+                raise ValueError(f"unknown action {action!r}; use play, pause, step, stop or realtime")
+            self._cond.notify_all()
+        return self.state_dict()
+
+    def outputs(self, names) -> tuple[int, dict]:
+        """The latest copies of ``names`` (all outputs of the graph): (tick, {name: array})."""
+        unknown = [n for n in names if n not in self.rt.net.outputs]
+        if unknown:
+            raise KeyError(unknown[0])
+        now = time.perf_counter()
+        with self._cond:
+            missing = [n for n in names if n not in self.snapshot.values]
+            for n in names:
+                if self._watch.get(n) != float("inf"):
+                    self._watch[n] = now
+            if missing:
+                if self.finished:
+                    self._take_snapshot(self.rt, now)
+                else:
+                    self._new_names = True
+                    self._cond.notify_all()
+                    self._wait(lambda: all(n in self.snapshot.values for n in names) or self.finished)
+                    if self.finished and not all(n in self.snapshot.values for n in names):
+                        self._take_snapshot(self.rt, time.perf_counter())
+            snap = self.snapshot
+        return snap.tick, {n: snap.values[n] for n in names}
+
+    def set_params(self, changes) -> dict:
+        """Queue an edit for the loop; wait until it is applied or refused (GraphError)."""
+        with self._cond:
+            if self.finished:
+                raise GraphError("the run has ended; parameters can no longer change")
+            edit = [changes, None, None, False]
+            self._edits.append(edit)
+            self._cond.notify_all()
+            if not self._wait(lambda: edit[3]):
+                raise GraphError("the run did not take the edit in time (is a tick very slow?)")
+        if edit[2] is not None:
+            raise GraphError(edit[2])
+        return edit[1]
+
+    def graph(self) -> dict:
+        """The wiring and the resolved views (computed once)."""
+        if self._graph_json is None:
+            from .describe import describe_graph, resolved
+            g = self.rt.graph
+            shapes = {n: (a.shape, a.dtype.name) for n, a in self.rt.net.outputs.items()}
+            self._graph_json = resolved(dict(describe_graph(g, shapes), mode="live"), g.params,
+                                        {n: i.params for n, i in g.instances.items()})
+        return self._graph_json
+
+    def params(self) -> dict:
+        from ..live import live_values
+        with self._cond:                 # values change only between ticks, under this lock
+            return live_values(self.rt.net)
+
+    def _wait(self, predicate) -> bool:
+        """Wait (holding the condition) until predicate() or the loop ends; True if it holds."""
+        deadline = time.monotonic() + REQUEST_TIMEOUT
+        while not predicate():
+            left = deadline - time.monotonic()
+            if left <= 0 or (self.finished and not predicate()):
+                return predicate()
+            self._cond.wait(min(left, 0.1))
+        return True
+
+
+def array_json(arr: np.ndarray) -> dict:
+    """``{"shape", "dtype", "value"}`` with NaN and infinities as null (JSON has neither)."""
+    value = arr.tolist()
+    if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
+        value = _nulls(value)
+    return {"shape": list(arr.shape), "dtype": arr.dtype.name, "value": value}
+
+
+def _nulls(v):
+    if isinstance(v, list):
+        return [_nulls(x) for x in v]
+    return v if v == v and v not in (float("inf"), float("-inf")) else None

@@ -1,0 +1,190 @@
+"""``ikaros-py view RUN_DIR``: the live page's API over a recording, with a timeline.
+
+The same routes as a live run, read from the recording instead of a runtime: ``state``
+gives the tick under the cursor, ``outputs`` the recorded values there, ``control``
+plays (at ``speed`` × real time), pauses, steps, seeks and opens another variant of a
+sweep directory.  A recording still being written (or cut short) shows what is on disk
+and is re-read as it grows.  Only the recording's own files are ever read.
+"""
+from __future__ import annotations
+
+import hashlib
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import GraphError
+from ..recording import is_recording, load_recording
+from .describe import describe_graph, resolved
+
+RELOAD_SECONDS = 1.0
+
+
+class ReplaySource:
+    """A recording (or a directory of recordings, e.g. a sweep) behind the page's API."""
+
+    def __init__(self, path):
+        self.root = Path(path)
+        if is_recording(self.root):
+            self.variants = []
+        elif self.root.is_dir():
+            self.variants = sorted(d.name for d in self.root.iterdir() if d.is_dir() and is_recording(d))
+            if not self.variants:
+                raise GraphError("neither a recording (meta.json) nor a directory of recordings (a sweep)",
+                                 str(path))
+        else:
+            raise GraphError("no such recording directory", str(path))
+        self._lock = threading.RLock()
+        self.stop_requested = threading.Event()
+        self._open(self.variants[0] if self.variants else None)
+
+    # -- opening and re-reading -----------------------------------------------------------
+    def _open(self, variant):
+        self.variant = variant
+        self.path = self.root if variant is None else self.root / variant
+        self.rec = load_recording(self.path)
+        self._loaded = time.monotonic()
+        self.cursor = 0
+        self.playing, self.speed, self._ref = False, 1.0, None
+        self.graph_spec = _graph_of(self.rec.meta)
+        self._graph_json = None
+
+    def _refresh(self):
+        """Re-read a recording that may still grow (not yet marked complete/stopped)."""
+        if self.rec.meta.get("status") == "running" and time.monotonic() - self._loaded >= RELOAD_SECONDS:
+            self.rec = load_recording(self.path)
+            self._loaded = time.monotonic()
+
+    @property
+    def dt(self) -> float:
+        return float(self.rec.meta.get("tick_duration") or 1.0)
+
+    @property
+    def start(self) -> int:
+        return int(self.rec.meta.get("start_tick", 0))
+
+    def _advance(self):
+        """Move the cursor along while playing (computed on demand: no thread)."""
+        self._refresh()
+        if self.playing and self._ref is not None:
+            t0, c0 = self._ref
+            pos = c0 + int((time.monotonic() - t0) * self.speed / self.dt)
+            last = max(0, self.rec.ticks - 1)
+            if pos >= last:
+                pos, self.playing, self._ref = last, False, None
+            self.cursor = pos
+
+    # -- the API ----------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        with self._lock:
+            self._advance()
+            n = self.rec.ticks
+            return {"tick": self.start + self.cursor, "state": "running" if self.playing else "paused",
+                    "ticks_per_s": round(self.speed / self.dt, 2) if self.playing else 0.0,
+                    "mode": "replay", "time": (self.start + self.cursor) * self.dt,
+                    "first_tick": self.start, "ticks": n, "speed": self.speed,
+                    "status": self.rec.meta.get("status"), "variant": self.variant, "variants": self.variants,
+                    "param_changes": self.rec.meta.get("param_changes", [])}
+
+    def control(self, body: dict) -> dict:
+        action = body.get("action")
+        with self._lock:
+            self._advance()
+            last = max(0, self.rec.ticks - 1)
+            if "speed" in body:
+                speed = body["speed"]
+                if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not 0 < speed <= 1e4:
+                    raise ValueError(f"'speed' must be a number in (0, 10000] (times real time), got {speed!r}")
+                self.speed = float(speed)
+                if self.playing:
+                    self._ref = (time.monotonic(), self.cursor)
+            if action == "play":
+                if self.cursor >= last:
+                    self.cursor = 0
+                self.playing, self._ref = True, (time.monotonic(), self.cursor)
+            elif action == "pause":
+                self.playing, self._ref = False, None
+            elif action == "step":
+                self.playing, self._ref = False, None
+                self.cursor = min(last, self.cursor + 1)
+            elif action == "seek":
+                tick = body.get("tick")
+                if isinstance(tick, bool) or not isinstance(tick, int) or not self.start <= tick <= self.start + last:
+                    raise ValueError(f"'seek' takes an integer 'tick' in {self.start}..{self.start + last}, "
+                                     f"got {tick!r}")
+                self.cursor = tick - self.start
+                if self.playing:
+                    self._ref = (time.monotonic(), self.cursor)
+            elif action == "open":
+                name = body.get("variant")
+                if name not in self.variants:
+                    raise ValueError(f"no variant {name!r}; this directory holds: {', '.join(self.variants) or 'none'}")
+                self._open(name)
+            elif action == "stop":
+                self.playing = False
+                self.stop_requested.set()
+            elif action != "speed" or "speed" not in body:
+                raise ValueError(f"unknown action {action!r}; use play, pause, step, seek, speed, open or stop")
+        state = self.state_dict()
+        if action == "stop":
+            state["state"] = "stopped"
+        return state
+
+    def outputs(self, names) -> tuple[int, dict]:
+        with self._lock:
+            self._advance()
+            for n in names:
+                if n not in self.rec:
+                    raise KeyError(n)
+            if self.rec.ticks == 0:
+                raise KeyError(names[0] if names else "")
+            return self.start + self.cursor, {n: np.array(self.rec[n][self.cursor]) for n in names}
+
+    def graph(self) -> dict:
+        with self._lock:
+            if self._graph_json is None:
+                meta = self.rec.meta
+                shapes = {n: (a.shape[1:], a.dtype.name) for n, a in self.rec.items()}
+                desc = describe_graph(self.graph_spec, shapes, views=meta.get("views"))
+                self._graph_json = resolved(dict(desc, mode="replay", tick_duration=self.dt),
+                                            meta.get("graph_params", {}), meta.get("params", {}))
+            return self._graph_json
+
+    def params(self) -> dict:
+        """The live parameters' values at the cursor: the recorded ones, then the edits up to it."""
+        with self._lock:
+            self._advance()
+            meta, out = self.rec.meta, {}
+            if self.graph_spec is not None:
+                for name, inst in self.graph_spec.instances.items():
+                    for p, decl in inst.cls.parameters.items():
+                        if decl.live:
+                            value = meta.get("params", {}).get(name, {}).get(p)
+                            out[f"{name}.{p}"] = {"value": value, "type": decl.describe_type(), "doc": decl.doc,
+                                                  "choices": decl.choices}
+            for change in meta.get("param_changes", []):
+                if change["tick"] <= self.start + self.cursor:
+                    for key, value in change["values"].items():
+                        out.setdefault(key, {})["value"] = value
+            return out
+
+    def set_params(self, changes) -> dict:
+        raise GraphError("this is a recording: its parameters cannot change (run the graph with --serve)")
+
+
+def _graph_of(meta):
+    """The recorded graph's description, if its file is still there, unchanged (same sha256)."""
+    from ..graph import load_graph
+    path = meta.get("graph")
+    want = (meta.get("sources") or {}).get(path)
+    if not path or not want:
+        return None
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+        if hashlib.sha256(text.encode()).hexdigest() != want:
+            return None
+        return load_graph(path)
+    except (OSError, GraphError, UnicodeDecodeError):
+        return None
