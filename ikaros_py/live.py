@@ -55,7 +55,7 @@ def set_live_parameters(net, changes: dict) -> dict:
         except ConversionError as exc:
             raise GraphError(f"parameter '{key}' {exc}", None) from None
     by_module: dict = {}
-    for key, (mod, pname, value) in converted.items():
+    for mod, pname, value in converted.values():
         by_module.setdefault(mod, {})[pname] = value
     done = []
     try:

@@ -165,21 +165,28 @@ async def _body(request: Request):
 
 
 def encode_image(arr: np.ndarray, ext: str) -> bytes:
-    """PNG/JPEG bytes of an (h, w) or (h, w, 3|4) output (RGB order; floats taken as 0..1)."""
-    import cv2
+    """PNG/JPEG bytes of an (h, w) or (h, w, 3|4) output (RGB order; floats taken as 0..1).
+
+    Pillow (which matplotlib, a core dependency, brings) does the encoding: the kernel
+    does not import OpenCV, which is the vision modules' business.
+    """
+    import io
+
+    from PIL import Image
     if arr.ndim not in (2, 3) or (arr.ndim == 3 and arr.shape[2] not in (1, 3, 4)) or min(arr.shape[:2]) < 1:
         raise ValueError(f"an image output is (h, w) or (h, w, 3); this one is {tuple(arr.shape)}")
     if arr.dtype != np.uint8:
         a = np.nan_to_num(arr.astype(np.float64), nan=0.0)
         arr = np.clip(a * 255.0 if a.max(initial=0.0) <= 1.0 else a, 0, 255).astype(np.uint8)
-    if arr.ndim == 3 and arr.shape[2] == 3:
-        arr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-    elif arr.ndim == 3 and arr.shape[2] == 4:
-        arr = cv2.cvtColor(arr, cv2.COLOR_RGBA2BGRA)
-    ok, buf = cv2.imencode("." + ext, arr, [cv2.IMWRITE_JPEG_QUALITY, 85] if ext == "jpg" else [])
-    if not ok:
-        raise ValueError("could not encode the image")
-    return buf.tobytes()
+    if arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[..., 0]
+    image = Image.fromarray(np.ascontiguousarray(arr))
+    buf = io.BytesIO()
+    if ext == "jpg":
+        image.convert("RGB").save(buf, format="JPEG", quality=85)
+    else:
+        image.save(buf, format="PNG", compress_level=1)     # fast: the page asks ~10 times a second
+    return buf.getvalue()
 
 
 class _TokenGate:

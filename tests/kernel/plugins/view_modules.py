@@ -1,6 +1,4 @@
 """Module classes for the live-page tests (loaded as a plugin file)."""
-import numpy as np
-
 from ikaros_py import Module, Output, Parameter
 
 

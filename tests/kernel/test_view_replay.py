@@ -13,7 +13,7 @@ import pytest
 from ikaros_py import Runtime, load_graph, load_recording
 from ikaros_py.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture

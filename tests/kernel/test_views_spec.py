@@ -8,8 +8,8 @@ import pytest
 from ikaros_py import GraphError, load_graph
 from ikaros_py.graph.views import resolve_views
 
-ROOT = Path(__file__).resolve().parents[1]
-PLUGIN = ROOT / "tests" / "plugins" / "view_modules.py"
+ROOT = Path(__file__).resolve().parents[2]
+PLUGIN = ROOT / "tests" / "kernel" / "plugins" / "view_modules.py"
 
 HEAD = f"""\
 plugins: [{PLUGIN}]

@@ -8,7 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-import cv2
+import io
+
 import numpy as np
 import pytest
 
@@ -17,7 +18,7 @@ pytest.importorskip("starlette")   # the 'view' extra; the dev extra installs it
 from ikaros_py import load_recording  # noqa: E402
 from view_helpers import GRAPH, ServedRun, call  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
@@ -56,8 +57,9 @@ def test_state_graph_outputs_step_play_pause_stop(served, tmp_path):
     assert out["picture.spot"]["value"] == [2.0, 12.0] and headers["X-Ikaros-Tick"] == "3"
 
     status, png, headers = call(base, "/api/image/picture.image.png")
-    img = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
-    assert status == 200 and img.shape == (24, 32, 3) and img[0, 0, 2] == 2    # red channel = tick 2 (BGR)
+    from PIL import Image
+    img = np.array(Image.open(io.BytesIO(png)))
+    assert status == 200 and img.shape == (24, 32, 3) and img[0, 0, 0] == 2 and img[0, 0, 1] == 0   # red = tick 2
     status, jpg, headers = call(base, "/api/image/picture.image.jpg")
     assert status == 200 and headers["content-type"] == "image/jpeg" and jpg[:2] == b"\xff\xd8"
 
