@@ -33,6 +33,6 @@ views:
       - {output: attentive_tracker.prediction, marker: cross, color: "#00e5ff", label: prediction}
       - {output: attentive_tracker.attention, marker: circle, color: "#ff4dff", label: attention}
   - {type: plot, title: "certainty (Fig. 3A, B)", signals: [color_tracker.certainty, attentive_tracker.certainty]}
-  - {type: plot, title: "horizontal position, px (Fig. 3C, D)",
+  - {type: plot, title: "horizontal position, px (Fig. 3C, D)", component: 0,
      signals: [scene.true_position, attentive_tracker.prediction, attentive_tracker.attention]}
   - {type: table, title: tracker, signals: ["attentive_tracker.*", scene.occluded, scene.lap]}

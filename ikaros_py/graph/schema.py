@@ -68,6 +68,7 @@ def views_schema() -> dict:
     color = {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
     known = {"type": {"enum": list(WIDGETS)}, "title": {"type": "string"}, "signals": names,
              "window": {"type": "number", "exclusiveMinimum": 0, "description": "seconds shown"},
+             "component": {"type": "integer", "minimum": 0, "description": "plot this index of the last axis"},
              "image": {"type": "string", "description": "an image output (h, w[, 3]) uint8"},
              "bounds": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4,
                         "description": "[xmin, ymin, xmax, ymax], world units"},

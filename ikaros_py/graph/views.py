@@ -25,7 +25,8 @@ A layer takes its data from ``output:`` (a name or pattern) or ``param:`` (a gra
 parameter ``NAME`` or a module parameter ``INSTANCE.PARAM``; constant during a run).
 Optional everywhere: ``title``, ``color`` (a CSS colour or a list, one per row or output),
 ``label``/``labels``; ``marker`` (``cross``, ``circle``, ``dot``) for points and overlays;
-``closed`` for polylines; ``window`` (seconds shown) for plots.
+``closed`` for polylines; ``window`` (seconds shown) and ``component`` (plot only this index
+of each signal's last axis, e.g. 0 for the x of [x, y] points) for plots.
 
 The loader checks the structure and that every name exists (``file:line: ...``); the
 page resolves patterns against the built outputs (:func:`resolve_views`).
@@ -39,7 +40,7 @@ from ..errors import GraphError, did_you_mean
 from .yaml_lines import line_of
 
 WIDGETS = {
-    "plot": {"signals": True, "window": False},
+    "plot": {"signals": True, "window": False, "component": False},
     "table": {"signals": True},
     "image": {"image": True, "overlays": False},
     "arena": {"bounds": False, "layers": True},
@@ -109,6 +110,12 @@ class _Checker:
             out["signals"] = [self.output(signals, j) for j in range(len(signals))]
         if "window" in view:
             out["window"] = self.number(view, "window", positive=True)
+        if "component" in view:
+            c = view["component"]
+            if not isinstance(c, int) or isinstance(c, bool) or c < 0:
+                self.fail(f"'component' must be an index >= 0 along the signals' last axis, got {c!r}",
+                          view, "component")
+            out["component"] = c
         if "image" in view:
             out["image"] = self.output(view, "image", pattern=False)
         if "overlays" in view:

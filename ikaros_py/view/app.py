@@ -74,16 +74,16 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         if len(names) > MAX_NAMES:
             return _error(f"at most {MAX_NAMES} names per request")
         try:
-            tick, values = source.outputs(names)
+            tick, values, seconds = source.outputs(names)
         except KeyError as exc:
             return _error(f"no output '{exc.args[0]}' to show (see /api/graph)", 404)
         out = {n: array_json(v) for n, v in values.items()}
-        return _Json(out, headers={"X-Ikaros-Tick": str(tick)})
+        return _Json(out, headers={"X-Ikaros-Tick": str(tick), "X-Ikaros-Time": repr(float(seconds))})
 
     def image(request):
         name, ext = request.path_params["name"], request.path_params["ext"]
         try:
-            tick, values = source.outputs([name])
+            tick, values, _ = source.outputs([name])
         except KeyError:
             return _error(f"no output '{name}' to show", 404)
         try:

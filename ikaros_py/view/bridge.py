@@ -159,6 +159,7 @@ class LiveBridge:
             if action == "stop":
                 self._stop = True
                 self.stop_reason = "stopped from the page"
+                self.end_reason = self.end_reason or self.stop_reason
                 self.state = "stopped"
             elif self.finished:
                 if action in ("play", "pause", "step", "realtime"):
@@ -185,8 +186,12 @@ class LiveBridge:
             self._cond.notify_all()
         return self.state_dict()
 
-    def outputs(self, names) -> tuple[int, dict]:
-        """The latest copies of ``names`` (all outputs of the graph): (tick, {name: array})."""
+    def outputs(self, names) -> tuple[int, dict, float]:
+        """The latest copies of ``names``: (ticks completed, {name: array}, time of those values).
+
+        The values are what tick ``ticks - 1`` produced, at ``(ticks - 1) * dt`` seconds
+        (the same time axis as a recording's ``rec.time``).
+        """
         unknown = [n for n in names if n not in self.rt.net.outputs]
         if unknown:
             raise KeyError(unknown[0])
@@ -206,7 +211,7 @@ class LiveBridge:
                     if self.finished and not all(n in self.snapshot.values for n in names):
                         self._take_snapshot(self.rt, time.perf_counter())
             snap = self.snapshot
-        return snap.tick, {n: snap.values[n] for n in names}
+        return snap.tick, {n: snap.values[n] for n in names}, (snap.tick - 1) * self.rt.clock.dt
 
     def set_params(self, changes) -> dict:
         """Queue an edit for the loop; wait until it is applied or refused (GraphError)."""

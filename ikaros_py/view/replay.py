@@ -132,7 +132,8 @@ class ReplaySource:
             state["state"] = "stopped"
         return state
 
-    def outputs(self, names) -> tuple[int, dict]:
+    def outputs(self, names) -> tuple[int, dict, float]:
+        """(tick under the cursor, {name: recorded value}, its time in seconds: ``rec.time``)."""
         with self._lock:
             self._advance()
             for n in names:
@@ -140,7 +141,8 @@ class ReplaySource:
                     raise KeyError(n)
             if self.rec.ticks == 0:
                 raise KeyError(names[0] if names else "")
-            return self.start + self.cursor, {n: np.array(self.rec[n][self.cursor]) for n in names}
+            tick = self.start + self.cursor
+            return tick, {n: np.array(self.rec[n][self.cursor]) for n in names}, tick * self.dt
 
     def graph(self) -> dict:
         with self._lock:

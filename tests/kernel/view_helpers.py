@@ -64,7 +64,7 @@ class ServedRun:
         except BaseException as exc:  # noqa: BLE001 - reported by close()
             self.error = exc
         finally:
-            self.bridge.finish("ended")
+            self.bridge.finish(self.bridge.stop_reason or "all ticks run")
 
     def close(self):
         if not self.bridge.finished:
