@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from ..errors import GraphError
+from ..pacing import Pacer
 
 SNAPSHOT_HZ = 10.0
 BATCH_SECONDS = 0.02       # a control or a snapshot is never more than this late
@@ -41,8 +42,10 @@ class Snapshot:
 class LiveBridge:
     """Steers a :class:`~ikaros_py.runtime.Runtime` from the page; see the module docstring."""
 
-    def __init__(self, runtime, paused: bool = False, realtime: bool = True, watch=()):
+    def __init__(self, runtime, paused: bool = False, realtime: bool = True, speed: float | None = None,
+                 watch=()):
         self.rt = runtime
+        self.speed = 1.0 if speed is None else float(speed)     # times real time, when realtime
         self._cond = threading.Condition()
         self.state = "paused" if paused else "running"
         self.realtime = bool(realtime)
@@ -57,7 +60,7 @@ class LiveBridge:
         self.snapshot = Snapshot(runtime.clock.tick, {}, 0.0)
         self._rate_mark = (time.perf_counter(), runtime.clock.tick)
         self.ticks_per_s = 0.0
-        self._pace = None               # (perf_counter, tick) real time is measured from
+        self._pace = None               # (Pacer, tick it started at) while running in real time
         self._graph_json = None
 
     # -- the loop's side ---------------------------------------------------------------
@@ -87,16 +90,15 @@ class LiveBridge:
         return max(1, min(n, int(self.ticks_per_s * BATCH_SECONDS) or 1))
 
     def _pace_one(self, rt) -> int:
-        """Sleep until the next tick is due in real time; one tick per batch."""
-        now = time.perf_counter()
+        """One tick per batch on the wall clock (the kernel's Pacer); a fresh schedule after
+        every pause or switch, so resuming does not race to catch up."""
         if self._pace is None:
-            self._pace = (now, rt.clock.tick)
-        start, tick0 = self._pace
-        due = start + (rt.clock.tick - tick0) * rt.clock.dt
-        if due > now:
-            time.sleep(min(due - now, 0.25))    # short sleeps: a control never waits long
-        elif now - due > 1.0:                   # far behind (a slow graph): do not race to catch up
-            self._pace = (now, rt.clock.tick)
+            pacer = Pacer(rt.clock.dt, self.speed, rt.clock.tick)
+            pacer.start()
+            self._pace = (pacer, rt.clock.tick)
+        else:
+            pacer, tick0 = self._pace
+            pacer.after_tick(rt.clock.tick - tick0)
         return 1
 
     def _measure(self, rt, now):

@@ -109,6 +109,7 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     while run.rt.net.modules["ramp"].gain != 4.5 and time.time() < deadline:
         time.sleep(0.05)
     assert run.rt.net.modules["ramp"].gain == 4.5
+    page.wait_for_function("document.querySelector(\"[data-param='ramp.gain']\").dataset.applied === '4.5'")
     assert page.errors == []
     field.fill("lots")
     field.press("Enter")

@@ -421,12 +421,14 @@ async function loadParams() {
 
 async function setParam(name, field) {
   const err = $("param-error");
-  const r = await api("/api/params", { [name]: field.value });
+  const sent = field.value;
+  const r = await api("/api/params", { [name]: sent });
   if (r.ok) {
     err.classList.add("hidden");
     field.classList.add("changed");
     setTimeout(() => field.classList.remove("changed"), 1200);
-    field.value = String(r.data.applied[name]);
+    field.dataset.applied = String(r.data.applied[name]);
+    if (field.value === sent) field.value = field.dataset.applied;   // unless typed over meanwhile
   } else {
     err.textContent = r.data.error;
     err.classList.remove("hidden");
