@@ -139,16 +139,16 @@ class PlotWidget extends Widget {
     const x = (t) => L + (t - t0) / this.window * (W - L - R);
     const y = (v) => T + (hi - v) / (hi - lo) * (H - T - B);
     g.strokeStyle = "#e5e7eb"; g.fillStyle = "#6b7280"; g.font = "10px system-ui"; g.lineWidth = 1;
-    const step = niceStep((hi - lo) / 4);
+    const step = niceStep((hi - lo) / 5);
     for (let v = Math.ceil(lo / step) * step; v <= hi; v += step) {
       const yy = y(v);
       g.beginPath(); g.moveTo(L, yy); g.lineTo(W - R, yy); g.stroke();
       g.textAlign = "right"; g.fillText(fmt(Number(v.toPrecision(6))), L - 4, yy + 3);
     }
     g.textAlign = "center";
-    for (let i = 0; i <= 4; i++) {
-      const t = t0 + this.window * i / 4;
-      if (t >= 0) g.fillText(t.toFixed(1) + " s", x(t), H - 6);
+    const tstep = niceStep(this.window / 5);
+    for (let t = Math.ceil(t0 / tstep) * tstep; t <= now; t += tstep) {
+      if (t >= 0 && x(t) < W - R - 14) g.fillText(fmt(Number(t.toPrecision(6))) + " s", x(t), H - 6);
     }
     g.strokeStyle = "#9ca3af"; g.strokeRect(L, T, W - L - R, H - T - B);
     lines.forEach(([n, j], i) => {

@@ -1,0 +1,59 @@
+"""Redraw the README's screenshots of the live page (needs the dev extra and /usr/bin/chromium).
+
+    python docs/screenshots.py            # writes docs/live_multi_agent.png and docs/live_car.png
+
+Each graph is run as fast as possible up to an interesting tick (the car in the tunnel on
+lap 2, as in Fig. 2; the scouts after some laps of learning), then in real time with the
+page open for a while, so that its plots have some history when the picture is taken.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+from playwright.sync_api import sync_playwright
+
+from ikaros_py import Runtime, load_graph
+from ikaros_py.view.bridge import LiveBridge
+from ikaros_py.view.server import PageServer
+
+ROOT = Path(__file__).resolve().parent.parent
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run"]
+SHOTS = [("multi_agent.yaml", 1500, 25.0, "live_multi_agent.png"), ("car_color.yaml", 530, 7.4, "live_car.png")]
+
+
+def shoot(browser, graph, fast_until, watch_seconds, out):
+    rt = Runtime(load_graph(f"graphs/{graph}"), seed=0)       # relative: the page shows the path
+    bridge = LiveBridge(rt, paused=False, realtime=False)
+    server = PageServer(bridge, "127.0.0.1", 0).start()
+    thread = threading.Thread(target=rt.run, kwargs={"controller": bridge}, daemon=True)
+    thread.start()
+    while rt.clock.tick < fast_until:
+        time.sleep(0.01)
+    bridge.control({"action": "realtime", "on": True})
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.goto(f"http://127.0.0.1:{server.port}/")
+    time.sleep(watch_seconds)
+    page.screenshot(path=str(ROOT / "docs" / out), full_page=True)
+    print(f"wrote docs/{out} at tick {rt.clock.tick}")
+    page.close()
+    bridge.control({"action": "stop"})
+    thread.join(10)
+    server.close()
+    rt.close()
+
+
+def main():
+    os.chdir(ROOT)
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=ARGS)
+        for graph, fast_until, seconds, out in SHOTS:
+            shoot(browser, graph, fast_until, seconds, out)
+        browser.close()
+
+
+if __name__ == "__main__":
+    main()
