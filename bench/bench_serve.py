@@ -5,8 +5,9 @@
 Both runs record as `--record` does.  The served run is steered by the live page's bridge
 (as fast as possible) while a client in another process (as a browser is) polls
 ``/api/state`` and every output of every view of the graph, plus its images, 10 times a
-second.  Runs alternate (plain, served, plain, ...) and the best of each is kept, so both
-see the same machine load; the ratio is served / plain.
+second.  Runs alternate (plain, served, served, plain, ...) and the best of each is kept, so
+both see the same machine load; the ratio is served / plain (per pair too: on a loaded machine
+the spread is wide).
 """
 from __future__ import annotations
 
@@ -87,10 +88,14 @@ def main(argv=None):
     plains, serveds, polls = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeats):
-            plains.append(plain(args.graph, args.ticks, Path(tmp) / f"p{i}"))
-            rate, n = served(args.graph, args.ticks, Path(tmp) / f"s{i}", args.hz)
-            serveds.append(rate)
-            polls.append(n)
+            order = ("plain", "served") if i % 2 == 0 else ("served", "plain")   # no order bias
+            for which in order:
+                if which == "plain":
+                    plains.append(plain(args.graph, args.ticks, Path(tmp) / f"p{i}"))
+                else:
+                    rate, n = served(args.graph, args.ticks, Path(tmp) / f"s{i}", args.hz)
+                    serveds.append(rate)
+                    polls.append(n)
     best_plain, best_served = max(plains), max(serveds)
     pairs = sorted(s / p for s, p in zip(serveds, plains))
     print(f"{Path(args.graph).name}, {args.ticks} ticks, recording, best of {args.repeats}")
