@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GraphError, did_you_mean
-from .module import Module
+from .module import BINDING_ATTRIBUTE, Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
 ENTRY_POINT_GROUP = "ikaros_py.modules"
@@ -36,6 +36,11 @@ def check_module_class(cls) -> list[str]:
     if not (inspect.isclass(cls) and issubclass(cls, Module)):
         return [f"{cls!r} is not a subclass of ikaros_py.Module"]
     problems = []
+    if BINDING_ATTRIBUTE in vars(cls) or any(BINDING_ATTRIBUTE in (p.attr, p.name) for p in
+                                              (*cls.inputs.values(), *cls.outputs.values())) \
+            or BINDING_ATTRIBUTE in cls.parameters:
+        problems.append(f"{cls.__name__} uses the name '{BINDING_ATTRIBUTE}', which the kernel reserves for its "
+                        "per-instance state; rename it")
     if cls.tick is Module.tick:
         problems.append(f"{cls.__name__} does not implement tick(self)")
     attrs = [p.attr for p in cls.inputs.values()] + [p.attr for p in cls.outputs.values()] + list(cls.parameters)
@@ -68,6 +73,29 @@ def check_module_class(cls) -> list[str]:
     return problems
 
 
+def builtin_catalog() -> dict[str, str]:
+    """The built-in package's ``CATALOG``; its absence is an error saying how to install.
+
+    The built-in modules live in the checkout's ``modules/`` folder, which only an
+    install maps to ``ikaros_py.modules`` (``[tool.setuptools.package-dir]``): a kernel
+    imported from an uninstalled checkout finds no built-in module at all.
+    """
+    try:
+        package = importlib.import_module(BUILTIN_PACKAGE)
+    except ModuleNotFoundError as exc:
+        if exc.name is None or not BUILTIN_PACKAGE.startswith(exc.name):
+            raise
+        import ikaros_py
+        raise GraphError(f"the built-in modules ({BUILTIN_PACKAGE}) are not installed: ikaros_py is imported "
+                         f"from {Path(ikaros_py.__file__).parent}, which is not an installed ikaros-py; "
+                         "install it (in the checkout: pip install -e .)", "ikaros_py") from None
+    catalog = getattr(package, "CATALOG", None)
+    if not isinstance(catalog, dict):
+        raise GraphError(f"{BUILTIN_PACKAGE} ({package.__file__}) has no CATALOG of module classes",
+                         "ikaros_py")
+    return catalog
+
+
 class Registry:
     """Module classes by name, in lookup order (built-ins, plugins, entry points)."""
 
@@ -83,11 +111,7 @@ class Registry:
 
     # -- sources --------------------------------------------------------------------
     def _add_builtins(self):
-        try:
-            catalog = importlib.import_module(BUILTIN_PACKAGE).CATALOG
-        except (ImportError, AttributeError):
-            return
-        self._builtin.update(catalog)
+        self._builtin.update(builtin_catalog())
 
     def _add_entry_points(self):
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):

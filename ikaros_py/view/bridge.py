@@ -113,7 +113,7 @@ class LiveBridge:
         return rt.clock.tick != self.snapshot.tick and now - self.snapshot.taken >= 1.0 / SNAPSHOT_HZ
 
     def _take_snapshot(self, rt, now):
-        outputs = rt.net.outputs
+        outputs = rt.built.outputs
         self._watch = {n: t for n, t in self._watch.items() if now - t < WATCH_SECONDS}
         values = {n: outputs[n].copy() for n in self._watch}
         self.snapshot = Snapshot(rt.clock.tick, values, now)
@@ -194,7 +194,7 @@ class LiveBridge:
         The values are what tick ``ticks - 1`` produced, at ``(ticks - 1) * dt`` seconds
         (the same time axis as a recording's ``rec.time``).
         """
-        unknown = [n for n in names if n not in self.rt.net.outputs]
+        unknown = [n for n in names if n not in self.rt.built.outputs]
         if unknown:
             raise KeyError(unknown[0])
         now = time.perf_counter()
@@ -234,7 +234,7 @@ class LiveBridge:
         if self._graph_json is None:
             from .describe import describe_graph, resolved
             g = self.rt.graph
-            shapes = {n: (a.shape, a.dtype.name) for n, a in self.rt.net.outputs.items()}
+            shapes = {n: (a.shape, a.dtype.name) for n, a in self.rt.built.outputs.items()}
             self._graph_json = resolved(dict(describe_graph(g, shapes), mode="live"), g.params,
                                         {n: i.params for n, i in g.instances.items()})
         return self._graph_json
@@ -242,7 +242,7 @@ class LiveBridge:
     def params(self) -> dict:
         from ..live import live_values
         with self._cond:                 # values change only between ticks, under this lock
-            return live_values(self.rt.net)
+            return live_values(self.rt.built)
 
     def _wait(self, predicate) -> bool:
         """Wait (holding the condition) until predicate() or the loop ends; True if it holds."""

@@ -105,7 +105,7 @@ def test_bad_requests(served):
 def test_param_edit_reaches_the_module_and_bad_edit_changes_nothing(served, tmp_path):
     run = served(record=tmp_path / "rec")
     base = run.base
-    ramp = run.rt.net.modules["ramp"]
+    ramp = run.rt.built.modules["ramp"]
     status, params, _ = call(base, "/api/params")
     assert set(params) == {"ramp.gain", "ramp.offset"} and params["ramp.gain"]["value"] == 1.0
     call(base, "/api/control", {"action": "step"})
@@ -134,7 +134,7 @@ def test_live_parameters_of_the_paper_modules_take_effect():
     from ikaros_py import Runtime, load_graph
     from ikaros_py.live import live_parameters
     rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml"), seed=0)
-    live = live_parameters(rt.net)
+    live = live_parameters(rt.built)
     for name in ("scout1.visual_filter.fov", "scout1.attentive_tracker.alpha",
                  "scout1.attentive_tracker.matching_radius", "fusion.method"):
         assert name in live
@@ -142,8 +142,8 @@ def test_live_parameters_of_the_paper_modules_take_effect():
     weights_before = rt["fusion.weights"].copy()
     rt.set_params({"scout1.visual_filter.fov": 360, "scout1.attentive_tracker.matching_radius": 0.3,
                    "fusion.method": "best"})
-    vf = rt.net.modules["scout1.visual_filter"]
-    assert vf._half == pytest.approx(np.pi) and rt.net.modules["scout1.attentive_tracker"].memory.radius == 0.3
+    vf = rt.built.modules["scout1.visual_filter"]
+    assert vf._half == pytest.approx(np.pi) and rt.built.modules["scout1.attentive_tracker"].memory.radius == 0.3
     rt.run(1)
     # fov 360: the field's two corners coincide; 'best' gives one scout all the weight
     assert np.allclose(rt["scout1.visual_filter.field"][1], rt["scout1.visual_filter.field"][2])

@@ -106,16 +106,16 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     field.fill("4.5")
     field.press("Enter")
     deadline = time.time() + 5
-    while run.rt.net.modules["ramp"].gain != 4.5 and time.time() < deadline:
+    while run.rt.built.modules["ramp"].gain != 4.5 and time.time() < deadline:
         time.sleep(0.05)
-    assert run.rt.net.modules["ramp"].gain == 4.5
+    assert run.rt.built.modules["ramp"].gain == 4.5
     page.wait_for_function("document.querySelector(\"[data-param='ramp.gain']\").dataset.applied === '4.5'")
     assert page.errors == []
     field.fill("lots")
     field.press("Enter")
     page.wait_for_selector("#param-error:not(.hidden)")
     assert "expects a number" in page.text_content("#param-error")
-    assert run.rt.net.modules["ramp"].gain == 4.5
+    assert run.rt.built.modules["ramp"].gain == 4.5
     assert len(page.errors) == 1 and "status of 400" in page.errors[0]     # the refused edit's answer
     page.errors.clear()
     page.click("#step")
