@@ -26,7 +26,7 @@ record:
 # The live page (ikaros-py run graphs/car_color.yaml --serve): Fig. 2 and the Fig. 3 signals.
 views:
   - type: image
-    title: "Fig. 2 live: camera, localisation (dot), prediction (cross), attention (circle)"
+    title: "Fig. 2: camera, localisation (dot), prediction (cross), attention (circle)"
     image: scene.image
     overlays:
       - {output: color_tracker.position, marker: dot, color: "#ffe14d", label: located}

@@ -61,6 +61,7 @@ connections:
   - {from: fusion.prediction, to: fusion_error.prediction}
   - {from: sim.positions, to: fusion_error.truth}
 record:
+  - sim.poses                  # [x, y, heading]: the live page's arena draws the bodies from it
   - sim.positions
   - sim.laps
   - "scout*.error.error"
@@ -76,7 +77,7 @@ record:
 # The live page (ikaros-py run graphs/multi_agent.yaml --serve): Fig. 5 live and the errors of Fig. 6.
 views:
   - type: arena
-    title: "Fig. 5 live: guards (red), scouts (blue) and their visual fields, predictions (x), pooled (o)"
+    title: "Fig. 5: guards (red), scouts (blue) and their visual fields, predictions (x), pooled (o)"
     bounds: [-1, -1, 1, 1]
     layers:
       - {kind: rects, param: obstacles, color: "#555"}

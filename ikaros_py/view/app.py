@@ -8,6 +8,7 @@ Routes (``source`` is a :class:`~.bridge.LiveBridge` or a :class:`~.replay.Repla
 ``GET /api/graph``         modules, groups, connections (with delays), outputs, views
 ``GET /api/outputs``       ``?names=a.b,c.d`` → ``{"a.b": {"shape", "dtype", "value"}, ...}``
 ``GET /api/image/N.png``   an image output (``.jpg`` too), encoded here, off the tick path
+``GET /api/history``       view only: ``?names=...&seconds=S``, the last S seconds up to the cursor
 ``POST /api/control``      ``{"action": play|pause|step|stop}`` (+ ``realtime``; in view
                            ``seek`` with ``tick``, ``open`` with ``variant``, ``speed``)
 ``GET /api/params``        every run-time (live) parameter with its value
@@ -103,6 +104,22 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         except ValueError as exc:
             return _error(str(exc))
 
+    def history(request):
+        names = [n for n in request.query_params.get("names", "").split(",") if n]
+        if not hasattr(source, "history"):
+            return _error("history is served for recordings (ikaros-py view); a live page keeps its own", 404)
+        try:
+            seconds = float(request.query_params.get("seconds", "20"))
+        except ValueError:
+            seconds = float("nan")
+        if not names or len(names) > MAX_NAMES or not 0 < seconds < 1e9:
+            return _error("give ?names=A.B,...&seconds=S (S > 0)")
+        try:
+            h = source.history(names, seconds)
+        except KeyError as exc:
+            return _error(f"no output '{exc.args[0]}' in the recording", 404)
+        return _Json({"time": h["time"], "values": {n: array_json(v)["value"] for n, v in h["values"].items()}})
+
     def params(request):
         return _Json(source.params())
 
@@ -124,6 +141,7 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         Route("/api/state", state),
         Route("/api/graph", graph),
         Route("/api/outputs", outputs),
+        Route("/api/history", history),
         Route("/api/image/{name:str}.{ext:str}", _checked_ext(image)),
         Route("/api/control", control, methods=["POST"]),
         Route("/api/params", params, methods=["GET"]),

@@ -144,6 +144,24 @@ class ReplaySource:
             tick = self.start + self.cursor
             return tick, {n: np.array(self.rec[n][self.cursor]) for n in names}, tick * self.dt
 
+    def history(self, names, seconds: float, points: int = 400) -> dict:
+        """The last ``seconds`` up to the cursor, at most ``points`` rows (evenly strided):
+        ``{"time": [s, ...], "values": {name: [flat row, ...]}}`` (for the page's plots)."""
+        with self._lock:
+            self._advance()
+            for n in names:
+                if n not in self.rec:
+                    raise KeyError(n)
+            end = self.cursor
+            first = max(0, end - int(seconds / self.dt))
+            stride = max(1, (end - first) // max(1, points))
+            rows = list(range(end, first - 1, -stride))[::-1]
+            if self.rec.ticks == 0:
+                rows = []
+            time_axis = [(self.start + r) * self.dt for r in rows]
+            values = {n: np.asarray(self.rec[n])[rows].reshape(len(rows), -1) for n in names}
+        return {"time": time_axis, "values": values}
+
     def graph(self) -> dict:
         with self._lock:
             if self._graph_json is None:

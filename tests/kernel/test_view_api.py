@@ -13,10 +13,13 @@ import io
 import numpy as np
 import pytest
 
-pytest.importorskip("starlette")   # the 'view' extra; the dev extra installs it (CI: must not skip)
+from ikaros_py import load_recording
+from view_helpers import GRAPH, ServedRun, call, require_view_extra
 
-from ikaros_py import load_recording  # noqa: E402
-from view_helpers import GRAPH, ServedRun, call  # noqa: E402
+
+@pytest.fixture(autouse=True)
+def _view_extra():
+    require_view_extra()
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -90,6 +93,7 @@ def test_bad_requests(served):
     assert call(base, "/api/image/picture.image.gif")[0] == 404
     assert call(base, "/api/control", {"action": "jump"})[0] == 400
     assert call(base, "/api/control", {"action": "seek", "tick": 3})[0] == 400   # only in view
+    assert call(base, "/api/history?names=ramp.y")[0] == 404                     # only in view
     assert call(base, "/etc/passwd")[0] == 404 and call(base, "/static/../../pyproject.toml")[0] == 404
     status, body, _ = call(base, "/static/app.js")
     assert status == 200 and len(body) > 0

@@ -151,6 +151,8 @@ def test_replay_timeline_seeks(page, tmp_path):
         page.eval_on_selector("#timeline", "t => { t.value = 42; t.dispatchEvent(new Event('input')); "
                                            "t.dispatchEvent(new Event('change')); }")
         page.wait_for_function("document.querySelector('#tick').textContent === '42'")
+        # the plot shows the recorded window up to the cursor (20 s = every tick so far)
+        page.wait_for_function("document.querySelector('.widget.plot').dataset.samples === '43'")
         from ikaros_py import load_recording
         expected = load_recording(tmp_path / "rec")["noise.y"][42].tolist()
         page.wait_for_function("""exp => { const cell = document.querySelector('.widget.table td.v');

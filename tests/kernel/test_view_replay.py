@@ -12,6 +12,7 @@ import pytest
 
 from ikaros_py import Runtime, load_graph, load_recording
 from ikaros_py.cli import main
+from view_helpers import require_view_extra
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -34,7 +35,7 @@ def test_rec_time_is_seconds_per_recorded_tick(recorded):
 
 
 def test_replay_api_seek_step_play_and_variants(recorded):
-    pytest.importorskip("starlette")
+    require_view_extra()
     from view_helpers import call
 
     from ikaros_py.view.replay import ReplaySource
@@ -57,6 +58,12 @@ def test_replay_api_seek_step_play_and_variants(recorded):
         _, out, _ = call(base, "/api/outputs?names=ramp.y,noise.y")
         rec = load_recording(recorded / "a")
         assert out["ramp.y"]["value"] == 20.0 and out["noise.y"]["value"] == rec["noise.y"][20].tolist()
+        _, hist, _ = call(base, "/api/history?names=ramp.y,picture.spot&seconds=0.5")   # 0.5 s = 10 ticks
+        assert hist["time"] == pytest.approx([t * 0.05 for t in range(10, 21)])
+        assert hist["values"]["ramp.y"] == [[float(t)] for t in range(10, 21)]
+        assert hist["values"]["picture.spot"][-1] == [20.0, 12.0]
+        assert call(base, "/api/history?names=ramp.q&seconds=1")[0] == 404
+        assert call(base, "/api/history?names=ramp.y&seconds=-1")[0] == 400
         assert call(base, "/api/control", {"action": "step"})[1]["tick"] == 21
         for bad in ({"action": "seek", "tick": 50}, {"action": "seek", "tick": "3"}, {"action": "open",
                     "variant": "../a"}, {"action": "play", "speed": -1}):
@@ -82,7 +89,7 @@ def test_replay_api_seek_step_play_and_variants(recorded):
 
 
 def test_view_of_a_growing_recording_and_the_command(tmp_path, recorded):
-    pytest.importorskip("starlette")
+    require_view_extra()
     from view_helpers import call
     meta_path = recorded / "a" / "meta.json"
     meta = json.loads(meta_path.read_text())

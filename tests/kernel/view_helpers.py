@@ -9,6 +9,20 @@ from pathlib import Path
 
 PLUGIN = Path(__file__).parent / "plugins" / "view_modules.py"
 
+
+def require_view_extra():
+    """Skip without starlette/uvicorn (the 'view' extra) on a developer machine; fail in CI."""
+    import os
+
+    import pytest
+    try:
+        import starlette  # noqa: F401
+        import uvicorn  # noqa: F401
+    except ImportError:
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail("the 'view' extra is missing in CI (the dev extra installs it)")
+        pytest.skip("needs the 'view' extra: pip install -e '.[view]'")
+
 GRAPH = f"""
 tick_duration: 0.05
 plugins: [{PLUGIN}]

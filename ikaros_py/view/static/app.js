@@ -94,8 +94,17 @@ class PlotWidget extends Widget {
     if (!(spec.signals || []).length) this.root.append(el("div", { class: "note" }, "nothing to plot (not recorded?)"));
   }
   names() { return this.spec.signals || []; }
+  setHistory(h, now) {                 // replay: the recorded window up to the cursor
+    this.samples = h.time.map((t, i) => {
+      const row = {};
+      for (const n of this.names()) if (h.values[n]) row[n] = h.values[n][i];
+      return [t, row];
+    });
+    this.root.dataset.samples = String(this.samples.length);
+    this.draw(now);
+  }
   update(values, time) {
-    if (time === null) return;
+    if (time === null || S.state.mode === "replay") return;
     while (this.samples.length && this.samples[this.samples.length - 1][0] > time) this.samples.pop();  // seek back
     const last = this.samples[this.samples.length - 1];
     const row = {};
@@ -495,6 +504,13 @@ async function poll() {
         }
       }
       for (const w of S.widgets) w.update(values, time, tick);
+      const plots = S.widgets.filter((w) => w instanceof PlotWidget && w.names().length);
+      if (st.data.mode === "replay" && plots.length && time !== null) {
+        const hn = [...new Set(plots.flatMap((w) => w.names()))];
+        const span = Math.max(...plots.map((w) => w.window));
+        const h = await api(`/api/history?seconds=${span}&names=` + hn.map(encodeURIComponent).join(","));
+        if (h.ok) for (const w of plots) w.setHistory(h.data, time);
+      }
     }
   } catch (e) {
     message("lost the connection to the server");
