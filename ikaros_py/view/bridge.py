@@ -148,8 +148,9 @@ class LiveBridge:
 
     # -- the server's side ---------------------------------------------------------------
     def state_dict(self) -> dict:
-        out = {"tick": self.rt.clock.tick, "state": self.state, "ticks_per_s": round(self.ticks_per_s, 2),
-               "realtime": self.realtime, "mode": "live", "time": self.rt.clock.tick * self.rt.clock.dt}
+        rate = round(self.ticks_per_s, 2) if self.state == "running" else 0.0
+        out = {"tick": self.rt.clock.tick, "state": self.state, "ticks_per_s": rate, "realtime": self.realtime,
+               "mode": "live", "time": round(self.rt.clock.tick * self.rt.clock.dt, 9)}
         if self.end_reason:
             out["reason"] = self.end_reason
         return out

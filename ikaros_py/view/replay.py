@@ -83,7 +83,7 @@ class ReplaySource:
             n = self.rec.ticks
             return {"tick": self.start + self.cursor, "state": "running" if self.playing else "paused",
                     "ticks_per_s": round(self.speed / self.dt, 2) if self.playing else 0.0,
-                    "mode": "replay", "time": (self.start + self.cursor) * self.dt,
+                    "mode": "replay", "time": round((self.start + self.cursor) * self.dt, 9),
                     "first_tick": self.start, "ticks": n, "speed": self.speed,
                     "status": self.rec.meta.get("status"), "variant": self.variant, "variants": self.variants,
                     "param_changes": self.rec.meta.get("param_changes", [])}
