@@ -1,0 +1,65 @@
+"""Scaling of the multi-robot system with graphs/swarm.yaml: cost per scout and per
+scout-target pair and tick, sweeping scouts 4 -> 40 and guards 2 -> 8.
+
+    python bench/bench_swarm.py [--ticks 300] [--scouts 4 10 20 40] [--guards 2 4 8]
+
+For each (guards, scouts) the graph is built, warmed up for 50 ticks and timed over
+``--ticks`` (best of ``--repeats``).  Per guard count, a least-squares line t(scouts) =
+a + b * scouts gives b, the cost of one more scout per tick (goal with two guards: <= 30
+us, i.e. 40 scouts at >= 80x real time), and b / guards, the cost per scout-target-tick
+(linear scaling: about the same for every guard count).  The fit's largest relative
+residual says how straight the line is.  The load average is printed: the machine may be
+shared.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def tick_seconds(scouts, guards, ticks, repeats, executor=None) -> float:
+    from ikaros_py import Runtime, load_graph
+    graph = load_graph(ROOT / "graphs" / "swarm.yaml", overrides={"scouts": str(scouts), "guards": str(guards)})
+    best = float("inf")
+    for _ in range(repeats):
+        rt = Runtime(graph, seed=0, **({"executor": executor} if executor else {}))
+        rt.run(50)
+        t0 = time.perf_counter()
+        rt.run(ticks)
+        best = min(best, (time.perf_counter() - t0) / ticks)
+        rt.close()
+    return best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ticks", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--scouts", type=int, nargs="+", default=[4, 10, 20, 40])
+    ap.add_argument("--guards", type=int, nargs="+", default=[2, 4, 8])
+    ap.add_argument("--executor", default=None, help="executor name for Runtime (default: the runtime's own)")
+    args = ap.parse_args(argv)
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.ticks} ticks, best of "
+          f"{args.repeats}")
+    print(f"{'guards':>6} {'scouts':>6} {'us/tick':>9} {'ticks/s':>8} {'x real time':>11}")
+    for g in args.guards:
+        ts = []
+        for s in args.scouts:
+            t = tick_seconds(s, g, args.ticks, args.repeats, args.executor)
+            ts.append(t)
+            print(f"{g:6d} {s:6d} {t * 1e6:9.0f} {1 / t:8.0f} {0.1 / t:11.1f}")
+        x, y = np.array(args.scouts, float), np.array(ts)
+        b, a = np.polyfit(x, y, 1)
+        worst = np.max(np.abs(a + b * x - y) / y)
+        print(f"  guards {g}: {b * 1e6:.1f} us per scout and tick (goal with 2 guards <= 30), {b / g * 1e6:.1f} us "
+              f"per scout-target-tick, fixed {a * 1e6:.0f} us per tick; line fit within {worst:.0%}")
+
+
+if __name__ == "__main__":
+    main()
