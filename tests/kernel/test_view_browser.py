@@ -44,6 +44,8 @@ def page(browser):
     context = browser.new_context(viewport={"width": 1500, "height": 1000})
     pg = context.new_page()
     pg.errors = []
+    pg.requests = []
+    pg.on("request", lambda r: pg.requests.append(r.url))
     pg.on("console", lambda m: pg.errors.append(m.text) if m.type == "error" else None)
     pg.on("pageerror", lambda e: pg.errors.append(str(e)))
     yield pg
@@ -130,6 +132,8 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     page.wait_for_function("document.querySelector('#state').textContent === 'stopped'")
     assert "complete up to tick" in page.text_content("#message")
     assert page.errors == []
+    # nothing is fetched from anywhere but the server (the favicon is a data: URL)
+    assert page.requests and all(u.startswith(run.base + "/") or u.startswith("data:") for u in page.requests)
 
 
 def test_replay_timeline_seeks(page, tmp_path):
