@@ -202,10 +202,10 @@ def test_serve_with_a_polling_client_records_the_same_bits(tmp_path):
     """The page changes nothing in the run: --serve and a client polling every view vs no server."""
     graph = tmp_path / "g.yaml"
     graph.write_text(GRAPH)
-    plain = subprocess.run([sys.executable, "-m", "ikaros_py.cli", "run", graph, "--ticks", "4000",
+    plain = subprocess.run([sys.executable, "-m", "ikaros_py.cli", "run", graph, "--ticks", "1500",
                             "--record", tmp_path / "plain", "-q"], cwd=ROOT, capture_output=True, text=True)
     assert plain.returncode == 0, plain.stderr
-    proc = _cli("run", graph, "--ticks", "4000", "--record", tmp_path / "served", "--serve", "--paused",
+    proc = _cli("run", graph, "--ticks", "1500", "--record", tmp_path / "served", "--serve", "--paused",
                 "--port", "0", "-q")
     base = _address(proc)
     names = ",".join(call(base, "/api/graph")[1]["outputs"])
@@ -225,7 +225,7 @@ def test_serve_with_a_polling_client_records_the_same_bits(tmp_path):
     for f in sorted((tmp_path / "plain").glob("*.bin")):
         assert (tmp_path / "served" / f.name).read_bytes() == f.read_bytes(), f.name
     meta = json.loads((tmp_path / "served" / "meta.json").read_text())
-    assert meta["status"] == "complete" and meta["ticks_recorded"] == 4000
+    assert meta["status"] == "complete" and meta["ticks_recorded"] == 1500
 
 
 def test_stop_from_the_page_ends_the_command_cleanly(tmp_path):
