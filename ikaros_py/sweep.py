@@ -307,7 +307,8 @@ def run_one(job: dict) -> dict:
         return {"status": "complete", "ticks": ran, "seconds": round(time.perf_counter() - t0, 3),
                 "results": used, "rows": jsonable(rows)}
     except (Stopped, KeyboardInterrupt) as exc:
-        return {"status": "stopped", "error": str(exc) if isinstance(exc, Stopped) else "stopped by SIGINT"}
+        stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
+        return {"status": "stopped", "error": str(stop), "signal": stop.signal_name, "exit_code": stop.exit_code}
     except IkarosError as exc:
         return {"status": "failed", "error": str(exc)}
     except Exception as exc:  # a worker must report, not die: the other runs go on
@@ -607,6 +608,7 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                 where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
                 index["runs"][run.id] = {"status": "running", **where}
                 _write_index(out, index)
+            stopped_by = None
             for run_id, result in pool.wait(0.5):
                 rows = result.pop("rows", None)
                 if result["status"] == "complete":
@@ -618,13 +620,19 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                     failures += 1
                 index["runs"][run_id] = result
                 _write_index(out, index)
+                if result["status"] == "stopped":       # Ctrl-C reached the workers (the whole process
+                    stopped_by = Stopped(result.get("signal", "SIGINT"), result.get("exit_code", 130))  # group)
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix_str(f"failed {failures}" if failures else "", refresh=True)
+            if stopped_by is not None:
+                raise stopped_by
     except (KeyboardInterrupt, Stopped) as exc:
         stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
-        for run_id in pool.stop():
-            index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
+        pool.stop()
+        for run_id, status in index["runs"].items():     # also a run whose result the signal cut off
+            if status.get("status") == "running":
+                index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
         _write_index(out, index)
         raise stop from None
     finally:

@@ -216,7 +216,7 @@ def fig8(sweep, out) -> dict:
     for v in curves:
         obstacles = sweep.meta["variants"][v].get("obstacles")
         widths = sorted(set(opening_widths(obstacles))) if obstacles else []
-        labels[v] = f"{v}: openings {', '.join(f'{w:.2f}' for w in widths)} m wide" if widths else v
+        labels[v] = f"openings {', '.join(f'{w:.2f}' for w in widths)} m wide" if widths else v
     colours = _distinct(len(curves))
     named = {labels[v]: c for v, c in curves.items()}
     styles = {labels[v]: {"color": colours[i]} for i, v in enumerate(curves)}

@@ -249,12 +249,12 @@ def slow_sweep(write):
     """)
 
 
-def _start(spec, out):
+def _start(spec, out, new_session=False):
     import subprocess
     import sys
     import time
     proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "sweep", str(spec), "--out", str(out), "-q"],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=new_session)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         try:
@@ -284,15 +284,20 @@ def _gone(pid, within=5.0) -> bool:
     return False
 
 
-@pytest.mark.parametrize("signame,code", [("SIGINT", 130), ("SIGTERM", 143)])
-def test_a_signal_stops_the_running_runs_at_once_and_starts_no_pending_one(slow_sweep, tmp_path, signame, code):
+@pytest.mark.parametrize("signame,code,group", [("SIGINT", 130, False), ("SIGTERM", 143, False),
+                                                ("SIGINT", 130, True)])
+def test_a_signal_stops_the_running_runs_at_once_and_starts_no_pending_one(slow_sweep, tmp_path, signame, code,
+                                                                          group):
     import os
     import signal
     import time
     out = tmp_path / "out"
-    proc, pids = _start(slow_sweep, out)
+    proc, pids = _start(slow_sweep, out, new_session=group)
     t0 = time.monotonic()
-    os.kill(proc.pid, getattr(signal, signame))     # the sweep process alone, as `kill` would
+    if group:                                       # Ctrl-C in a terminal: the sweep and its workers
+        os.killpg(proc.pid, getattr(signal, signame))
+    else:                                           # the sweep process alone, as `kill` would
+        os.kill(proc.pid, getattr(signal, signame))
     assert proc.wait(timeout=15) == code
     assert time.monotonic() - t0 < 4.0                # at once, not after the runs' 4 s
     assert f"stopped by {signame}" in proc.stderr.read()

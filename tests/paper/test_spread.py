@@ -68,7 +68,7 @@ def test_fig7_labels_the_field_widths_in_degrees_and_fig8_the_openings_in_metres
     sweep = fake_sweep(tmp_path / "fig8", {"medium": {"obstacles": wall}}, lambda *a: 0.3)
     assert main(["plot", "fig8", str(sweep), "-o", str(tmp_path / "fig8.png")]) == 0
     assert list(json.loads((tmp_path / "fig8.json").read_text())["per_lap_error_m"]) == \
-        ["medium: openings 0.20 m wide"]
+        ["openings 0.20 m wide"]
 
 
 def test_fig9_compares_the_pooled_predictions_with_every_scout_per_lap(tmp_path):
