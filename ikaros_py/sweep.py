@@ -349,7 +349,7 @@ class LocalExecutor:
         proc.start()
         send.close()
         self.running[run_id] = (proc, recv)
-        return {"pid": proc.pid}
+        return {"status": "running", "pid": proc.pid}
 
     def wait(self, timeout: float) -> list[tuple[str, dict]]:
         from multiprocessing.connection import wait
@@ -431,7 +431,7 @@ class DaskExecutor:
     def submit(self, run_id: str, job: dict) -> dict:
         self.futures[run_id] = self.client.submit(run_one, job, key=f"ikaros-run-{run_id}-{os.getpid()}-"
                                                   f"{time.monotonic_ns()}", pure=False)
-        return {}
+        return {"status": "queued"}      # the scheduler says when it starts; the index does not follow
 
     @property
     def running(self):
@@ -471,11 +471,22 @@ class DaskExecutor:
             self.cluster.close()        # ends the worker processes (and any run still in them)
 
 
-def make_executor(name: str, workers: int, address: str | None = None):
+def check_executor(name: str, address: str | None = None) -> None:
+    """Refuse an unknown executor, an address without Dask, or Dask not installed, before anything runs."""
     if name not in EXECUTORS:
         raise GraphError(f"unknown executor '{name}'{did_you_mean(name, EXECUTORS)} (local or dask)", "--executor")
     if address and name != "dask":
         raise GraphError("--address is for --executor dask", "--address")
+    if name == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise GraphError("--executor dask needs Dask: pip install 'ikaros-py[dask]' "
+                             "(in a clone: pip install -e '.[dask]')", "--executor") from None
+
+
+def make_executor(name: str, workers: int, address: str | None = None):
+    check_executor(name, address)
     return DaskExecutor(workers, address) if name == "dask" else LocalExecutor(workers)
 
 
@@ -559,6 +570,7 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     on SIGINT/SIGTERM after stopping the running runs; what finished is in the index and in
     results.csv.
     """
+    check_executor(executor, address)
     sources = check_variants(spec)
     out = Path(out)
     ticks = ticks or spec["ticks"]
@@ -606,7 +618,7 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                 if record:
                     prepare_directory(out / run.variant / f"seed{run.seed}", overwrite=True)
                 where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
-                index["runs"][run.id] = {"status": "running", **where}
+                index["runs"][run.id] = where
                 _write_index(out, index)
             stopped_by = None
             for run_id, result in pool.wait(0.5):
@@ -633,6 +645,8 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
         for run_id, status in index["runs"].items():     # also a run whose result the signal cut off
             if status.get("status") == "running":
                 index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
+            elif status.get("status") == "queued":      # on Dask and not begun: never started
+                index["runs"][run_id] = {"status": "pending"}
         _write_index(out, index)
         raise stop from None
     finally:

@@ -324,3 +324,14 @@ def test_a_killed_worker_fails_its_run_and_the_others_go_on(slow_sweep, tmp_path
     assert sorted(v["status"] for v in runs.values()) == ["complete", "complete", "failed"]
     sweep = load_sweep(out)                           # the partial sweep is usable
     assert len(sweep) == 2 and killed.split("/")[0] not in sweep
+
+
+def test_dask_missing_or_an_address_without_dask_is_a_clear_error(car_spec, tmp_path, monkeypatch, capsys):
+    import sys
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    args = ["sweep", str(car_spec), "--out", str(tmp_path / "out"), "-q"]
+    assert main(args + ["--executor", "dask"]) == 2
+    assert "--executor dask needs Dask: pip install 'ikaros-py[dask]'" in capsys.readouterr().err
+    assert main(args + ["--address", "tcp://127.0.0.1:1"]) == 2
+    assert "--address is for --executor dask" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()                            # refused before anything
