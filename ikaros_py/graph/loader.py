@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import numbers
 import re
 from pathlib import Path
 
 import yaml
 
 from ..errors import GraphError, did_you_mean
-from ..parameters import ConversionError, RawText, parse_text
+from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
@@ -90,10 +89,10 @@ class _Loader:
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+        if ticks is not None and not (is_integer(ticks) and ticks > 0):
             raise self._key_error("ticks", f"'ticks' must be a positive integer, got {ticks!r}", doc, file)
         dt = self._graph_key(doc, file, "tick_duration", 1.0)
-        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0:
+        if not (is_number(dt) and math.isfinite(dt) and dt > 0):
             raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
                                   f"got {dt!r}", doc, file)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
@@ -315,7 +314,7 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        if not (is_integer(delay) and delay >= 0):
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
                              file, line_of(conn, "delay", line))
         src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,
