@@ -84,8 +84,17 @@ def _observers(rows) -> list[str]:
     return results.natural_sorted({r["observer"] for r in rows if r["observer"] != "fusion"})
 
 
-def _band_caption(n: int) -> str:
-    return f"mean over {n} seeds, band ± 1 sd" if n > 1 else "one seed"
+def _band_caption(n: int, fewest: int | None = None) -> str:
+    """How many seeds a figure's curves average (a partial sweep may have fewer for some)."""
+    fewest = n if fewest is None else fewest
+    if n <= 1:
+        return "one seed"
+    return f"mean over {fewest}-{n} seeds, band ± 1 sd" if fewest != n else f"mean over {n} seeds, band ± 1 sd"
+
+
+def _seed_caption(curves: dict) -> str:
+    counts = [c["seeds"] for c in curves.values() if c["seeds"]] or [0]
+    return _band_caption(max(counts), min(counts))
 
 
 def _setup():
@@ -116,8 +125,7 @@ def _lap_figure(curves: dict, styles: dict, out, title: str, legend_title: str |
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for label, curve in curves.items():
         _draw_curve(ax, curve, label, **styles.get(label, {}))
-    n = max((c["seeds"] for c in curves.values()), default=0)
-    _lap_axes(ax, f"{title}\n({_band_caption(n)})")
+    _lap_axes(ax, f"{title}\n({_seed_caption(curves)})")
     ax.legend(fontsize=8, title=legend_title, title_fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -141,7 +149,7 @@ def _numbers(curves: dict, key: str) -> dict:
     n = max((c["seeds"] for c in curves.values()), default=0)
     return {"per_lap_error_m": {k: c["mean"] for k, c in curves.items()},
             "per_lap_error_sd_m": {k: c["sd"] for k, c in curves.items()},
-            "seeds": n, "band": _band_caption(n), "table": _table(curves, key)}
+            "seeds": n, "band": _seed_caption(curves), "table": _table(curves, key)}
 
 
 def _require_sweep(rec):
@@ -274,8 +282,7 @@ def fig9(rec, out, guard: int = 0) -> dict:
     ax = fig.add_subplot(grid[:, 1] if traces else grid[0, :])
     for k, c in curves.items():
         _draw_curve(ax, c, k, **styles[k])
-    n = max(c["seeds"] for c in curves.values())
-    _lap_axes(ax, f"per-lap error of guard {guard} ({_band_caption(n)})")
+    _lap_axes(ax, f"per-lap error of guard {guard} ({_seed_caption(curves)})")
     ax.legend(fontsize=8)
     fig.suptitle(f"Fig. 9: predictions of guard {guard} by each scout and pooled", fontsize=10)
     fig.tight_layout()
