@@ -31,13 +31,24 @@ def _overrides(items) -> dict:
 
 def _load(args):
     from .graph import load_graph
-    return load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
-                      plugins=getattr(args, "plugin", None) or [])
+    graph = load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
+                       plugins=getattr(args, "plugin", None) or [])
+    if getattr(args, "replay", None):
+        from .graph.replay import parse_replay, replay
+        for item in args.replay:
+            graph = replay(graph, *parse_replay(item))
+    return graph
 
 
 def cmd_run(args) -> int:
     from .runtime import Runtime
     graph = _load(args)
+    if args.record and args.replay:
+        from .graph.replay import parse_replay
+        for item in args.replay:
+            if Path(parse_replay(item)[1]).resolve() == Path(args.record).resolve():
+                raise GraphError(f"--record {args.record} is the recording --replay {item} plays: "
+                                 "record into another directory", "--record")
     signals = None
     if args.signals:
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]
@@ -300,6 +311,9 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
+    replay_help = ("play INSTANCE's connected outputs from the recording in RUN_DIR instead of running it "
+                   "(repeatable); the run ends with the recording")
+    r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR", help=replay_help)
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "
@@ -312,6 +326,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("validate", help="load a graph, resolve shapes and print the schedule")
     graph_args(v)
+    v.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR", help=replay_help)
     v.set_defaults(func=cmd_validate)
 
     m = sub.add_parser("modules", help="list the module classes found")
