@@ -70,6 +70,7 @@ TEXT_COLUMNS = ("run", "variant")      # never read back as numbers (a variant m
 EXECUTORS = ("local", "dask")
 _RESERVED = {SWEEP_FILE, RESULTS_FILE}
 _STOP_WAIT = 5.0            # seconds a stopped worker gets to flush its recording before SIGKILL
+_SELF_STOP_WAIT = 1.0       # seconds a worker interrupted with the sweep gets to end by itself
 
 
 # -- the spec --------------------------------------------------------------------------------
@@ -378,11 +379,19 @@ class LocalExecutor:
         return done
 
     def stop(self) -> list[str]:
-        """Stop every running run (SIGTERM, then SIGKILL after a grace period); returns their ids."""
+        """Stop every running run (SIGTERM, then SIGKILL after a grace period); returns their ids.
+
+        Ctrl-C in a terminal reaches the workers too: they are already stopping and flushing their
+        recordings, so they get a moment to end by themselves before SIGTERM could cut that short."""
+        from multiprocessing.connection import wait
         stopped = list(self.running)
-        for proc, _ in self.running.values():
-            if proc.is_alive():
-                proc.terminate()
+        deadline = time.monotonic() + _SELF_STOP_WAIT
+        alive = [proc for proc, _ in self.running.values() if proc.is_alive()]
+        while alive and time.monotonic() < deadline:
+            wait([p.sentinel for p in alive], max(0.0, deadline - time.monotonic()))
+            alive = [p for p in alive if p.is_alive()]
+        for proc in alive:
+            proc.terminate()
         deadline = time.monotonic() + _STOP_WAIT
         for proc, conn in self.running.values():
             proc.join(max(0.0, deadline - time.monotonic()))

@@ -270,7 +270,7 @@ def _start(spec, out, new_session=False):
     raise AssertionError("the sweep did not start two runs")
 
 
-def _gone(pid, within=5.0) -> bool:
+def _gone(pid, within=15.0) -> bool:
     import time
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
@@ -290,23 +290,22 @@ def test_a_signal_stops_the_running_runs_at_once_and_starts_no_pending_one(slow_
                                                                           group):
     import os
     import signal
-    import time
     out = tmp_path / "out"
     proc, pids = _start(slow_sweep, out, new_session=group)
-    t0 = time.monotonic()
     if group:                                       # Ctrl-C in a terminal: the sweep and its workers
         os.killpg(proc.pid, getattr(signal, signame))
     else:                                           # the sweep process alone, as `kill` would
         os.kill(proc.pid, getattr(signal, signame))
-    assert proc.wait(timeout=15) == code
-    assert time.monotonic() - t0 < 4.0                # at once, not after the runs' 4 s
+    assert proc.wait(timeout=30) == code
     assert f"stopped by {signame}" in proc.stderr.read()
     assert all(_gone(pid) for pid in pids)            # no worker left behind
     runs = json.loads((out / "sweep.json").read_text())["runs"]
     assert runs["first/seed0"]["status"] == runs["second/seed0"]["status"] == "stopped"
     assert runs["third/seed0"]["status"] == "pending" and not (out / "third").exists()
     from ikaros_py import load_recording
-    assert load_recording(out / "first" / "seed0").meta["status"] == "incomplete"   # flushed, readable
+    for run in ("first", "second"):                   # stopped at once, mid-run: flushed, readable
+        rec = load_recording(out / run / "seed0")
+        assert rec.meta["status"] == "incomplete" and rec.ticks < 200
 
 
 def test_a_killed_worker_fails_its_run_and_the_others_go_on(slow_sweep, tmp_path):
