@@ -19,8 +19,8 @@ import yaml
 from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
-from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .arithmetic import ExpressionError, evaluate
+from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
@@ -53,14 +53,6 @@ class _Scope:
         return False, None, None
 
 
-def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
-    """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
-    def locate(param, message):
-        at = param_where.get(param, where)
-        return GraphError(f"module '{full}' ({cls.__name__}): parameter '{param}' {message}", at.file, at.line)
-    return cls.specialize(values, locate)
-
-
 class _Index(_Scope):
     """The scope of one copy of a ``count:`` entry (or list item): ``i`` = 1..N, all else
     from the enclosing scope."""
@@ -69,6 +61,14 @@ class _Index(_Scope):
         super().__init__(parent.name if parent is not None else "", parent)
         self.values["i"], self.where["i"] = i, Where("count")
         self.declared.add("i")
+
+
+def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
+    """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
+    def locate(param, message):
+        at = param_where.get(param, where)
+        return GraphError(f"module '{full}' ({cls.__name__}): parameter '{param}' {message}", at.file, at.line)
+    return cls.specialize(values, locate)
 
 
 def load_graph(source, overrides: dict | None = None, plugins=(), registry: Registry | None = None,

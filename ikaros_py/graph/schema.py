@@ -29,8 +29,8 @@ def _module_properties(class_prop=None) -> dict:
 def _connection_properties() -> dict:
     """The keys of a connection (the loader accepts exactly these)."""
     return {
-        "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT, or a glob pattern over outputs "
-                 "(scout*.attentive_tracker.prediction) feeding a multiple input"},
+        "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT, or a glob pattern over "
+                 "outputs (scout*.attentive_tracker.prediction) feeding a multiple input"},
         "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT, or a glob pattern over inputs "
                "(scout*.visual_filter.poses) that one output feeds"},
         "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
