@@ -29,11 +29,11 @@ def parse_replay(item: str) -> tuple[str, str]:
     return name.strip(), run_dir.strip()
 
 
-def _static_shape(decl, params):
+def _static_shape(decl, cls, params):
     """An output's declared shape when it needs no inputs (a literal or parameter sizes), else None."""
     rule = decl.shape
-    if callable(rule) or rule is None:
-        return None
+    if callable(rule) or rule is None or (isinstance(rule, str) and rule in cls.inputs):
+        return None              # a rule, or 'same as input ...': known only once built
     if isinstance(rule, str):
         rule = (rule,)
     elif isinstance(rule, (int, np.integer)):
@@ -41,8 +41,6 @@ def _static_shape(decl, params):
     dims = []
     for d in rule:
         value = params.get(d) if isinstance(d, str) else d
-        if isinstance(d, str) and d not in params:
-            return None          # 'same as input d'
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             return None
         dims.append(int(value))
@@ -86,7 +84,7 @@ def replay(graph: Graph, instance: str, run_dir, registry: Registry | None = Non
                          f"--signals '{instance}.*' (or add '{instance}.*' to the graph's record:)", label)
     for port, name in zip(ports, names):
         decl, got = inst.cls.outputs[port], rec[name]
-        shape, dtype = _static_shape(decl, inst.params), _static_dtype(decl, inst.cls)
+        shape, dtype = _static_shape(decl, inst.cls, inst.params), _static_dtype(decl, inst.cls)
         if (shape is not None and tuple(got.shape[1:]) != shape) or (dtype is not None and got.dtype != dtype):
             want = f"{shape if shape is not None else '(any shape)'} {dtype if dtype is not None else ''}".strip()
             raise GraphError(f"recorded '{name}' is {tuple(got.shape[1:])} {got.dtype} but output "
