@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import GraphError, did_you_mean
+from ..parameters import is_integer
 from ..plugins import Registry
 from ..recording import load_recording
 from .model import Graph, InstanceSpec, Where
@@ -41,7 +42,7 @@ def _static_shape(decl, cls, params):
     dims = []
     for d in rule:
         value = params.get(d) if isinstance(d, str) else d
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if not is_integer(value):          # a parameter that is not set, or not a size
             return None
         dims.append(int(value))
     return tuple(dims)
