@@ -25,7 +25,12 @@ TICKS = 1400
 # The paper's one fixed starting condition (guards at lap fractions 0 and 0.5, no wheel
 # noise): these tests check single runs against the paper's figures; how the claims hold
 # over the seeds' random phases and noise is a question for sweeps over seeds.
-FIXED = {"sim.start_shift": 0.0, "sim.start_jitter": 0.0, "sim.wheel_noise": 0.0}
+FIXED = {"sim.start_shift": 0.0, "sim.start_jitter": 0.0, "sim.wheel_noise": 0.0,
+         # the paper's point robots: only obstacles hide.  With bodies (VisualFilter's default),
+         # a guard on the loop's near side hides the other one on the far side from a scout in
+         # line with both: scout 1's 360-degree lap-1 error is 0.171 m, no longer < 0.6 x the
+         # 30-degree field's 0.259 m (measured on this fixed condition, 1400 ticks).
+         **{f"scout{k}.visual_filter.robots_occlude": False for k in range(1, 5)}}
 
 
 @pytest.fixture(scope="module")
@@ -64,27 +69,18 @@ def test_the_scouts_heads_move_and_every_mode_is_used(run_dir):
     assert set(np.unique(modes)) >= {0, 1}              # tracking and anticipating
 
 
-def sweep(tmp_path, spec_name, variants=None, extra=None):
+def sweep(tmp_path, spec_name, variants=None):
     spec = load_spec(ROOT / "experiments" / spec_name)
     if variants:
         spec["variants"] = {k: v for k, v in spec["variants"].items() if k in variants}
-    spec["variants"] = {k: {**FIXED, **(extra or {}), **v} for k, v in spec["variants"].items()}
+    spec["variants"] = {k: {**FIXED, **v} for k, v in spec["variants"].items()}
     spec["seeds"] = [0]          # the paper's fixed condition: one seed is the whole distribution
     run_sweep(spec, tmp_path / spec_name, workers=2, ticks=TICKS)
     return load_sweep(tmp_path / spec_name)
 
 
-# The paper's visibility rule for Fig. 7: only the obstacles block sight.  With the other
-# robots' bodies blocking too (VisualFilter.robots_occlude, the default since the simulator
-# gave robots bodies), the fixed condition's 30-degree scout 1 has a lap-1 error of 0.26 m
-# instead of 0.45 m (360 degrees: 0.17 m either way; measured with 1400 ticks, seed 0), so the
-# wide field's head start shrinks from 0.38x to 0.66x.  How the claim holds with bodies and
-# over seeds is checked by the claims report, not by this single-condition test.
-PAPER_VISIBILITY = {f"scout{k}.visual_filter.robots_occlude": False for k in range(1, 5)}
-
-
 def test_fig7_wider_field_learns_faster_then_they_meet(tmp_path):
-    s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"}, extra=PAPER_VISIBILITY)
+    s = sweep(tmp_path, "fig7.yaml", {"fov=30", "fov=360"})
     curves = {v: c["mean"] for v, c in figs.variant_curves(s, ["scout1"]).items()}
     narrow, wide = curves["fov=30"], curves["fov=360"]
     assert wide[0] < 0.6 * narrow[0]
