@@ -14,13 +14,15 @@ Steps, in this order:
 """
 from __future__ import annotations
 
+import collections
 import hashlib
+import os
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
-from .errors import GraphError
+from .errors import GraphError, describe_exception
 from .graph.model import ConnectionSpec, Graph
 from .module import Module, Unresolved, _Clock
 
@@ -116,6 +118,97 @@ def _resolve(dtype_rule, module):
     return np.dtype(dtype_rule)
 
 
+def memory_budget() -> int:
+    """Bytes a graph's arrays may take: the machine's physical memory (1 TiB if unknown)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return 2**40
+
+
+def _nbytes(shape, dtype) -> int:
+    n = dtype.itemsize
+    for d in shape:
+        n *= int(d)                  # Python ints: exact however large
+    return n
+
+
+def _gib(nbytes: int) -> str:
+    try:
+        return f"{nbytes / 2**30:.1f} GiB"
+    except OverflowError:
+        return f"about 2**{nbytes.bit_length() - 30} GiB"
+
+
+def _check_memory(graph, modules, order, shapes, dtypes) -> None:
+    """Outputs and delay buffers, counted before anything is allocated: a delay of 10**9
+    ticks on a 1000-element output is a located error, not a 7 TiB allocation."""
+    budget = memory_budget()
+    total, biggest = 0, (0, None, "")
+    for name in order:
+        mod = modules[name]
+        for oname in type(mod).outputs:
+            size = _nbytes(shapes[f"{name}.{oname}"], dtypes[f"{name}.{oname}"])
+            where = graph.instances[name].where
+            if size > budget:
+                raise GraphError(f"module {_label(mod)}: output '{oname}' of shape {shapes[f'{name}.{oname}']} "
+                                 f"would need {_gib(size)}, more than this machine's memory ({_gib(budget)}); "
+                                 "check the parameters that size it", where.file, where.line)
+            total += size
+            biggest = max(biggest, (size, where, f"output '{name}.{oname}'"), key=lambda b: b[0])
+    deepest: dict[str, ConnectionSpec] = {}
+    for c in graph.connections:
+        if c.delay:
+            size = _nbytes(shapes[c.source_port], dtypes[c.source_port])
+            total += size                    # the connection's own buffer
+            if c.source_port not in deepest or c.delay > deepest[c.source_port].delay:
+                deepest[c.source_port] = c
+    for port, c in deepest.items():
+        size = _nbytes(shapes[port], dtypes[port])
+        ring = (c.delay - 1) * size          # past values kept for delays >= 2
+        if ring > budget:
+            raise GraphError(f"delay {c.delay} on '{port}' needs {_gib(ring)} of past values ({c.delay - 1} "
+                             f"x {size} bytes), more than this machine's memory ({_gib(budget)})",
+                             c.where.file, c.where.line)
+        total += ring
+        biggest = max(biggest, (ring, c.where, f"the delay {c.delay} on '{port}'"), key=lambda b: b[0])
+    if total > budget:
+        size, where, what = biggest
+        raise GraphError(f"the graph's outputs and delay buffers need {_gib(total)}, more than this machine's "
+                         f"memory ({_gib(budget)}); the largest is {what} ({_gib(size)})",
+                         where.file, where.line)
+
+
+def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
+    """Resolve what can be resolved of one module's input and output shapes; returns
+    the outputs ('inst.port') that resolved now."""
+    for iname, decl in type(mod).inputs.items():
+        conns = incoming.get((name, iname))
+        if conns and iname not in mod._input_shapes and all(c.source_port in shapes for c in conns):
+            mod._input_shapes[iname], mod._input_dtypes[iname] = _incoming_shape(conns, decl, shapes, dtypes)
+    resolved = []
+    for oname, out in type(mod).outputs.items():
+        key = f"{name}.{oname}"
+        if key in shapes:
+            continue
+        try:
+            shape = _eval_shape(out.shape, mod, spec.param_where)
+            dtype = _resolve(out.dtype, mod)
+        except Unresolved:
+            continue
+        except GraphError:
+            raise
+        except Exception as exc:
+            raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
+                             f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
+        if any(d is None or d < 0 for d in shape):
+            raise GraphError(f"module {_label(mod)}: output '{oname}' resolved to an invalid "
+                             f"shape {shape}", spec.where.file, spec.where.line)
+        shapes[key], dtypes[key] = shape, dtype
+        resolved.append(key)
+    return resolved
+
+
 def build(graph: Graph, seed: int = 0) -> Network:
     clock = _Clock(graph.tick_duration)
     modules: dict[str, Module] = {}
@@ -136,10 +229,9 @@ def build(graph: Graph, seed: int = 0) -> Network:
     for c in graph.connections:
         if c.delay == 0:
             dag.add_edge(c.source, c.target, where=c.where)
-    try:
+    cycle = None
+    if not nx.is_directed_acyclic_graph(dag):     # cheap; find_cycle is slow on a big acyclic graph
         cycle = nx.find_cycle(dag)
-    except nx.NetworkXNoCycle:
-        cycle = None
     if cycle:
         names = [u for u, _ in cycle] + [cycle[0][0]]
         where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
@@ -155,36 +247,21 @@ def build(graph: Graph, seed: int = 0) -> Network:
     dtypes: dict[str, np.dtype] = {}
 
     # -- 2. propagate shapes until nothing changes ------------------------------------
-    changed = True
-    while changed:
-        changed = False
-        for name, mod in modules.items():
-            spec = graph.instances[name]
-            for iname, decl in type(mod).inputs.items():
-                conns = incoming.get((name, iname))
-                if conns and iname not in mod._input_shapes and all(c.source_port in shapes for c in conns):
-                    shape, dtype = _incoming_shape(conns, decl, shapes, dtypes)
-                    mod._input_shapes[iname], mod._input_dtypes[iname] = shape, dtype
-                    changed = True
-            for oname, out in type(mod).outputs.items():
-                key = f"{name}.{oname}"
-                if key in shapes:
-                    continue
-                try:
-                    shape = _eval_shape(out.shape, mod, spec.param_where)
-                    dtype = _resolve(out.dtype, mod)
-                except Unresolved:
-                    continue
-                except GraphError:
-                    raise
-                except Exception as exc:
-                    raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
-                                     f"{type(exc).__name__}: {exc}", spec.where.file, spec.where.line) from None
-                if any(d is None or d < 0 for d in shape):
-                    raise GraphError(f"module {_label(mod)}: output '{oname}' resolved to an invalid "
-                                     f"shape {shape}", spec.where.file, spec.where.line)
-                shapes[key], dtypes[key] = shape, dtype
-                changed = True
+    # A worklist, not sweeps over every module: a module is (re)visited only when one of
+    # its sources has just resolved, so a chain costs the same listed in any order.
+    consumers: dict[str, dict] = {}          # source port -> its targets (a dict: ordered, deterministic)
+    for c in graph.connections:
+        consumers.setdefault(c.source_port, {})[c.target] = None
+    pending = collections.deque(order)
+    queued = set(order)
+    while pending:
+        name = pending.popleft()
+        queued.discard(name)
+        for key in _resolve_module(name, modules[name], graph.instances[name], incoming, shapes, dtypes):
+            for target in consumers.get(key, ()):
+                if target not in queued:
+                    queued.add(target)
+                    pending.append(target)
 
     # -- 3. check what stayed unresolved, inputs against declarations ----------------
     for name, mod in modules.items():
@@ -225,6 +302,7 @@ def build(graph: Graph, seed: int = 0) -> Network:
                                  "is its source resolvable?)", spec.where.file, spec.where.line)
 
     # -- allocate outputs ---------------------------------------------------------------
+    _check_memory(graph, modules, order, shapes, dtypes)
     outputs: dict[str, np.ndarray] = {}
     for name in order:                       # tick order: "the first bad output" means something
         mod = modules[name]
@@ -234,10 +312,9 @@ def build(graph: Graph, seed: int = 0) -> Network:
                 arr = np.zeros(shapes[key], dtype=dtypes[key])
             except (MemoryError, ValueError) as exc:
                 where = graph.instances[name].where
-                size = float(np.prod(shapes[key], dtype=np.float64)) * dtypes[key].itemsize
                 raise GraphError(f"module {_label(mod)}: output '{oname}' of shape {shapes[key]} would need "
-                                 f"{size / 2**30:.1f} GiB ({type(exc).__name__}); check the parameters "
-                                 "that size it", where.file, where.line) from None
+                                 f"{_gib(_nbytes(shapes[key], dtypes[key]))} ({type(exc).__name__}); check the "
+                                 "parameters that size it", where.file, where.line) from None
             mod.__dict__[decl.attr] = arr
             outputs[key] = arr
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import difflib
 
+MESSAGE_LIMIT = 1000      # characters of one error line; longer ones are cut in the middle
+
 
 class IkarosError(Exception):
     """Base class of every error the kernel raises on purpose."""
@@ -35,14 +37,15 @@ class GraphError(IkarosError):
 
     def __str__(self) -> str:
         loc = self.location
-        return f"{loc}: {self.message}" if loc else self.message
+        message = cap(self.message)
+        return f"{loc}: {message}" if loc else message
 
 
 class RunError(IkarosError):
     """A module raised during the run; the original exception is ``__cause__``."""
 
     def __init__(self, message: str, instance: str | None = None, tick: int | None = None):
-        super().__init__(message)
+        super().__init__(cap(message))
         self.instance = instance
         self.tick = tick
 
@@ -60,3 +63,31 @@ def did_you_mean(word: str, candidates) -> str:
     """Return ``"; did you mean 'x'?"`` for the closest candidate, or ``""``."""
     close = difflib.get_close_matches(str(word), [str(c) for c in candidates], n=1, cutoff=0.6)
     return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def shown(value, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for echoing a bad value in an error
+    line: the value may be megabytes (a pasted array, an alias-expanded list)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def cap(message: str, limit: int = MESSAGE_LIMIT) -> str:
+    """An error line cut in the middle to ``limit`` characters (its start says what and
+    where, its end often the hint)."""
+    message = str(message)
+    if len(message) <= limit:
+        return message
+    keep = limit // 2
+    return f"{message[:keep]} ...({len(message) - 2 * keep} characters cut)... {message[-keep:]}"
+
+
+def describe_exception(exc: BaseException) -> str:
+    """``Type: message`` of an exception from someone else's code, even when its
+    ``__str__`` raises, and never longer than one readable line."""
+    try:
+        text = str(exc)
+    except Exception as inner:       # a plugin's exception class with a broken __str__
+        text = f"<str() of this exception raised {type(inner).__name__}>"
+    name = type(exc).__name__
+    return cap(f"{name}: {text}" if text else name, MESSAGE_LIMIT // 2)

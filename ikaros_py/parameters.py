@@ -7,12 +7,15 @@ except for ``str`` parameters, which take the text as it is.
 """
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
-import yaml
+
+from .errors import shown
 
 REQUIRED = object()  # sentinel: the parameter has no default and must be given
+INT_LIMIT = 2**63    # int parameters fit numpy's int64 (shapes, counts, seeds): |value| < 2**63
 
 TYPES = ("float", "int", "bool", "str", "list", "array")
 
@@ -47,11 +50,13 @@ class Parameter:
     ``type`` is one of ``float, int, bool, str, list, array`` (``array``: a number or a
     nested list of numbers, delivered as a float64 numpy array).  It is inferred from
     ``default`` when not given.  ``choices`` restricts the allowed values; ``min`` and
-    ``max`` bound numeric ones.  A default of ``None`` makes the parameter optional.
+    ``max`` bound numeric ones (every element of an ``array``); a bounded parameter refuses
+    NaN and infinity unless ``allow_nonfinite=True``.  Integers must fit in 64 bits.  A
+    default of ``None`` makes the parameter optional.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
-                 min=None, max=None, doc: str = ""):
+                 min=None, max=None, doc: str = "", allow_nonfinite: bool = False):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
@@ -61,6 +66,7 @@ class Parameter:
         self.type = type
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
+        self.allow_nonfinite = allow_nonfinite
         self.doc = doc
         self.name = None
         self.default = REQUIRED
@@ -96,43 +102,55 @@ class Parameter:
         if value is None and self.default is None:
             return None
         if isinstance(value, RawText) and self.type != "str":
+            from .errors import GraphError
+            from .graph.yaml_lines import load_yaml_text    # the graph files' loader, with its limits
             try:
-                value = yaml.safe_load(str(value))
-            except yaml.YAMLError:
-                raise ConversionError(f"expects {self._a()}, got {str(value)!r}") from None
+                value = load_yaml_text(str(value), "--set")
+            except GraphError as exc:
+                raise ConversionError(f"expects {self._a()}, got {shown(str(value))} ({exc.message})") from None
             if value is None and self.default is None:
                 return None
         converted = getattr(self, "_to_" + self.type)(value)
         if self.choices is not None and converted not in self.choices:
             raise ConversionError(
-                f"must be one of {', '.join(map(repr, self.choices))}, got {value!r}")
-        if self.type in ("float", "int"):
-            if self.min is not None and converted < self.min:
-                raise ConversionError(f"must be >= {self.min}, got {converted!r}")
-            if self.max is not None and converted > self.max:
-                raise ConversionError(f"must be <= {self.max}, got {converted!r}")
+                f"must be one of {', '.join(map(repr, self.choices))}, got {shown(value)}")
+        if self.type in ("float", "int", "array") and (self.min is not None or self.max is not None):
+            self._check_range(converted)
         return converted
+
+    def _check_range(self, converted):
+        values = converted if isinstance(converted, np.ndarray) else np.float64(converted)
+        if not self.allow_nonfinite and not np.isfinite(values).all():
+            raise ConversionError(f"must be a finite number (it has a range), got {shown(converted)}")
+        if self.min is not None and (values < self.min).any():
+            raise ConversionError(f"must be >= {self.min}, got {shown(converted)}")
+        if self.max is not None and (values > self.max).any():
+            raise ConversionError(f"must be <= {self.max}, got {shown(converted)}")
 
     def _a(self) -> str:
         return {"float": "a number", "int": "an integer", "bool": "true or false",
                 "str": "a string", "list": "a list", "array": "a number or a list of numbers"}[self.type]
 
     def _fail(self, value):
-        raise ConversionError(f"expects {self._a()}, got {value!r}")
+        raise ConversionError(f"expects {self._a()}, got {shown(value)}")
 
     def _to_float(self, v):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
             self._fail(v)
-        return float(v)
+        try:
+            return float(v)
+        except OverflowError:
+            raise ConversionError(f"is too large for a float, got {shown(v)}") from None
 
     def _to_int(self, v):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
             self._fail(v)
-        if isinstance(v, numbers.Integral):
-            return int(v)
-        if float(v).is_integer():
-            return int(v)
-        self._fail(v)
+        if not isinstance(v, numbers.Integral):
+            if not (math.isfinite(v) and float(v).is_integer()):
+                self._fail(v)
+        if not -INT_LIMIT < int(v) < INT_LIMIT:
+            raise ConversionError(f"must fit in 64 bits (|value| < 2**63), got {shown(v)}")
+        return int(v)
 
     def _to_bool(self, v):
         if isinstance(v, (bool, np.bool_)):
@@ -158,7 +176,8 @@ class Parameter:
             self._fail(v)
         try:
             arr = np.array(v, dtype=np.float64)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             self._fail(v)
         arr.setflags(write=False)  # shared by every tick: a module must copy to change it
         return arr
+

@@ -9,12 +9,13 @@ classes.  Shapes are the builder's business (see ``build.py``).
 from __future__ import annotations
 
 import hashlib
+import math
 import numbers
 import re
 from pathlib import Path
 
-from ..errors import GraphError, did_you_mean
-from ..parameters import ConversionError, RawText
+from ..errors import GraphError, did_you_mean, shown
+from ..parameters import INT_LIMIT, ConversionError, RawText
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
@@ -85,10 +86,10 @@ class _Loader:
         self._check_overrides(top)
         ticks = doc.get("ticks")
         if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
-            raise GraphError(f"'ticks' must be a positive integer, got {ticks!r}", file, line_of(doc, "ticks"))
+            raise GraphError(f"'ticks' must be a positive integer, got {shown(ticks)}", file, line_of(doc, "ticks"))
         dt = doc.get("tick_duration", 1.0)
-        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or dt <= 0:
-            raise GraphError(f"'tick_duration' must be a positive number of seconds, got {dt!r}",
+        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0:
+            raise GraphError(f"'tick_duration' must be a positive, finite number of seconds, got {shown(dt)}",
                              file, line_of(doc, "tick_duration"))
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
@@ -114,7 +115,7 @@ class _Loader:
             raise GraphError("'plugins' must be a list of files or module names", file, line_of(doc, "plugins"))
         for i, spec in enumerate(plugins):
             if not isinstance(spec, str):
-                raise GraphError(f"plugin entries are file paths or module names, got {spec!r}",
+                raise GraphError(f"plugin entries are file paths or module names, got {shown(spec)}",
                                  file, line_of(plugins, i))
             self.registry.add_plugin(spec, base_dir=base_dir, file=file, line=line_of(plugins, i))
 
@@ -127,7 +128,7 @@ class _Loader:
         for name, entry in modules.items():
             line = line_of(modules, name)
             if not isinstance(name, str) or not NAME_RE.match(name):
-                raise GraphError(f"invalid instance name {name!r}: use letters, digits and _", file, line)
+                raise GraphError(f"invalid instance name {shown(name)}: use letters, digits and _", file, line)
             full = prefix + name
             if full in self.instances or full in self.groups:
                 raise GraphError(f"duplicate instance name '{full}'", file, line)
@@ -165,7 +166,7 @@ class _Loader:
             raise GraphError("'record' must be a list of output name patterns", file, line_of(doc, "record"))
         for i, pattern in enumerate(record):
             if not isinstance(pattern, str):
-                raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
+                raise GraphError(f"record patterns are strings, got {shown(pattern)}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
 
     def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
@@ -182,7 +183,7 @@ class _Loader:
             for key, value in values.items():
                 where = Where(vfile, line_of(values, key))
                 if not isinstance(key, str) or not NAME_RE.match(key):
-                    raise GraphError(f"invalid parameter name {key!r}", where.file, where.line)
+                    raise GraphError(f"invalid parameter name {shown(key)}", where.file, where.line)
                 scope.values[key] = self._substitute(value, lookup_scope, where)
                 scope.where[key] = where
                 scope.declared.add(key)
@@ -263,7 +264,7 @@ class _Loader:
     # -- connections ----------------------------------------------------------------
     def _endpoint(self, text, kind, file, line, prefix):
         if not isinstance(text, str) or "." not in text:
-            raise GraphError(f"connection '{kind}' must be INSTANCE.PORT, got {text!r}", file, line)
+            raise GraphError(f"connection '{kind}' must be INSTANCE.PORT, got {shown(text)}", file, line)
         inst_name, _, port = text.rpartition(".")
         full = prefix + inst_name
         inst = self.instances.get(full)
@@ -291,8 +292,8 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
-            raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
+        if isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay < INT_LIMIT:
+            raise GraphError(f"delay must be a non-negative integer number of ticks, got {shown(delay)}",
                              file, line_of(conn, "delay", line))
         src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,
                                   line_of(conn, "from", line), prefix)
@@ -306,9 +307,19 @@ class _Loader:
         self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
 
     # -- substitution ---------------------------------------------------------------
-    def _substitute(self, value, scope, where: Where):
+    def _substitute(self, value, scope, where: Where, memo=None):
         """Replace ``${name}`` by a group parameter: the typed value when it is the
-        whole string, plain text otherwise.  Never evaluates anything."""
+        whole string, plain text otherwise.  Never evaluates anything.
+
+        A list or mapping without ``${}`` is returned as it is, not copied, and one that
+        YAML aliases share is substituted once (``memo``): an alias-heavy value stays
+        linear in what the file holds."""
+        if isinstance(value, (list, dict)):
+            memo = {} if memo is None else memo
+            key = id(value)
+            if key not in memo:
+                memo[key] = self._substitute_container(value, scope, where, memo)
+            return memo[key]
         if isinstance(value, str):
             whole = SUBST_RE.fullmatch(value)
             if whole:
@@ -316,16 +327,25 @@ class _Loader:
 
             def text(match):
                 return str(self._lookup(match.group(1), scope, where))
+            if "${" not in value:
+                return value
             return type(value)(SUBST_RE.sub(text, value)) if isinstance(value, RawText) else SUBST_RE.sub(text, value)
+        return value
+
+    def _substitute_container(self, value, scope, where, memo):
         if isinstance(value, list):
-            out = MarkedList(self._substitute(v, scope, where) for v in value)
+            items = [self._substitute(v, scope, where, memo) for v in value]
+            if all(a is b for a, b in zip(items, value)):
+                return value
+            out = MarkedList(items)
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", [])
             return out
-        if isinstance(value, dict):
-            out = MarkedDict((k, self._substitute(v, scope, where)) for k, v in value.items())
-            out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
-            return out
-        return value
+        items = {k: self._substitute(v, scope, where, memo) for k, v in value.items()}
+        if all(items[k] is v for k, v in value.items()):
+            return value
+        out = MarkedDict(items)
+        out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
+        return out
 
     def _lookup(self, name, scope, where):
         found, value, _ = scope.lookup(name) if scope is not None else (False, None, None)

@@ -2,14 +2,33 @@
 
 Mappings load as :class:`MarkedDict` and sequences as :class:`MarkedList`; both
 carry ``line`` (1-based, of the node itself) and ``lines`` (of each key or item),
-so errors found long after parsing can still point at ``file:line``.  Only
-SafeLoader's plain types are constructed: a graph file is data, never code.
+so errors found long after parsing can still point at ``file:line``.
+
+A graph file is data, never code, and may come from anyone, so loading is bounded:
+
+- only plain types are built: null, bool, int, float, str, lists and mappings; a date
+  stays the text it was written as (it would not survive ``meta.json`` otherwise) and
+  the other YAML types (``!!binary``, ``!!set``, ``!!python/...``) are refused;
+- the document is parsed by libyaml (PyYAML's C parser, when installed) into nodes, and
+  values are built from them by :class:`_Builder`: nesting deeper than :data:`MAX_DEPTH`
+  and aliases that expand to more than :data:`MAX_VALUES` values (an "alias bomb") are
+  refused with the line of the node that crosses the limit, and so is a recursive alias
+  (``&a [*a]``);
+- an alias is built once and shared, never copied;
+- merge keys (``<<: *base``) work as YAML says: keys written in the mapping override
+  merged ones; a key written twice is an error.
 """
 from __future__ import annotations
 
 import yaml
 
-from ..errors import GraphError
+from ..errors import GraphError, shown
+
+MAX_DEPTH = 64               # nested lists/mappings; real graph files need fewer than 10
+MAX_VALUES = 2_000_000       # values a document may expand to, aliases counted every time used
+
+_Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml when PyYAML was built with it
+MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 class MarkedDict(dict):
@@ -22,43 +41,126 @@ class MarkedList(list):
     lines: list
 
 
-class _Loader(yaml.SafeLoader):
-    pass
+class _Loader(_Base):
+    """libyaml's parser and composer (nodes with marks); :class:`_Builder` makes the values."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._plain_tags: dict[str, str] = {}
+
+    def resolve(self, kind, value, implicit):
+        # The implicit tag of a plain scalar depends on its text alone: names, "class",
+        # "from", "to" repeat thousands of times in a big graph, so resolve each text once.
+        if kind is yaml.ScalarNode and implicit[0]:
+            tag = self._plain_tags.get(value)
+            if tag is None:
+                tag = self._plain_tags[value] = super().resolve(kind, value, implicit)
+            return tag
+        return super().resolve(kind, value, implicit)
 
 
-def _mapping(loader, node):
-    loader.flatten_mapping(node)
-    out = MarkedDict()
-    out.line = node.start_mark.line + 1
-    out.lines = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            hash(key)
-        except TypeError:
-            raise GraphError("a mapping key must be a plain value", None, key_node.start_mark.line + 1) from None
-        if key in out:
-            raise GraphError(f"duplicate key '{key}'", None, key_node.start_mark.line + 1)
-        out[key] = loader.construct_object(value_node, deep=True)
-        out.lines[key] = key_node.start_mark.line + 1
-    return out
+def _line(node) -> int:
+    return node.start_mark.line + 1
 
 
-def _sequence(loader, node):
-    out = MarkedList(loader.construct_object(child, deep=True) for child in node.value)
-    out.line = node.start_mark.line + 1
-    out.lines = [child.start_mark.line + 1 for child in node.value]
-    return out
+class _Builder:
+    """Nodes → plain values, MarkedDict and MarkedList.
 
+    Recursive, but never deeper than MAX_DEPTH (checked on the way in); every node is
+    built once (an alias returns the object already built, shared, with its expanded size
+    remembered), so the cost is linear in the distinct nodes while the expanded size is
+    counted as if every alias were written out.
+    """
 
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequence)
+    def __init__(self, loader):
+        self.loader = loader
+        self.done: dict[int, tuple] = {}      # id(node) -> (value, expanded size)
+        self.open: set[int] = set()
+        self.scalars = {"tag:yaml.org,2002:str": None, "tag:yaml.org,2002:null": None,
+                        "tag:yaml.org,2002:timestamp": None,      # a date stays its text
+                        "tag:yaml.org,2002:int": loader.construct_yaml_int,
+                        "tag:yaml.org,2002:float": loader.construct_yaml_float,
+                        "tag:yaml.org,2002:bool": loader.construct_yaml_bool}
+
+    def build(self, node, depth: int = 1):
+        key = id(node)
+        hit = self.done.get(key)
+        if hit is not None:
+            return hit
+        if type(node) is yaml.ScalarNode:
+            tag = node.tag
+            if tag not in self.scalars:
+                self._refuse(node)
+            make = self.scalars[tag]
+            value = None if tag == "tag:yaml.org,2002:null" else node.value if make is None else make(node)
+            out = (value, 1)
+        else:
+            if depth > MAX_DEPTH:
+                raise GraphError(f"YAML nested more than {MAX_DEPTH} levels deep", None, _line(node))
+            if key in self.open:
+                raise GraphError("a YAML alias refers to a node that contains it (a recursive structure)",
+                                 None, _line(node))
+            self.open.add(key)
+            if type(node) is yaml.SequenceNode and node.tag == "tag:yaml.org,2002:seq":
+                out = self._sequence(node, depth)
+            elif type(node) is yaml.MappingNode and node.tag == "tag:yaml.org,2002:map":
+                out = self._mapping(node, depth)
+            else:
+                self._refuse(node)
+            self.open.discard(key)
+            if out[1] > MAX_VALUES:
+                raise GraphError(f"YAML aliases expand to more than {MAX_VALUES} values here (an alias "
+                                 "bomb?); write the values out or use fewer aliases", None, _line(node))
+        self.done[key] = out
+        return out
+
+    def _sequence(self, node, depth):
+        items, lines, size = MarkedList(), [], 1
+        for child in node.value:
+            value, n = self.build(child, depth + 1)
+            items.append(value)
+            lines.append(child.start_mark.line + 1)
+            size += n
+        items.line, items.lines = _line(node), lines
+        return items, size
+
+    def _mapping(self, node, depth):
+        explicit = sum(1 for k, _ in node.value if k.tag != MERGE_TAG)
+        if explicit != len(node.value):
+            self.loader.flatten_mapping(node)       # merged pairs first, then the mapping's own
+        merged = len(node.value) - explicit
+        out, lines, own, size = MarkedDict(), {}, set(), 1
+        for i, (key_node, value_node) in enumerate(node.value):
+            key, n = self.build(key_node, depth + 1)
+            try:
+                hash(key)
+            except TypeError:
+                raise GraphError("a mapping key must be a plain value", None, _line(key_node)) from None
+            if i >= merged:                          # written here: may override a merged key, once
+                if key in own:
+                    raise GraphError(f"duplicate key {shown(key)}", None, _line(key_node))
+                own.add(key)
+            value, m = self.build(value_node, depth + 1)
+            out[key] = value
+            lines[key] = key_node.start_mark.line + 1
+            size += n + m
+        out.line, out.lines = _line(node), lines
+        return out, size
+
+    @staticmethod
+    def _refuse(node):
+        raise GraphError(f"invalid YAML: unsupported type {node.tag} (graph files hold numbers, strings, "
+                         "true/false, null, lists and mappings)", None, _line(node))
 
 
 def load_yaml_text(text: str, file: str):
-    """Parse ``text``; syntax errors become GraphError with line and column."""
+    """Parse ``text``; syntax errors and the limits above become GraphError with a line."""
+    loader = _Loader(text)
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader derives from SafeLoader
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        return _Builder(loader).build(node)[0]
     except GraphError as exc:
         exc.file = file
         raise
@@ -70,6 +172,10 @@ def load_yaml_text(text: str, file: str):
         raise GraphError(f"invalid YAML: {problem}{col}", file, line) from None
     except yaml.YAMLError as exc:
         raise GraphError(f"invalid YAML: {exc}", file) from None
+    except RecursionError:       # the pure-Python parser (no libyaml) recursing into deep nesting
+        raise GraphError(f"YAML nested more than {MAX_DEPTH} levels deep", file) from None
+    finally:
+        loader.dispose()
 
 
 def load_yaml_file(path):

@@ -1,0 +1,5 @@
+# expect-line: 3
+# expect: 'tick_duration' must be a positive, finite number of seconds, inf
+tick_duration: .inf
+modules:
+  c: {class: Counter}

@@ -1,0 +1,168 @@
+"""Hostile input, fixed at the root (issue 11): resource bombs, non-finite values, YAML corners.
+
+The one-line `file:line` reports of bad files are in tests/bad_graphs/; these tests cover
+what that harness cannot: that values are shared, not copied; that work stays linear;
+the Python API; values that must load and be stored correctly.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from ikaros_py import GraphError, Parameter, Runtime, load_graph, load_recording
+from ikaros_py import build as build_module
+from ikaros_py.cli import main
+from ikaros_py.graph.yaml_lines import MAX_DEPTH, load_yaml_text
+from ikaros_py.parameters import ConversionError, RawText
+
+
+# -- family 1: resource bombs and huge values ---------------------------------------------
+def test_aliases_are_shared_not_copied_by_substitution(write):
+    # 5 levels of 10 aliases: 10**5 leaves, each a "${x}" substitution.  Substituting each alias
+    # once keeps the result shared like the YAML: the same object at every place it is used.
+    levels = ['a0: &a0 ["${x}", 2]'] + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]"
+                                        for i in range(1, 6)]
+    write("inner.yaml", "modules:\n  c: {class: Constant, params: {value: [0]}}\n")
+    g = write("g.yaml", "params: {x: 1}\nmodules:\n  g:\n    graph: inner.yaml\n    params:\n      v:\n" +
+              "".join(f"        {line}\n" for line in levels))
+    graph = load_graph(g)
+    big = graph.groups["g"].params["v"]["a5"]
+    assert big[0] is big[9] and big[0][0] is big[9][9]          # shared, as YAML built it
+    assert big[0][0][0][0][0] == [1, 2]                           # and substituted
+
+
+def test_a_document_without_substitutions_is_not_copied(write):
+    g = write("g.yaml", "params:\n  table: &t [[1, 2], [3, 4]]\n  same: *t\nmodules:\n  c: {class: Constant}\n")
+    graph = load_graph(g)
+    assert graph.params["table"] is graph.params["same"]
+
+
+@pytest.mark.parametrize("depth,ok", [(MAX_DEPTH - 3, True), (MAX_DEPTH + 1, False)])
+def test_nesting_depth_is_bounded_without_recursion_errors(depth, ok):
+    text = "v: " + "[" * depth + "1" + "]" * depth
+    if ok:
+        value = load_yaml_text(text, "f.yaml")["v"]
+        for _ in range(depth - 1):
+            value = value[0]
+        assert value == [1]
+    else:
+        with pytest.raises(GraphError, match=f"f.yaml:1: YAML nested more than {MAX_DEPTH} levels"):
+            load_yaml_text(text, "f.yaml")
+
+
+def test_set_values_are_parsed_with_the_same_limits():
+    deep = "[" * 100 + "]" * 100
+    with pytest.raises(ConversionError, match="nested more than"):
+        Parameter(default=[0.0], type="array").convert(RawText(deep))
+    assert Parameter(default=[0.0]).convert(RawText("[1, 2]")) == [1, 2]
+
+
+def test_integers_are_bounded_to_64_bits():
+    p = Parameter(default=1)
+    assert p.convert(2**63 - 1) == 2**63 - 1 and p.convert(-(2**63) + 1) == -(2**63) + 1
+    for bad in (2**63, -(2**63), 10**400, float("inf"), float("nan")):
+        with pytest.raises(ConversionError):
+            p.convert(bad)
+    with pytest.raises(ConversionError, match="too large for a float"):
+        Parameter(default=1.0).convert(10**400)
+    with pytest.raises(ConversionError, match="expects a number or a list of numbers"):
+        Parameter(default=[0.0], type="array").convert([10**400])
+
+
+def test_shape_propagation_is_linear_in_a_chain_listed_against_the_data_flow(write, monkeypatch):
+    n = 300
+    names = list(range(1, n))[::-1]                      # every module listed before its source
+    g = write("g.yaml", "modules:\n  m0: {class: Constant}\n" +
+              "".join(f"  m{i}: {{class: Scale}}\n" for i in names) +
+              "connections:\n" + "".join(f"  - {{from: m{i - 1}.y, to: m{i}.x}}\n" for i in names))
+    calls = []
+    real = build_module._resolve_module
+    monkeypatch.setattr(build_module, "_resolve_module", lambda *a: calls.append(a[0]) or real(*a))
+    rt = Runtime(load_graph(g))
+    assert rt["m299.y"].shape == ()
+    assert len(calls) <= 2 * n                           # sweeping until nothing changes took ~n**2 / 2
+
+
+def test_delays_and_outputs_are_budgeted_before_allocation(write, monkeypatch):
+    monkeypatch.setattr(build_module, "memory_budget", lambda: 1000 * 8 * 50)
+    g = write("g.yaml", """
+        modules:
+          n: {class: Noise, params: {size: 1000}}
+          a: {class: Scale}
+          b: {class: Scale}
+        connections:
+          - {from: n.y, to: a.x, delay: 30}
+          - {from: n.y, to: b.x, delay: 60}
+    """)
+    with pytest.raises(GraphError, match=r"g.yaml:7: delay 60 on 'n.y' needs 0.0 GiB of past values \(59 x 8000"):
+        Runtime(load_graph(g))
+    monkeypatch.setattr(build_module, "memory_budget", lambda: 1000 * 8 * 40)
+    g2 = write("g2.yaml", """
+        modules:
+          n: {class: Noise, params: {size: 1000}}
+          a: {class: Scale}
+        connections:
+          - {from: n.y, to: a.x, delay: 39}
+    """)
+    with pytest.raises(GraphError, match="g2.yaml:5: the graph's outputs and delay buffers need .* the largest is "
+                                         "the delay 39 on 'n.y'"):
+        Runtime(load_graph(g2))
+
+
+# -- family 2: NaN and infinity ---------------------------------------------------------------
+def test_non_finite_values_are_refused_where_a_parameter_has_a_range():
+    ranged = Parameter(default=0.5, min=0.0, max=1.0)
+    lower_only = Parameter(default=1.0, min=0.0)
+    free = Parameter(default=0.0)
+    for bad in (float("nan"), float("inf"), RawText(".nan"), RawText(".inf")):
+        for p in (ranged, lower_only):
+            with pytest.raises(ConversionError, match="must be a finite number"):
+                p.convert(bad)
+    assert np.isnan(free.convert(float("nan"))) and free.convert(RawText("-.inf")) == float("-inf")
+    opted = Parameter(default=1.0, min=0.0, allow_nonfinite=True)
+    assert opted.convert(float("inf")) == float("inf")
+    with pytest.raises(ConversionError, match=">= 0.0"):
+        opted.convert(-1.0)
+
+
+def test_array_parameters_with_a_range_are_checked_element_by_element():
+    p = Parameter(default=[0.5], type="array", min=0.0, max=1.0)
+    assert p.convert([0.0, 1.0]).tolist() == [0.0, 1.0]
+    for bad in ([0.5, 2.0], [[0.5], [-1.0]], [float("nan")]):
+        with pytest.raises(ConversionError):
+            p.convert(bad)
+
+
+def test_realtime_with_an_infinite_tick_duration_is_refused_at_load(write, capsys):
+    g = write("g.yaml", "tick_duration: .inf\nmodules:\n  c: {class: Counter}\n")
+    assert main(["run", str(g), "--realtime", "--ticks", "2", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{g}:1: 'tick_duration' must be a positive, finite") and "Traceback" not in err
+
+
+# -- family 6 (YAML and meta.json) ------------------------------------------------------------
+def test_yaml_merge_keys_override_as_yaml_says(write):
+    g = write("g.yaml", """
+        base: &b {class: Counter, params: {step: 2}}
+        modules:
+          c: {<<: *b, params: {step: 3}}
+          d: *b
+    """.replace("base:", "description:"))
+    graph = load_graph(g)
+    assert graph.instances["c"].params["step"] == 3 and graph.instances["d"].params["step"] == 2
+    with pytest.raises(GraphError, match=r"g2.yaml:3: duplicate key 'params'"):
+        load_graph(write("g2.yaml", "modules:\n  c: {class: Counter, params: {step: 2},\n"
+                                    "      params: {step: 3}}\n"))
+
+
+def test_dates_in_graph_params_stay_text_and_meta_json_stays_valid(write, tmp_path):
+    write("inner.yaml", "modules:\n  p: {class: Print, params: {label: '${day}'}}\n  c: {class: Constant}\n"
+                        "connections: [{from: c.y, to: p.x}]\n")
+    g = write("g.yaml", "params:\n  day: 2024-01-31\n  when: 2001-12-14t21:59:43.10-05:00\n"
+                        "modules:\n  g: {graph: inner.yaml}\nrecord: [g.c.y]\n")
+    graph = load_graph(g)
+    assert graph.params["day"] == "2024-01-31" and graph.instances["g.p"].params["label"] == "2024-01-31"
+    Runtime(graph).run(2, record=tmp_path / "rec")
+    meta = json.loads((tmp_path / "rec" / "meta.json").read_text())
+    assert meta["graph_params"]["when"] == "2001-12-14t21:59:43.10-05:00"
+    assert load_recording(tmp_path / "rec").meta["status"] == "complete"
