@@ -54,7 +54,7 @@ def main():
     for order in ("in order", "against the data flow"):
         path = folder / f"{order.replace(' ', '_')}.yaml"
         path.write_text(chain(args.modules, reverse=order != "in order"))
-        times[order] = best(lambda: Runtime(load_graph(path)).close())
+        times[order] = best(lambda path=path: Runtime(load_graph(path)).close())
     a, b = times["in order"], times["against the data flow"]
     print(f"load + build, {args.modules}-module chain: in order {a:.2f} s, against the data flow {b:.2f} s, "
           f"ratio {b / a:.2f}")
