@@ -205,7 +205,7 @@ def _draw(draw, figure, rec, out, where) -> int:
         raise GraphError(f"cannot draw {figure} from this recording: {exc.args[0] if exc.args else exc}",
                          where) from None
     text = json.dumps(jsonable(result), indent=1)
-    with open(str(out).rsplit(".", 1)[0] + ".json", "w") as fh:
+    with open(Path(out).with_suffix(".json"), "w") as fh:     # beside the image: DIR.d/fig -> DIR.d/fig.json
         fh.write(text + "\n")
     print(text)
     print(f"wrote {out}", file=sys.stderr)
@@ -358,7 +358,8 @@ def _say_recording(args):
         if is_recording(args.record):
             try:
                 n = load_recording(args.record).ticks
-                print(f"recording in {args.record} holds ticks 0..{n - 1} (marked incomplete)", file=sys.stderr)
+                held = f"ticks 0..{n - 1}" if n else "no ticks (the run failed in its first tick)"
+                print(f"recording in {args.record} holds {held} (marked incomplete)", file=sys.stderr)
             except GraphError:
                 pass
 

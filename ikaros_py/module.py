@@ -215,6 +215,11 @@ class Module:
         if self._clock.record_dir is None:
             raise self.parameter_error(param, f"'{value}': a file named in a graph is written inside the record "
                                        "directory; run with --record DIR, or give the path with --set")
+        root = Path(self._clock.record_dir).resolve()
+        target = (root / rel).resolve()          # follows links already there, e.g. one planted in a reused directory
+        if target != root and root not in target.parents:
+            raise self.parameter_error(param, f"'{value}': inside the record directory it leads to {target} through "
+                                       "a symbolic link; a graph file may only name files inside the record directory")
         return Path(self._clock.record_dir) / rel
 
     def init(self) -> None:

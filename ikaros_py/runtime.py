@@ -26,7 +26,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import Network, build, init_modules
-from .errors import GraphError, RunError, Stopped
+from .errors import GraphError, RunError, Stopped, shown
 from .graph.model import Graph
 from .recording import RecordingWriter
 
@@ -43,6 +43,8 @@ class Runtime:
 
     def __init__(self, graph: Graph, seed: int = 0):
         self.graph = graph
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
+            raise GraphError(f"the seed must be an integer from 0 to 2**63 - 1, got {shown(seed)}", "--seed")
         self.seed = int(seed)
         self.net: Network = build(graph, self.seed)
         self._ticks = []
@@ -187,8 +189,9 @@ class Runtime:
         recorder = None
         if record is not None:
             names = self.match_signals(self.graph.record if signals is None else signals)
+            places = {n: self.graph.instances[n.rpartition(".")[0]].where for n in names}
             recorder = RecordingWriter(record, {n: self.net.outputs[n] for n in names},
-                                       self._meta(), overwrite=overwrite)
+                                       self._meta(), overwrite=overwrite, places=places)
         self.recorder = recorder
         self.clock.record_dir = None if record is None else str(record)
         bar = _progress(ticks) if progress else None

@@ -23,7 +23,7 @@ from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
 TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
 MODULE_KEYS = ("class", "graph", "params", "description")
 CONNECTION_KEYS = ("from", "to", "delay")
-NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")    # \Z, not $: "a\n" is not a name
 SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
 OVERRIDE_WHERE = "--set"
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import stat
 
 # FFmpeg prints its own complaints about a bad file to stderr, before our one-line error
 # says the same with the graph's file:line; keep its log quiet unless the user set a level.
@@ -31,7 +32,7 @@ def _open(module):
         # Relative paths are relative to the current working directory.  URLs and
         # image-sequence patterns (img_%04d.png) go to OpenCV as they are.
         if "://" not in path and "%" not in path and not os.path.isfile(path):
-            raise module.parameter_error("path", f"names a file that does not exist: {path}")
+            raise module.parameter_error("path", f"{_not_a_file(path)}: {path}")
         cap = cv2.VideoCapture(path)
         what = path
     else:
@@ -47,6 +48,21 @@ def _open(module):
         param = "path" if path else "camera"
         raise module.parameter_error(param, f"gives no readable frame (corrupt or empty video?): {what}")
     module._cap, module._what, module._pending = cap, what, frame
+
+
+def _not_a_file(path) -> str:
+    """What a path that is not a regular file is (OpenCV would block on a FIFO)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "names a file that does not exist"
+    except OSError as exc:
+        return f"names a file that cannot be read ({exc.strerror or exc})"
+    if stat.S_ISDIR(mode):
+        return "names a directory, not a video file"
+    if stat.S_ISFIFO(mode):
+        return "names a FIFO (named pipe), not a video file"
+    return "names something that is not a regular file (a device or socket)"
 
 
 def _image_shape(module):

@@ -5,6 +5,7 @@ what that harness cannot: that values are shared, not copied; that work stays li
 the Python API; values that must load and be stored correctly.
 """
 import json
+import os
 
 import numpy as np
 import pytest
@@ -166,3 +167,70 @@ def test_dates_in_graph_params_stay_text_and_meta_json_stays_valid(write, tmp_pa
     meta = json.loads((tmp_path / "rec" / "meta.json").read_text())
     assert meta["graph_params"]["when"] == "2001-12-14t21:59:43.10-05:00"
     assert load_recording(tmp_path / "rec").meta["status"] == "complete"
+
+
+# -- family 5 and 6: names, CLI arguments, messages ---------------------------------------------
+def test_a_negative_or_huge_seed_is_bad_input(write, capsys):
+    g = write("g.yaml", "modules:\n  c: {class: Counter}\n")
+    for seed in ("-1", str(2**64)):
+        assert main(["run", str(g), "--ticks", "1", "-q", "--seed", seed]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("--seed: the seed must be an integer from 0 to 2**63 - 1") and "Traceback" not in err
+    with pytest.raises(GraphError, match="the seed must be an integer"):
+        Runtime(load_graph(g), seed=-5)
+
+
+def test_a_crash_in_the_first_tick_says_no_ticks_are_held(write, tmp_path, capsys):
+    write("boom.py", """
+        from ikaros_py import Module, Output
+        class Boom(Module):
+            y = Output(shape=(1,))
+            def tick(self):
+                raise ValueError("at once")
+    """)
+    g = write("g.yaml", "plugins: [boom.py]\nmodules:\n  b: {class: Boom}\nrecord: [b.y]\n")
+    assert main(["run", str(g), "--ticks", "5", "-q", "--record", str(tmp_path / "r")]) == 1
+    err = capsys.readouterr().err
+    assert "raised at tick 0" in err and "holds no ticks" in err and "0..-1" not in err
+    assert load_recording(tmp_path / "r").ticks == 0
+
+
+def test_plot_writes_the_numbers_beside_the_image_whatever_the_folder_is_called(write, tmp_path, capsys):
+    write("figs.py", """
+        def ramp(rec, out):
+            open(out, "w").write("image")
+            return {"ticks": int(rec.ticks)}
+    """)
+    g = write("g.yaml", "modules:\n  c: {class: Counter}\nrecord: [c.y]\n")
+    Runtime(load_graph(g)).run(4, record=tmp_path / "rec")
+    (tmp_path / "DIR.d").mkdir()
+    for out in (tmp_path / "DIR.d" / "fig", tmp_path / "DIR.d" / "fig.png"):
+        assert main(["plot", f"{tmp_path / 'figs.py'}:ramp", str(tmp_path / "rec"), "-o", str(out)]) == 0
+        assert json.loads(out.with_suffix(".json").read_text()) == {"ticks": 4}
+    assert not (tmp_path / "DIR.json").exists()
+
+
+def test_video_source_says_what_a_path_that_is_not_a_file_is(write, tmp_path, capsys):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    for path, what in ((tmp_path, "names a directory, not a video file"),
+                       (fifo, "names a FIFO (named pipe), not a video file"),
+                       (tmp_path / "none.mp4", "names a file that does not exist")):
+        g = write("g.yaml", f"modules:\n  v: {{class: VideoSource, params: {{path: '{path}'}}}}\n")
+        assert main(["validate", str(g)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"{g}:2: ") and what in err, err
+
+
+def test_error_lines_stay_short_whatever_a_plugin_raises(write, capsys):
+    write("loud.py", """
+        from ikaros_py import Module, Output
+        class Loud(Module):
+            y = Output(shape=(1,))
+            def tick(self):
+                raise ValueError("x" * 5_000_000)
+    """)
+    g = write("g.yaml", "plugins: [loud.py]\nmodules:\n  l: {class: Loud}\n")
+    assert main(["run", str(g), "--ticks", "2", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "module 'l' (Loud) raised at tick 0: ValueError: xxx" in err and len(err) < 2000
