@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 
 import numpy as np
 
-from .errors import shown
+from .errors import GraphError, shown
 
 REQUIRED = object()  # sentinel: the parameter has no default and must be given
 INT_LIMIT = 2**63    # int parameters fit numpy's int64 (shapes, counts, seeds): |value| < 2**63
@@ -22,6 +23,22 @@ TYPES = ("float", "int", "bool", "str", "list", "array")
 
 class RawText(str):
     """A value typed on the command line, not yet parsed."""
+
+
+_EXPONENT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def parse_text(text: str):
+    """Command-line text as a value: a YAML scalar or list (``2`` → int, ``[1, 2]`` → list).
+
+    A number in exponent notation without a dot (``1e-3``), which YAML 1.1 reads as a
+    string, is a float.  Parsed by the graph files' loader, with its limits; raises
+    GraphError on text it cannot read."""
+    from .graph.yaml_lines import load_yaml_text    # here, not at the top: graph imports us
+    value = load_yaml_text(str(text), "--set")
+    if isinstance(value, str) and _EXPONENT_RE.fullmatch(value.strip()):
+        return float(value)
+    return value
 
 
 class ConversionError(ValueError):
@@ -102,10 +119,8 @@ class Parameter:
         if value is None and self.default is None:
             return None
         if isinstance(value, RawText) and self.type != "str":
-            from .errors import GraphError
-            from .graph.yaml_lines import load_yaml_text    # the graph files' loader, with its limits
             try:
-                value = load_yaml_text(str(value), "--set")
+                value = parse_text(value)
             except GraphError as exc:
                 raise ConversionError(f"expects {self._a()}, got {shown(str(value))} ({exc.message})") from None
             if value is None and self.default is None:

@@ -138,7 +138,8 @@ def test_realtime_with_an_infinite_tick_duration_is_refused_at_load(write, capsy
     g = write("g.yaml", "tick_duration: .inf\nmodules:\n  c: {class: Counter}\n")
     assert main(["run", str(g), "--realtime", "--ticks", "2", "-q"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"{g}:1: 'tick_duration' must be a positive, finite") and "Traceback" not in err
+    assert err.startswith(f"{g}:1: 'tick_duration' must be a positive number of seconds, got inf")
+    assert "Traceback" not in err
 
 
 # -- family 6 (YAML and meta.json) ------------------------------------------------------------
