@@ -15,10 +15,14 @@ A graph file is data, never code, and may come from anyone, so loading is bounde
   refused with the line of the node that crosses the limit, and so is a recursive alias
   (``&a [*a]``);
 - an alias is built once and shared, never copied;
+- a number in exponent notation without a dot (``1e-9``) is a float, not the text YAML 1.1
+  makes of it;
 - merge keys (``<<: *base``) work as YAML says: keys written in the mapping override
   merged ones; a key written twice is an error.
 """
 from __future__ import annotations
+
+import re
 
 import yaml
 
@@ -29,6 +33,8 @@ MAX_VALUES = 2_000_000       # values a document may expand to, aliases counted 
 
 _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml when PyYAML was built with it
 MERGE_TAG = "tag:yaml.org,2002:merge"
+STR_TAG, FLOAT_TAG = "tag:yaml.org,2002:str", "tag:yaml.org,2002:float"
+_EXPONENT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
 
 class MarkedDict(dict):
@@ -54,7 +60,10 @@ class _Loader(_Base):
         if kind is yaml.ScalarNode and implicit[0]:
             tag = self._plain_tags.get(value)
             if tag is None:
-                tag = self._plain_tags[value] = super().resolve(kind, value, implicit)
+                tag = super().resolve(kind, value, implicit)
+                if tag == STR_TAG and _EXPONENT_RE.fullmatch(value):
+                    tag = FLOAT_TAG          # YAML 1.1 reads 1e-9 (no dot) as text; every user means a number
+                self._plain_tags[value] = tag
             return tag
         return super().resolve(kind, value, implicit)
 

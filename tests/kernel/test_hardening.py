@@ -235,3 +235,13 @@ def test_error_lines_stay_short_whatever_a_plugin_raises(write, capsys):
     assert main(["run", str(g), "--ticks", "2", "-q"]) == 1
     err = capsys.readouterr().err
     assert "module 'l' (Loud) raised at tick 0: ValueError: xxx" in err and len(err) < 2000
+
+
+def test_exponent_notation_without_a_dot_is_a_number_in_graph_files(write):
+    # YAML 1.1 makes `1e-9` a string; a graph author means 1e-9 (found by the property tests)
+    g = write("g.yaml", "modules:\n  n: {class: Noise, params: {std: 1e-09, mean: -2E+3}}\n"
+                        "  p: {class: Print, params: {label: '1e-9'}}\n  c: {class: Constant}\n"
+                        "connections: [{from: c.y, to: p.x}]\n")
+    graph = load_graph(g)
+    assert graph.instances["n"].params["std"] == 1e-9 and graph.instances["n"].params["mean"] == -2000.0
+    assert graph.instances["p"].params["label"] == "1e-9"            # quoted: text
