@@ -198,7 +198,7 @@ def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
             continue
         except GraphError:
             raise
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:
             raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
                              f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
         if any(d is None or d < 0 for d in shape):
@@ -213,7 +213,11 @@ def build(graph: Graph, seed: int = 0) -> Network:
     clock = _Clock(graph.tick_duration)
     modules: dict[str, Module] = {}
     for spec in graph.instances.values():
-        obj = spec.cls()
+        try:
+            obj = spec.cls()
+        except (Exception, SystemExit) as exc:     # a plugin's __init__: bad input, at the instance's place
+            raise GraphError(f"module '{spec.name}' ({spec.class_name}): creating it failed: "
+                             f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
         obj.__dict__.update(spec.params)
         obj.name = spec.name
         obj.rng = np.random.default_rng(instance_seed(seed, spec.name))
@@ -372,6 +376,6 @@ def init_modules(net: Network) -> None:
                 exc.file, exc.line = mod._where.file, mod._where.line
                 exc.message = f"module {_label(mod)}: {exc.message}"
             raise
-        except Exception as exc:
-            raise GraphError(f"module {_label(mod)}: init failed: {type(exc).__name__}: {exc}",
+        except (Exception, SystemExit) as exc:
+            raise GraphError(f"module {_label(mod)}: init failed: {describe_exception(exc)}",
                              mod._where.file, mod._where.line) from exc

@@ -46,8 +46,10 @@ def cmd_run(args) -> int:
         ticks = rt.run(args.ticks, record=args.record, signals=signals, progress=not args.quiet,
                        realtime=args.realtime, check_finite=args.check_finite, overwrite=args.overwrite,
                        speed=args.speed)
-    finally:
-        rt.close()
+    except BaseException:
+        rt.close(on_error="warn")       # the run's own error is the one to report
+        raise
+    rt.close()
     if not args.quiet:
         where = f"; recorded {len(rt.recorder.names)} signals to {args.record}" if rt.recorder else ""
         stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""

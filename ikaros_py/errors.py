@@ -85,6 +85,8 @@ def cap(message: str, limit: int = MESSAGE_LIMIT) -> str:
 def describe_exception(exc: BaseException) -> str:
     """``Type: message`` of an exception from someone else's code, even when its
     ``__str__`` raises, and never longer than one readable line."""
+    if isinstance(exc, SystemExit):
+        return f"sys.exit({shown(exc.code)}) was called"
     try:
         text = str(exc)
     except Exception as inner:       # a plugin's exception class with a broken __str__

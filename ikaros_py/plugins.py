@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GraphError, did_you_mean
+from .errors import GraphError, describe_exception, did_you_mean
 from .module import Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
@@ -140,9 +140,9 @@ class Registry:
                                  " (see 'ikaros-py modules')", file, line)
         except GraphError:
             raise
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:    # sys.exit() in a plugin must not decide our exit code
             raise GraphError(f"module class '{name}' ({self.origin(name)}) failed to load: "
-                             f"{type(exc).__name__}: {exc}", file, line) from None
+                             f"{_exc_summary(exc)}", file, line) from None
         problems = check_module_class(cls)
         if problems:
             raise GraphError(f"module class '{name}' ({self.origin(name)}): " + "; ".join(problems), file, line)
@@ -177,14 +177,14 @@ def import_plugin(spec, base_dir=None, file=None, line=None):
             module = importlib.util.module_from_spec(module_spec)
             sys.modules[mod_name] = module
             module_spec.loader.exec_module(module)
-        except Exception as exc:  # any import failure is the plugin's, reported with its place
+        except (Exception, SystemExit) as exc:  # any import failure is the plugin's, reported with its place
             sys.modules.pop(mod_name, None)
             raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
         return module, str(path)
     try:
         module = importlib.import_module(spec)
-    except Exception as exc:
-        raise GraphError(f"plugin module '{spec}' failed to import: {type(exc).__name__}: {exc}",
+    except (Exception, SystemExit) as exc:
+        raise GraphError(f"plugin module '{spec}' failed to import: {_exc_summary(exc)}",
                          file, line) from None
     return module, getattr(module, "__file__", spec) or spec
 
@@ -196,7 +196,7 @@ def classes_defined_in(module) -> list[type]:
             and obj.__module__ == module.__name__]
 
 
-def _exc_summary(exc: BaseException, path: Path) -> str:
+def _exc_summary(exc: BaseException, path: Path | None = None) -> str:
     """``Type: message`` plus the line of the plugin file where it happened."""
     where = ""
     if isinstance(exc, SyntaxError) and exc.lineno:
@@ -206,4 +206,4 @@ def _exc_summary(exc: BaseException, path: Path) -> str:
             if Path(frame.filename).resolve() == path:
                 where = f" (line {frame.lineno})"
                 break
-    return f"{type(exc).__name__}: {exc}{where}"
+    return f"{describe_exception(exc)}{where}"

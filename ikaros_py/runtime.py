@@ -26,7 +26,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import Network, build, init_modules
-from .errors import GraphError, RunError, Stopped, shown
+from .errors import GraphError, RunError, Stopped, describe_exception, shown
 from .graph.model import Graph
 from .pacing import Pacer
 from .recording import RecordingWriter
@@ -160,7 +160,7 @@ class Runtime:
         mod = _module_in_traceback(exc.__traceback__, self.net.modules.values())
         tick = self.clock.tick
         who = f"module '{mod.name}' ({type(mod).__name__})" if mod else "a module"
-        return RunError(f"{who} raised at tick {tick}: {type(exc).__name__}: {exc}",
+        return RunError(f"{who} raised at tick {tick}: {describe_exception(exc)}",
                         mod.name if mod else None, tick)
 
     def _check_rebinding(self):
@@ -267,13 +267,28 @@ class Runtime:
                 "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
                 "python": sys.version.split()[0], "versions": versions}
 
-    def close(self) -> None:
-        """Call every module's close() once (files, devices)."""
+    def close(self, on_error: str = "raise") -> None:
+        """Call every module's close() once (files, devices).
+
+        Every module is closed even if one's close() raises; the first failure is then
+        raised as a RunError naming the module (``on_error="warn"``: a warning instead,
+        for closing after a run that already failed)."""
         if self._closed:
             return
         self._closed = True
+        failures = []
         for mod in self.net.modules.values():
-            mod.close()
+            try:
+                mod.close()
+            except (Exception, SystemExit) as exc:
+                failures.append(f"module '{mod.name}' ({type(mod).__name__}) raised in close(): "
+                                f"{describe_exception(exc)}")
+        if failures and on_error == "warn":
+            for text in failures:
+                warnings.warn(text, RuntimeWarning, stacklevel=2)
+        elif failures:
+            more = f" (and {len(failures) - 1} more)" if len(failures) > 1 else ""
+            raise RunError(failures[0] + more)
 
     def __enter__(self):
         return self

@@ -245,3 +245,95 @@ def test_exponent_notation_without_a_dot_is_a_number_in_graph_files(write):
     graph = load_graph(g)
     assert graph.instances["n"].params["std"] == 1e-9 and graph.instances["n"].params["mean"] == -2000.0
     assert graph.instances["p"].params["label"] == "1e-9"            # quoted: text
+
+
+# -- family 4: the module contract (set-up and tear-down) ------------------------------------------
+MISBEHAVING = '''
+import sys
+from ikaros_py import Module, Output
+
+class BadStr(Exception):
+    def __str__(self):
+        raise RuntimeError("no str for you")
+
+class ExitsInInit(Module):
+    y = Output(shape=(1,))
+    def __init__(self):
+        sys.exit(4)
+    def tick(self):
+        pass
+
+class RaisesInInit(Module):
+    y = Output(shape=(1,))
+    def __init__(self):
+        raise BadStr()
+    def tick(self):
+        pass
+
+class ExitsInSetup(Module):
+    y = Output(shape=(1,))
+    def init(self):
+        sys.exit("bye")
+    def tick(self):
+        pass
+
+class RaisesInClose(Module):
+    y = Output(shape=(1,))
+    def tick(self):
+        self.y[0] = self.tick_index
+    def close(self):
+        raise OSError("device gone")
+
+class BadStrInTick(Module):
+    y = Output(shape=(1,))
+    def tick(self):
+        if self.tick_index == 2:
+            raise BadStr()
+'''
+
+
+@pytest.mark.parametrize("cls,rc,expected", [
+    ("ExitsInInit", 2, "module 'm' (ExitsInInit): creating it failed: sys.exit(4) was called"),
+    ("RaisesInInit", 2, "module 'm' (RaisesInInit): creating it failed: BadStr: <str() of this exception raised "
+                        "RuntimeError>"),
+    ("ExitsInSetup", 2, "module 'm' (ExitsInSetup): init failed: sys.exit('bye') was called"),
+    ("RaisesInClose", 1, "error: module 'm' (RaisesInClose) raised in close(): OSError: device gone"),
+    ("BadStrInTick", 1, "error: module 'm' (BadStrInTick) raised at tick 2: BadStr: <str() of this exception"),
+])
+def test_a_plugin_that_breaks_the_contract_outside_tick_is_reported_not_a_traceback(write, capsys, cls, rc,
+                                                                                   expected):
+    write("bad.py", MISBEHAVING)
+    g = write("g.yaml", f"plugins: [bad.py]\nmodules:\n  m: {{class: {cls}}}\n")
+    assert main(["run", str(g), "--ticks", "5", "-q"]) == rc
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err, err
+    if rc == 2:
+        assert err.startswith(f"{g}:3: "), err
+
+
+def test_a_failing_close_after_a_failed_run_is_a_warning_the_run_error_is_reported(write, capsys):
+    write("bad.py", MISBEHAVING + '''
+class FailsTwice(Module):
+    y = Output(shape=(1,))
+    def tick(self):
+        raise ValueError("tick broke")
+    def close(self):
+        raise OSError("close broke too")
+''')
+    g = write("g.yaml", "plugins: [bad.py]\nmodules:\n  m: {class: FailsTwice}\n  n: {class: RaisesInClose}\n")
+    assert main(["run", str(g), "--ticks", "5", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "error: module 'm' (FailsTwice) raised at tick 0: ValueError: tick broke" in err
+    assert "warning: module 'm' (FailsTwice) raised in close(): OSError: close broke too" in err
+    assert "warning: module 'n' (RaisesInClose) raised in close()" in err       # every module still closed
+
+
+@pytest.mark.parametrize("where", ["file", "module"])
+def test_sys_exit_while_a_plugin_imports_is_bad_input_not_an_exit_code(write, capsys, monkeypatch, tmp_path, where):
+    write("exits_plugin_mod.py", "import sys\nsys.exit(7)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = "exits_plugin_mod.py" if where == "file" else "exits_plugin_mod"
+    g = write("g.yaml", f"plugins: [{spec}]\nmodules:\n  c: {{class: Counter}}\n")
+    assert main(["validate", str(g)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{g}:1: plugin ") and "sys.exit(7) was called" in err, err
