@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 import yaml
 
 from ikaros_py import Runtime, load_graph
 from ikaros_py.graph.yaml_lines import load_yaml_text
+
+from bench_scheduler import best          # best of n, the benches' shared timer (bench/ is on sys.path)
 
 
 def chain(n: int, reverse: bool) -> str:
@@ -31,22 +32,13 @@ def chain(n: int, reverse: bool) -> str:
             "connections:\n" + "".join(f"  - {{from: m{i - 1}.y, to: m{i}.x}}\n" for i in names))
 
 
-def best(fn, repeats=3):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--modules", type=int, default=10000)
     args = ap.parse_args()
     text = chain(args.modules, reverse=False)
-    ours = best(lambda: load_yaml_text(text, "chain.yaml"))
-    pure = best(lambda: yaml.load(text, Loader=yaml.SafeLoader))  # noqa: S506 - the baseline
+    ours = best(lambda: load_yaml_text(text, "chain.yaml"), 3)
+    pure = best(lambda: yaml.load(text, Loader=yaml.SafeLoader), 3)  # noqa: S506 - the baseline
     print(f"YAML, {args.modules} modules: ours {ours:.2f} s, pure-Python SafeLoader {pure:.2f} s, "
           f"ratio {ours / pure:.2f}")
     folder = Path(tempfile.mkdtemp(prefix="bench_load"))
@@ -54,7 +46,7 @@ def main():
     for order in ("in order", "against the data flow"):
         path = folder / f"{order.replace(' ', '_')}.yaml"
         path.write_text(chain(args.modules, reverse=order != "in order"))
-        times[order] = best(lambda path=path: Runtime(load_graph(path)).close())
+        times[order] = best(lambda path=path: Runtime(load_graph(path)).close(), 3)
     a, b = times["in order"], times["against the data flow"]
     print(f"load + build, {args.modules}-module chain: in order {a:.2f} s, against the data flow {b:.2f} s, "
           f"ratio {b / a:.2f}")

@@ -205,16 +205,7 @@ def test_a_link_planted_in_a_reused_record_directory_is_not_written_through(writ
     assert victim.read_text() == "precious"
 
 
-def test_a_link_in_a_reused_record_directory_cannot_let_a_graph_path_escape(write, tmp_path):
-    write("writer.py", """
-        from ikaros_py import Module, Output, Parameter
-        class FileWriter(Module):
-            path = Parameter(default="", doc="where to write")
-            y = Output(shape=(1,))
-            def tick(self):
-                if self.tick_index == 0:
-                    self.output_path("path").write_text("data")
-    """)
+def test_a_link_in_a_reused_record_directory_cannot_let_a_graph_path_escape(write, tmp_path, plugin_file):
     outside = tmp_path / "outside"
     outside.mkdir()
     rec = tmp_path / "rec"
@@ -222,7 +213,7 @@ def test_a_link_in_a_reused_record_directory_cannot_let_a_graph_path_escape(writ
     os.symlink(outside, rec / "sub")
     os.symlink(outside / "x.txt", rec / "direct.txt")
     for path in ("sub/x.txt", "direct.txt"):
-        g = write("g.yaml", f"plugins: [writer.py]\nmodules:\n  w: {{class: FileWriter, params: {{path: {path}}}}}\n")
+        g = write("g.yaml", f"plugins: [{plugin_file}]\nmodules:\n  w: {{class: FileWriter, params: {{path: {path}}}}}\n")
         with pytest.raises(GraphError, match="through a symbolic link"):
             Runtime(load_graph(g)).run(1, record=rec, overwrite=True)
     assert not list(outside.iterdir())

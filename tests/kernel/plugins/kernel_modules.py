@@ -118,3 +118,14 @@ class Stacked(Module):
 
     def tick(self):
         self.y[...] = self.xs
+
+
+class FileWriter(Module):
+    """Writes 'data' at tick 0 to the file parameter ``path`` names (through output_path)."""
+
+    path = Parameter(default="", doc="where to write")
+    y = Output(shape=(1,))
+
+    def tick(self):
+        if self.tick_index == 0:
+            self.output_path("path").write_text("data")
