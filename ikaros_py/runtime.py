@@ -190,8 +190,8 @@ class Runtime:
         readable up to the tick before) and Stopped on SIGINT/SIGTERM.
         """
         ticks = self.graph.ticks if ticks is None else ticks
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
-            raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
+        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or not 0 < ticks < 2**63):
+            raise GraphError(f"ticks must be a positive integer, got {shown(ticks)}", "--ticks")
         realtime = realtime or speed is not None
         pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
             if realtime else None

@@ -88,7 +88,7 @@ class _Loader:
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or ticks <= 0):
+        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or not 0 < ticks < INT_LIMIT):
             raise self._key_error("ticks", f"'ticks' must be a positive integer, got {shown(ticks)}", doc, file)
         dt = self._graph_key(doc, file, "tick_duration", 1.0)
         if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0:

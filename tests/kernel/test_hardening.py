@@ -337,3 +337,13 @@ def test_sys_exit_while_a_plugin_imports_is_bad_input_not_an_exit_code(write, ca
     assert main(["validate", str(g)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"{g}:1: plugin ") and "sys.exit(7) was called" in err, err
+
+
+def test_a_huge_tick_count_is_bad_input_not_a_progress_bar_traceback(write, capsys):
+    g = write("g.yaml", "modules:\n  c: {class: Counter}\n")
+    assert main(["run", str(g), "--ticks", "9" * 400]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--ticks: ticks must be a positive integer, got 9999") and "Traceback" not in err
+    g2 = write("g2.yaml", f"ticks: {'9' * 30}\nmodules:\n  c: {{class: Counter}}\n")
+    assert main(["validate", str(g2)]) == 2
+    assert capsys.readouterr().err.startswith(f"{g2}:1: 'ticks' must be a positive integer")
