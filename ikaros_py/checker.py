@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GraphError, RunError
+from .errors import GraphError, RunError, describe_exception
 from .plugins import check_module_class, classes_defined_in, import_plugin
 
 
@@ -70,8 +70,8 @@ def check_class(cls, ticks: int = 3) -> ClassReport:
     except GraphError as exc:
         report.notes.append(f"not run: with its default parameters it does not build: {exc.message}")
         return report
-    except Exception as exc:
-        report.problems.append(f"building it raised {type(exc).__name__}: {exc}")
+    except (Exception, SystemExit) as exc:
+        report.problems.append(f"building it raised {describe_exception(exc)}")
         return report
     try:
         for _ in range(ticks):
@@ -84,8 +84,8 @@ def check_class(cls, ticks: int = 3) -> ClassReport:
     finally:
         try:
             harness.close()
-        except Exception as exc:
-            report.problems.append(f"close() raised {type(exc).__name__}: {exc}")
+        except RunError as exc:                 # names the module and says "raised in close()"
+            report.problems.append(str(exc))
     return report
 
 
