@@ -19,6 +19,20 @@ REQUIRED = object()  # sentinel: the parameter has no default and must be given
 INT_LIMIT = 2**63    # int parameters fit numpy's int64 (shapes, counts, seeds): |value| < 2**63
 
 TYPES = ("float", "int", "bool", "str", "list", "array")
+ITEM_TYPES = ("float", "int", "bool", "str")
+
+
+def is_number(v) -> bool:
+    """A real number that is not a bool (YAML's true is an int to Python)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def is_integer(v) -> bool:
+    """An integral number that is not a bool."""
+    return isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
+
+
+_ARTICLE = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string"}
 
 
 class RawText(str):
@@ -67,20 +81,46 @@ class Parameter:
     ``type`` is one of ``float, int, bool, str, list, array`` (``array``: a number or a
     nested list of numbers, delivered as a float64 numpy array).  It is inferred from
     ``default`` when not given.  ``choices`` restricts the allowed values; ``min`` and
-    ``max`` bound numeric ones (every element of an ``array``); a bounded parameter refuses
-    NaN and infinity unless ``allow_nonfinite=True``.  Integers must fit in 64 bits.  A
-    default of ``None`` makes the parameter optional.
+    ``max`` bound numeric ones (for a list or array: every number in it); a bounded
+    parameter refuses NaN and infinity unless ``allow_nonfinite=True``.  Integers must fit
+    in 64 bits.  A default of ``None`` makes the parameter optional.
+
+    A list or array may declare what it holds:
+
+    - ``shape``: a tuple, one entry per nesting level, an int for a fixed length or
+      None for any, e.g. ``shape=(None, 4)`` for rows of four numbers (a list row may
+      stop early as an empty list: ``paths`` of ``shape=(None, None, 2)`` takes ``[]``
+      for a robot without a path);
+    - ``items`` (lists): the type of the innermost values, ``float``, ``int``, ``bool``
+      or ``str``, with a trailing ``?`` when null is allowed too (``"float?"``).  Items
+      are converted (``1`` to ``1.0`` for ``float``); numbers must be finite.
+
+    ``unit`` (e.g. ``"m"``, ``"px"``, ``"deg"``) is shown by ``describe``.  Values are
+    checked when the graph is loaded, so a bad one is reported at its file and line.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
-                 min=None, max=None, doc: str = "", allow_nonfinite: bool = False):
+                 min=None, max=None, doc: str = "", items: str | None = None, shape=None,
+                 unit: str | None = None, allow_nonfinite: bool = False):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
             type = _type_of_default(default)
         if type not in TYPES:
             raise TypeError(f"unknown parameter type {type!r}; use one of {', '.join(TYPES)}")
+        if items is not None and (type != "list" or items.rstrip("?") not in ITEM_TYPES):
+            raise TypeError(f"items= is for type='list', one of {', '.join(ITEM_TYPES)} (optionally with '?'), "
+                            f"got {items!r}")
+        if shape is not None:
+            if type not in ("list", "array"):
+                raise TypeError("shape= is for type='list' or 'array'")
+            shape = tuple(shape)
+            if not all(d is None or (is_integer(d) and d >= 0) for d in shape):
+                raise TypeError(f"shape= entries are lengths (int >= 0) or None, got {shape!r}")
         self.type = type
+        self.items = items
+        self.shape = shape
+        self.unit = unit
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
         self.allow_nonfinite = allow_nonfinite
@@ -105,12 +145,18 @@ class Parameter:
 
     def describe_type(self) -> str:
         text = self.type
+        if self.shape is not None:
+            text += " " + self._shape_text()
+        if self.items is not None:
+            text += f" of {self.items.rstrip('?')}" + (" or null" if self.items.endswith("?") else "")
         if self.choices is not None:
             text += " in {" + ", ".join(map(str, self.choices)) + "}"
         if self.min is not None or self.max is not None:
             lo = "" if self.min is None else self.min
             hi = "" if self.max is None else self.max
             text += f" [{lo}, {hi}]"
+        if self.unit:
+            text += f" {self.unit}"
         return text
 
     # -- conversion -----------------------------------------------------------------
@@ -129,18 +175,83 @@ class Parameter:
         if self.choices is not None and converted not in self.choices:
             raise ConversionError(
                 f"must be one of {', '.join(map(repr, self.choices))}, got {shown(value)}")
-        if self.type in ("float", "int", "array") and (self.min is not None or self.max is not None):
-            self._check_range(converted)
+        if self.type in ("float", "int"):
+            self._check_bounds(converted, "")
+        elif self.type == "list" and (self.shape is not None or self.items is not None):
+            converted = self._check_nested(converted, 0, "")
+        elif self.type == "array":
+            self._check_array(converted)
         return converted
 
-    def _check_range(self, converted):
-        values = converted if isinstance(converted, np.ndarray) else np.float64(converted)
-        if not self.allow_nonfinite and not np.isfinite(values).all():
-            raise ConversionError(f"must be a finite number (it has a range), got {shown(converted)}")
-        if self.min is not None and (values < self.min).any():
-            raise ConversionError(f"must be >= {self.min}, got {shown(converted)}")
-        if self.max is not None and (values > self.max).any():
-            raise ConversionError(f"must be <= {self.max}, got {shown(converted)}")
+    def _check_bounds(self, v, where: str):
+        if self.min is None and self.max is None:
+            return
+        if not self.allow_nonfinite and not math.isfinite(v):
+            raise ConversionError(f"{where}must be a finite number (it has a range), got {shown(v)}")
+        if self.min is not None and v < self.min:
+            raise ConversionError(f"{where}must be >= {self.min}, got {shown(v)}")
+        if self.max is not None and v > self.max:
+            raise ConversionError(f"{where}must be <= {self.max}, got {shown(v)}")
+
+    def _check_nested(self, v, depth: int, path: str):
+        """The list ``v`` at nesting ``depth`` against ``shape`` and ``items``; returns it converted."""
+        where = f"entry {path} " if path else ""
+        shape = self.shape
+        if shape is not None and depth < len(shape):
+            if not isinstance(v, (list, tuple)):
+                raise ConversionError(f"{where}must be a list{self._expected()}, got {shown(v)}")
+            want = shape[depth]
+            if want is not None and len(v) != want:
+                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {shown(v)}")
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
+        if self.items is None:
+            return v
+        if shape is None and isinstance(v, (list, tuple)):      # items without a shape: any nesting
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
+        return self._check_item(v, where)
+
+    def _check_item(self, v, where: str):
+        kind = self.items.rstrip("?")
+        if v is None and self.items.endswith("?"):
+            return None
+        ok = {"float": is_number, "int": lambda x: is_integer(x) or (is_number(x) and float(x).is_integer()),
+              "bool": lambda x: isinstance(x, (bool, np.bool_)), "str": lambda x: isinstance(x, str)}[kind](v)
+        if ok and kind in ("float", "int") and not math.isfinite(v) and not self.allow_nonfinite:
+            ok = False
+        if not ok:
+            raise ConversionError(f"{where}must be {_ARTICLE[kind]}{' or null' if self.items.endswith('?') else ''}"
+                                  f"{self._expected()}, got {shown(v)}")
+        v = {"float": float, "int": int, "bool": bool, "str": str}[kind](v)
+        if kind in ("float", "int"):
+            self._check_bounds(v, where)
+        return v
+
+    def _check_array(self, arr):
+        if self.shape is not None:
+            dims = self.shape
+            if arr.ndim != len(dims) or any(d is not None and n != d for n, d in zip(arr.shape, dims)):
+                raise ConversionError(f"must have shape {self._shape_text()}, got {_shown_array(arr)}")
+        if (self.min is not None or self.max is not None or self.shape is not None) and arr.size:
+            if not self.allow_nonfinite and not np.all(np.isfinite(arr)):
+                raise ConversionError(f"must hold finite numbers, got {_shown_array(arr)}")
+            if self.min is not None and arr.min() < self.min:
+                raise ConversionError(f"values must be >= {self.min}, got {_shown_array(arr)}")
+            if self.max is not None and arr.max() > self.max:
+                raise ConversionError(f"values must be <= {self.max}, got {_shown_array(arr)}")
+
+    def _shape_text(self) -> str:
+        return "(" + ", ".join("n" if d is None else str(d) for d in self.shape) + ("," if len(self.shape) == 1 else "") + ")"
+
+    def _expected(self) -> str:
+        """' (a list of shape (n, 2) of float)': the declaration, for error messages."""
+        if self.shape is None and self.items is None:
+            return ""
+        text = " (a list"
+        if self.shape is not None:
+            text += f" of shape {self._shape_text()}"
+        if self.items is not None:
+            text += f" of {self.items.rstrip('?')}"
+        return text + ")"
 
     def _a(self) -> str:
         return {"float": "a number", "int": "an integer", "bool": "true or false",
@@ -150,7 +261,7 @@ class Parameter:
         raise ConversionError(f"expects {self._a()}, got {shown(value)}")
 
     def _to_float(self, v):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        if not is_number(v):
             self._fail(v)
         try:
             return float(v)
@@ -158,7 +269,7 @@ class Parameter:
             raise ConversionError(f"is too large for a float, got {shown(v)}") from None
 
     def _to_int(self, v):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        if not is_number(v):
             self._fail(v)
         if not isinstance(v, numbers.Integral):
             if not (math.isfinite(v) and float(v).is_integer()):
@@ -196,3 +307,7 @@ class Parameter:
         arr.setflags(write=False)  # shared by every tick: a module must copy to change it
         return arr
 
+
+def _shown_array(arr) -> str:
+    """An array for an error line: as a list when small, numpy's summary when large."""
+    return shown(arr.tolist() if arr.size <= 1000 else arr)

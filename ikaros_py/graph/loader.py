@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import hashlib
 import math
-import numbers
 import re
 from pathlib import Path
 
 from ..errors import GraphError, did_you_mean, shown
-from ..parameters import INT_LIMIT, ConversionError, RawText, parse_text
+from ..parameters import INT_LIMIT, ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
 from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
@@ -88,12 +87,12 @@ class _Loader:
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
-        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int) or not 0 < ticks < INT_LIMIT):
+        if ticks is not None and not (is_integer(ticks) and 0 < ticks < INT_LIMIT):
             raise self._key_error("ticks", f"'ticks' must be a positive integer, got {shown(ticks)}", doc, file)
         dt = self._graph_key(doc, file, "tick_duration", 1.0)
-        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0:
-            raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of "
-                                  f"seconds, got {shown(dt)}", doc, file)
+        if not (is_number(dt) and math.isfinite(dt) and dt > 0):
+            raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
+                                  f"got {shown(dt)}", doc, file)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
                      tick_duration=float(dt), sources=self.sources)
@@ -313,7 +312,7 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay < INT_LIMIT:
+        if not (is_integer(delay) and 0 <= delay < INT_LIMIT):
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {shown(delay)}",
                              file, line_of(conn, "delay", line))
         src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,

@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-from ikaros_py import GraphError, Parameter, Runtime, load_graph, load_recording
+from ikaros_py import GraphError, Parameter, RunError, Runtime, load_graph, load_recording
 from ikaros_py import build as build_module
 from ikaros_py.cli import main
 from ikaros_py.graph.yaml_lines import MAX_DEPTH, load_yaml_text
@@ -347,3 +347,105 @@ def test_a_huge_tick_count_is_bad_input_not_a_progress_bar_traceback(write, caps
     g2 = write("g2.yaml", f"ticks: {'9' * 30}\nmodules:\n  c: {{class: Counter}}\n")
     assert main(["validate", str(g2)]) == 2
     assert capsys.readouterr().err.startswith(f"{g2}:1: 'ticks' must be a positive integer")
+
+
+# -- family 4: the module contract in the tick loop --------------------------------------------------
+LATE = '''
+import sys
+from ikaros_py import Module, Output, Parameter
+
+class RebindsLate(Module):
+    """Writes the tick in place, then from tick `at` on replaces its array."""
+    at = Parameter(default=300)
+    y = Output(shape=(1,))
+    def tick(self):
+        if self.tick_index >= self.at:
+            self.y = self.y + 1
+        else:
+            self.y[0] = self.tick_index
+
+class ExitsInTick(Module):
+    y = Output(shape=(1,))
+    def tick(self):
+        if self.tick_index == 3:
+            sys.exit(3)
+'''
+
+
+@pytest.mark.parametrize("at,ticks", [(300, 1000), (5, 10)])
+def test_rebinding_after_the_first_tick_is_caught_and_the_recording_is_not_complete(write, tmp_path, at, ticks):
+    write("late.py", LATE)
+    g = write("g.yaml", f"plugins: [late.py]\nmodules:\n  r: {{class: RebindsLate, params: {{at: {at}}}}}\n"
+                        "record: [r.y]\n")
+    rt = Runtime(load_graph(g))
+    with pytest.raises(RunError, match=r"module 'r' \(RebindsLate\) replaced its output array 'y' between ticks "
+                                       r"\d+ and \d+ instead of writing into it") as e:
+        rt.run(ticks, record=tmp_path / "rec")
+    assert e.value.instance == "r" and e.value.tick < ticks
+    rec = load_recording(tmp_path / "rec")
+    assert rec.meta["status"] == "incomplete" and "replaced its output array" in rec.meta["reason"]
+
+
+def test_rebinding_is_caught_when_stepping_too(write):
+    write("late.py", LATE)
+    g = write("g.yaml", "plugins: [late.py]\nmodules:\n  r: {class: RebindsLate, params: {at: 3}}\n")
+    rt = Runtime(load_graph(g))
+    with pytest.raises(RunError, match="replaced its output array"):
+        for _ in range(300):
+            rt.step()
+    assert rt.tick_index <= 257
+
+
+def test_sys_exit_in_tick_is_a_module_error_not_our_exit_code(write, capsys):
+    write("late.py", LATE)
+    g = write("g.yaml", "plugins: [late.py]\nmodules:\n  e: {class: ExitsInTick}\n")
+    assert main(["run", str(g), "--ticks", "10", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "module 'e' (ExitsInTick) raised at tick 3: sys.exit(3) was called (end a run with " \
+           "self.request_stop(reason))" in err
+
+
+def test_a_failed_runtime_refuses_to_go_on_instead_of_rerunning_the_failed_tick(write, tmp_path, plugin_file):
+    g = write("g.yaml", f"""
+        plugins: [{plugin_file}]
+        modules:
+          c: {{class: Counter}}
+          f: {{class: FailAt, params: {{at: 4}}}}
+        connections: []
+        record: [c.y]
+    """)
+    rt = Runtime(load_graph(g))
+    with pytest.raises(RunError, match=r"'f' \(FailAt\) raised at tick 4"):
+        for _ in range(10):
+            rt.step()
+    upstream = float(rt["c.y"])                 # the counter ran its part of tick 4
+    for attempt in (rt.step, lambda: rt.run(3), lambda: rt.run(3, record=tmp_path / "rec")):
+        with pytest.raises(RunError, match=r"this run cannot go on: tick 4 was cut short .*'f' \(FailAt\) raised "
+                                           r"at tick 4.*Build a new Runtime") as e:
+            attempt()
+        assert e.value.tick == 4 and e.value.instance == "f"
+    assert float(rt["c.y"]) == upstream and rt.tick_index == 4     # nothing ran twice
+    assert not (tmp_path / "rec").exists()                         # and nothing was recorded over
+    fresh = Runtime(load_graph(g))
+    fresh.run(3)
+    assert fresh.tick_index == 3
+
+
+def test_an_interrupted_tick_fails_the_runtime_a_completed_one_does_not(write):
+    write("slow.py", """
+        from ikaros_py import Module, Output
+        class Interrupts(Module):
+            y = Output(shape=(1,))
+            def tick(self):
+                if self.tick_index == 2:
+                    raise KeyboardInterrupt
+                self.y[0] = self.tick_index
+    """)
+    g = write("g.yaml", "plugins: [slow.py]\nmodules:\n  i: {class: Interrupts}\n  c: {class: Counter}\n")
+    rt = Runtime(load_graph(g))
+    rt.step()
+    rt.step()
+    with pytest.raises(KeyboardInterrupt):
+        rt.step()
+    with pytest.raises(RunError, match="this run cannot go on: tick 2 was cut short"):
+        rt.step()
