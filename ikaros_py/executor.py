@@ -109,7 +109,7 @@ class SerialExecutor:
                     break
                 if not self._rebind_checked:
                     self._rebind_checked = True
-                    self.check_rebinding()
+                    self.check_rebinding(mark=False)     # the regular checks keep their 256-tick rhythm
             if clock.tick - self._checked_at >= REBIND_CHECK_TICKS:
                 self.check_rebinding()
         except BaseException as exc:
@@ -153,12 +153,14 @@ class SerialExecutor:
         return RunError(f"{who} raised at tick {tick}: {describe_exception(exc)}{hint}",
                         mod.name if mod else None, tick)
 
-    def check_rebinding(self) -> None:
+    def check_rebinding(self, mark: bool = True) -> None:
         """Outputs must be written in place; rebinding breaks every connection to them
         (their readers see the old array, frozen).  Raises RunError, and the executor is
-        failed, if a module's output attribute is no longer the array allocated for it."""
+        failed, if a module's output attribute is no longer the array allocated for it.
+        ``mark``: count this as the last regular check."""
         since, tick = self._checked_at, self.clock.tick - 1
-        self._checked_at = self.clock.tick
+        if mark:
+            self._checked_at = self.clock.tick
         for name, mod in self.built.modules.items():
             for oname, decl in type(mod).outputs.items():
                 arr = self.built.outputs[f"{name}.{oname}"]

@@ -9,6 +9,7 @@ short (crash, Ctrl-C, kill) reads back up to its last complete flushed tick.
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import time
@@ -40,10 +41,26 @@ def jsonable(value):
     return value
 
 
+def strict_json(value):
+    """``jsonable(value)`` that any JSON reader takes (a browser's too): NaN and infinity
+    become the strings "nan", "inf", "-inf"; anything else that is not JSON (a date from
+    the API, a path) its ``str``."""
+    value = jsonable(value)
+    if isinstance(value, float):
+        return value if math.isfinite(value) else repr(value)
+    if isinstance(value, list):
+        return [strict_json(v) for v in value]
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if value is None or isinstance(value, (str, bool, int)):
+        return value
+    return str(value)
+
+
 def _write_json(path: Path, data) -> None:
     tmp = path.with_suffix(".tmp")
     with _create(tmp, "w") as fh:
-        json.dump(data, fh, indent=1)
+        json.dump(strict_json(data), fh, indent=1, allow_nan=False)
     os.replace(tmp, path)  # atomic: a reader never sees half a file; replaces a link, never follows it
 
 

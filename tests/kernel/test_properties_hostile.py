@@ -233,3 +233,109 @@ def test_instance_names_are_letters_digits_and_underscore_or_refused(name):
         assert not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name)
         return
     assert re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) and list(graph.instances) == [name]
+
+
+# -- family 4: the module contract ------------------------------------------------------------------
+PLUGIN = '''
+import sys
+from ikaros_py import Module, Output
+
+class BadStr(Exception):
+    def __str__(self):
+        raise RuntimeError("no str")
+
+def act(what):
+    if what == "raise":
+        raise ValueError("broken")
+    if what == "badstr":
+        raise BadStr()
+    if what == "exit":
+        sys.exit(5)
+
+{at_import}
+class Misbehaves(Module):
+    y = Output(shape=(1,))
+    def __init__(self):
+        super().__init__()
+        {in_new}
+    def init(self):
+        {in_init}
+    def tick(self):
+        if self.tick_index == {at}:
+            {in_tick}
+        else:
+            self.y[0] = self.tick_index
+    def close(self):
+        {in_close}
+'''
+
+
+@FAST
+@given(stage=st.sampled_from(["import", "new", "init", "tick", "close"]),
+       what=st.sampled_from(["raise", "badstr", "exit", "rebind"]), at=st.integers(0, 600))
+def test_a_plugin_breaking_the_contract_anywhere_gets_a_clear_exit_code(stage, what, at):
+    from ikaros_py.cli import main
+    if what == "rebind" and stage != "tick":
+        what = "raise"
+    action = "self.y = self.y + 1" if what == "rebind" else f"act({what!r})"
+    code = {s: "pass" for s in ("at_import", "in_new", "in_init", "in_tick", "in_close")}
+    code["at_import" if stage == "import" else f"in_{stage}"] = action if stage != "import" else f"act({what!r})"
+    path = _file("plugins: [bad.py]\nmodules:\n  m: {class: Misbehaves}\n  c: {class: Counter}\n"
+                 "record: [m.y, c.y]\n")
+    (path.parent / "bad.py").write_text(PLUGIN.format(at=at, **code))
+    import contextlib
+    import io
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = main(["run", str(path), "--ticks", "700", "-q", "--record", str(path.parent / "rec")])
+    text = err.getvalue()
+    lines = [line for line in text.splitlines() if not line.startswith("warning:")]
+    assert "Traceback" not in text, text
+    if stage in ("import", "new", "init"):
+        assert rc == 2 and len(lines) == 1 and lines[0].startswith(f"{path}:"), text
+        return
+    assert rc == 1, text
+    assert lines[0].startswith("error: module 'm' (Misbehaves)"), text
+    rec = load_recording(path.parent / "rec")
+    if stage == "tick":                    # a rebinding is found within 256 ticks (REBIND_CHECK_TICKS)
+        assert rec.meta["status"] == "incomplete" and rec.ticks <= at + (256 if what == "rebind" else 0) + 1
+        np.testing.assert_array_equal(rec["c.y"], np.arange(rec.ticks))
+    else:                                  # close(): the run itself was complete
+        assert rec.meta["status"] == "complete" and rec.ticks == 700
+
+
+# -- family 6: the rest ---------------------------------------------------------------------------
+@FAST
+@given(seed=st.one_of(st.integers(-(2**65), 2**65), st.integers(-3, 3)))
+def test_any_seed_runs_or_is_refused_as_bad_input(seed):
+    from ikaros_py.cli import main
+    path = _file("modules:\n  n: {class: Noise}\n")
+    rc = main(["run", str(path), "--ticks", "1", "-q", "--seed", str(seed)])
+    assert rc == (0 if 0 <= seed < 2**63 else 2)
+
+
+PARAM_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-(2**70), 2**70),
+                         st.dates().map(str), st.datetimes().map(lambda d: d.isoformat()),
+                         st.text(max_size=8), st.lists(st.floats(allow_nan=True), max_size=3))
+
+
+@FAST
+@given(values=st.dictionaries(st.from_regex(r"[a-z][a-z0-9_]{0,5}", fullmatch=True), PARAM_VALUES, max_size=4),
+       base_step=st.integers(-5, 5), override=st.one_of(st.none(), st.integers(-5, 5)))
+def test_graph_params_and_merge_keys_always_give_a_strictly_valid_meta_json(values, base_step, override):
+    text = yaml.safe_dump({"params": values}, default_flow_style=False).replace("'", "")  # dates unquoted
+    own = "" if override is None else f", params: {{step: {override}}}"
+    path = _file(f"{text}modules:\n  b: &b {{class: Counter, params: {{step: {base_step}}}}}\n"
+                 f"  c: {{<<: *b{own}}}\nrecord: [c.y]\n")
+    try:
+        graph = load_graph(path)
+    except GraphError as exc:
+        _located(exc, path)
+        return
+    assert graph.instances["c"].params["step"] == (base_step if override is None else override)
+    Runtime(graph).run(3, record=path.parent / "rec")
+
+    def refuse(name):
+        raise AssertionError(f"meta.json holds {name}, which is not JSON")
+    meta = json.loads((path.parent / "rec" / "meta.json").read_text(), parse_constant=refuse)
+    assert meta["status"] == "complete" and set(meta["graph_params"]) == set(graph.params)
