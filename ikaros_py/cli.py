@@ -310,7 +310,9 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR",
                    help="play INSTANCE's connected outputs from the recording in RUN_DIR instead of running "
                         "it (repeatable); the run ends with the recording")
-    r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
+    r.add_argument("--overwrite", action="store_true",
+                   help="allow --record into a directory that holds other files (they are kept: only "
+                        "the recorder's own files are ever deleted)")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "
                         "(stderr, progress line, meta.json)")
