@@ -164,6 +164,8 @@ def acquire_lock(path: Path) -> Path:
             fd = os.open(path / LOCK, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
         except FileExistsError:
             continue                 # someone was quicker: look again who it is
+        except OSError as exc:
+            raise GraphError(f"cannot write into record directory {path}: {exc.strerror or exc}", str(path)) from None
         with os.fdopen(fd, "w") as fh:
             fh.write(f"{os.getpid()} {socket.gethostname()}\n")
         return path / LOCK
