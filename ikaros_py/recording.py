@@ -5,6 +5,13 @@ the number of ticks flushed), ``signals.json`` (name → dtype, shape, file) and
 raw row-major ``.bin`` file per recorded output, appended chunk by chunk.  Memory
 stays flat: the writer keeps one preallocated chunk per signal.  A recording cut
 short (crash, Ctrl-C, kill) reads back up to its last complete flushed tick.
+
+Integrity: one writer per directory (the lock file ``.ikaros-lock``, "PID HOST"; a
+lock whose process is gone is stale and taken over); ``meta.json`` lists the files
+the recorder made, and re-recording deletes those and nothing else; the recorder
+never writes through a symbolic link; dtypes that are not plain bytes (objects,
+structured types) are refused at record time and at load; everything read back is
+validated (:func:`load_recording`).
 """
 from __future__ import annotations
 
