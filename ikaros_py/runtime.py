@@ -202,10 +202,11 @@ class Runtime:
         ends the run, as a video file does)."""
         if ticks is None:
             return
-        for name, mod in self.net.modules.items():
+        for name, mod in self.built.modules.items():
             left = mod.available_ticks()
             if left is not None and left < ticks:
-                where = f"{mod._binding.where}: " if str(mod._binding.where) else ""
+                place = str(self.graph.instances[name].where)
+                where = f"{place}: " if place else ""
                 warnings.warn(f"{where}module '{name}' ({type(mod).__name__}) has data for {left} ticks, fewer "
                               f"than the {ticks} this run asks for: the run ends after {left}",
                               RuntimeWarning, stacklevel=3)

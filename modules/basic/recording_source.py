@@ -24,8 +24,6 @@ def chosen_signals(rec, patterns, locate) -> list[str]:
         return list(rec)
     chosen = []
     for pattern in patterns:
-        if not isinstance(pattern, str):
-            raise locate("signals", f"lists recorded signal names, got {pattern!r}")
         hits = [n for n in rec if fnmatch.fnmatchcase(n, pattern)]
         if not hits:
             known = ", ".join(rec) or "none"
@@ -47,7 +45,7 @@ class RecordingSource(Module):
 
     path = Parameter(type="str", doc="the recording directory (written by --record), relative to the "
                                      "current directory")
-    signals = Parameter(default=[], type="list",
+    signals = Parameter(default=[], type="list", items="str", shape=(None,),
                         doc="recorded names or glob patterns to play ([] = every recorded signal); "
                             "outputs are named by the part after the last dot")
 
