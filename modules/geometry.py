@@ -7,9 +7,13 @@ y up; angles in radians, counter-clockwise from +x, wrapped to (-pi, pi]), the v
 modules the image frame (pixels, x right, y down).  Obstacles are closed axis-aligned
 rectangles ``[xmin, ymin, xmax, ymax]`` (a zero width or height makes a thin wall).
 
-Everything is vectorised with numpy.  The per-tick entry points take ``out=`` and,
-where they need scratch space, a preallocated work object, so a module that calls
-them every tick allocates nothing of its size.
+The array functions are vectorised with numpy; their per-tick entry points take
+``out=`` and, where they need scratch space, a preallocated work object, so a module
+that calls them every tick allocates nothing of its size.  ``sight_blocked``,
+``sight_blocked_by_bodies`` and ``in_visual_field_scalar`` are the same tests for one
+segment or point in plain floats: for a few sight lines they are several times faster
+than numpy calls (which cost ~1 us each however small the array); tests check that they
+agree with the array versions.
 """
 from __future__ import annotations
 
@@ -19,7 +23,8 @@ import math
 import numpy as np
 
 __all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "ClosedPolyline", "SegmentRectTest", "segments_hit_rects",
-           "segment_rect_intervals", "in_visual_field", "distance_to_polyline"]
+           "segment_rect_intervals", "sight_blocked", "sight_blocked_by_bodies", "in_visual_field",
+           "in_visual_field_scalar", "distance_to_polyline"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -182,6 +187,70 @@ def in_visual_field(origin, heading: float, points, fov: float, reach: float, ou
     np.logical_or(tmp, dist == 0.0, out=tmp)
     np.logical_and(out, tmp, out=out)
     return out
+
+
+def sight_blocked(x0: float, y0: float, x1: float, y1: float, rects) -> bool:
+    """Whether the segment (x0, y0) -> (x1, y1) meets any of ``rects``, a sequence of
+    (xmin, ymin, xmax, ymax) float tuples: :class:`SegmentRectTest`'s slab test for one
+    segment in plain floats, after a bounding-box check (a segment cannot meet a
+    rectangle its bounding box misses)."""
+    dx, dy = x1 - x0, y1 - y0
+    lox, hix = (x0, x1) if x0 <= x1 else (x1, x0)
+    loy, hiy = (y0, y1) if y0 <= y1 else (y1, y0)
+    for xmin, ymin, xmax, ymax in rects:
+        if xmin > hix or xmax < lox or ymin > hiy or ymax < loy:
+            continue
+        # the t-intervals inside the x slab and the y slab, and their overlap with [0, 1]
+        if dx != 0.0:
+            ax, bx = (xmin - x0) / dx, (xmax - x0) / dx
+            if ax > bx:
+                ax, bx = bx, ax
+        else:                            # parallel to y: inside the x slab for every t (bbox passed)
+            ax, bx = -math.inf, math.inf
+        if dy != 0.0:
+            ay, by = (ymin - y0) / dy, (ymax - y0) / dy
+            if ay > by:
+                ay, by = by, ay
+        else:
+            ay, by = -math.inf, math.inf
+        if max(ax, ay, 0.0) <= min(bx, by, 1.0):
+            return True
+    return False
+
+
+def sight_blocked_by_bodies(x0: float, y0: float, x1: float, y1: float, poses, rows, radius: float) -> bool:
+    """Whether the segment (x0, y0) -> (x1, y1) comes within ``radius`` (closed) of the
+    centre of any robot in ``rows`` of ``poses`` (a flat sequence of [x, y, theta] triples,
+    e.g. a :func:`ikaros_py.flat.flat_view` of an (n, 3) array): robot bodies as discs."""
+    dx, dy = x1 - x0, y1 - y0
+    lox, hix = (x0, x1) if x0 <= x1 else (x1, x0)
+    loy, hiy = (y0, y1) if y0 <= y1 else (y1, y0)
+    lox, hix, loy, hiy = lox - radius, hix + radius, loy - radius, hiy + radius
+    length2 = dx * dx + dy * dy
+    r2 = radius * radius
+    for j in rows:
+        cx, cy = poses[3 * j], poses[3 * j + 1]
+        if cx < lox or cx > hix or cy < loy or cy > hiy:
+            continue
+        t = ((cx - x0) * dx + (cy - y0) * dy) / length2 if length2 > 0.0 else 0.0
+        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        ex, ey = x0 + t * dx - cx, y0 + t * dy - cy
+        if ex * ex + ey * ey <= r2:
+            return True
+    return False
+
+
+def in_visual_field_scalar(ox: float, oy: float, heading: float, x: float, y: float, half_fov: float,
+                           reach: float) -> bool:
+    """:func:`in_visual_field` for one point (x, y) in plain floats; ``half_fov`` is half
+    the full angle, rad (>= pi: all around)."""
+    dx, dy = x - ox, y - oy
+    dist = math.hypot(dx, dy)
+    if not dist <= reach:
+        return False
+    if half_fov >= math.pi or dist == 0.0:
+        return True
+    return abs(wrap_angle_scalar(math.atan2(dy, dx) - heading)) <= half_fov
 
 
 # -- polylines --------------------------------------------------------------------------

@@ -6,15 +6,17 @@ tick.
 """
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
 
 from ikaros_py import Module, Output, Parameter
+from ikaros_py.flat import flat_view
 
-from ..geometry import ClosedPolyline, wrap_angle
+from ..geometry import ClosedPolyline, wrap_angle, wrap_angle_scalar
 
-__all__ = ["EpuckSim", "diff_drive_step", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
+__all__ = ["EpuckSim", "diff_drive_step", "diff_drive_step_scalar", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
 
 # e-puck constants (shared/notes/anchors.md, "e-puck (for EpuckSim)")
 WHEEL_RADIUS = 0.0205      # m
@@ -23,15 +25,20 @@ MAX_WHEEL_SPEED = 6.28     # rad/s (1000 steps/s)
 
 
 # -- differential drive: pure functions ----------------------------------------------------
+# Each takes arrays (elementwise) or two Python floats; floats take a plain-float path
+# (EpuckSim's per-tick use: a numpy call costs ~1 us whatever its size).
 def wheels_to_twist(left, right, wheel_radius=WHEEL_RADIUS, axle=AXLE):
     """Wheel speeds (rad/s) -> (v m/s, omega rad/s): v = r (wR + wL) / 2, omega = r (wR - wL) / L."""
+    if type(left) is float and type(right) is float:
+        return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
     left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
     return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
 
 
 def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
     """(v m/s, omega rad/s) -> (left, right) wheel speeds, rad/s (the inverse of wheels_to_twist)."""
-    v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
+    if not (type(v) is float and type(omega) is float):
+        v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
     half = 0.5 * omega * axle
     return (v - half) / wheel_radius, (v + half) / wheel_radius
 
@@ -39,6 +46,10 @@ def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
 def saturate_wheels(left, right, max_wheel_speed=MAX_WHEEL_SPEED):
     """Scale each (left, right) pair by one factor <= 1 so that neither exceeds
     ``max_wheel_speed`` in magnitude: the speed drops, the curvature (their ratio) is kept."""
+    if type(left) is float and type(right) is float:
+        peak = max(abs(left), abs(right))
+        scale = max_wheel_speed / peak if peak > max_wheel_speed else 1.0
+        return left * scale, right * scale
     left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
     peak = np.maximum(np.abs(left), np.abs(right))
     scale = np.where(peak > max_wheel_speed, max_wheel_speed / np.where(peak > 0, peak, 1.0), 1.0)
@@ -104,8 +115,19 @@ class EpuckSim(Module):
     Each robot is a differential-drive e-puck (wheel radius ``wheel_radius``, wheel
     separation ``axle``, wheel speeds limited to +-``max_wheel_speed``).  A robot with
     a path (a closed polyline in the world frame) follows it forever by pure pursuit
-    at ``speed``; a robot without one stays where it is (wheel speeds 0).  Kinematics
-    only: no collisions.
+    at ``speed``; a robot without one stays where it is (wheel speeds 0).
+
+    Bodies: every robot is a disc of radius ``body_radius``; ``obstacles`` are closed
+    axis-aligned rectangles.  Robots never overlap each other or an obstacle (touching
+    is allowed): a robot whose step would make its disc overlap another robot's or an
+    obstacle *waits* -- it does not move that tick (pose unchanged, ``wheel_speeds`` 0)
+    and tries again the next one, so a guard behind a stopped robot queues until the
+    way is free, and two robots driving head-on into each other wait for ever (no
+    sliding, no path planning).  Path followers move in row order, each checked against
+    the others' poses as they are at that moment, so no two final poses overlap.
+    Starting poses that overlap are a parameter error.  The paper's obstacles are
+    visual occluders the guards drive behind (and through): graphs/multi_agent.yaml
+    gives the simulator no obstacles (``obstacles: []``).
 
     Randomness (what a real experiment would not control), drawn from ``self.rng``
     (seeded from the run seed and the instance name: same seed, same run, bit for
@@ -158,7 +180,9 @@ class EpuckSim(Module):
 
     After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
     (indices of path followers), ``progress(i)`` (arc length driven along the path by
-    robot i, m) and ``path_points(i)`` ((n, 2) vertices, or an empty (0, 2) array).
+    robot i, m), ``arc_position(i)`` (where it is along its path, m), ``start_fraction(i)``
+    (where it started, lap fraction) and ``path_points(i)`` ((n, 2) vertices, or an empty
+    (0, 2) array).
     """
 
     robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list", items="float", shape=(None, 3),
@@ -186,6 +210,12 @@ class EpuckSim(Module):
                              doc="width of each path follower's own random start offset, lap fraction 0..1, "
                                  "drawn from rng: U[-start_jitter/2, start_jitter/2) (changes the followers' "
                                  "relative phase; 0 = none)")
+    obstacles = Parameter(default=[], type="list", items="float", shape=(None, 4), unit="m",
+                          doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that no "
+                              "robot's body may overlap (a robot about to waits); [] = an open floor")
+    body_radius = Parameter(default=0.037, min=0.0, doc="radius of every robot's body, metres (e-puck: 0.037); robots "
+                                               "keep their centres >= 2 body_radius apart, >= body_radius "
+                                               "from obstacles (0: points, nothing collides)")
     wheel_noise = Parameter(default=0.0,
                             doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
                                 "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
@@ -216,77 +246,48 @@ class EpuckSim(Module):
                                            else f"must be a non-negative number, got {value!r}")
         paths = self._check_paths(n)
         starts = self._check_start(n)
+        self._rects = self._check_bodies()
         pose[:, 2] = wrap_angle(pose[:, 2])
 
         self.followers = [i for i, p in enumerate(paths) if p is not None]
         self._paths = paths
         self.path_length = [0.0] * n
-        f = len(self.followers)
-        self._fidx = np.array(self.followers, dtype=np.intp)
-        smax = max([len(paths[i].points) for i in self.followers], default=1)
-        # Padded per-follower segment tables (f, smax): start point, direction, length,
-        # arc length at the segment start; padding has length 0 and is never used.
-        self._A = np.zeros((f, smax, 2))
-        self._D = np.zeros((f, smax, 2))
-        self._len = np.zeros((f, smax))
-        self._cum = np.zeros((f, smax))
-        self._cum_lookup = np.full((f, smax), np.inf)
-        self._nseg = np.zeros(f, dtype=np.intp)
-        self._L = np.zeros(f)
-        self._lines = [paths[i] for i in self.followers]
-        for row, line in enumerate(self._lines):
-            s = len(line.points)
-            self._A[row, :s], self._D[row, :s], self._len[row, :s] = line.points, line.segments, line.lengths
-            self._cum[row, :s] = line.starts
-            self._cum_lookup[row, :s] = line.starts
-            self._nseg[row] = s
-            self._L[row] = line.length
-            self.path_length[self.followers[row]] = line.length
-        self._len2 = np.where(self._len > 0, self._len ** 2, 1.0)
-        self._valid = self._len > 0
+        self._tracks = [_Track(i, paths[i]) for i in self.followers]
+        for track in self._tracks:
+            self.path_length[track.robot] = track.L
 
         # Arc-length state: s (unwrapped, monotonic) and s0 (at the start).
-        self._s = np.zeros(f)
         starts = self._random_starts(starts)
-        for row, i in enumerate(self.followers):
-            frac = starts[i]
+        for track in self._tracks:
+            i, frac = track.robot, starts[track.robot]
             if frac is None:
-                self._s[row] = self._nearest_arc(row, pose[i, :2])
+                track.s = track.nearest_arc(pose[i, :2])
             else:
-                s = frac * self._L[row]
-                xy, heading = self._point_at(row, s)
-                self._s[row] = s
-                pose[i, :2] = xy
-                pose[i, 2] = heading
-        self._s0 = self._s.copy()
+                track.s = frac * track.L
+                (pose[i, 0], pose[i, 1]), pose[i, 2] = track.point_at(track.s)
+            track.s0 = track.s
+            # search window of the projection, relative to s (see the class docstring)
+            track.back = min(self.lookahead, 0.25 * track.L)
+            track.ahead = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
+                              0.5 * track.L - track.back)
 
-        # Search window of the projection, relative to s (see the class docstring).
-        self._back = np.minimum(self.lookahead, 0.25 * self._L)
-        self._ahead = np.minimum(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
-                                 0.5 * self._L - self._back)
-
-        self._pose = pose                       # the state (the outputs show it each tick)
-        self._v = np.zeros(n)
-        self._omega = np.zeros(n)
-        self._wheels = np.zeros((n, 2))
-        self._rows = np.arange(f)
-        # two copies of each segment's relative start (rel and rel - L) cover the wrap
-        self._A2 = np.concatenate([self._A, self._A], axis=1)
-        self._D2 = np.concatenate([self._D, self._D], axis=1)
-        self._len_2 = np.concatenate([self._len, self._len], axis=1)
-        self._len2_2 = np.concatenate([self._len2, self._len2], axis=1)
-        self._lensafe_2 = np.sqrt(self._len2_2)
-        self._valid2 = np.concatenate([self._valid, self._valid], axis=1)
-        self._cum2 = np.concatenate([self._cum, self._cum], axis=1)
-        self._shift2 = np.concatenate([np.zeros((f, smax)), np.ones((f, smax))], axis=1) * self._L[:, None]
-        w = (f, 2 * smax)
-        self._rel, self._lo, self._hi, self._t = (np.zeros(w) for _ in range(4))
-        self._tlo, self._thi, self._dist = (np.zeros(w) for _ in range(3))
-        self._ok = np.zeros(w, bool)
-        self._nok = np.zeros(w, bool)
-        self._q = np.zeros(w + (2,))
-        self._noise = np.zeros((f, 2))
-        self._write_outputs()
+        self._pose = pose                       # initial poses (the followers' state is in _tracks)
+        for track in self._tracks:
+            track.x, track.y, track.theta = (float(v) for v in pose[track.robot])
+        self.poses[...] = pose
+        self.positions[...] = pose[:, :2]
+        self.laps[...] = 0.0
+        self.wheel_speeds[...] = 0.0
+        # Per-tick access from plain Python (issue 10: a few robots are ~10x cheaper in
+        # float arithmetic than in numpy calls); stationary robots' rows never change.
+        self._out_poses, self._out_laps = flat_view(self.poses), flat_view(self.laps)
+        self._out_positions, self._out_wheels = flat_view(self.positions), flat_view(self.wheel_speeds)
+        self._noise = np.zeros((len(self._tracks), 2))
+        self._noise_flat = flat_view(self._noise)
+        # bodies: centres of every robot as plain floats (followers' kept current), obstacles
+        self._cx, self._cy = [float(v) for v in pose[:, 0]], [float(v) for v in pose[:, 1]]
+        self._reach2 = (2.0 * self.body_radius) ** 2
+        self._check_start_overlaps(pose)
 
     def _check_paths(self, n):
         paths = self.paths
@@ -319,21 +320,38 @@ class EpuckSim(Module):
                 out[i] = float((out[i] + shift + jitter[row]) % 1.0)
         return out
 
+    def _check_bodies(self):
+        """Obstacles as (xmin, ymin, xmax, ymax) float tuples (their shape and numbers are
+        checked by the parameter's declaration)."""
+        for k, rect in enumerate(self.obstacles):
+            if rect[0] > rect[2] or rect[1] > rect[3]:
+                raise self.parameter_error("obstacles", f"entry {k} {list(rect)!r} has xmin > xmax or ymin > ymax")
+        return [tuple(float(v) for v in rect) for rect in self.obstacles]
+
+    def _check_start_overlaps(self, pose):
+        """Robots may touch at the start, not overlap (each other or an obstacle)."""
+        for i in range(self.n):
+            x, y = float(pose[i, 0]), float(pose[i, 1])
+            for j in range(i):
+                d = math.hypot(x - pose[j, 0], y - pose[j, 1])
+                if d * d < self._reach2:
+                    raise self.parameter_error("robots", f"robots {j} and {i} overlap at the start: centres "
+                                               f"{d:.3g} m apart, bodies need {2 * self.body_radius:g} m "
+                                               "(2 x body_radius)")
+            if self._in_obstacle(x, y):
+                raise self.parameter_error("obstacles", f"robot {i} at ({x:.3g}, {y:.3g}) overlaps an "
+                                           f"obstacle at the start (body_radius {self.body_radius:g} m)")
+
     def _check_start(self, n):
         start = self.start
         if len(start) > n:
             raise self.parameter_error("start", f"has {len(start)} entries but there are {n} robots")
         return [start[i] if i < len(start) else 0.0 for i in range(n)]
 
-    # -- path geometry ------------------------------------------------------------------------
     def _point_at(self, row, s):
         """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
-        line = self._lines[row]
+        line = self._tracks[row].line
         return np.array(line.point_at(s)), line.heading_at(s)
-
-    def _nearest_arc(self, row, p):
-        """Arc length of the nearest path point to p (a global search, used once at set-up)."""
-        return float(self._lines[row].project(p)[0][0])
 
     def path_points(self, i) -> np.ndarray:
         """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""
@@ -344,99 +362,176 @@ class EpuckSim(Module):
         """Arc length (m) robot i has driven along its path since the start (0 if stationary)."""
         if i not in self.followers:
             return 0.0
-        row = self.followers.index(i)
-        return float(self._s[row] - self._s0[row])
+        track = self._tracks[self.followers.index(i)]
+        return float(track.s - track.s0)
+
+    def arc_position(self, i) -> float:
+        """Where robot i is along its path now: arc length from the first vertex, m, in [0, L)
+        (0 if stationary)."""
+        if i not in self.followers:
+            return 0.0
+        track = self._tracks[self.followers.index(i)]
+        return track.s % track.L
+
+    def start_fraction(self, i) -> float:
+        """The lap fraction (0..1, by arc length) where robot i started, after any random
+        shift and jitter (0 if stationary)."""
+        if i not in self.followers:
+            return 0.0
+        track = self._tracks[self.followers.index(i)]
+        return track.s0 / track.L
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
-        if self.followers:
-            self._project()
-        self._write_outputs()
-        if self.followers:
-            self._pursue()
-        self.wheel_speeds[...] = self._wheels
-        diff_drive_step(self._pose, self._v, self._omega, self.dt, out=self._pose)
+        """Per follower: project onto the path, show the state, pure pursuit, move.
 
-    def _write_outputs(self):
-        self.poses[...] = self._pose
-        self.positions[...] = self._pose[:, :2]
-        if self.followers:
-            self.laps[self._fidx] = np.floor((self._s - self._s0) / self._L)
+        Plain-Python floats: two followers on 4-segment paths are a few hundred flops,
+        which numpy would spend ~1 us per call on (measured: 318 us per tick vectorised
+        over the followers, see bench/bench_multi_agent.py)."""
+        poses, positions, laps, wheels = self._out_poses, self._out_positions, self._out_laps, self._out_wheels
+        cx, cy = self._cx, self._cy
+        noisy = self.wheel_noise > 0.0
+        if noisy and self._tracks:
+            self.rng.standard_normal(out=self._noise)       # one draw per tick: (followers, 2), row-major
+            noise = self._noise_flat
+        v_cruise, lookahead, r, axle = self.speed, self.lookahead, self.wheel_radius, self.axle
+        wmax, wn, dt = self.max_wheel_speed, self.wheel_noise, self.dt
+        gain = 2.0 * v_cruise / lookahead
+        for k, track in enumerate(self._tracks):
+            i = track.robot
+            x, y, theta = track.x, track.y, track.theta
+            track.project(x, y)
+            poses[3 * i], poses[3 * i + 1], poses[3 * i + 2] = x, y, theta
+            positions[2 * i], positions[2 * i + 1] = x, y
+            laps[i] = math.floor((track.s - track.s0) / track.L)
+            # pure pursuit toward the path point lookahead metres of arc beyond s
+            gx, gy = track.point_at_arc(track.s + lookahead)
+            alpha = wrap_angle_scalar(math.atan2(gy - y, gx - x) - theta)
+            # kappa = 2 sin(alpha) / lookahead, omega = v kappa.  A goal behind (|alpha| >
+            # pi/2) turns at the largest curvature, 2 / lookahead, toward it (sin alone would
+            # fall to 0 at alpha = pi: a reversing path).
+            omega = (1.0 if alpha >= 0.0 else -1.0) if abs(alpha) > HALF_PI else math.sin(alpha)
+            omega *= gain
+            left, right = twist_to_wheels(v_cruise, omega, r, axle)
+            left, right = saturate_wheels(left, right, wmax)        # slower, same curvature
+            v, omega = wheels_to_twist(left, right, r, axle)
+            if noisy:       # the wheels do the command plus noise (wheel_speeds shows the command)
+                v, omega = wheels_to_twist(min(max(noise[2 * k] * wn + left, -wmax), wmax),
+                                           min(max(noise[2 * k + 1] * wn + right, -wmax), wmax), r, axle)
+            nx, ny, ntheta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
+            if self._overlaps(i, nx, ny):
+                left = right = 0.0                          # waits (see the class docstring)
+            else:
+                track.x, track.y, track.theta = nx, ny, ntheta
+                cx[i], cy[i] = nx, ny
+            wheels[2 * i], wheels[2 * i + 1] = left, right
 
-    def _project(self):
-        """Advance s by projecting each follower onto its path within the window around s."""
-        p = self._pose[self._fidx, :2]                         # (f, 2)
-        s, L = self._s, self._L[:, None]
-        rel, lo, hi, t, ok = self._rel, self._lo, self._hi, self._t, self._ok
-        back, ahead = self._back[:, None], self._ahead[:, None]
-        # relative arc length of each segment start, in [-back, L - back), and a copy - L
-        np.subtract(self._cum2, s[:, None], out=rel)
-        np.add(rel, back, out=rel)
-        np.mod(rel, L, out=rel)
-        np.subtract(rel, back, out=rel)
-        np.subtract(rel, self._shift2, out=rel)
-        # the part of each segment inside the window [-back, ahead]
-        np.maximum(rel, -back, out=lo)
-        np.add(rel, self._len_2, out=hi)
-        np.minimum(hi, ahead, out=hi)
-        np.less_equal(lo, hi, out=ok)
-        np.logical_and(ok, self._valid2, out=ok)
-        # closest point of that part: the projection parameter clipped to it
-        np.subtract(lo, rel, out=self._tlo)
-        np.divide(self._tlo, self._lensafe_2, out=self._tlo)
-        np.subtract(hi, rel, out=self._thi)
-        np.divide(self._thi, self._lensafe_2, out=self._thi)
-        np.subtract(p[:, None, :], self._A2, out=self._q)
-        np.einsum("fsk,fsk->fs", self._q, self._D2, out=t)
-        np.divide(t, self._len2_2, out=t)
-        np.clip(t, self._tlo, self._thi, out=t)
-        np.multiply(t[..., None], self._D2, out=self._q)
-        np.add(self._q, self._A2, out=self._q)
-        np.subtract(self._q, p[:, None, :], out=self._q)
-        np.hypot(self._q[..., 0], self._q[..., 1], out=self._dist)
-        np.logical_not(ok, out=self._nok)
-        np.copyto(self._dist, np.inf, where=self._nok)
-        j = np.argmin(self._dist, axis=1)
-        rows = self._rows
-        delta = rel[rows, j] + t[rows, j] * self._len_2[rows, j]
-        np.add(s, np.maximum(delta, 0.0), out=s)
+    def _overlaps(self, i: int, x: float, y: float) -> bool:
+        """Whether robot i's body at (x, y) would overlap another robot's body (at its
+        current position) or an obstacle.  Touching is not overlapping."""
+        reach2 = self._reach2
+        if reach2 > 0.0:
+            j = 0
+            for cx, cy in zip(self._cx, self._cy):
+                dx, dy = cx - x, cy - y
+                if dx * dx + dy * dy < reach2 and j != i:
+                    return True
+                j += 1
+        return bool(self._rects) and self._in_obstacle(x, y)
 
-    def _pursue(self):
-        """Pure-pursuit command of every follower -> saturated wheel speeds and (v, omega)."""
-        rows, fidx = self._rows, self._fidx
-        # the goal: the path point lookahead metres of arc beyond s
-        u = np.mod(self._s + self.lookahead, self._L)
-        j = np.sum(self._cum_lookup <= u[:, None], axis=1) - 1       # segment holding u
-        frac = (u - self._cum[rows, j]) / self._len[rows, j]
-        goal = self._A[rows, j] + frac[:, None] * self._D[rows, j]
-        pose = self._pose[fidx]
-        alpha = np.arctan2(goal[:, 1] - pose[:, 1], goal[:, 0] - pose[:, 0]) - pose[:, 2]
-        wrap_angle(alpha, out=alpha)
-        # kappa = 2 sin(alpha) / lookahead, omega = v kappa.  A goal behind
-        # (|alpha| > pi/2) turns at the largest curvature, 2 / lookahead, toward it
-        # (sin alone would fall to 0 at alpha = pi: a reversing path).
-        omega = np.sin(alpha)
-        np.copyto(omega, np.where(alpha >= 0.0, 1.0, -1.0), where=np.abs(alpha) > 0.5 * math.pi)
-        omega *= 2.0 * self.speed / self.lookahead
-        left, right = twist_to_wheels(self.speed, omega, self.wheel_radius, self.axle)
-        left, right = saturate_wheels(left, right, self.max_wheel_speed)   # slower, same curvature
-        v, omega = wheels_to_twist(left, right, self.wheel_radius, self.axle)
-        self._wheels[fidx, 0] = left
-        self._wheels[fidx, 1] = right
-        self._v[fidx] = v
-        self._omega[fidx] = omega
-        if self.wheel_noise > 0.0:
-            self._add_wheel_noise(left, right)
+    def _in_obstacle(self, x: float, y: float) -> bool:
+        """Whether a body at (x, y) overlaps an obstacle (its distance to the closed
+        rectangle is below body_radius)."""
+        r2 = self.body_radius * self.body_radius
+        for xmin, ymin, xmax, ymax in self._rects:
+            dx = xmin - x if x < xmin else x - xmax if x > xmax else 0.0
+            dy = ymin - y if y < ymin else y - ymax if y > ymax else 0.0
+            if dx * dx + dy * dy < r2:
+                return True
+        return False
 
-    def _add_wheel_noise(self, left, right):
-        """(v, omega) of the followers from their commanded wheel speeds plus Gaussian noise
-        (wheel_noise rad/s), clipped to +-max_wheel_speed; ``_wheels`` keeps the command."""
-        noise = self._noise
-        self.rng.standard_normal(out=noise)
-        noise *= self.wheel_noise
-        noise[:, 0] += left
-        noise[:, 1] += right
-        np.clip(noise, -self.max_wheel_speed, self.max_wheel_speed, out=noise)
-        v, omega = wheels_to_twist(noise[:, 0], noise[:, 1], self.wheel_radius, self.axle)
-        self._v[self._fidx] = v
-        self._omega[self._fidx] = omega
+HALF_PI = 0.5 * math.pi
+
+
+def diff_drive_step_scalar(x: float, y: float, theta: float, v: float, omega: float, dt: float):
+    """:func:`diff_drive_step` for one robot in plain floats: the new (x, y, theta)."""
+    half = omega * (0.5 * dt)
+    chord = (math.sin(half) / half if half != 0.0 else 1.0) * v * dt
+    mid = theta + half
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), wrap_angle_scalar(mid + half)
+
+
+class _Track:
+    """One path follower's closed path (a :class:`ClosedPolyline`, its segments also cached
+    as plain-float tuples for the per-tick search) and its arc-length state s (unwrapped,
+    monotonic) and pose (x, y, theta)."""
+
+    __slots__ = ("robot", "line", "segs", "cum", "L", "s", "s0", "back", "ahead", "x", "y", "theta", "rels")
+
+    def __init__(self, robot: int, line: ClosedPolyline):
+        self.robot, self.line = robot, line
+        # (ax, ay, dx, dy, length, length^2, arc length at the start); every length > 0
+        self.segs = [(float(a[0]), float(a[1]), float(d[0]), float(d[1]), float(ln), float(ln * ln), float(c))
+                     for a, d, ln, c in zip(line.points, line.segments, line.lengths, line.starts)]
+        self.cum = [sg[6] for sg in self.segs]
+        self.L = line.length
+        self.rels = [0.0] * len(self.segs)        # scratch of project()
+
+    def point_at(self, s: float):
+        """((x, y), heading rad) of the path at arc length s (m)."""
+        return self.line.point_at(s), self.line.heading_at(s)
+
+    def point_at_arc(self, s: float):
+        """(x, y) of the path at arc length s (m), wrapped onto the loop."""
+        u = s % self.L
+        ax, ay, dx, dy, ln, _, c = self.segs[self._segment(u)]
+        frac = (u - c) / ln
+        return ax + frac * dx, ay + frac * dy
+
+    def _segment(self, u: float) -> int:
+        return max(bisect.bisect_right(self.cum, u) - 1, 0)
+
+    def nearest_arc(self, p) -> float:
+        """Arc length of the path point nearest to p (a global search, used once at set-up)."""
+        return float(self.line.project(p)[0][0])
+
+    def project(self, px: float, py: float) -> None:
+        """Advance s to the nearest path point to (px, py) within the window [s - back,
+        s + ahead] of arc length (never backwards).
+
+        Each segment is considered at its arc length relative to s, in [-back, L - back),
+        and once more one lap earlier (covering the wrap); on each, the part inside the
+        window; the closest point of that part is the projection clipped to it.  Ties go to
+        the first candidate (segments in path order, then the copies a lap earlier).
+        """
+        s, L, back, ahead = self.s, self.L, self.back, self.ahead
+        best, delta = math.inf, 0.0
+        rels = self.rels
+        for k, (ax, ay, dx, dy, ln, ln2, c) in enumerate(self.segs):
+            rel = rels[k] = (c - s + back) % L - back
+            hi = rel + ln
+            if hi > ahead:
+                hi = ahead
+            if rel > hi:                                  # (lo = rel: rel >= -back here)
+                continue
+            t = ((px - ax) * dx + (py - ay) * dy) / ln2
+            tlo, thi = 0.0 if rel > -back else (-back - rel) / ln, (hi - rel) / ln
+            t = tlo if t < tlo else thi if t > thi else t
+            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
+            if d < best:
+                best, delta = d, rel + t * ln
+        for k, (ax, ay, dx, dy, ln, ln2, _c) in enumerate(self.segs):   # the copies a lap earlier
+            rel = rels[k] - L                             # < -back, so lo = -back
+            hi = rel + ln
+            if hi > ahead:
+                hi = ahead
+            if -back > hi:
+                continue
+            t = ((px - ax) * dx + (py - ay) * dy) / ln2
+            tlo, thi = (-back - rel) / ln, (hi - rel) / ln
+            t = tlo if t < tlo else thi if t > thi else t
+            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
+            if d < best:
+                best, delta = d, rel + t * ln
+        if delta > 0.0:
+            self.s = s + delta

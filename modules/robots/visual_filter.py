@@ -10,8 +10,9 @@ import math
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py.flat import flat_view
 
-from ..geometry import SegmentRectTest, in_visual_field
+from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 
 __all__ = ["VisualFilter"]
 
@@ -37,7 +38,7 @@ def _count(module) -> int:
 
 class VisualFilter(Module):
     """One scout's view of the other robots: the visual field "curtains" the world
-    (paper section 3.1, Fig. 5), and obstacles block the line of sight.
+    (paper section 3.1, Fig. 5), and obstacles and other robots block the line of sight.
 
     Frames and units: world frame, metres, x right, y up; angles in radians,
     counter-clockwise from +x; ``fov`` in degrees.
@@ -54,12 +55,14 @@ class VisualFilter(Module):
       is all around),
     * the sight line, the segment from the scout's centre to the target's centre,
       meets no obstacle (closed axis-aligned rectangles; a sight line that only
-      touches an obstacle's edge counts as blocked, as does one lying wholly inside).
+      touches an obstacle's edge counts as blocked, as does one lying wholly inside),
+    * and, with ``robots_occlude`` (the default), passes no other robot's body: the
+      disc of radius ``body_radius`` around the centre of every row of ``poses``
+      except the scout and the target (touching counts as blocked, as for obstacles).
 
-    Targets are points at their centres: ``body_radius`` does not enter the test
-    (a partly visible robot whose centre is hidden counts as hidden); it is
-    checked and kept as the documented size of the robots.  Other robots do not
-    occlude.  A NaN heading sees nothing (unless fov is 360).
+    Targets are seen at their centres: a partly visible robot whose centre is hidden
+    counts as hidden.  ``robots_occlude: false`` gives the paper's rule, where only
+    obstacles hide (robots are points).  A NaN heading sees nothing (unless fov is 360).
 
     ``positions``/``certainties`` connect to AttentiveTracker's inputs of the same
     names: the exact world position and 1.0 while visible, the last seen position
@@ -81,16 +84,19 @@ class VisualFilter(Module):
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
                               "block the line of sight (xmin <= xmax, ymin <= ymax; equal makes a thin wall)")
     body_radius = Parameter(default=0.037,
-                            doc="robot body radius, metres (e-puck: 0.037); visibility uses the centres, so "
-                                "this does not change what is seen (see the class docstring)")
+                            doc="robot body radius, metres (e-puck: 0.037): the disc by which another robot "
+                                "blocks a sight line (with robots_occlude)")
+    robots_occlude = Parameter(default=True,
+                               doc="other robots' bodies block the line of sight like obstacles (false: only "
+                                   "obstacles do, robots are points, as in the paper)")
 
     positions = Output(shape=_n_targets, doc="(m, 2) target positions as the scout sees them, world metres: "
                                              "exact while visible, last seen while not (initially the "
                                              "scout's own position)")
     certainties = Output(shape=_n_targets_1, doc="(m,) 1.0 while the target is visible, 0.0 while not")
     line_of_sight = Output(shape=_n_targets_1,
-                           doc="(m,) 1.0 where no obstacle blocks the segment scout -> target, whatever the "
-                               "visual field (diagnostics)")
+                           doc="(m,) 1.0 where no obstacle (and, with robots_occlude, no other robot's body) "
+                               "blocks the segment scout -> target, whatever the visual field (diagnostics)")
     field = Output(shape=(3, 2), doc="the visual field as a triangle [apex, left corner, right corner], world "
                                      "metres: the scout's position and the points at distance range at "
                                      "heading + fov/2 (left) and heading - fov/2 (right); for plots only; for "
@@ -126,20 +132,20 @@ class VisualFilter(Module):
                                        f"got {self.body_radius!r}")
         rects = self._check_obstacles()
 
-        m = len(rows)
-        self._rows = np.array(rows, dtype=np.intp)
+        self._rows = list(rows)
         self._fov = math.radians(self.fov)
         self._half = 0.5 * self._fov
-        self._sight = SegmentRectTest(rects, m)
-        self._tpose = np.zeros((m, 3))
-        self._tpos = self._tpose[:, :2]            # a view: follows _tpose
-        self._blocked = np.zeros(m, bool)
-        self._infield = np.zeros(m, bool)
-        self._vis = np.zeros(m, bool)
-        self._vis_col = self._vis[:, None]         # a view: follows _vis
-        self._seen = np.zeros(m, bool)
-        self._unseen_col = np.zeros((m, 1), bool)
-        self._work = (np.zeros((m, 2)), np.zeros(m), np.zeros(m), np.zeros(m, bool))
+        self._rects = [tuple(float(v) for v in r) for r in rects]     # cached edges, plain floats
+        self._seen = [False] * len(rows)
+        # per target: the rows whose bodies may block its sight line (all but scout and target)
+        self._blockers = [[j for j in range(n) if j not in (self.self_index, row)] if self.robots_occlude else []
+                          for row in rows]
+        # Plain-Python tick on flat views (issue 10: two targets and six rectangles are
+        # ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
+        self._in_poses = flat_view(self.poses)
+        self._in_heading = None if self.heading is None else flat_view(self.heading)
+        self._out_positions, self._out_certainties = flat_view(self.positions), flat_view(self.certainties)
+        self._out_line_of_sight, self._out_field = flat_view(self.line_of_sight), flat_view(self.field)
         self.line_of_sight[...] = 1.0
         self.positions[...] = self.poses[self.self_index, :2]   # a source's init may have written poses
         self.field[...] = self.poses[self.self_index, :2]
@@ -153,30 +159,28 @@ class VisualFilter(Module):
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
-        me = self.poses[self.self_index]
-        own = me[:2]
-        heading = float(me[2]) if self.heading is None else float(self.heading[0])
-        np.take(self.poses, self._rows, axis=0, out=self._tpose)
-        tpos = self._tpos
-
-        self._sight.blocked(own, tpos, out=self._blocked)
-        np.logical_not(self._blocked, out=self._vis)
-        np.copyto(self.line_of_sight, self._vis)
-        in_visual_field(own, heading, tpos, self._fov, self.range, out=self._infield, work=self._work)
-        np.logical_and(self._vis, self._infield, out=self._vis)
-
-        np.copyto(self.certainties, self._vis)
-        np.copyto(self.positions, tpos, where=self._vis_col)
-        np.logical_or(self._seen, self._vis, out=self._seen)
-        np.logical_not(self._seen[:, None], out=self._unseen_col)
-        np.copyto(self.positions, own, where=self._unseen_col)
-
-        f = self.field
-        f[0] = own
-        reach = self.range
-        a = heading + self._half
-        f[1, 0] = own[0] + reach * math.cos(a)
-        f[1, 1] = own[1] + reach * math.sin(a)
-        a = heading - self._half
-        f[2, 0] = own[0] + reach * math.cos(a)
-        f[2, 1] = own[1] + reach * math.sin(a)
+        poses, me = self._in_poses, 3 * self.self_index
+        ox, oy = poses[me], poses[me + 1]
+        heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
+        positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
+        rects, seen, half, reach = self._rects, self._seen, self._half, self.range
+        radius, blockers = self.body_radius, self._blockers
+        for k, row in enumerate(self._rows):
+            x, y = poses[3 * row], poses[3 * row + 1]
+            clear = not (sight_blocked(ox, oy, x, y, rects) or
+                         (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
+            line_of_sight[k] = 1.0 if clear else 0.0
+            if clear and in_visual_field_scalar(ox, oy, heading, x, y, half, reach):
+                certainties[k] = 1.0
+                positions[2 * k], positions[2 * k + 1] = x, y
+                seen[k] = True
+            else:
+                certainties[k] = 0.0
+                if not seen[k]:
+                    positions[2 * k], positions[2 * k + 1] = ox, oy
+        f = self._out_field
+        f[0], f[1] = ox, oy
+        a = heading + half
+        f[2], f[3] = ox + reach * math.cos(a), oy + reach * math.sin(a)
+        a = heading - half
+        f[4], f[5] = ox + reach * math.cos(a), oy + reach * math.sin(a)

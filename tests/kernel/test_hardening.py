@@ -449,3 +449,15 @@ def test_an_interrupted_tick_fails_the_runtime_a_completed_one_does_not(write):
         rt.step()
     with pytest.raises(RunError, match="this run cannot go on: tick 2 was cut short"):
         rt.step()
+
+
+def test_nested_counts_are_budgeted_like_aliases(write, monkeypatch):
+    from ikaros_py.graph import loader
+    monkeypatch.setattr(loader, "MAX_VALUES", 10_000)          # the real budget is 2,000,000; same rule
+    def graph(outer, inner):
+        return write("g.yaml", f"modules:\n  c: {{class: Constant, params: {{value: "
+                               f"[{{count: {outer}, item: [{{count: {inner}, item: 1.0}}]}}]}}}}\n")
+    assert load_graph(graph(50, 50)).instances["c"].params["value"].shape == (50, 50)
+    with pytest.raises(GraphError, match=r"g.yaml:2: 'count' of a list item .* the counts of this graph make more "
+                                         r"than 10000 modules and items in all"):
+        load_graph(graph(200, 200))
