@@ -17,10 +17,22 @@ The interface another executor (batched, threaded, compiled) provides:
 ``step(n, after_tick=None) -> ticks run``, ``order`` (instance names in tick
 order), ``outputs`` (full output name -> array), ``buffers`` (the delay buffers,
 (buffer, source, delay) triples) and ``clock``.  The executor owns the module
-contract inside the loop: an exception in a module becomes a :class:`RunError`
-naming it and the tick, and an output rebound instead of written in place is caught
-after the first tick.  An exception raised by ``after_tick`` passes through as it
-is: it is the caller's.  Recording, progress, pacing, signals and metadata are the
+contract inside the loop:
+
+- an exception in a module (``sys.exit()`` included) becomes a :class:`RunError`
+  naming it and the tick, even when the exception's own ``str()`` fails;
+- an output rebound instead of written in place is caught after the first tick, then
+  at the end of a ``step`` call once :data:`REBIND_CHECK_TICKS` ticks have passed since
+  the last check, and whenever ``check_rebinding()`` is called (``Runtime.run`` does at
+  the end of a run, so a recording never says complete over a frozen output): cheap,
+  never per tick;
+- an executor whose tick was cut short (a module raised, a rebinding, a signal) is
+  *failed*: the modules before the culprit already ran that tick, so running on would
+  run them twice.  ``step`` then refuses with a RunError saying so (inspecting outputs
+  still works); a new Runtime starts afresh.
+
+An exception raised by ``after_tick`` passes through as it is: it is the caller's, and
+the tick it follows was complete.  Recording, progress, pacing, signals and metadata are the
 :class:`~ikaros_py.runtime.Runtime`'s.
 """
 from __future__ import annotations
@@ -30,9 +42,11 @@ from collections.abc import Callable
 import numpy as np
 
 from .build import BuiltGraph
-from .errors import GraphError, RunError, Stopped
+from .errors import GraphError, RunError, Stopped, describe_exception
 
 __all__ = ["SerialExecutor"]
+
+REBIND_CHECK_TICKS = 256    # at most this many ticks between two checks that outputs are not rebound
 
 
 class SerialExecutor:
@@ -53,6 +67,8 @@ class SerialExecutor:
                 rings.append([line.source, line.ring, [(buf, d - 1) for buf, d in line.targets if d >= 2], 0])
         self._direct, self._rings = direct, rings
         self._rebind_checked = False
+        self._checked_at = 0                   # clock tick of the last rebinding check
+        self.failed: RunError | None = None    # why the last tick was cut short (then step refuses)
 
     # -- what it runs -----------------------------------------------------------------
     @property
@@ -74,6 +90,8 @@ class SerialExecutor:
     # -- running --------------------------------------------------------------------------
     def step(self, n: int = 1, after_tick: Callable[[], None] | None = None) -> int:
         """Run up to ``n`` ticks; returns how many ran (fewer if a module requested stop)."""
+        if self.failed is not None:
+            raise self.refusal()
         ticks, clock = self._ticks, self.clock
         copy_delayed = self._copy_delayed if (self._direct or self._rings) else None
         done = 0
@@ -90,14 +108,28 @@ class SerialExecutor:
                 if clock.stop_reason is not None:
                     break
                 if not self._rebind_checked:
-                    self._check_rebinding()
-        except (GraphError, RunError, Stopped, KeyboardInterrupt):
-            raise
-        except Exception as exc:
+                    self._rebind_checked = True
+                    self.check_rebinding(mark=False)     # the regular checks keep their 256-tick rhythm
+            if clock.tick - self._checked_at >= REBIND_CHECK_TICKS:
+                self.check_rebinding()
+        except BaseException as exc:
             if after_tick is not None and _passed_through(exc.__traceback__, after_tick):
+                raise                             # the caller's, after a complete tick
+            error = exc if isinstance(exc, RunError) else \
+                self.module_error(exc) if isinstance(exc, (Exception, SystemExit)) and \
+                not isinstance(exc, (GraphError, Stopped)) else None
+            self.failed = error or RunError(describe_exception(exc), None, clock.tick)   # a signal, a GraphError
+            if error is None or error is exc:
                 raise
-            raise self.module_error(exc) from exc
+            raise error from exc
         return done
+
+    def refusal(self) -> RunError:
+        """The error a failed executor's ``step`` raises."""
+        f = self.failed
+        return RunError(f"this run cannot go on: tick {f.tick} was cut short ({f}); the modules before the "
+                        "failure already ran that tick, so a further step would run them twice. Build a new "
+                        "Runtime to run again", f.instance, f.tick)
 
     def _copy_delayed(self):
         copyto = np.copyto
@@ -117,21 +149,29 @@ class SerialExecutor:
         mod = _module_in_traceback(exc.__traceback__, self.built.modules.values())
         tick = self.clock.tick
         who = f"module '{mod.name}' ({type(mod).__name__})" if mod else "a module"
-        return RunError(f"{who} raised at tick {tick}: {type(exc).__name__}: {exc}",
+        hint = " (end a run with self.request_stop(reason))" if isinstance(exc, SystemExit) else ""
+        return RunError(f"{who} raised at tick {tick}: {describe_exception(exc)}{hint}",
                         mod.name if mod else None, tick)
 
-    def _check_rebinding(self):
-        """Outputs must be written in place; rebinding breaks every connection to them."""
-        self._rebind_checked = True
+    def check_rebinding(self, mark: bool = True) -> None:
+        """Outputs must be written in place; rebinding breaks every connection to them
+        (their readers see the old array, frozen).  Raises RunError, and the executor is
+        failed, if a module's output attribute is no longer the array allocated for it.
+        ``mark``: count this as the last regular check."""
+        since, tick = self._checked_at, self.clock.tick - 1
+        if mark:
+            self._checked_at = self.clock.tick
         for name, mod in self.built.modules.items():
             for oname, decl in type(mod).outputs.items():
                 arr = self.built.outputs[f"{name}.{oname}"]
                 if mod.__dict__.get(decl.attr) is not arr:
-                    tick, a = self.clock.tick - 1, decl.attr
-                    raise RunError(
-                        f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' at tick "
-                        f"{tick} instead of writing into it; write in place, e.g. self.{a}[...] = value "
-                        f"or np.add(a, b, out=self.{a})", name, tick)
+                    a = decl.attr
+                    when = f"at tick {tick}" if since >= tick else f"between ticks {since} and {tick}"
+                    self.failed = RunError(
+                        f"module '{name}' ({type(mod).__name__}) replaced its output array '{oname}' {when} "
+                        f"instead of writing into it (what reads it saw a frozen value since); write in place, "
+                        f"e.g. self.{a}[...] = value or np.add(a, b, out=self.{a})", name, tick)
+                    raise self.failed
 
 
 class _Gather:
