@@ -433,7 +433,7 @@ class DaskExecutor:
                 self.client = Client(address, timeout=10)
             else:
                 self.cluster = LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=logging.ERROR)
+                                            dashboard_address=":0", silence_logs=logging.ERROR)   # any free port: no clash
                 self.client = Client(self.cluster)
         except (OSError, TimeoutError) as exc:
             raise GraphError(f"cannot reach the Dask scheduler: {exc}", address or "--executor") from None
