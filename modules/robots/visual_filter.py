@@ -78,7 +78,8 @@ class VisualFilter(Module):
     self_index = Parameter(default=0, min=0, doc="the scout's row in poses")
     targets = Parameter(default=[], type="list", items="int", shape=(None,), min=0,
                         doc="rows of poses to watch, in output order; [] = every robot except the scout")
-    fov = Parameter(default=60.0, doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
+    fov = Parameter(default=60.0, live=True,
+                    doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
     range = Parameter(default=3.0, doc="how far the visual field reaches, metres (radius of the sector)")
     obstacles = Parameter(default=[], type="list", items="float", shape=(None, 4), unit="m",
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
@@ -123,8 +124,7 @@ class VisualFilter(Module):
             if not rows:
                 raise self.parameter_error("targets", "is empty and poses has no robot besides the scout: "
                                            "nothing to watch")
-        if not (math.isfinite(self.fov) and 0.0 < self.fov <= 360.0):
-            raise self.parameter_error("fov", f"must be in (0, 360] degrees, got {self.fov!r}")
+        self._set_fov()
         if not (math.isfinite(self.range) and self.range > 0):
             raise self.parameter_error("range", f"must be a positive number of metres, got {self.range!r}")
         if not (math.isfinite(self.body_radius) and self.body_radius >= 0):
@@ -133,8 +133,6 @@ class VisualFilter(Module):
         rects = self._check_obstacles()
 
         self._rows = list(rows)
-        self._fov = math.radians(self.fov)
-        self._half = 0.5 * self._fov
         self._rects = [tuple(float(v) for v in r) for r in rects]     # cached edges, plain floats
         self._seen = [False] * len(rows)
         # per target: the rows whose bodies may block its sight line (all but scout and target)
@@ -156,6 +154,16 @@ class VisualFilter(Module):
             if r[0] > r[2] or r[1] > r[3]:
                 raise self.parameter_error("obstacles", f"entry {i} {list(r)!r} has xmin > xmax or ymin > ymax")
         return np.array(obstacles, dtype=np.float64).reshape(-1, 4)
+
+    def _set_fov(self):
+        """Check fov and derive the angles the tick uses (in init, and when fov changes live)."""
+        if not (math.isfinite(self.fov) and 0.0 < self.fov <= 360.0):
+            raise self.parameter_error("fov", f"must be in (0, 360] degrees, got {self.fov!r}")
+        self._fov = math.radians(self.fov)
+        self._half = 0.5 * self._fov
+
+    def parameters_changed(self, names):
+        self._set_fov()
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
