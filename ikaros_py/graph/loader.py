@@ -162,8 +162,8 @@ class _Loader:
         dt = self._graph_key(doc, file, "tick_duration", 1.0)
         if not (is_number(dt) and math.isfinite(dt) and dt > 0):
             raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
-from .views import check_views
-from .yaml_lines import MAX_VALUES, MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
+                                  f"got {shown(dt)}", doc, file)
+        views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
                      tick_duration=float(dt), sources=self.sources, views=views)
