@@ -182,7 +182,8 @@ def _drawn_pixels(page, selector) -> int:
 
 def test_screenshot_during_the_multi_agent_run(page, served, tmp_path):
     """Fig. 5 live: the arena shows the robots moving; a screenshot is taken (IKAROS_SCREENSHOTS=DIR keeps it)."""
-    run = served(ROOT / "graphs" / "multi_agent.yaml", paused=False)
+    # far more ticks than the graph's 4600: at full speed those end before the page has loaded
+    run = served(ROOT / "graphs" / "multi_agent.yaml", paused=False, ticks=10**7)
     deadline = time.time() + 20
     while run.rt.clock.tick < 300 and time.time() < deadline:
         time.sleep(0.05)
