@@ -52,7 +52,13 @@ def parse_text(text: str):
 
 
 class ConversionError(ValueError):
-    """A value does not fit a parameter; the message says what was expected."""
+    """A value does not fit a parameter; the message says what was expected.
+
+    ``index`` is the path of list indices to the entry at fault (``()``: the value)."""
+
+    def __init__(self, message: str, index: tuple = ()):
+        super().__init__(message)
+        self.index = index
 
 
 def _type_of_default(default) -> str:
@@ -183,22 +189,26 @@ class Parameter:
         if self.max is not None and v > self.max:
             raise ConversionError(f"{where}must be <= {self.max}, got {v!r}")
 
-    def _check_nested(self, v, depth: int, path: str):
+    def _check_nested(self, v, depth: int, path: str, index: tuple = ()):
         """The list ``v`` at nesting ``depth`` against ``shape`` and ``items``; returns it converted."""
         where = f"entry {path} " if path else ""
         shape = self.shape
         if shape is not None and depth < len(shape):
             if not isinstance(v, (list, tuple)):
-                raise ConversionError(f"{where}must be a list{self._expected()}, got {v!r}")
+                raise ConversionError(f"{where}must be a list{self._expected()}, got {v!r}", index)
             want = shape[depth]
             if want is not None and len(v) != want:
-                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {v!r}")
-            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
+                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {v!r}", index)
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]", index + (i,)) for i, x in enumerate(v)]
         if self.items is None:
             return v
         if shape is None and isinstance(v, (list, tuple)):      # items without a shape: any nesting
-            return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
-        return self._check_item(v, where)
+            return [self._check_nested(x, depth + 1, f"{path}[{i}]", index + (i,)) for i, x in enumerate(v)]
+        try:
+            return self._check_item(v, where)
+        except ConversionError as exc:
+            exc.index = index
+            raise
 
     def _check_item(self, v, where: str):
         kind = self.items.rstrip("?")

@@ -96,6 +96,17 @@ def _marked(value):
     return value
 
 
+def _entry_line(value, index, line):
+    """The line of the list entry at ``index`` (list indices) inside ``value``, as deep
+    as the YAML recorded lines (a flow list ``[1, 2]`` has the line of its start)."""
+    for i in index:
+        if not isinstance(value, list) or i >= len(value):
+            break
+        line = line_of(value, i, line) or line
+        value = value[i]
+    return line
+
+
 def _fingerprint(doc) -> str:
     """Text standing for a mapping's content in the recording's ``sources`` hashes."""
     import json
@@ -299,7 +310,8 @@ class _Loader:
                 values[pname] = decl.convert(raw)
             except ConversionError as exc:
                 shown = f" (--set {okey})" if where.file == OVERRIDE_WHERE else ""
-                raise GraphError(f"{label}: parameter '{pname}' {exc}{shown}", where.file, where.line) from None
+                raise GraphError(f"{label}: parameter '{pname}' {exc}{shown}", where.file,
+                                 _entry_line(raw, exc.index, where.line)) from None
             param_where[pname] = where
         for key in self.overrides:
             if key.startswith(full + ".") and key not in self.consumed:
