@@ -66,32 +66,18 @@ def test_describe_shows_item_type_shape_and_unit():
     assert "list (n, 2) of float m" in text
 
 
-def test_a_bad_list_in_a_graph_is_reported_at_its_file_and_line(tmp_path, capsys):
+@pytest.mark.parametrize("robots, line, words", [
+    ("robots: [[0, 0, 0], [1, 2]]", 5, "parameter 'robots' entry [1] must have 3 entries"),
+    # a block list: the entry's own line
+    ("robots:\n        - [0, 0, 0]\n        - [1, 0, 0]\n        - [1, 2, true]", 8,
+     "parameter 'robots' entry [2][2] must be a number"),
+])
+def test_a_bad_list_in_a_graph_is_reported_at_its_file_and_line(tmp_path, capsys, robots, line, words):
     graph = tmp_path / "g.yaml"
-    graph.write_text("modules:\n"
-                     "  sim:\n"
-                     "    class: EpuckSim\n"
-                     "    params:\n"
-                     "      robots: [[0, 0, 0], [1, 2]]\n")
+    graph.write_text(f"modules:\n  sim:\n    class: EpuckSim\n    params:\n      {robots}\n")
     with pytest.raises(GraphError) as info:
         load_graph(graph)
-    assert str(info.value).startswith(f"{graph}:5: ")
-    assert "parameter 'robots' entry [1] must have 3 entries" in str(info.value)
+    assert str(info.value).startswith(f"{graph}:{line}: ")
+    assert words in str(info.value)
     assert main(["validate", str(graph)]) == 2
-    assert capsys.readouterr().err.strip().splitlines()[0].startswith(f"{graph}:5: ")
-
-
-def test_a_bad_entry_of_a_block_list_is_reported_at_its_own_line(tmp_path):
-    graph = tmp_path / "g.yaml"
-    graph.write_text("modules:\n"
-                     "  sim:\n"
-                     "    class: EpuckSim\n"
-                     "    params:\n"
-                     "      robots:\n"
-                     "        - [0, 0, 0]\n"
-                     "        - [1, 0, 0]\n"
-                     "        - [1, 2, true]\n")
-    with pytest.raises(GraphError) as info:
-        load_graph(graph)
-    assert str(info.value).startswith(f"{graph}:8: ")
-    assert "entry [2][2] must be a number" in str(info.value)
+    assert capsys.readouterr().err.strip().splitlines()[0].startswith(f"{graph}:{line}: ")
