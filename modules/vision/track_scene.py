@@ -3,7 +3,6 @@ paper's video of section 2 (Fig. 2), with exact ground truth."""
 from __future__ import annotations
 
 import math
-import numbers
 
 import cv2
 import numpy as np
@@ -28,11 +27,7 @@ SHIFT = 4                             # OpenCV fixed-point drawing: 1/16 pixel
 
 def _image_shape(module):
     """(height, width, 3)"""
-    for name in ("width", "height"):
-        value = getattr(module, name)
-        if not isinstance(value, numbers.Integral) or value <= 0:
-            raise module.parameter_error(name, f"must be a positive number of pixels, got {value!r}")
-    return (module.height, module.width, 3)
+    return (module.height, module.width, 3)       # ints >= 1: checked by their declarations
 
 
 def _chromaticity(rgb) -> np.ndarray:
@@ -92,8 +87,8 @@ class TrackScene(Module):
     are closer than that the band covers both strands (one solid block).
     """
 
-    width = Parameter(default=640, min=1, doc="image width, pixels")
-    height = Parameter(default=480, min=1, doc="image height, pixels")
+    width = Parameter(default=640, min=1, unit="px", doc="image width, pixels")
+    height = Parameter(default=480, min=1, unit="px", doc="image height, pixels")
     track = Parameter(default=None, type="list", items="float", shape=(None, 2), unit="px",
                       doc="closed polyline of [x, y] waypoints, pixels, image frame (closed from the last "
                           "point back to the first); default: a stadium-shaped oval centred in the image")
@@ -104,15 +99,15 @@ class TrackScene(Module):
                       doc="pixels of arc per tick: a number, or a speed profile, values at equally spaced lap "
                           "fractions k/n, linearly interpolated, periodic")
     car_color = Parameter(default=[220, 30, 30], type="list", items="int", shape=(3,), min=0, max=255, doc="car colour [R, G, B], 0..255")
-    car_size = Parameter(default=24.0, min=2.0, doc="car length, pixels (the car is a rectangle 0.6x as wide)")
-    track_width = Parameter(default=0.0, min=0.0, doc="width of the grey road, pixels (0: 1.25 x car_size)")
-    tunnel_width = Parameter(default=0.0, min=0.0,
+    car_size = Parameter(default=24.0, min=2.0, unit="px", doc="car length, pixels (the car is a rectangle 0.6x as wide)")
+    track_width = Parameter(default=0.0, min=0.0, unit="px", doc="width of the grey road, pixels (0: 1.25 x car_size)")
+    tunnel_width = Parameter(default=0.0, min=0.0, unit="px",
                              doc="width of the tunnel band, pixels (0: 2 x car_size, which also covers both "
                                  "strands of a hairpin about 40 px apart at the default car_size)")
     noise = Parameter(default=0.0, min=0.0, doc="std of per-pixel Gaussian sensor noise, grey levels")
     lighting = Parameter(default=0.0, min=0.0, max=0.95,
                          doc="amplitude of a slow sinusoidal brightness drift, a fraction (0.2: +-20%)")
-    lighting_period = Parameter(default=400.0, min=1.0, doc="period of the brightness drift, ticks")
+    lighting_period = Parameter(default=400.0, min=1.0, unit="ticks", doc="period of the brightness drift, ticks")
     distractors = Parameter(default=0, min=0,
                             doc="number of other coloured balls (blue, yellow, green, ...) bouncing around "
                                 "the image; their colours are far from car_color in rg chromaticity")
