@@ -6,7 +6,7 @@ plugin at it.  Module class names are listed from the registry when given.
 from __future__ import annotations
 
 NAME = "^[A-Za-z_][A-Za-z0-9_]*$"
-PORT = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)+$"
+PORT = r"^[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*(\.[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*)+$"   # glob patterns too
 
 
 def _params() -> dict:
@@ -21,14 +21,18 @@ def _module_properties(class_prop=None) -> dict:
         "graph": {"type": "string", "description": "a group: another graph file, relative to this one"},
         "params": _params(),
         "description": {"type": "string"},
+        "count": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
+                  "description": "make N instances NAME1..NAMEN; ${i} is 1..N in the entry"},
     }
 
 
 def _connection_properties() -> dict:
     """The keys of a connection (the loader accepts exactly these)."""
     return {
-        "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT"},
-        "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT"},
+        "from": {"type": "string", "pattern": PORT, "description": "INSTANCE.OUTPUT, or a glob pattern over outputs "
+                 "(scout*.attentive_tracker.prediction) feeding a multiple input"},
+        "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT, or a glob pattern over inputs "
+               "(scout*.visual_filter.poses) that one output feeds"},
         "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
                   "description": "ticks; 0 = same tick (default)"},
     }

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, saturate_wheels, twist_to_wheels,
-                                                wheels_to_twist)
+from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, diff_drive_step_scalar,
+                                                saturate_wheels, twist_to_wheels, wheels_to_twist)
 from ikaros_py.modules.geometry import distance_to_polyline
 from ikaros_py.testing import ModuleHarness
 
@@ -52,6 +52,22 @@ def test_exact_step_is_the_anchor_formula():
     np.testing.assert_allclose(got[:, 1], want_y, atol=1e-12)
     np.testing.assert_allclose(got[:, 2], want_th, atol=1e-12)
     assert np.all((got[:, 2] > -math.pi) & (got[:, 2] <= math.pi))
+
+
+def test_the_plain_float_step_and_wheel_functions_agree_with_the_array_ones():
+    rng = np.random.default_rng(5)
+    pose = rng.uniform(-3, 3, (300, 3))
+    v, w = rng.uniform(-0.13, 0.13, 300), rng.uniform(-5, 5, 300)
+    w[:5] = 0.0                                                 # straight lines too
+    want = diff_drive_step(pose, v, w, 0.1)
+    got = [diff_drive_step_scalar(*map(float, p), float(a), float(b), 0.1) for p, a, b in zip(pose, v, w)]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    left, right = rng.uniform(-9, 9, 300), rng.uniform(-9, 9, 300)
+    for fn in (wheels_to_twist, twist_to_wheels, saturate_wheels):
+        arrays = np.transpose(fn(left, right))
+        floats = [fn(float(a), float(b)) for a, b in zip(left, right)]
+        assert all(type(x) is float for pair in floats for x in pair)
+        np.testing.assert_allclose(floats, arrays, rtol=0, atol=1e-12)
 
 
 def test_exact_step_straight_and_tiny_turn():
@@ -153,8 +169,7 @@ def test_two_followers_stay_half_a_lap_apart():
     assert (m.progress(1) - m.progress(0)) == pytest.approx(0.0, abs=0.02 * P)    # both drove the same
     # half a lap apart: opposite corners of the loop -> the rectangle's diagonal, or
     # opposite sides' points -> about its height/width; the gap in arc length is P/2
-    s0 = m._s[0] % P
-    s1 = m._s[1] % P
+    s0, s1 = m.arc_position(0), m.arc_position(1)
     assert ((s1 - s0) % P) == pytest.approx(P / 2, abs=0.02 * P)
     sep = np.hypot(*(rec["positions"][:, 1] - rec["positions"][:, 0]).T)
     assert sep.min() > 0.55                                   # never close to each other
@@ -199,11 +214,65 @@ def test_deterministic():
     assert np.array_equal(a, b)
 
 
+# -- bodies: robots never overlap ------------------------------------------------------------
+R_BODY = 0.037
+
+
+def centre_gaps(rec):
+    """(ticks, n, n) distances between robot centres, the diagonal at infinity."""
+    p = rec["positions"]
+    d = np.hypot(*(p[:, :, None, :] - p[:, None, :, :]).transpose(3, 0, 1, 2))
+    d[:, np.arange(p.shape[1]), np.arange(p.shape[1])] = np.inf
+    return d
+
+
+def test_robots_driving_head_on_stop_before_they_touch_and_wait():
+    # two followers on the same line in opposite directions, one more sitting in the middle of
+    # a third one's path
+    params = dict(robots=[[0, 0, 0]] * 3 + [[0.5, 1.0, 0.0]],
+                  paths=[[[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 1.0]]])
+    rec = run(sim(**params), 200, "positions", "wheel_speeds", "laps")
+    gaps = centre_gaps(rec)
+    assert gaps.min() >= 2 * R_BODY                                         # never overlap
+    assert gaps[:, 0, 1].min() < 2 * R_BODY + 0.02                          # but they did come close
+    assert gaps[:, 2, 3].min() < 2 * R_BODY + 0.02
+    # from then on they wait: positions frozen, wheels at 0, no lap completed
+    assert np.all(rec["positions"][-50:] == rec["positions"][-1])
+    assert np.all(rec["wheel_speeds"][-50:, :3] == 0.0) and np.all(rec["laps"] == 0)
+    # points pass through each other: the same run with body_radius 0 completes laps
+    free = run(sim(body_radius=0.0, **params), 200, "laps")
+    assert free["laps"][-1, :3].tolist() == [1, 1, 1]
+
+
+def test_a_guard_queues_behind_a_waiting_one():
+    # guard 1 follows guard 0 closely on a loop that a stationary robot blocks: guard 0 waits
+    # at the robot, guard 1 behind guard 0, without an overlap
+    loop = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.6], [0.0, 0.6]]
+    blocked = run(sim(robots=[[0, 0, 0], [0, 0, 0], [1.0, 0.3, 0.0]], paths=[loop, loop], start=[0.05, 0.0]),
+                  400, "positions", "laps")
+    gaps = centre_gaps(blocked)
+    assert gaps.min() >= 2 * R_BODY
+    assert gaps[-1, 0, 2] < 2 * R_BODY + 0.02 and gaps[-1, 1, 0] < 2 * R_BODY + 0.02    # a queue
+    assert np.all(blocked["laps"][-1] == 0)
+
+
+def test_robots_never_enter_an_obstacle():
+    wall = [0.45, -0.5, 0.55, 0.5]
+    rec = run(sim(robots=[[0, 0, 0]], paths=[[[0.0, 0.0], [1.0, 0.0]]], obstacles=[wall]), 150, "positions")
+    x = rec["positions"][:, 0, 0]
+    assert x.max() <= wall[0] - R_BODY + 1e-12 and x.max() > wall[0] - R_BODY - 0.02
+    with pytest.raises(GraphError, match="overlaps an obstacle at the start"):
+        sim(robots=[[0.5, 0.0, 0.0]], obstacles=[wall])
+    with pytest.raises(GraphError, match="robots 0 and 1 overlap at the start"):
+        sim(robots=[[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    sim(robots=[[0.0, 0.0, 0.0], [2 * R_BODY, 0.0, 0.0]])                  # touching is allowed
+
+
 # -- randomness from the seed ------------------------------------------------------------------
 def _start_fractions(h, rows=(0, 1)):
     """The lap fraction (by arc length, 0..1) where each follower started."""
     m = h.module
-    return [m._s0[m.followers.index(i)] / m.path_length[i] for i in rows]
+    return [m.start_fraction(i) for i in rows]
 
 
 def test_start_shift_and_jitter_draw_the_start_phases_from_the_seed():
@@ -223,7 +292,7 @@ def test_start_shift_and_jitter_draw_the_start_phases_from_the_seed():
 
 
 def test_start_jitter_only_moves_followers_with_a_start_fraction():
-    h = sim(seed=2, robots=[[0.0, -0.25, 0.0], [0, 0, 0]], paths=[RECT, RECT], start=[None, 0.25],
+    h = sim(seed=2, robots=[[0.0, -0.25, 0.0], [0, 0, 0]], paths=[RECT, [[5, 5], [6, 5]]], start=[None, 0.25],
             start_jitter=0.5)
     assert h["poses"][0].tolist() == [0.0, -0.25, 0.0]
     assert _start_fractions(h, rows=(1,))[0] != 0.25
@@ -270,6 +339,9 @@ def test_two_point_path_goes_there_and_back():
     ({"start_jitter": -0.1}, "start_jitter"),
     ({"wheel_noise": -1.0}, "wheel_noise"),
     ({"wheel_noise": float("inf")}, "wheel_noise"),
+    ({"body_radius": -0.01}, "body_radius"),
+    ({"obstacles": [[0, 0, 1]]}, "obstacles"),
+    ({"obstacles": [[1, 0, 0, 1]]}, "obstacles"),
 ])
 def test_bad_parameters_are_graph_errors(params, where):
     with pytest.raises(GraphError, match=f"parameter '{where}'"):

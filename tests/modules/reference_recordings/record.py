@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).parent
-ROOT = HERE.parents[2]
+ROOT = HERE.parent.parent.parent
 
 # graph file -> (ticks, seed, classes recorded); the classes are the ones whose speed is
 # being worked on (issue 10), so a faster version must give the same results.
