@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
+
+from timing import best_tick_rate
 
 from ikaros_py import Runtime, load_graph
 
@@ -18,15 +19,7 @@ GRAPHS = Path(__file__).resolve().parent.parent / "graphs"
 
 
 def rate(graph, ticks, repeats, **overrides):
-    best = float("inf")
-    for _ in range(repeats):
-        rt = Runtime(load_graph(graph, overrides=overrides))
-        rt.run(20)                                  # warm-up: first-lap allocations, caches
-        t0 = time.perf_counter()
-        rt.run(ticks)
-        best = min(best, time.perf_counter() - t0)
-        rt.close()
-    return ticks / best
+    return best_tick_rate(lambda: Runtime(load_graph(graph, overrides=overrides)), ticks, repeats, warmup=20)
 
 
 def main(argv=None):

@@ -45,15 +45,8 @@ def build(graph_file, overrides=None, executor=None):
 
 
 def whole_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        rt = build(graph_file, overrides, executor)
-        rt.run(50)                                   # warm-up: first-tick checks, caches
-        t0 = time.perf_counter()
-        rt.run(ticks)
-        best = min(best, time.perf_counter() - t0)
-        rt.close()
-    return ticks / best
+    from timing import best_tick_rate
+    return best_tick_rate(lambda: build(graph_file, overrides, executor), ticks, repeats, warmup=50)
 
 
 def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]:
