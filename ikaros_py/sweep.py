@@ -71,6 +71,7 @@ TEXT_COLUMNS = ("run", "variant")      # never read back as numbers (a variant m
 EXECUTORS = ("local", "dask")
 _RESERVED = {SWEEP_FILE, RESULTS_FILE}
 _STOP_WAIT = 5.0            # seconds a stopped worker gets to flush its recording before SIGKILL
+_SELF_STOP_WAIT = 1.0       # seconds a worker interrupted with the sweep gets to end by itself
 
 
 # -- the spec --------------------------------------------------------------------------------
@@ -308,7 +309,8 @@ def run_one(job: dict) -> dict:
         return {"status": "complete", "ticks": ran, "seconds": round(time.perf_counter() - t0, 3),
                 "results": used, "rows": jsonable(rows)}
     except (Stopped, KeyboardInterrupt) as exc:
-        return {"status": "stopped", "error": str(exc) if isinstance(exc, Stopped) else "stopped by SIGINT"}
+        stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
+        return {"status": "stopped", "error": str(stop), "signal": stop.signal_name, "exit_code": stop.exit_code}
     except IkarosError as exc:
         return {"status": "failed", "error": str(exc)}
     except Exception as exc:  # a worker must report, not die: the other runs go on
@@ -349,7 +351,7 @@ class LocalExecutor:
         proc.start()
         send.close()
         self.running[run_id] = (proc, recv)
-        return {"pid": proc.pid}
+        return {"status": "running", "pid": proc.pid}
 
     def wait(self, timeout: float) -> list[tuple[str, dict]]:
         from multiprocessing.connection import wait
@@ -378,11 +380,19 @@ class LocalExecutor:
         return done
 
     def stop(self) -> list[str]:
-        """Stop every running run (SIGTERM, then SIGKILL after a grace period); returns their ids."""
+        """Stop every running run (SIGTERM, then SIGKILL after a grace period); returns their ids.
+
+        Ctrl-C in a terminal reaches the workers too: they are already stopping and flushing their
+        recordings, so they get a moment to end by themselves before SIGTERM could cut that short."""
+        from multiprocessing.connection import wait
         stopped = list(self.running)
-        for proc, _ in self.running.values():
-            if proc.is_alive():
-                proc.terminate()
+        deadline = time.monotonic() + _SELF_STOP_WAIT
+        alive = [proc for proc, _ in self.running.values() if proc.is_alive()]
+        while alive and time.monotonic() < deadline:
+            wait([p.sentinel for p in alive], max(0.0, deadline - time.monotonic()))
+            alive = [p for p in alive if p.is_alive()]
+        for proc in alive:
+            proc.terminate()
         deadline = time.monotonic() + _STOP_WAIT
         for proc, conn in self.running.values():
             proc.join(max(0.0, deadline - time.monotonic()))
@@ -431,7 +441,7 @@ class DaskExecutor:
     def submit(self, run_id: str, job: dict) -> dict:
         self.futures[run_id] = self.client.submit(run_one, job, key=f"ikaros-run-{run_id}-{os.getpid()}-"
                                                   f"{time.monotonic_ns()}", pure=False)
-        return {}
+        return {"status": "queued"}      # the scheduler says when it starts; the index does not follow
 
     @property
     def running(self):
@@ -471,11 +481,22 @@ class DaskExecutor:
             self.cluster.close()        # ends the worker processes (and any run still in them)
 
 
-def make_executor(name: str, workers: int, address: str | None = None):
+def check_executor(name: str, address: str | None = None) -> None:
+    """Refuse an unknown executor, an address without Dask, or Dask not installed, before anything runs."""
     if name not in EXECUTORS:
         raise GraphError(f"unknown executor '{name}'{did_you_mean(name, EXECUTORS)} (local or dask)", "--executor")
     if address and name != "dask":
         raise GraphError("--address is for --executor dask", "--address")
+    if name == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise GraphError("--executor dask needs Dask: pip install 'ikaros-py[dask]' "
+                             "(in a clone: pip install -e '.[dask]')", "--executor") from None
+
+
+def make_executor(name: str, workers: int, address: str | None = None):
+    check_executor(name, address)
     return DaskExecutor(workers, address) if name == "dask" else LocalExecutor(workers)
 
 
@@ -559,6 +580,7 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     on SIGINT/SIGTERM after stopping the running runs; what finished is in the index and in
     results.csv.
     """
+    check_executor(executor, address)
     sources = check_variants(spec)
     out = Path(out)
     ticks = ticks or spec["ticks"]
@@ -606,8 +628,9 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                 if record:
                     prepare_directory(out / run.variant / f"seed{run.seed}", overwrite=True)
                 where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
-                index["runs"][run.id] = {"status": "running", **where}
+                index["runs"][run.id] = where
                 _write_index(out, index)
+            stopped_by = None
             for run_id, result in pool.wait(0.5):
                 rows = result.pop("rows", None)
                 if result["status"] == "complete":
@@ -619,13 +642,21 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                     failures += 1
                 index["runs"][run_id] = result
                 _write_index(out, index)
+                if result["status"] == "stopped":       # Ctrl-C reached the workers (the whole process
+                    stopped_by = Stopped(result.get("signal", "SIGINT"), result.get("exit_code", 130))  # group)
                 if bar is not None:
                     bar.update(1)
                     bar.set_postfix_str(f"failed {failures}" if failures else "", refresh=True)
+            if stopped_by is not None:
+                raise stopped_by
     except (KeyboardInterrupt, Stopped) as exc:
         stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
-        for run_id in pool.stop():
-            index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
+        pool.stop()
+        for run_id, status in index["runs"].items():     # also a run whose result the signal cut off
+            if status.get("status") == "running":
+                index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
+            elif status.get("status") == "queued":      # on Dask and not begun: never started
+                index["runs"][run_id] = {"status": "pending"}
         _write_index(out, index)
         raise stop from None
     finally:

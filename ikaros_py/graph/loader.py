@@ -19,9 +19,10 @@ import yaml
 from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
-from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .arithmetic import ExpressionError, evaluate
+from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
+from .views import check_views
 from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -53,14 +54,6 @@ class _Scope:
         return False, None, None
 
 
-def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
-    """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
-    def locate(param, message):
-        at = param_where.get(param, where)
-        return GraphError(f"module '{full}' ({cls.__name__}): parameter '{param}' {message}", at.file, at.line)
-    return cls.specialize(values, locate)
-
-
 class _Index(_Scope):
     """The scope of one copy of a ``count:`` entry (or list item): ``i`` = 1..N, all else
     from the enclosing scope."""
@@ -69,6 +62,14 @@ class _Index(_Scope):
         super().__init__(parent.name if parent is not None else "", parent)
         self.values["i"], self.where["i"] = i, Where("count")
         self.declared.add("i")
+
+
+def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
+    """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
+    def locate(param, message):
+        at = param_where.get(param, where)
+        return GraphError(f"module '{full}' ({cls.__name__}): parameter '{param}' {message}", at.file, at.line)
+    return cls.specialize(values, locate)
 
 
 def load_graph(source, overrides: dict | None = None, plugins=(), registry: Registry | None = None,
@@ -156,6 +157,7 @@ class _Loader:
         self.connections: list[ConnectionSpec] = []
         self.targets: dict[str, Where] = {}
         self.record: list = []
+        self.views: list = []          # (views node, file, line, prefix), checked once every module is known
         self.sources: dict[str, str] = {}
         self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
 
@@ -172,9 +174,24 @@ class _Loader:
         if not (is_number(dt) and math.isfinite(dt) and dt > 0):
             raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
                                   f"got {dt!r}", doc, file)
+        views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
-                     tick_duration=float(dt), sources=self.sources)
+                     tick_duration=float(dt), sources=self.sources, views=views)
+
+    def _check_views(self, top) -> list[dict]:
+        outputs = [f"{name}.{o}" for name, inst in self.instances.items() for o in inst.cls.outputs]
+
+        def has_param(full):
+            inst, _, param = full.rpartition(".")
+            if not inst:
+                return full in top.values
+            return inst in self.instances and param in self.instances[inst].params
+
+        views = []
+        for node, file, line, prefix in self.views:
+            views += check_views(node, file, line, prefix, outputs, has_param)
+        return views
 
     def _graph_key(self, doc, file, key, default):
         """A top-level key's value: ``--set KEY=VALUE`` over the file's over ``default``."""
@@ -258,6 +275,8 @@ class _Loader:
             if not isinstance(pattern, str):
                 raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
+        if "views" in doc:
+            self.views.append((doc["views"], file, line_of(doc, "views"), prefix))
 
     def _add_entry(self, prefix, name, entry, file, line, scope, stack):
         """One module or group entry of a ``modules:`` mapping under its (full) name."""
