@@ -146,6 +146,7 @@ class _Loader:
         self.targets: dict[str, Where] = {}
         self.record: list = []
         self.sources: dict[str, str] = {}
+        self._parsed: dict[str, tuple] = {}          # resolved path -> (document, text)
         self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
 
     # -- entry ----------------------------------------------------------------------
@@ -184,7 +185,12 @@ class _Loader:
         return GraphError(message, file, line_of(doc, key))
 
     def _read(self, path: Path, stack):
-        doc, text = load_yaml_file(path)
+        # A group file instantiated many times (count: 40) is parsed once: the expansion
+        # only reads the parsed document, never changes it.
+        key = str(Path(path).resolve())
+        if key not in self._parsed:
+            self._parsed[key] = load_yaml_file(path)
+        doc, text = self._parsed[key]
         return self._check_top(doc, str(path), text)
 
     def _check_top(self, doc, file, text):

@@ -86,3 +86,22 @@ def test_pattern_errors_name_the_line(write):
     with pytest.raises(GraphError, match="pattern on one side only") as info:
         load_graph(path)
     assert info.value.line == 5
+
+
+def test_a_group_file_used_many_times_is_parsed_once(write, monkeypatch):
+    from ikaros_py.graph import loader
+    write("group.yaml", """
+        modules:
+          c: {class: Constant}
+    """)
+    path = write("top.yaml", """
+        modules:
+          g: {graph: group.yaml, count: 30}
+          h: {graph: group.yaml}
+    """)
+    calls = []
+    real = loader.load_yaml_file
+    monkeypatch.setattr(loader, "load_yaml_file", lambda p: calls.append(p) or real(p))
+    g = load_graph(path)
+    assert len([n for n in g.instances if n.endswith(".c")]) == 31
+    assert len(calls) == 2                                  # top.yaml and group.yaml
