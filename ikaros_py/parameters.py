@@ -92,11 +92,16 @@ class Parameter:
 
     ``unit`` (e.g. ``"m"``, ``"px"``, ``"deg"``) is shown by ``describe``.  Values are
     checked when the graph is loaded, so a bad one is reported at its file and line.
+
+    ``live=True`` declares the parameter changeable while the graph runs (the live page,
+    ``POST /api/params``, :meth:`Runtime.set_params`): the new value is checked like
+    ``--set``, stored between two ticks, and the module's ``parameters_changed(names)``
+    is called so it can update what it derived from the value in ``init``.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
                  min=None, max=None, doc: str = "", items: str | None = None, shape=None,
-                 unit: str | None = None):
+                 unit: str | None = None, live: bool = False):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
@@ -119,6 +124,7 @@ class Parameter:
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
         self.doc = doc
+        self.live = bool(live)
         self.name = None
         self.default = REQUIRED
         if default is not REQUIRED:
@@ -151,6 +157,8 @@ class Parameter:
             text += f" [{lo}, {hi}]"
         if self.unit:
             text += f" {self.unit}"
+        if self.live:
+            text += ", live"
         return text
 
     # -- conversion -----------------------------------------------------------------
