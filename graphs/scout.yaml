@@ -23,6 +23,8 @@ connections:
   - {from: attentive_tracker.certainty, to: epistemic_action.certainty}
   - {from: attentive_tracker.expected_appearance, to: epistemic_action.expected_appearance}
   - {from: attentive_tracker.time_to_appearance, to: epistemic_action.time_to_appearance}
+  - {from: attentive_tracker.prediction, to: epistemic_action.prediction}
+  - {from: visual_filter.field, to: epistemic_action.field}        # the field's width, for lean and search
   - {from: epistemic_action.target_direction, to: head.target_direction}
   - {from: head.direction, to: epistemic_action.head, delay: 1}
   - {from: head.direction, to: visual_filter.heading, delay: 1}     # the head turns, then the scout sees

@@ -177,8 +177,10 @@ def test_fork_learns_two_outcomes_with_probabilities_and_predicts_the_likelier()
     pos, cert = pass_(START, A)
     out = feed(h, pos[:15], cert[:15])                        # up to T = 10
     np.testing.assert_allclose(out["prediction"][-1, 0], [250.0, 240.0], atol=1e-9)
-    # certainty multiplied by p: 0.75 * alpha**min(10, 10)
-    assert out["certainty"][-1, 0] == pytest.approx(0.75 * ALPHA ** 10, rel=1e-12)
+    # mid-way both branches meet: the fall from the last visible certainty (1 * alpha**10) is
+    # above the rise toward the reappearance, which is weighted by p (0.75 * alpha**10)
+    assert out["certainty"][-1, 0] == pytest.approx(ALPHA ** 10, rel=1e-12)
+    np.testing.assert_allclose(out["certainty"][5:, 0], ALPHA ** np.arange(1, 11), rtol=1e-12)
     np.testing.assert_array_equal(out["attention"][5:], np.tile(A, (10, 1)))
 
 

@@ -4,12 +4,32 @@ A disappearance (certainty falls below disappear_threshold) is stored in working
 memory with the place ⟨x, y⟩ where the target was last seen.  When the target
 reappears at ⟨x′, y′⟩ after Δt ticks the tracker learns the association
 ⟨x, y⟩ → ⟨x′, y′, Δt, p⟩ (see event_memory.py).  While a target is hidden and an
-association matches its disappearance place, the most probable one predicts it:
+association matches its disappearance place, one of them predicts it:
 
     x̂ = x + (T/Δt)(x′ − x),  ŷ = y + (T/Δt)(y′ − y)     (T clamped at Δt)
-    c = p · α^min(T, Δt − T)  for T ≤ Δt,   p · α^(T − Δt) after
+    c = max(c₀ · α^T, p · α^(Δt − T))  for T ≤ Δt,   p · α^(T − Δt) after
 
-and the overt focus jumps at once to where the next target is expected to appear.
+with c₀ the certainty at the last visible tick, and the overt focus jumps at once to
+where the next target is expected to appear.
+
+Which association predicts (``anticipate``).  The paper: "the most probable prediction
+is selected".  That is a learning trap when one disappearance has several outcomes
+one after another (a guard that vanishes behind a wall is seen again in the first
+opening the scout happens to look at, later in others): the most probable outcome is
+the one seen first, the head waits there, and an opening the target passes sooner is
+never looked at again, so its p never grows.  ``anticipate: soonest`` (the default)
+takes the *probable* outcomes (p ≥ ``probable_fraction`` × the best p of the pending
+ones) in the order they are due: the one with the smallest Δt whose time has not
+passed; when T passes its Δt, the next one; after the last, that last one (late).
+``anticipate: most_probable`` is the paper's rule.
+
+Certainty while hidden (``continue_certainty``).  The paper's c = α^min(T, Δt − T)
+restarts at 1 on the first hidden tick although the detection was already weak (a
+car half inside the tunnel): a jump up in Fig. 3b.  With ``continue_certainty``
+(the default) the falling branch starts from the last visible certainty c₀, so the
+curve falls smoothly on a first pass (c₀ · α^T, no association) and dips and rises
+on later ones; the rising branch p · α^(Δt − T) is the paper's.  With c₀ = 1 both
+are the paper's formula; ``continue_certainty: false`` restores it exactly.
 
 How p is estimated (p(E2 within the expected time | E1)): every association whose
 disappear place matches a disappearance is *pending* for that target.  The
@@ -40,11 +60,14 @@ class AttentiveTracker(TargetTracker):
     A disappearance (certainty < disappear_threshold) at the last seen place
     <x, y> and the next appearance (certainty > appear_threshold) at <x', y'>
     after dt ticks teach the association <x, y> -> <x', y', dt, p>. While hidden,
-    T ticks after the last sighting, the most probable matching association
-    predicts x = x + (T/dt)(x' - x) (T clamped at dt; after dt it holds <x', y'>)
-    with certainty p * alpha**min(T, dt - T), then p * alpha**(T - dt) after dt.
-    With p = 1 this is the paper's c = alpha**min(T, dt - T). Without an
-    association: the last seen place, certainty alpha**T.
+    T ticks after the last sighting, a matching association (anticipate: soonest =
+    the probable ones, p >= probable_fraction x the best, in the order they are due;
+    most_probable = the paper's) predicts x = x + (T/dt)(x' - x) (T clamped at dt;
+    after dt it holds <x', y'>) with certainty max(c0 * alpha**T, p * alpha**(dt - T)),
+    then p * alpha**(T - dt) after dt; c0 is the certainty at the last visible tick
+    (1 with continue_certainty false). With p = c0 = 1 this is the paper's
+    c = alpha**min(T, dt - T). Without an association: the last seen place,
+    certainty c0 * alpha**T.
     attention: the visible target closest to the current focus; if none is
     visible, the expected reappearance place of the hidden target expected
     soonest (ties: most probable); with no live expectation, `fallback`.
@@ -63,6 +86,16 @@ class AttentiveTracker(TargetTracker):
                                  doc="memory capacity; when full the least used association is dropped")
     fallback = Parameter(default="center", choices=["center", "last_seen"],
                          doc="focus with no visible target and no expectation: center, or where it disappeared")
+    anticipate = Parameter(default="soonest", choices=["soonest", "most_probable"],
+                           doc="which of several outcomes of a disappearance predicts: soonest = the probable "
+                               "ones in the order they are due, the next when one has passed; most_probable = "
+                               "the paper's rule (a trap when the first-seen outcome is not the first to happen)")
+    probable_fraction = Parameter(default=0.5, min=0.0, max=1.0,
+                                  doc="with anticipate: soonest, an outcome is probable when its p is at least "
+                                      "this fraction of the best pending p (1: only the most probable ones)")
+    continue_certainty = Parameter(default=True,
+                                   doc="while hidden, certainty falls from the last visible certainty (no jump "
+                                       "up at the first hidden tick); false: the paper's formula, restarting at 1")
 
     def init_tracker(self):
         n, cap = self.n, self.max_associations
@@ -75,6 +108,8 @@ class AttentiveTracker(TargetTracker):
         self._siblings = np.zeros(cap, bool)
         self._protect = np.zeros(cap, bool)
         self._per_target = self.generalize == "per_target"
+        self._soonest = self.anticipate == "soonest"
+        self._c0 = np.ones(n)                    # certainty at the last visible tick
 
     def associations(self) -> list[dict]:
         """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
@@ -87,7 +122,13 @@ class AttentiveTracker(TargetTracker):
         self._wm_active[i] = True
         row = self._pending[i]
         self.memory.near_disappear(x, y, i if self._per_target else -1, out=row)
-        self._chosen[i] = self.memory.best(row)
+        self._chosen[i] = self._choose(row, self._T[i])
+
+    def _choose(self, row, T) -> int:
+        """The pending association of ``row`` that predicts, T ticks after the last sighting."""
+        if self._soonest:
+            return self.memory.soonest(row, T, self.probable_fraction)
+        return self.memory.best(row)
 
     def _on_appear(self, i):
         if not self._wm_active[i]:
@@ -132,7 +173,7 @@ class AttentiveTracker(TargetTracker):
             np.logical_xor(row, ex, out=row)
             k = self._chosen[i]
             if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
-                self._chosen[i] = self.memory.best(row)
+                self._chosen[i] = self._choose(row, T)
 
     # -- the tick ----------------------------------------------------------------------
     def track(self):
@@ -146,7 +187,7 @@ class AttentiveTracker(TargetTracker):
         for i in range(self.n):
             if self._vis[i]:
                 pred[i] = exp[i] = self._pos[i]
-                cert[i] = self._cert[i]
+                cert[i] = self._c0[i] = self._cert[i]
                 tta[i] = -1.0
                 continue
             if not self._ever_seen[i]:
@@ -157,10 +198,13 @@ class AttentiveTracker(TargetTracker):
             T = int(self._T[i])
             self._expire(i, T)
             k = self._chosen[i]
+            if self._soonest and k >= 0 and T - 1 <= mem.dt[k] < T:   # its time just passed: the next one due
+                k = self._chosen[i] = self._choose(self._pending[i], T)
             x, y = self._wm[i]
+            c0 = self._c0[i] if self.continue_certainty else 1.0
             if k < 0:                             # no expectation: hold the disappearance place
                 pred[i] = exp[i] = x, y
-                cert[i] = alpha ** T
+                cert[i] = c0 * alpha ** T
                 tta[i] = -1.0
                 continue
             dt, x2, y2 = mem.dt[k], mem.x2[k], mem.y2[k]
@@ -168,9 +212,10 @@ class AttentiveTracker(TargetTracker):
             pred[i, 0] = x + u * (x2 - x)
             pred[i, 1] = y + u * (y2 - y)
             exp[i] = x2, y2
-            # paper: certainty dips between the two events, back to 1 at the expected reappearance
-            c = alpha ** min(T, dt - T) if T <= dt else alpha ** (T - dt)
-            cert[i] = mem.p[k] * c
+            # paper: certainty dips between the two events, back up at the expected reappearance;
+            # the falling branch starts from the last visible certainty (no jump at T = 1)
+            p = mem.p[k]
+            cert[i] = max(c0 * alpha ** T, p * alpha ** (dt - T)) if T <= dt else p * alpha ** (T - dt)
             tta[i] = max(dt - T, 0.0) if self._pending[i, k] else -1.0
 
     def attend_hidden(self):

@@ -6,6 +6,24 @@ region ... In the case of low certainty, the epistemic action module starts to
 explore its environment although it will shift back the attention as soon as its
 time for the agent to appear."
 
+Two rules go past the paper (each can be switched off to get the paper's behaviour):
+
+- ``lean`` — while a target is tracked, the head leans toward a hidden target's due
+  reappearance (or, if none is due, its predicted place) as far as it can while the
+  tracked target stays in the visual field.  The paper's "a visible target wins"
+  otherwise never lets a scout that is following one guard see where the other one
+  comes back, and the outcome it misses is never learned.
+- ``search`` — when nothing is visible or due, the head searches back and forth around
+  the direction of the hidden target's predicted place (the tracker's interpolation
+  between where it vanished and where it is expected) instead of a blind sweep; the
+  sweep comes when no hidden target has an expectation left.  The paper's future work:
+  "remember certain places where targets usually are seen ... prioritize the search".
+  A sweep that is blind and periodic can miss the same opening on every lap (it
+  starts from the same head direction each lap, and the guards repeat).
+
+Both need the width of the visual field; it is read from VisualFilter's ``field``
+output (the angle between its corners), so it is always the filter's own ``fov``.
+
 Frames and units: the WORLD frame, metres, x right, y up; directions in radians,
 counter-clockwise from +x, wrapped to (-pi, pi]; times in ticks (``scan_speed`` in
 rad/s, converted with ``self.dt``; ``scan_width`` in degrees, as visual fields are).
@@ -19,9 +37,10 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
 
-__all__ = ["EpistemicAction", "wrap_angle", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE"]
+__all__ = ["EpistemicAction", "wrap_angle", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
+           "SEARCH"]
 
-TRACK, ANTICIPATE, LINGER, EXPLORE = 0, 1, 2, 3
+TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH = 0, 1, 2, 3, 4
 _TWO_PI = 2.0 * math.pi
 
 
@@ -32,12 +51,35 @@ def wrap_angle(a: float) -> float:
     return math.pi - (math.pi - a) % _TWO_PI
 
 
+def field_width(field) -> float:
+    """Full width (rad, in (0, 2 pi]) of a visual field given as VisualFilter.field.
+
+    field = [apex, left corner, right corner] with the corners at heading + fov/2 and
+    heading - fov/2, so the angle from the right corner to the left one,
+    counter-clockwise, is fov; at fov = 360 both corners coincide (angle 0 -> 2 pi).
+    NaN when the corners are not finite or coincide with the apex.
+    """
+    ax, ay = float(field[0][0]), float(field[0][1])
+    lx, ly = float(field[1][0]) - ax, float(field[1][1]) - ay
+    rx, ry = float(field[2][0]) - ax, float(field[2][1]) - ay
+    if not (math.isfinite(lx + ly + rx + ry) and (lx or ly) and (rx or ry)):
+        return math.nan
+    w = (math.atan2(ly, lx) - math.atan2(ry, rx)) % _TWO_PI
+    return _TWO_PI if w < 1e-9 or w > _TWO_PI - 1e-9 else w
+
+
 class EpistemicAction(Module):
     """Chooses the scout's head direction from its AttentiveTracker (paper section 3.1).
 
     Each tick, in this order of priority (the `mode` output):
     0 track: some target is visible: look at `attention` (the tracker's focus,
-      the visible target closest to its previous focus).
+      the visible target closest to its previous focus). With `lean` (and `field`
+      connected): turn from the attention direction, by at most fov/2 - lean_margin
+      (so the tracked target stays in the field), toward: the expected_appearance
+      of a hidden target due within `lead` ticks; else (`prediction` connected)
+      another visible target (so that both stay in view and neither flickers at
+      the edge of the field); else the prediction of the hidden target with an
+      expectation due soonest.
     1 anticipate: among hidden targets with an expectation (time_to_appearance
       >= 0) one is due within `lead` ticks or has certainty >= certainty_threshold:
       look at expected_appearance of the soonest such target (ties: the more
@@ -46,6 +88,10 @@ class EpistemicAction(Module):
       and exploring.
     2 linger: no target visible for 1..`linger` ticks: look where the focus was at
       the last tick a target was visible (where it vanished).
+    4 search: with `search` (and `field`, `prediction` connected), when a hidden
+      target has an expectation (time_to_appearance >= 0): sweep back and forth
+      over +-fov/2 around the direction of its `prediction` (the soonest due such
+      target), at scan_speed; the centre follows the prediction.
     3 explore: otherwise sweep at scan_speed from where the head is when
       exploring starts (input `head` if connected and finite, else the previous
       target_direction; at the first tick, where a delayed head still reads 0,
@@ -73,6 +119,12 @@ class EpistemicAction(Module):
     time_to_appearance = Input(shape=(None,),
                                doc="(n,) AttentiveTracker.time_to_appearance: ticks until the expected "
                                    "reappearance; -1 when visible or no expectation")
+    prediction = Input(shape=(None, 2), optional=True,
+                       doc="(n, 2) AttentiveTracker.prediction: where each target is believed to be (world m); "
+                           "lean and search use it for hidden targets")
+    field = Input(shape=(3, 2), optional=True,
+                  doc="(3, 2) VisualFilter.field [apex, left, right corner] (world m): the width of the visual "
+                      "field, for lean and search (unconnected: neither rule acts)")
     head = Input(shape=(1,), optional=True,
                  doc="(1,) current head direction (world rad), from RobotHead.direction with delay: 1; "
                      "exploring starts from it (else from the previous target_direction)")
@@ -95,6 +147,14 @@ class EpistemicAction(Module):
                      doc="centre of the back-and-forth exploring arc and the initial target_direction "
                          "(world rad); default: the scout's body heading poses[self_index, 2] at the "
                          "first tick (0 if poses has only x, y)")
+    lean = Parameter(default=True,
+                     doc="while tracking, lean toward a hidden target's due reappearance or predicted place as "
+                         "far as the tracked target stays in the field (false: the paper, a visible target wins)")
+    lean_margin = Parameter(default=5.0, min=0.0,
+                            doc="degrees kept between the tracked target and the edge of the field when leaning")
+    search = Parameter(default=True,
+                       doc="when nothing is visible or due, search around a hidden target's predicted direction "
+                           "before sweeping (false: the paper's sweep)")
     min_distance = Parameter(default=1e-3, min=0.0,
                              doc="a point closer than this to the scout (m) gives no direction: the previous "
                                  "target_direction is held")
@@ -102,7 +162,8 @@ class EpistemicAction(Module):
     target_direction = Output(shape=(1,), doc="(1,) where the head should look (world rad, in (-pi, pi]); "
                                               "to RobotHead.target_direction")
     mode = Output(shape=(1,), doc="(1,) 0 track a visible target, 1 anticipate a reappearance, "
-                                  "2 linger where a target vanished, 3 explore")
+                                  "2 linger where a target vanished, 3 explore (sweep), 4 search around a "
+                                  "hidden target's predicted direction")
 
     def init(self):
         N, cols = self.poses.shape
@@ -118,6 +179,9 @@ class EpistemicAction(Module):
             if arr.shape != want:
                 raise GraphError(f"input '{name}' has shape {arr.shape} but visible has {n} targets: "
                                  f"expected {want} (connect all four from the same AttentiveTracker)")
+        if self.prediction is not None and self.prediction.shape != (n, 2):
+            raise GraphError(f"input 'prediction' has shape {self.prediction.shape} but visible has {n} "
+                             f"targets: expected ({n}, 2) (from the same AttentiveTracker)")
         self._self = self.poses[self.self_index]     # a view: follows the input
         self._vis = np.zeros(n, bool)
         self._hidden = np.zeros(n, bool)
@@ -131,6 +195,9 @@ class EpistemicAction(Module):
         self._explore_start = 0.0                    # direction when exploring began
         self._explore_k = 0                          # exploring ticks so far
         self._exploring = False
+        self._search_u = 0.0                          # phase of the search sweep, rad of head travel
+        self._searching = False
+        self._lean_margin = math.radians(self.lean_margin)
         self._full_turn = self.scan_width >= 360.0
         self._half = math.radians(self.scan_width) / 2.0
         self._home = 0.0 if self.home is None else wrap_angle(self.home)
@@ -138,12 +205,94 @@ class EpistemicAction(Module):
         self.mode[0] = EXPLORE
 
     # -- helpers -------------------------------------------------------------------------
-    def _look_at(self, x: float, y: float) -> None:
+    def _direction(self, x: float, y: float) -> float:
+        """Direction (rad) from the scout to (x, y); NaN when too close or not finite."""
         dx, dy = x - float(self._self[0]), y - float(self._self[1])
         d = math.hypot(dx, dy)
         if d >= self.min_distance and d > 0.0 and math.isfinite(d):
-            self.target_direction[0] = wrap_angle(math.atan2(dy, dx))
+            return math.atan2(dy, dx)
+        return math.nan
+
+    def _look_at(self, x: float, y: float) -> None:
+        a = self._direction(x, y)
+        if math.isfinite(a):
+            self.target_direction[0] = wrap_angle(a)
         # else: hold the previous command
+
+    def _half_field(self) -> float:
+        """Half the visual field's width (rad) from the field input; NaN if unknown."""
+        return 0.5 * field_width(self.field) if self.field is not None else math.nan
+
+    def _expected_hidden(self) -> int:
+        """The hidden target with an expectation that is due soonest, or -1."""
+        cand, key = self._cand, self._key
+        np.greater_equal(self.time_to_appearance, 0.0, out=cand)
+        np.logical_and(cand, self._hidden, out=cand)
+        if not cand.any():
+            return -1
+        key.fill(np.inf)
+        np.copyto(key, self.time_to_appearance, where=cand)
+        return int(np.argmin(key))
+
+    def _lean_point(self):
+        """What to lean toward while tracking: a hidden target's reappearance due within `lead`,
+        else another visible target (keep both in view), else a hidden target's predicted place."""
+        k = self._expected_hidden()
+        if k >= 0 and self.time_to_appearance[k] <= self.lead:
+            return self.expected_appearance[k]
+        if self.prediction is None:
+            return None
+        # the tracked target is the visible one at the attention point; another visible one?
+        np.subtract(self.prediction[:, 0], self.attention[0], out=self._c)
+        np.multiply(self._c, self._c, out=self._c)
+        np.subtract(self.prediction[:, 1], self.attention[1], out=self._key)
+        np.multiply(self._key, self._key, out=self._key)
+        np.add(self._c, self._key, out=self._c)
+        np.copyto(self._c, -1.0, where=self._hidden)
+        if np.count_nonzero(self._vis) > 1:
+            return self.prediction[int(np.argmax(self._c))]    # the visible one farthest from the focus
+        return self.prediction[k] if k >= 0 else None
+
+    def _lean(self) -> None:
+        """Turn from the tracked target toward another place, keeping the tracked one in the field."""
+        half = self._half_field()
+        if not math.isfinite(half):
+            return
+        point = self._lean_point()
+        if point is None:
+            return
+        track = self._direction(float(self.attention[0]), float(self.attention[1]))
+        want = self._direction(float(point[0]), float(point[1]))
+        if not (math.isfinite(track) and math.isfinite(want)):
+            return
+        room = max(half - self._lean_margin, 0.0)
+        delta = min(max(wrap_angle(want - track), -room), room)
+        self.target_direction[0] = wrap_angle(track + delta)
+
+    def _search(self) -> bool:
+        """Sweep +-fov/2 around the predicted direction of the hidden target due soonest; False if none."""
+        if self.prediction is None:
+            return False
+        half = self._half_field()
+        k = self._expected_hidden()
+        if k < 0 or not math.isfinite(half) or half >= math.pi:
+            return False                             # a field all around sees it anyway: nothing to search
+        centre = self._direction(float(self.prediction[k, 0]), float(self.prediction[k, 1]))
+        if not math.isfinite(centre):
+            return False
+        if not self._searching:                      # start at the centre, moving with scan_speed's sign
+            self._searching = True
+            self._search_u = half
+        self._search_u += abs(self.scan_speed) * self.dt
+        w = 2.0 * half                               # triangle wave over [-half, half]
+        u = self._search_u % (2.0 * w)
+        offset = (u if u <= w else 2.0 * w - u) - half
+        if self.scan_speed < 0:
+            offset = -offset
+        self.target_direction[0] = wrap_angle(centre + offset)
+        self._exploring = False
+        self.mode[0] = SEARCH
+        return True
 
     def _anticipated(self) -> int:
         """Index of the hidden target to anticipate, or -1."""
@@ -208,6 +357,8 @@ class EpistemicAction(Module):
             self._since_visible = 0
             self._lost_place[...] = self.attention
             self._set(TRACK, self.attention)
+            if self.lean:
+                self._lean()
             return
         self._since_visible += 1
         k = self._anticipated()
@@ -215,11 +366,13 @@ class EpistemicAction(Module):
             self._set(ANTICIPATE, self.expected_appearance[k])
         elif self._since_visible <= self.linger:
             self._set(LINGER, self._lost_place)
-        else:
+        elif not (self.search and self._search()):
+            self._searching = False
             self._explore()
             self.mode[0] = EXPLORE
 
     def _set(self, mode: int, point) -> None:
         self._exploring = False
+        self._searching = False
         self._look_at(float(point[0]), float(point[1]))
         self.mode[0] = mode

@@ -55,6 +55,9 @@ class EventMemory:
         self._m = np.empty(c, bool)
         self._m2 = np.empty(c, bool)
         self._m3 = np.empty(c, bool)
+        self._cand = np.empty(c, bool)                      # soonest() only: best() uses _m2, _m3
+        self._due = np.empty(c, bool)
+        self._key = np.empty(c)
 
     # -- matching --------------------------------------------------------------------
     def _dist2(self, ax, ay, x, y, out, tmp):
@@ -122,6 +125,32 @@ class EventMemory:
         np.copyto(self._d, np.inf)
         np.copyto(self._d, self.created, where=self._m3)
         return int(np.argmin(self._d))
+
+    def soonest(self, mask: np.ndarray, hidden_ticks: float, fraction: float) -> int:
+        """The probable entry of ``mask`` due soonest, or −1 (for anticipating outcomes in order).
+
+        Probable: p ≥ ``fraction`` × the largest p in ``mask``.  Among the probable ones
+        whose expected time has not passed (dt ≥ ``hidden_ticks``) the smallest dt
+        (ties: the most probable, then as :meth:`best`); when every probable one has
+        passed, the latest of them (the target is still expected there, late).
+        """
+        if not mask.any():
+            return -1
+        pmax = np.max(self.p, where=mask, initial=-1.0)
+        cand, due, key = self._cand, self._due, self._key
+        np.greater_equal(self.p, fraction * pmax, out=cand)
+        np.logical_and(cand, mask, out=cand)
+        np.greater_equal(self.dt, hidden_ticks, out=due)
+        np.logical_and(due, cand, out=due)
+        if due.any():                                       # not yet passed: the soonest
+            np.copyto(cand, due)
+            np.copyto(key, self.dt)
+        else:                                               # all passed: the latest
+            np.negative(self.dt, out=key)
+        np.logical_not(cand, out=due)
+        np.copyto(key, np.inf, where=due)
+        np.equal(key, key.min(), out=cand)
+        return self.best(cand)
 
     def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray, out=None) -> np.ndarray:
         """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
