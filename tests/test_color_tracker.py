@@ -149,6 +149,32 @@ def test_certainty_falls_gradually_as_the_target_enters_a_tunnel():
     assert 88 <= positions[-1][0] < 100
 
 
+def _flash_then_disc(h, flash_frames):
+    """A disc for 30 frames, `flash_frames` frames of target colour over the whole image
+    (a red light, a cut), then the disc again for 60 frames: its certainty per frame after."""
+    for _ in range(30):
+        h.step(image=scene([(60, 60, 12, RED)]))
+    for _ in range(flash_frames):
+        h.step(image=uniform(RED, (H, W)))
+    after = []
+    for x in range(60):
+        h.step(image=scene([(40 + x, 60, 12, RED)]))
+        after.append(h["certainty"][0])
+    return np.array(after)
+
+
+def test_automatic_expected_area_forgets_a_flash_after_area_window_frames():
+    """The expected area is the area_quantile quantile of the last area_window largest areas:
+    a one-frame flash is outvoted at once; a 12-frame one is forgotten once it leaves the window."""
+    after = _flash_then_disc(tracker({"area_window": 20}), 1)
+    assert after.min() == 1.0                                    # 1 of 20: below the 0.8 quantile
+    after = _flash_then_disc(tracker({"area_window": 20}), 12)
+    assert after[0] < 0.1                                        # the flash sets the scale ...
+    assert after[20] == 1.0 and after[20:].min() == 1.0          # ... until it has left the window
+    old = _flash_then_disc(tracker({"area_window": 0}), 1)       # the largest area ever seen
+    assert old.max() < 0.1
+
+
 def test_mask_marks_the_target_not_a_distractor_nor_black_nor_white():
     img = scene([(40, 60, 15, RED), (110, 60, 15, (30, 30, 220))])
     img[:20, :40] = 0                                 # black

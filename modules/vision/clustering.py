@@ -193,19 +193,32 @@ class ClusterTracker:
     """Mask -> clusters -> the tracker outputs (best target and target slots), in place.
 
     ``image_shape`` is (H, W).  ``expected_area`` (pixels) is the area of a fully
-    visible target; 0 means automatic: the largest cluster area seen so far.  A
-    cluster's certainty is its area / expected area, saturating at 1, so a target
-    sliding into a tunnel fades out gradually instead of switching off.
+    visible target; 0 means automatic (below).  A cluster's certainty is its area /
+    expected area, saturating at 1, so a target sliding into a tunnel fades out
+    gradually instead of switching off.
+
+    Automatic expected area: the ``area_quantile`` quantile of the largest cluster's
+    area over the last ``area_window`` frames that had a cluster.  A robust statistic
+    of recent areas: a cut or a burst of camera motion (one frame of change all over
+    the image) is outvoted and forgotten after ``area_window`` detections, where
+    the largest area ever seen would set the scale for the rest of the video.
+    ``area_window`` 0: the largest area seen so far (the earlier rule).
     """
 
     def __init__(self, image_shape, min_area: int, expected_area: float, max_targets: int,
-                 match_radius: float, merge_distance: float = 0.0):
+                 match_radius: float, merge_distance: float = 0.0, area_window: int = 0,
+                 area_quantile: float = 0.8):
         h, w = int(image_shape[0]), int(image_shape[1])
         self.centre = np.array([(w - 1) / 2.0, (h - 1) / 2.0])  # image centre, [x, y] pixels
         self.min_area = int(min_area)
         self.merge_distance = float(merge_distance)
         self.expected_area = float(expected_area)
         self.largest_seen = 0                                     # pixels (automatic mode)
+        self.area_window = int(area_window)
+        self._areas = np.zeros(max(self.area_window, 1))          # ring of recent largest areas
+        self._sorted = np.zeros_like(self._areas)                 # scratch for the quantile
+        self._n_areas = 0
+        self._quantile = float(area_quantile)
         self.max_targets = int(max_targets)
         self.slots = SlotKeeper(max_targets, match_radius, self.centre)
         self._labels = np.empty(h * w, np.int32)                  # labelling scratch
@@ -223,7 +236,7 @@ class ClusterTracker:
         areas, centroids = areas[: self.max_targets], centroids[: self.max_targets]
         if areas.size:
             self.largest_seen = max(self.largest_seen, int(areas[0]))
-            expected = self.expected_area if self.expected_area > 0 else self.largest_seen
+            expected = self.expected_area if self.expected_area > 0 else self.automatic_area(areas[0])
             certs = np.minimum(areas / expected, 1.0)
             position[...] = centroids[0]
             certainty[0] = certs[0]
@@ -231,6 +244,20 @@ class ClusterTracker:
             certs = areas
             certainty[0] = 0.0          # position holds the last value
         self.write_slots(centroids, certs, positions, certainties)
+
+    def automatic_area(self, area: float) -> float:
+        """Take in this frame's largest area; the expected area (pixels) of the automatic mode."""
+        if self.area_window <= 0:
+            return float(self.largest_seen)
+        w = self.area_window
+        self._areas[self._n_areas % w] = area
+        self._n_areas += 1
+        n = min(self._n_areas, w)
+        part = self._sorted[:n]
+        np.copyto(part, self._areas[:n])
+        k = min(int(self._quantile * (n - 1) + 0.5), n - 1)      # nearest-rank quantile
+        part.partition(k)                                          # in place: no allocation
+        return max(float(part[k]), 1.0)
 
     def nothing_found(self, certainty, positions, certainties) -> None:
         """A frame without detections (e.g. no previous frame yet): certainties 0."""
@@ -286,6 +313,20 @@ def mask_output(doc: str) -> Output:
     return Output(shape=_image_plane, dtype="uint8", doc=doc)
 
 
+def area_parameters():
+    """area_window, area_quantile: the automatic expected area (see ClusterTracker); declare in
+    a tracker class body as ``area_window, area_quantile = area_parameters()``."""
+    return (
+        Parameter(default=50, min=0,
+                  doc="frames (with a cluster): with expected_area 0, the expected area is a quantile of the "
+                      "largest cluster's area over this many recent frames, so a cut or a burst of camera "
+                      "motion is forgotten after them (at 25 frames/s, 2 s); 0 = the largest area ever seen"),
+        Parameter(default=0.8, min=0.0, max=1.0,
+                  doc="which quantile of the recent areas is the expected area (0.8: a target partly hidden "
+                      "in a fifth of the recent frames still counts as fully visible at its full size)"),
+    )
+
+
 def cluster_parameters(merge_distance: float = 0.0):
     """min_area, merge_distance, expected_area, max_targets, match_radius: declare in a
     tracker class body as ``min_area, merge_distance, expected_area, max_targets,
@@ -296,7 +337,8 @@ def cluster_parameters(merge_distance: float = 0.0):
                   doc="pixels: clusters whose bounding boxes are at most this far apart are one "
                       "target (its pieces); 0 = off, every connected component is a cluster"),
         Parameter(default=0.0, min=0.0, doc="pixels: area of a fully visible target, for certainty; "
-                                            "0 = automatic, the largest cluster area seen so far"),
+                                            "0 = automatic, from the recent areas (area_window, "
+                                            "area_quantile)"),
         Parameter(default=1, doc="number of target slots in positions/certainties (>= 1)"),
         Parameter(default=64.0, min=0.0, doc="pixels: a cluster farther than this from a tracked "
                                              "target's last position is a new target (0 = any "

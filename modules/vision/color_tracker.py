@@ -8,7 +8,7 @@ import numpy as np
 
 from ikaros_py import Input, Module, Parameter
 
-from .clustering import ClusterTracker, cluster_parameters, mask_output, tracker_outputs
+from .clustering import ClusterTracker, area_parameters, cluster_parameters, mask_output, tracker_outputs
 
 STRIPE_BYTES = 1 << 20   # work-buffer bytes per stripe: well inside a 2 MB L2 cache
 
@@ -34,6 +34,7 @@ class ColorTracker(Module):
     min_intensity = Parameter(default=60.0, min=0.0, max=765.0,
                               doc="darker pixels (R+G+B, 0..765) are not target colour: their "
                                   "chromaticity is noise")
+    area_window, area_quantile = area_parameters()
     min_area, merge_distance, expected_area, max_targets, match_radius = cluster_parameters()
     clean = Parameter(default=False, doc="remove 1-2 px specks from the mask (3x3 morphological opening)")
 
@@ -78,7 +79,8 @@ class ColorTracker(Module):
                                   self._bright[:n], self.mask[top:top + n]))
         self._kernel = np.ones((3, 3), np.uint8)
         self._clusters = ClusterTracker((h, w), self.min_area, self.expected_area, self.max_targets,
-                                        self.match_radius, self.merge_distance)
+                                        self.match_radius, self.merge_distance, self.area_window,
+                                        self.area_quantile)
         self._clusters.reset_outputs(self.position, self.certainty, self.positions, self.certainties)
 
     def tick(self):

@@ -6,7 +6,7 @@ import numpy as np
 
 from ikaros_py import Input, Module, Parameter
 
-from .clustering import ClusterTracker, cluster_parameters, mask_output, tracker_outputs
+from .clustering import ClusterTracker, area_parameters, cluster_parameters, mask_output, tracker_outputs
 
 
 class MotionTracker(Module):
@@ -42,6 +42,7 @@ class MotionTracker(Module):
     # merge_distance on by default: a moving uniform object shows as its leading and trailing
     # edge, about its length apart.  32 px joins them for objects up to ~30 px long (the
     # TrackScene car, 24 px: median error 10.7 px unmerged, 2.0 px merged, ~half a step behind).
+    area_window, area_quantile = area_parameters()
     min_area, merge_distance, expected_area, max_targets, match_radius = cluster_parameters(32.0)
 
     position, certainty, positions, certainties = tracker_outputs()
@@ -65,7 +66,8 @@ class MotionTracker(Module):
         self._dilate_kernel = np.ones((d, d), np.uint8)
         self._started = False
         self._clusters = ClusterTracker((h, w), self.min_area, self.expected_area, self.max_targets,
-                                        self.match_radius, self.merge_distance)
+                                        self.match_radius, self.merge_distance, self.area_window,
+                                        self.area_quantile)
         self._clusters.reset_outputs(self.position, self.certainty, self.positions, self.certainties)
 
     def tick(self):
