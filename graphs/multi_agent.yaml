@@ -58,6 +58,10 @@ connections:
   - {from: scout2.attentive_tracker.certainty, to: fusion.certainties}
   - {from: scout3.attentive_tracker.certainty, to: fusion.certainties}
   - {from: scout4.attentive_tracker.certainty, to: fusion.certainties}
+  - {from: scout1.attentive_tracker.visible, to: fusion.visible}      # sightings, for the reliability weights
+  - {from: scout2.attentive_tracker.visible, to: fusion.visible}
+  - {from: scout3.attentive_tracker.visible, to: fusion.visible}
+  - {from: scout4.attentive_tracker.visible, to: fusion.visible}
   - {from: fusion.prediction, to: fusion_error.prediction}
   - {from: sim.positions, to: fusion_error.truth}
 record:

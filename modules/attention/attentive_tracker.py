@@ -7,7 +7,7 @@ reappears at ⟨x′, y′⟩ after Δt ticks the tracker learns the association
 association matches its disappearance place, one of them predicts it:
 
     x̂ = x + (T/Δt)(x′ − x),  ŷ = y + (T/Δt)(y′ − y)     (T clamped at Δt)
-    c = max(c₀ · α^T, p · α^(Δt − T))  for T ≤ Δt,   p · α^(T − Δt) after
+    c = ((1 − T/Δt) c₀ + (T/Δt) p) · α^min(T, Δt − T)  for T ≤ Δt,   p · α^(T − Δt) after
 
 with c₀ the certainty at the last visible tick, and the overt focus jumps at once to
 where the next target is expected to appear.
@@ -26,10 +26,12 @@ passed; when T passes its Δt, the next one; after the last, that last one (late
 Certainty while hidden (``continue_certainty``).  The paper's c = α^min(T, Δt − T)
 restarts at 1 on the first hidden tick although the detection was already weak (a
 car half inside the tunnel): a jump up in Fig. 3b.  With ``continue_certainty``
-(the default) the falling branch starts from the last visible certainty c₀, so the
-curve falls smoothly on a first pass (c₀ · α^T, no association) and dips and rises
-on later ones; the rising branch p · α^(Δt − T) is the paper's.  With c₀ = 1 both
-are the paper's formula; ``continue_certainty: false`` restores it exactly.
+(the default) the curve starts from the last visible certainty c₀ and ends at the
+association's p at the expected reappearance (the factor in front of the paper's
+dip moves linearly from c₀ to p), so it falls smoothly on a first pass (c₀ · α^T, no
+association) and dips and rises on later ones, with no jump at either end.  With
+c₀ = 1 and p = 1 it is the paper's formula; ``continue_certainty: false`` uses c₀ = 1
+(then c = (1 − T/Δt + (T/Δt) p) · α^min(T, Δt − T)).
 
 How p is estimated (p(E2 within the expected time | E1)): every association whose
 disappear place matches a disappearance is *pending* for that target.  The
@@ -63,9 +65,10 @@ class AttentiveTracker(TargetTracker):
     T ticks after the last sighting, a matching association (anticipate: soonest =
     the probable ones, p >= probable_fraction x the best, in the order they are due;
     most_probable = the paper's) predicts x = x + (T/dt)(x' - x) (T clamped at dt;
-    after dt it holds <x', y'>) with certainty max(c0 * alpha**T, p * alpha**(dt - T)),
-    then p * alpha**(T - dt) after dt; c0 is the certainty at the last visible tick
-    (1 with continue_certainty false). With p = c0 = 1 this is the paper's
+    after dt it holds <x', y'>) with certainty
+    ((1 - T/dt) c0 + (T/dt) p) * alpha**min(T, dt - T), then p * alpha**(T - dt)
+    after dt; c0 is the certainty at the last visible tick (1 with
+    continue_certainty false). With p = c0 = 1 this is the paper's
     c = alpha**min(T, dt - T). Without an association: the last seen place,
     certainty c0 * alpha**T.
     attention: the visible target closest to the current focus; if none is
@@ -213,9 +216,12 @@ class AttentiveTracker(TargetTracker):
             pred[i, 1] = y + u * (y2 - y)
             exp[i] = x2, y2
             # paper: certainty dips between the two events, back up at the expected reappearance;
-            # the falling branch starts from the last visible certainty (no jump at T = 1)
+            # it starts from the last visible certainty and ends at p (no jump at either end)
             p = mem.p[k]
-            cert[i] = max(c0 * alpha ** T, p * alpha ** (dt - T)) if T <= dt else p * alpha ** (T - dt)
+            if T <= dt:
+                cert[i] = (c0 + u * (p - c0)) * alpha ** min(T, dt - T)
+            else:
+                cert[i] = p * alpha ** (T - dt)
             tta[i] = max(dt - T, 0.0) if self._pending[i, k] else -1.0
 
     def attend_hidden(self):

@@ -177,10 +177,10 @@ def test_fork_learns_two_outcomes_with_probabilities_and_predicts_the_likelier()
     pos, cert = pass_(START, A)
     out = feed(h, pos[:15], cert[:15])                        # up to T = 10
     np.testing.assert_allclose(out["prediction"][-1, 0], [250.0, 240.0], atol=1e-9)
-    # mid-way both branches meet: the fall from the last visible certainty (1 * alpha**10) is
-    # above the rise toward the reappearance, which is weighted by p (0.75 * alpha**10)
-    assert out["certainty"][-1, 0] == pytest.approx(ALPHA ** 10, rel=1e-12)
-    np.testing.assert_allclose(out["certainty"][5:, 0], ALPHA ** np.arange(1, 11), rtol=1e-12)
+    # the dip's factor goes from the last visible certainty (1) to p (0.75): mid-way 0.875
+    assert out["certainty"][-1, 0] == pytest.approx(0.875 * ALPHA ** 10, rel=1e-12)
+    T = np.arange(1, 11)
+    np.testing.assert_allclose(out["certainty"][5:, 0], (1 - T / 20 * 0.25) * ALPHA ** T, rtol=1e-12)
     np.testing.assert_array_equal(out["attention"][5:], np.tile(A, (10, 1)))
 
 
@@ -352,3 +352,78 @@ def test_output_shapes_follow_the_number_of_targets():
     assert h["expected_appearance"].shape == (3, 2) and h["time_to_appearance"].shape == (3,)
     assert h["visible"].shape == (3,) and h["attention"].shape == (2,)
     assert single()["prediction"].shape == (1, 2)
+
+
+# -- beyond the paper: outcomes anticipated in the order they are due; certainty continues ------
+
+def _teach_late_then_early(h):
+    """START -> B after 60 ticks three times, then START -> A after 20 ticks twice:
+    p(B) = 3/5 (seen first, more probable), p(A) = 2/5 (sooner, probable: >= half of 3/5)."""
+    feed(h, *passes((START, B), (START, B), (START, B), dt=60))
+    feed(h, *passes((START, A), (START, A)))
+    rows = {(r["x2"], r["y2"]): r for r in h.module.associations()}
+    assert rows[B]["p"] == pytest.approx(0.6) and rows[A]["p"] == pytest.approx(0.4)
+
+
+def test_soonest_anticipates_the_sooner_probable_outcome_then_moves_on_to_the_next():
+    h = single()
+    _teach_late_then_early(h)
+    pos, cert = pass_(START, B, dt=60)
+    out = feed(h, pos[:5 + 40], cert[:5 + 40])                    # hidden T = 1..40
+    T = np.arange(1, 41)
+    hidden = slice(5, 45)
+    att, tta, pred = out["attention"][hidden], out["time_to_appearance"][hidden, 0], out["prediction"][hidden, 0]
+    np.testing.assert_array_equal(att[T <= 20], np.tile(A, ((T <= 20).sum(), 1)))   # A first ...
+    np.testing.assert_array_equal(tta[T <= 20], 20.0 - T[T <= 20])
+    np.testing.assert_array_equal(att[T > 20], np.tile(B, ((T > 20).sum(), 1)))     # ... then B
+    np.testing.assert_array_equal(tta[T > 20], 60.0 - T[T > 20])
+    k = 40 - 1                                                    # T = 40: on the START -> B line
+    np.testing.assert_allclose(pred[k], np.add(START, (40 / 60) * np.subtract(B, START)), atol=1e-9)
+
+
+def test_most_probable_is_the_papers_rule():
+    h = single(anticipate="most_probable")
+    _teach_late_then_early(h)
+    pos, cert = pass_(START, B, dt=60)
+    out = feed(h, pos[:5 + 40], cert[:5 + 40])
+    np.testing.assert_array_equal(out["attention"][5:45], np.tile(B, (40, 1)))      # B throughout
+
+
+def test_an_improbable_outcome_is_not_anticipated_even_when_sooner():
+    h = single(probable_fraction=0.8)                             # 0.4 < 0.8 * 0.6
+    _teach_late_then_early(h)
+    pos, cert = pass_(START, B, dt=60)
+    out = feed(h, pos[:5 + 10], cert[:5 + 10])
+    np.testing.assert_array_equal(out["attention"][5:15], np.tile(B, (10, 1)))
+
+
+def _fading_pass(dt=20, last=0.3):
+    """A pass whose detection fades to `last` before the target hides (a car entering a tunnel)."""
+    pos, cert = pass_(START, A, dt=dt)
+    cert = cert.copy()
+    cert[:5] = np.linspace(1.0, last, 5)
+    return pos, cert
+
+
+def test_certainty_while_hidden_continues_from_the_last_visible_certainty():
+    h = single()
+    pos, cert = _fading_pass()
+    out = feed(h, pos, cert)
+    T = np.arange(1, 20)
+    c = out["certainty"][5:24, 0]
+    np.testing.assert_allclose(c, 0.3 * ALPHA ** T, rtol=1e-12)   # first pass: a smooth fall from 0.3
+    assert out["certainty"][4, 0] == pytest.approx(0.3)
+    out = feed(h, pos, cert)                                      # second pass: dip, then rise to p = 1
+    c = out["certainty"][5:24, 0]
+    np.testing.assert_allclose(c, (0.3 + T / 20 * 0.7) * ALPHA ** np.minimum(T, 20 - T), rtol=1e-12)
+    assert abs(c[0] - 0.3) < 0.03 and c[-1] > 0.9                  # no jump at either end
+
+
+def test_continue_certainty_false_is_the_papers_formula():
+    h = single(continue_certainty=False)
+    pos, cert = _fading_pass()
+    out = feed(h, pos, cert)
+    np.testing.assert_allclose(out["certainty"][5:24, 0], ALPHA ** np.arange(1, 20), rtol=1e-12)   # jumps to 0.97
+    out = feed(h, pos, cert)
+    T = np.arange(1, 20)
+    np.testing.assert_allclose(out["certainty"][5:24, 0], ALPHA ** np.minimum(T, 20 - T), rtol=1e-12)

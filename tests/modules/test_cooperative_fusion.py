@@ -32,7 +32,9 @@ def yaml_value(v):
 
 
 def fusion_graph(write, predictions, certainties, **params):
-    """A graph with one Constant per scout feeding fusion.predictions / fusion.certainties."""
+    """A graph with one Constant per scout feeding fusion.predictions / fusion.certainties
+    (method certainty, the paper's rule, unless given: the default needs sightings)."""
+    params.setdefault("method", "certainty")
     write("plug.py", PLUGIN)
     lines = ["plugins: [plug.py]", "modules:"]
     conns = ["connections:"]
@@ -184,3 +186,94 @@ def test_certainties_are_clipped_to_unit_interval(write):
     np.testing.assert_allclose(out["prediction"], [[1.0, 2.0]])
     assert out["certainty"][0] == 1.0
     assert math.isfinite(out["certainty"][0])
+
+
+# -- method reliability: weights from how well past predictions matched sightings -------------
+
+SEQUENCE = PLUGIN + '''
+
+import numpy as _np
+from ikaros_py import Module, Output, Parameter
+
+
+class Sequence(Module):
+    """Writes values[t] at tick t (the last one after the end)."""
+    values = Parameter(default=[[0.0]], type="list", doc="one array per tick")
+    y = Output(shape=lambda m: _np.asarray(m.values[0], float).shape, doc="values[t]")
+
+    def init(self):
+        self._v = _np.asarray(self.values, float)
+
+    def tick(self):
+        self.y[...] = self._v[min(self.tick_index, len(self._v) - 1)]
+'''
+
+
+def sequence_graph(write, preds, certs, seen, **params):
+    """k scouts' per-tick predictions (ticks, k, n, 2), certainties and visibility (ticks, k, n)."""
+    write("plug.py", SEQUENCE)
+    preds, certs, seen = (np.asarray(a, float) for a in (preds, certs, seen))
+    lines = ["plugins: [plug.py]", "modules:"]
+    conns = ["connections:"]
+    for i in range(preds.shape[1]):
+        for name, arr, port in (("p", preds, "predictions"), ("c", certs, "certainties"), ("v", seen, "visible")):
+            lines.append(f"  {name}{i}: {{class: Sequence, params: {{values: {yaml_value(arr[:, i].tolist())}}}}}")
+            conns.append(f"  - {{from: {name}{i}.y, to: fusion.{port}}}")
+    opts = ", ".join(f"{k}: {v}" for k, v in params.items())
+    lines.append(f"  fusion: {{class: CooperativeFusion, params: {{{opts}}}}}")
+    g = write("g.yaml", "\n".join(lines + conns) + "\n")
+    rt = Runtime(load_graph(g))
+    out = []
+    for _ in range(len(preds)):
+        rt.step()
+        out.append({k: rt[f"fusion.{k}"].copy() for k in ("prediction", "certainty", "weights", "error")})
+    rt.close()
+    return out
+
+
+def _history(n_learn=20, miss=0.5):
+    """Scout 0 sees the target at (t, 0) for n_learn ticks; scout 1, not seeing it, predicts it
+    `miss` m off; scout 2 predicts it exactly. Then nobody sees it: all three equally certain,
+    scout 0 and 2 predict (10, 0), scout 1 (10, 1)."""
+    preds, certs, seen = [], [], []
+    for t in range(n_learn):
+        preds.append([[[t, 0.0]], [[t, miss]], [[t, 0.0]]])
+        certs.append([[1.0], [0.6], [0.6]])
+        seen.append([[1.0], [0.0], [0.0]])
+    preds.append([[[10.0, 0.0]], [[10.0, 1.0]], [[10.0, 0.0]]])
+    certs.append([[0.6], [0.6], [0.6]])
+    seen.append([[0.0], [0.0], [0.0]])
+    return preds, certs, seen
+
+
+def test_reliability_learns_each_scouts_error_against_sightings_by_others(write):
+    out = sequence_graph(write, *_history(miss=0.5))
+    # scout 1 was 0.5 m off at every sighting by scout 0, scout 2 exact; scout 0 saw it itself
+    np.testing.assert_allclose(out[-1]["error"][:, 0], [0.0, 0.5, 0.0], atol=1e-12)
+    # a sighting wins while it lasts: the seeing scout's prediction, whatever the others say
+    np.testing.assert_allclose(out[5]["prediction"][0], [5.0, 0.0], atol=1e-6)
+
+
+def test_reliability_down_weights_a_scout_that_was_wrong_where_certainty_cannot(write):
+    preds, certs, seen = _history(miss=0.5)
+    rel = sequence_graph(write, preds, certs, seen)[-1]
+    cert = sequence_graph(write, preds, certs, seen, method="certainty")[-1]
+    assert cert["prediction"][0, 1] == pytest.approx(1 / 3)            # equal certainty: the mean
+    w = rel["weights"][:, 0]
+    e2 = 0.03 ** 2
+    np.testing.assert_allclose(w, np.array([1 / e2, 1 / (e2 + 0.25), 1 / e2]) / (2 / e2 + 1 / (e2 + 0.25)))
+    assert rel["prediction"][0, 1] < 0.01                              # follows scouts 0 and 2
+
+
+def test_reliability_uses_certainty_to_the_power(write):
+    preds = [[[[0.0, 0.0]], [[1.0, 0.0]]]]
+    out = sequence_graph(write, preds, [[[0.9], [0.45]]], [[[0.0], [0.0]]], certainty_power=2)[-1]
+    np.testing.assert_allclose(out["weights"][:, 0], [0.8, 0.2])       # 0.81 : 0.2025, no history yet
+    assert out["certainty"][0] == pytest.approx(1 - 0.1 * 0.55)
+
+
+def test_reliability_is_the_default_and_needs_visible(write):
+    assert CooperativeFusion.parameters["method"].default == "reliability"
+    g = fusion_graph(write, [[[1.0, 2.0]], [[3.0, 4.0]]], [[0.9], [0.1]], method="reliability")
+    with pytest.raises(GraphError, match="visible"):
+        Runtime(load_graph(g))

@@ -11,7 +11,7 @@ import pytest
 
 from ikaros_py import Runtime, check_module_class, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.attention.epistemic_action import EpistemicAction, wrap_angle
+from ikaros_py.modules.attention.epistemic_action import EpistemicAction, field_width, wrap_angle
 from ikaros_py.testing import ModuleHarness
 
 DT = 0.1
@@ -283,3 +283,104 @@ class EpistemicAction(_E):
     rt.step()
     assert rt["ea.mode"][0] == TRACK and rt["ea.target_direction"][0] == math.pi / 2   # target 0 at (1, 3)
     rt.close()
+
+
+# -- beyond the paper: lean while tracking, search around the prediction -------------------------
+
+SEARCH = 4
+
+
+def field(fov_deg, heading=0.0, reach=3.0):
+    """VisualFilter.field for a scout at SCOUT: [apex, left corner, right corner]."""
+    half = math.radians(fov_deg) / 2
+    return np.array([SCOUT, [SCOUT[0] + reach * math.cos(heading + half), SCOUT[1] + reach * math.sin(heading + half)],
+                     [SCOUT[0] + reach * math.cos(heading - half), SCOUT[1] + reach * math.sin(heading - half)]])
+
+
+def full_harness(n=2, fov=60.0, **params):
+    params.setdefault("self_index", 1)
+    inputs = {"poses": POSES, "attention": np.zeros(2), "visible": np.zeros(n), "certainty": np.zeros(n),
+              "expected_appearance": np.zeros((n, 2)), "time_to_appearance": np.full(n, -1.0),
+              "prediction": np.zeros((n, 2)), "field": field(fov)}
+    return ModuleHarness(EpistemicAction, params=params, inputs=inputs, tick_duration=DT)
+
+
+def at(deg, r=2.0):
+    """The point at distance r from the scout in direction deg."""
+    return [SCOUT[0] + r * math.cos(math.radians(deg)), SCOUT[1] + r * math.sin(math.radians(deg))]
+
+
+@pytest.mark.parametrize("fov", [10.0, 30.0, 60.0, 179.0, 180.0, 270.0, 359.0, 360.0])
+def test_field_width_is_read_from_the_visual_filters_corners(fov):
+    for heading in (0.0, 2.0, -3.0):
+        assert math.degrees(field_width(field(fov, heading))) == pytest.approx(fov, abs=1e-9)
+
+
+def test_field_width_agrees_with_a_real_visual_filter():
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    for fov in (30.0, 120.0, 360.0):
+        h = ModuleHarness(VisualFilter, params={"self_index": 1, "fov": fov, "targets": [0]},
+                          inputs={"poses": POSES, "heading": np.array([0.7])})
+        h.step()
+        assert math.degrees(field_width(h["field"])) == pytest.approx(fov, abs=1e-9)
+
+
+def test_lean_turns_toward_a_due_reappearance_as_far_as_the_tracked_target_stays_in_view():
+    h = full_harness(fov=60.0, lean_margin=5.0, lead=10)
+    seen = dict(visible=[1.0, 0.0], attention=at(0.0), prediction=[at(0.0), at(80.0)],
+                time_to_appearance=[-1.0, 5.0], expected_appearance=[at(0.0), at(60.0)])
+    h.step(**seen)
+    assert state(h) == (TRACK, pytest.approx(math.radians(25.0)))     # fov/2 - margin
+    h.step(expected_appearance=[at(0.0), at(-12.0)])                   # within reach: straight at it
+    assert state(h) == (TRACK, pytest.approx(math.radians(-12.0)))
+    # not due yet: toward the hidden target's prediction instead (80 degrees: as far as it can)
+    h.step(time_to_appearance=[-1.0, 50.0])
+    assert state(h) == (TRACK, pytest.approx(math.radians(25.0)))
+    h.step(prediction=[at(0.0), at(-20.0)])
+    assert state(h) == (TRACK, pytest.approx(math.radians(-20.0)))
+
+
+def test_lean_keeps_two_visible_targets_in_view():
+    h = full_harness(fov=60.0, lean_margin=5.0)
+    h.step(visible=[1.0, 1.0], attention=at(10.0), prediction=[at(10.0), at(40.0)])
+    assert state(h) == (TRACK, pytest.approx(math.radians(35.0)))     # both in the field
+    h.step(prediction=[at(10.0), at(-10.0)])
+    assert state(h) == (TRACK, pytest.approx(math.radians(-10.0)))    # within reach: at it
+
+
+def test_lean_false_or_no_field_is_the_papers_a_visible_target_wins():
+    seen = dict(visible=[1.0, 0.0], attention=at(0.0), prediction=[at(0.0), at(80.0)],
+                time_to_appearance=[-1.0, 5.0], expected_appearance=[at(0.0), at(60.0)])
+    h = full_harness(lean=False)
+    h.step(**seen)
+    assert state(h) == (TRACK, pytest.approx(0.0))
+    h = harness(n=2)                                                    # no field, no prediction
+    h.step(**{k: v for k, v in seen.items() if k != "prediction"})
+    assert state(h) == (TRACK, pytest.approx(0.0))
+
+
+def test_search_sweeps_around_the_hidden_targets_predicted_direction():
+    h = full_harness(n=1, fov=30.0, linger=0, certainty_threshold=0.9, lead=10)
+    dirs = []
+    for k in range(60):                                                 # the prediction moves 0.5 deg/tick
+        h.step(visible=[0.0], certainty=[0.2], time_to_appearance=[100.0 - k],
+               prediction=[at(90.0 + 0.5 * k)], expected_appearance=[at(150.0)])
+        assert h["mode"][0] == SEARCH
+        dirs.append(math.degrees(h["target_direction"][0]) - (90.0 + 0.5 * k))
+    dirs = np.array(dirs)
+    assert dirs.min() >= -15.0 - 1e-9 and dirs.max() <= 15.0 + 1e-9          # +- fov/2 around it
+    assert dirs.min() < -10.0 and dirs.max() > 10.0                            # both sides (4.6 deg steps)
+    assert np.abs(np.diff(dirs)).max() <= math.degrees(0.08) + 0.5 + 1e-9     # at scan_speed
+    # when its expectation is over, the paper's sweep
+    h.step(time_to_appearance=[-1.0])
+    assert h["mode"][0] == EXPLORE
+    # search false: the sweep at once
+    h = full_harness(n=1, fov=30.0, linger=0, search=False)
+    h.step(visible=[0.0], certainty=[0.2], time_to_appearance=[100.0], prediction=[at(90.0)])
+    assert h["mode"][0] == EXPLORE
+
+
+def test_search_is_not_needed_with_a_field_all_around():
+    h = full_harness(n=1, fov=360.0, linger=0, certainty_threshold=0.9)
+    h.step(visible=[0.0], certainty=[0.2], time_to_appearance=[100.0], prediction=[at(90.0)])
+    assert h["mode"][0] == EXPLORE
