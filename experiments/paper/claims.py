@@ -18,6 +18,9 @@ wheel noise in ``graphs/multi_agent.yaml``; the car's start and sensor noise her
   certain scout) — Figs 6, 8 (medium openings) and 9;
 - ``fov<N>``: scout 1's visual field, the values of ``experiments/fig7.yaml`` — Fig. 7;
 - ``openings_<variant>``: the other variants of ``experiments/fig8.yaml`` — Fig. 8;
+- ``reversed_shared``, ``reversed_per_target``, ``same_per_target``: beyond the paper, guard 1
+  driving its loop the other way round, with associations shared by the guards or learned per
+  guard (``generalize``), and per guard on the one shared path;
 - ``car_color``, ``car_motion``, ``car_two_tunnels`` (a second tunnel on the top straight),
   ``car_uturn`` (a tunnel hiding a U-turn): the car graphs — Fig. 3 and its hidden-track
   variants.
@@ -98,24 +101,49 @@ def _spec_overrides(name: str) -> dict:
     return dict(spec["variants"])
 
 
+def _default_values() -> dict:
+    """The values of graphs/multi_agent.yaml that the figure specs vary: a variant with these
+    values is the default condition and is not run twice."""
+    graph = yaml.safe_load((ROOT / "graphs" / "multi_agent.yaml").read_text())
+    scout = yaml.safe_load((ROOT / "graphs" / "scout.yaml").read_text())
+    return {"obstacles": graph["params"]["obstacles"],
+            "scout1.visual_filter.fov": scout["modules"]["visual_filter"]["params"]["fov"]}
+
+
+REVERSED_PATHS = [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],       # guard 0 as before
+                  [[-0.8, 0.1], [-0.8, 0.8], [0.8, 0.8], [0.8, 0.1]],       # guard 1 the other way round
+                  [], [], [], []]
+PER_TARGET = {f"{s}.attentive_tracker.generalize": "per_target" for s in SCOUTS}
+
+
 def conditions() -> dict:
     """condition name -> (graph file, overrides)."""
     out = {"default": ("multi_agent.yaml", {})}
     for v, ov in _spec_overrides("fig7.yaml").items():
         out[f"fov{v}"] = ("multi_agent.yaml", ov)
-    default_obstacles = yaml.safe_load((ROOT / "graphs" / "multi_agent.yaml").read_text())["params"]["obstacles"]
     for v, ov in _spec_overrides("fig8.yaml").items():
-        if ov.get("obstacles") != default_obstacles:              # the medium openings are the default
-            out[f"openings_{v}"] = ("multi_agent.yaml", ov)
+        out[f"openings_{v}"] = ("multi_agent.yaml", ov)
+    # beyond the paper: guards on different paths, learning shared or per target
+    out["reversed_shared"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS})
+    out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
+    out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
     out.update(CAR_GRAPHS)
     return out
 
 
+def served_by(condition: str) -> str:
+    """The condition whose runs give this one's results: 'default' when its overrides are the
+    default values (fig7's 60 degrees, fig8's medium openings), else itself."""
+    graph, ov = conditions()[condition]
+    defaults = _default_values()
+    if graph == "multi_agent.yaml" and ov and all(k in defaults and defaults[k] == v for k, v in ov.items()):
+        return "default"
+    return condition
+
+
 def _fig8_variants() -> dict:
     """fig8 variant -> the condition that runs it."""
-    default_obstacles = yaml.safe_load((ROOT / "graphs" / "multi_agent.yaml").read_text())["params"]["obstacles"]
-    return {v: ("default" if ov.get("obstacles") == default_obstacles else f"openings_{v}")
-            for v, ov in _spec_overrides("fig8.yaml").items()}
+    return {v: served_by(f"openings_{v}") for v in _spec_overrides("fig8.yaml")}
 
 
 def _multi_agent_with_poolings(work: Path) -> Path:
@@ -229,10 +257,11 @@ def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) ->
     stop the others."""
     seeds = list(range(spec["seeds"]))
     jobs = []
-    for cond in spec["conditions"]:
+    runs = list(dict.fromkeys(served_by(c) for c in spec["conditions"]))
+    for cond in runs:
         ticks = spec["car_ticks"] if cond in CAR_GRAPHS else spec["ticks"]
         jobs += [Job(cond, s, ticks, str(out / cond / f"seed{s}.json")) for s in seeds]
-    results = {c: {} for c in spec["conditions"]}
+    results = {c: {} for c in runs}
     todo = []
     for job in jobs:
         p = Path(job.out)
@@ -262,7 +291,8 @@ def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) ->
                     el = time.monotonic() - t0
                     print(f"claims: {done}/{len(todo)} runs ({j.condition} seed {j.seed}), {el:.0f} s, "
                           f"~{el / done * (len(todo) - done):.0f} s left", file=progress, flush=True)
-    return {c: [r[s] for s in sorted(r)] for c, r in results.items()}, failed
+    by_run = {c: [r[s] for s in sorted(r)] for c, r in results.items()}
+    return {c: by_run[served_by(c)] for c in dict.fromkeys([*spec["conditions"], *runs])}, failed
 
 
 # -- the claims -----------------------------------------------------------------------------------
@@ -288,6 +318,11 @@ def _curves(runs, name) -> np.ndarray:
     return np.array([x[:n] for x in rows])
 
 
+def _from_lap2(c) -> np.ndarray:
+    """Mean of laps 2.. per seed."""
+    return c[:, 1:].mean(axis=1)
+
+
 def _late(curves) -> np.ndarray:
     """Mean of laps 5-10 (or of the laps from 5 on, in a shorter run; the last lap if fewer)."""
     return curves[:, 4:10].mean(axis=1) if curves.shape[1] > 4 else curves[:, -1]
@@ -307,7 +342,28 @@ def evaluate(results: dict) -> list[Claim]:
     for cond in CAR_GRAPHS:
         if cond in results:
             claims += _fig3(cond, results[cond])
+    if {"reversed_shared", "reversed_per_target"} <= set(results):
+        claims += _generalize(results)
     return claims
+
+
+def _mean_scouts_from_lap2(runs) -> np.ndarray:
+    """Per seed: the mean over the scouts of their error from lap 2 on (m)."""
+    return np.mean([_from_lap2(_curves(runs, s)) for s in SCOUTS], axis=0)
+
+
+def _generalize(results) -> list[Claim]:
+    shared, own = (_mean_scouts_from_lap2(results[c]) for c in ("reversed_shared", "reversed_per_target"))
+    out = [Claim("beyond", "guards on different paths (guard 1 the other way round): per-target learning beats "
+                           "shared learning (mean over scouts, laps 2+, mean over seeds)",
+                 f"per_target {_ms(own)} m, shared {_ms(shared)} m, ratio {own.mean() / shared.mean():.2f} "
+                 f"(better in {int((own < shared).sum())}/{len(own)} seeds)", bool(own.mean() < shared.mean()))]
+    if {"default", "same_per_target"} <= set(results):
+        a, b = _mean_scouts_from_lap2(results["default"]), _mean_scouts_from_lap2(results["same_per_target"])
+        out.append(Claim("beyond", "one shared path: per-target and shared learning tie (means within 15%)",
+                         f"per_target {_ms(b)} m, shared {_ms(a)} m, ratio {b.mean() / a.mean():.2f}",
+                         bool(abs(b.mean() / a.mean() - 1.0) <= 0.15)))
+    return out
 
 
 def _fig6(runs) -> list[Claim]:
@@ -330,10 +386,6 @@ def _fig6(runs) -> list[Claim]:
     ranking = " < ".join(f"{s} {v:.3f}" for s, v in sorted(lates.items(), key=lambda kv: kv[1]))
     out.append(Claim("6", "ranking of the scouts by late error (reported, not asserted)", ranking, None))
     return out
-
-
-def _from_lap2(c) -> np.ndarray:
-    return c[:, 1:].mean(axis=1)
 
 
 def _fig9(runs) -> list[Claim]:

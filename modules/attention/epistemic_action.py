@@ -130,8 +130,11 @@ class EpistemicAction(Module):
                      "exploring starts from it (else from the previous target_direction)")
 
     self_index = Parameter(type="int", doc="row of poses holding this scout's own position")
-    certainty_threshold = Parameter(default=0.5, min=0.0, max=1.0,
-                                    doc="anticipate a hidden target whose certainty is at least this")
+    certainty_threshold = Parameter(default=1.0, min=0.0, max=1.0,
+                                    doc="anticipate a hidden target whose certainty is at least this; 1 (default): "
+                                        "only `lead` starts anticipation (certainty is high just after a "
+                                        "disappearance too, and waiting at the reappearance place from then on "
+                                        "hides the other targets); the paper's 'high certainty': e.g. 0.5")
     lead = Parameter(default=10, min=0,
                      doc="ticks before an expected reappearance at which the head turns to its place "
                          "whatever the certainty")

@@ -1,0 +1,10 @@
+# Beyond the paper (its stated future work), over seeds, in the same report format:
+# guard 1 drives its loop the other way round, so a disappearance place has a different
+# outcome for each guard: associations shared by the guards (the paper, generalize: all)
+# against learned per guard (generalize: per_target); and both on the one shared path.
+#   python -m ikaros_paper.claims experiments/beyond.yaml -o beyond.md
+description: per-target learning against shared learning
+seeds: 5
+ticks: 4600
+workers: 2
+conditions: [default, same_per_target, reversed_shared, reversed_per_target]

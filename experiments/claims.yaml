@@ -1,0 +1,15 @@
+# The paper's claims across seeds (issue 9): every condition below runs once per seed, and
+# claims.md reports each claim of Figs 3, 6, 7, 8 and 9 as mean +- sd over the seeds and
+# whether it holds.  The seed moves what an experiment does not control (the guards' start
+# phase and wheel noise; the car's start and sensor noise).
+#   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~10 min on 2 idle cores)
+description: the paper's claims, over seeds
+seeds: 10
+ticks: 4600                  # ten laps of the guards
+car_ticks: 1500              # four passages of the car through each tunnel
+workers: 2
+# fov60 and openings_medium_0.20m are the default condition (run once).  fig7's 120 and 180
+# degrees are left out to keep the report within ~25 min on a shared machine (30, 60 and 360
+# span the range).  The experiments beyond the paper: experiments/beyond.yaml.
+conditions: [default, fov30, fov60, fov360, openings_narrow_0.10m, openings_medium_0.20m,
+             openings_wide_0.35m, car_color, car_motion, car_uturn]
