@@ -87,11 +87,14 @@ class EpistemicAction(Module):
       qualifies). A target due within `lead` always wins, also over lingering
       and exploring.
     2 linger: no target visible for 1..`linger` ticks: look where the focus was at
-      the last tick a target was visible (where it vanished).
+      the last tick a target was visible (where it vanished); with
+      linger_unassociated only when the target that vanished last has no
+      expectation (time_to_appearance < 0).
     4 search: with `search` (and `field`, `prediction` connected), when a hidden
       target has an expectation (time_to_appearance >= 0): sweep back and forth
-      over +-fov/2 around the direction of its `prediction` (the soonest due such
-      target), at scan_speed; the centre follows the prediction.
+      over +-fov/2 around the direction of its `prediction`, at scan_speed; the
+      centre follows the prediction; one full sweep for each such target in turn,
+      the soonest due first.
     3 explore: otherwise sweep at scan_speed from where the head is when
       exploring starts (input `head` if connected and finite, else the previous
       target_direction; at the first tick, where a delayed head still reads 0,
@@ -150,6 +153,11 @@ class EpistemicAction(Module):
                      doc="centre of the back-and-forth exploring arc and the initial target_direction "
                          "(world rad); default: the scout's body heading poses[self_index, 2] at the "
                          "first tick (0 if poses has only x, y)")
+    linger_unassociated = Parameter(default=True,
+                                    doc="linger only after a disappearance without an expectation (the "
+                                        "paper: 'if an unassociated event is triggered the system will focus "
+                                        "the attention where the target disappeared for a while'); false: "
+                                        "after every disappearance")
     lean = Parameter(default=True,
                      doc="while tracking, lean toward a hidden target's due reappearance or predicted place as "
                          "far as the tracked target stays in the field (false: the paper, a visible target wins)")
@@ -199,7 +207,10 @@ class EpistemicAction(Module):
         self._explore_k = 0                          # exploring ticks so far
         self._exploring = False
         self._search_u = 0.0                          # phase of the search sweep, rad of head travel
+        self._search_k = 0                            # sweeps done (which hidden target is searched)
         self._searching = False
+        self._was_vis = np.zeros(n, bool)
+        self._vanished = -1                           # the target that was visible last
         self._lean_margin = math.radians(self.lean_margin)
         self._full_turn = self.scan_width >= 360.0
         self._half = math.radians(self.scan_width) / 2.0
@@ -273,21 +284,31 @@ class EpistemicAction(Module):
         self.target_direction[0] = wrap_angle(track + delta)
 
     def _search(self) -> bool:
-        """Sweep +-fov/2 around the predicted direction of the hidden target due soonest; False if none."""
+        """Sweep +-fov/2 around the predicted direction of a hidden target with an expectation,
+        one full sweep for each such target in turn (the one due soonest first); False if none."""
         if self.prediction is None:
             return False
         half = self._half_field()
         k = self._expected_hidden()
         if k < 0 or not math.isfinite(half) or half >= math.pi:
             return False                             # a field all around sees it anyway: nothing to search
+        w = 2.0 * half
+        if self._searching and self._search_u - half >= 2.0 * w:      # one sweep done: the next target
+            self._search_u = half
+            self._search_k += 1
+        cand = self._cand                            # _expected_hidden left the candidates there
+        ks = np.flatnonzero(cand)
+        if self._searching and len(ks) > 1:
+            k = int(ks[self._search_k % len(ks)])
         centre = self._direction(float(self.prediction[k, 0]), float(self.prediction[k, 1]))
         if not math.isfinite(centre):
             return False
         if not self._searching:                      # start at the centre, moving with scan_speed's sign
             self._searching = True
             self._search_u = half
+            self._search_k = 0
         self._search_u += abs(self.scan_speed) * self.dt
-        w = 2.0 * half                               # triangle wave over [-half, half]
+        # triangle wave over [-half, half]
         u = self._search_u % (2.0 * w)
         offset = (u if u <= w else 2.0 * w - u) - half
         if self.scan_speed < 0:
@@ -296,6 +317,11 @@ class EpistemicAction(Module):
         self._exploring = False
         self.mode[0] = SEARCH
         return True
+
+    def _expects(self, k: int) -> bool:
+        """Whether target k has an expectation (time_to_appearance >= 0); then lingering where it
+        vanished is pointless (paper: an *unassociated* event holds the focus for a while)."""
+        return self.linger_unassociated and k >= 0 and self.time_to_appearance[k] >= 0.0
 
     def _anticipated(self) -> int:
         """Index of the hidden target to anticipate, or -1."""
@@ -354,8 +380,12 @@ class EpistemicAction(Module):
             if math.isfinite(h):
                 self._home = wrap_angle(h)
                 self.target_direction[0] = self._home
+        np.copyto(self._was_vis, self._vis)
         np.greater(self.visible, 0.5, out=self._vis)
         np.logical_not(self._vis, out=self._hidden)
+        np.greater(self._was_vis, self._vis, out=self._b)
+        if self._b.any():
+            self._vanished = int(np.argmax(self._b))
         if self._vis.any():
             self._since_visible = 0
             self._lost_place[...] = self.attention
@@ -367,7 +397,7 @@ class EpistemicAction(Module):
         k = self._anticipated()
         if k >= 0:
             self._set(ANTICIPATE, self.expected_appearance[k])
-        elif self._since_visible <= self.linger:
+        elif self._since_visible <= self.linger and not self._expects(self._vanished):
             self._set(LINGER, self._lost_place)
         elif not (self.search and self._search()):
             self._searching = False

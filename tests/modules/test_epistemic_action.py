@@ -143,7 +143,7 @@ def test_lead_switches_explore_to_anticipate_at_exactly_lead():
 
 
 def test_due_target_overrides_lingering():
-    h = harness(lead=10, linger=50)
+    h = harness(lead=10, linger=50, linger_unassociated=False)
     h.step(visible=[1.0], attention=[4.0, 1.0])
     h.step(visible=[0.0], certainty=[0.1], time_to_appearance=[20.0], expected_appearance=[[1.0, 3.0]])
     assert h["mode"][0] == LINGER                           # not due, not certain: linger
@@ -384,3 +384,32 @@ def test_search_is_not_needed_with_a_field_all_around():
     h = full_harness(n=1, fov=360.0, linger=0, certainty_threshold=0.9)
     h.step(visible=[0.0], certainty=[0.2], time_to_appearance=[100.0], prediction=[at(90.0)])
     assert h["mode"][0] == EXPLORE
+
+
+def test_linger_only_after_an_unassociated_disappearance():
+    """The paper: 'if an unassociated event is triggered the system will focus the attention
+    where the target disappeared for a while'; with an expectation it searches at once."""
+    h = full_harness(n=1, fov=60.0, linger=20, lead=10)
+    h.step(visible=[1.0], attention=at(0.0), prediction=[at(0.0)])
+    h.step(visible=[0.0], certainty=[0.9], time_to_appearance=[50.0], prediction=[at(10.0)],
+           expected_appearance=[at(90.0)])
+    assert h["mode"][0] == SEARCH
+    h = full_harness(n=1, fov=60.0, linger=20, lead=10)
+    h.step(visible=[1.0], attention=at(0.0), prediction=[at(0.0)])
+    h.step(visible=[0.0], certainty=[0.9], time_to_appearance=[-1.0], prediction=[at(0.0)])
+    assert state(h) == (LINGER, pytest.approx(0.0))
+
+
+def test_search_takes_the_hidden_targets_in_turn():
+    h = full_harness(n=2, fov=30.0, linger=0, lead=5)
+    centres = []
+    for k in range(80):
+        h.step(visible=[0.0, 0.0], certainty=[0.2, 0.2], time_to_appearance=[100.0 - k, 150.0 - k],
+               prediction=[at(90.0), at(-90.0)])
+        assert h["mode"][0] == SEARCH
+        d = math.degrees(h["target_direction"][0])
+        centres.append(90 if abs(d - 90) <= 15 + 1e-9 else (-90 if abs(d + 90) <= 15 + 1e-9 else None))
+    assert None not in centres
+    assert centres[0] == 90 and -90 in centres and centres[-1] in (90, -90)
+    first_switch = centres.index(-90)
+    assert 12 <= first_switch <= 15                 # one full sweep (4 x 15 deg at 4.6 deg/tick) first
