@@ -31,8 +31,13 @@ def _overrides(items) -> dict:
 
 def _load(args):
     from .graph import load_graph
-    return load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
-                      plugins=getattr(args, "plugin", None) or [])
+    graph = load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
+                       plugins=getattr(args, "plugin", None) or [])
+    if getattr(args, "replay", None):
+        from .graph.replay import parse_replay, replay
+        for item in args.replay:
+            graph = replay(graph, *parse_replay(item))
+    return graph
 
 
 def cmd_run(args) -> int:
@@ -61,7 +66,7 @@ def cmd_validate(args) -> int:
     graph = _load(args)
     rt = Runtime(graph, seed=0)          # builds and calls every init: modules check their parameters there
     rt.close()
-    net = rt.net
+    net = rt.built
     print(f"{graph.path}: {len(graph.instances)} modules, {len(graph.connections)} connections, "
           f"tick_duration {graph.tick_duration} s, ticks {graph.ticks}")
     print("schedule (tick order):")
@@ -196,21 +201,61 @@ def cmd_plot(args) -> int:
     from .sweep import is_sweep, load_sweep
     rec = load_sweep(args.run) if is_sweep(args.run) else load_recording(args.run)
     default_out = f"{args.figure.rpartition(':')[2]}.png"
-    return _draw(draw, args.figure, rec, args.output or default_out, str(args.run))
+    options = {}
+    if args.tick is not None:
+        import inspect
+        if "tick" not in inspect.signature(draw).parameters:
+            raise GraphError(f"--tick: figure '{args.figure}' draws no single moment (fig5 does)", "--tick")
+        options["tick"] = args.tick
+    return _draw(draw, args.figure, rec, args.output or default_out, str(args.run), **options)
 
 
-def _draw(draw, figure, rec, out, where) -> int:
+def _figure_list() -> str:
+    """The registered figures with the first line of their docstrings (for ``plot --help``)."""
+    from .figures import figure_catalog, load_figure
+    lines = ["", "figures (entry-point group ikaros_py.figures):"]
+    for name in sorted(figure_catalog()):
+        try:
+            doc = (load_figure(name).__doc__ or "").strip().splitlines()
+        except GraphError as exc:
+            doc = [f"(cannot load: {exc.message})"]
+        lines.append(f"  {name:10s} {doc[0] if doc else ''}")
+    return "\n".join(lines) + "\n"
+
+
+def summary_lines(result: dict, limit: int = 24) -> list[str]:
+    """A short text summary of a figure's numbers: its ``table`` (columns, rows) if it has one,
+    else its top-level scalar values (everything else is in the JSON file)."""
+    table = result.get("table") if isinstance(result, dict) else None
+    if isinstance(table, dict) and table.get("columns") and isinstance(table.get("rows"), list):
+        cells = [[str(c) for c in table["columns"]]] + [[str(c) for c in row] for row in table["rows"][:limit]]
+        widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(len(cells[0]))]
+        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
+        lines.insert(1, "  ".join("-" * w for w in widths))
+        if len(table["rows"]) > limit:
+            lines.append(f"... {len(table['rows']) - limit} more rows")
+        return lines
+    lines = []
+    for key, value in (result or {}).items():
+        if isinstance(value, (int, float, str, bool)) or value is None:
+            lines.append(f"{key}: {value}")
+        elif isinstance(value, (list, dict)):
+            lines.append(f"{key}: {len(value)} {'entries' if isinstance(value, dict) else 'items'}")
+    return lines[:limit]
+
+
+def _draw(draw, figure, rec, out, where, **options) -> int:
     from .recording import jsonable
     try:
-        result = draw(rec, out)
+        result = draw(rec, out, **options)
     except (KeyError, ValueError) as exc:
         raise GraphError(f"cannot draw {figure} from this recording: {exc.args[0] if exc.args else exc}",
                          where) from None
-    text = json.dumps(jsonable(result), indent=1)
-    with open(str(out).rsplit(".", 1)[0] + ".json", "w") as fh:
-        fh.write(text + "\n")
-    print(text)
-    print(f"wrote {out}", file=sys.stderr)
+    numbers = str(out).rsplit(".", 1)[0] + ".json"
+    with open(numbers, "w") as fh:
+        fh.write(json.dumps(jsonable(result), indent=1) + "\n")
+    print("\n".join(summary_lines(jsonable(result))))
+    print(f"wrote {out}; the numbers behind it in {numbers}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -223,16 +268,19 @@ def cmd_sweep(args) -> int:
         raise GraphError(f"the spec names no known 'figure' to draw (known: {', '.join(sorted(figures))})",
                          args.spec)
     out = args.out or str(Path("runs") / Path(args.spec).stem)
-    summary = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
-                        overwrite=args.overwrite)
-    failed = {n: r["error"] for n, r in summary["results"].items() if r["status"] != "complete"}
+    index = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
+                      overwrite=args.overwrite, resume=args.resume, record=not args.no_recordings,
+                      executor=args.executor, address=args.address)
+    runs = index["runs"]
+    failed = {n: r.get("error", r["status"]) for n, r in runs.items() if r["status"] != "complete"}
     for name, error in failed.items():
-        print(f"error: variant '{name}': {error}", file=sys.stderr)
+        print(f"error: run '{name}': {error}", file=sys.stderr)
     if not args.quiet:
-        print(f"ran {len(summary['results']) - len(failed)} of {len(summary['results'])} variants into {out}",
-              file=sys.stderr)
-    if args.plot and not failed:
-        return _draw(load_figure(spec["figure"], args.spec), spec["figure"], load_sweep(out), args.plot, out)
+        print(f"ran {len(runs) - len(failed)} of {len(runs)} runs ({len(spec['variants'])} variants x "
+              f"{len(spec['seeds'])} seeds) into {out}; table {Path(out) / 'results.csv'}", file=sys.stderr)
+    if args.plot and len(failed) < len(runs):
+        code = _draw(load_figure(spec["figure"], args.spec), spec["figure"], load_sweep(out), args.plot, out)
+        return EXIT_RUN if failed else code
     return EXIT_RUN if failed else EXIT_OK
 
 
@@ -257,6 +305,9 @@ def make_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
+    r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR",
+                   help="play INSTANCE's connected outputs from the recording in RUN_DIR instead of running "
+                        "it (repeatable); the run ends with the recording")
     r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "
@@ -299,19 +350,33 @@ def make_parser() -> argparse.ArgumentParser:
                                     "it are printed and written next to the image as JSON.")
     pl.add_argument("figure", help="which figure: a name registered in the entry-point group "
                     "ikaros_py.figures (the paper's figures are), or package.module:function, or file.py:function")
-    pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record)")
+    pl.add_argument("run", metavar="RUN_DIR", help="a recording directory (--record) or a sweep directory")
+    pl.add_argument("--tick", type=int, metavar="N", help="the moment to draw, for figures of one moment (fig5)")
     pl.add_argument("-o", "--output", help="image file (default FIGURE.png); numbers go to the same name .json")
     pl.set_defaults(func=cmd_plot)
+    plain_help = pl.format_help
+    pl.format_help = lambda: plain_help() + _figure_list()     # only when asked: it imports the figures
 
     sw = sub.add_parser("sweep", help="run a graph under several sets of overrides (a sweep spec)",
-                        description="Run every variant of a sweep spec into OUT/<variant>/ (in parallel), "
-                                    "then optionally draw the spec's figure.")
+                        description="Run every variant x seed of a sweep spec into OUT/<variant>/seed<k>/ (in "
+                                    "parallel), write OUT/results.csv as runs finish and OUT/sweep.json (the "
+                                    "index), then optionally draw the spec's figure. Exit 1 if a run failed, "
+                                    "130/143 on SIGINT/SIGTERM (finished runs are kept: --resume goes on).")
     sw.add_argument("spec", help="the sweep spec (YAML), e.g. experiments/fig7.yaml")
     sw.add_argument("--out", help="sweep directory (default runs/<spec name>)")
-    sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    sw.add_argument("--workers", type=int, default=2, help="runs at once (default 2): worker processes")
     sw.add_argument("--ticks", type=int, help="override the spec's ticks (e.g. a quick look)")
     sw.add_argument("--plot", metavar="OUT.png", help="draw the spec's figure into this file when done")
     sw.add_argument("--overwrite", action="store_true", help="allow a non-sweep directory as --out")
+    sw.add_argument("--resume", action="store_true",
+                    help="skip the runs already complete in --out (the same spec; a changed one is refused)")
+    sw.add_argument("--no-recordings", action="store_true",
+                    help="keep no recordings, only results.csv (figures that need traces cannot be drawn)")
+    sw.add_argument("--executor", choices=("local", "dask"), default="local",
+                    help="local: worker processes on this machine (default); dask: a Dask cluster "
+                         "(needs the 'dask' extra)")
+    sw.add_argument("--address", metavar="tcp://HOST:PORT",
+                    help="the scheduler of an existing Dask cluster (default: a LocalCluster of --workers)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     sw.set_defaults(func=cmd_sweep)
 

@@ -37,18 +37,13 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
 
+from ..geometry import wrap_angle_scalar as wrap_angle
+
 __all__ = ["EpistemicAction", "wrap_angle", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
            "SEARCH"]
 
 TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH = 0, 1, 2, 3, 4
 _TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: float) -> float:
-    """a wrapped to (-pi, pi] (pi stays pi, -pi becomes pi); exact when already inside."""
-    if -math.pi < a <= math.pi:
-        return a
-    return math.pi - (math.pi - a) % _TWO_PI
 
 
 def field_width(field) -> float:
