@@ -47,10 +47,11 @@ import yaml
 
 from . import occlusion
 from .fig3 import numbers as fig3_numbers
-from .multi_agent_figures import per_lap_error
+from .laps import lap_means
 
 ROOT = Path(__file__).resolve().parent.parent.parent          # the repository (editable install)
 EXPERIMENTS = Path(__file__).resolve().parent.parent
+CLAIMS_SPECS = ("claims.yaml", "beyond.yaml")     # the claims specs shipped in experiments/ (not sweeps)
 SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "workers", "conditions", "graphs"}
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
 POOLINGS = {"fusion": None, "fusion_certainty": "certainty", "fusion_best": "best"}
@@ -219,14 +220,23 @@ def _jsonable(o):
     raise TypeError(f"not JSON: {type(o).__name__}")
 
 
+def per_lap_error(error, laps) -> list[float]:
+    """Mean error per complete lap (the paper's measure: every tick of the lap), averaged over
+    the guards: column g of ``error`` (ticks, n) is guard g, its laps from ``laps[:, g]``."""
+    error, laps = np.asarray(error), np.asarray(laps)
+    per_guard = [lap_means(error[:, g], laps[:, g]) for g in range(error.shape[1])]
+    n = min(len(p) for p in per_guard)
+    return np.mean([p[:n] for p in per_guard], axis=0).tolist() if n else []
+
+
 def multi_agent_measures(rec) -> dict:
     """Per-lap mean error (m, both guards) of every scout and pooling in a multi-agent run."""
     laps = rec["sim.laps"]
-    out = {s: per_lap_error(rec[f"{s}.error.error"], laps).tolist() for s in SCOUTS}
+    out = {s: per_lap_error(rec[f"{s}.error.error"], laps) for s in SCOUTS}
     for name in POOLINGS:
         key = f"{name}_error.error"
         if key in rec:
-            out[name] = per_lap_error(rec[key], laps).tolist()
+            out[name] = per_lap_error(rec[key], laps)
     return {"per_lap_error_m": out}
 
 

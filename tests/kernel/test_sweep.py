@@ -102,6 +102,11 @@ def test_every_shipped_experiment_loads_and_names_a_known_figure():
     from ikaros_py.sweep import check_variants
     specs = sorted((Path(__file__).parents[2] / "experiments").glob("*.yaml"))
     assert {p.stem for p in specs} >= {"fig3", "fig6", "fig7", "fig8", "fig9", "uturn"}
+    # claims specs (claims.yaml, beyond.yaml: several graphs, read by ikaros_paper.claims) load there
+    from ikaros_paper.claims import CLAIMS_SPECS, load_spec as load_claims_spec
+    for path in [p for p in specs if p.name in CLAIMS_SPECS]:
+        load_claims_spec(path)
+    specs = [p for p in specs if p.name not in CLAIMS_SPECS]
     for path in specs:
         spec = load_spec(path)
         assert spec["figure"] in figure_catalog(), path
