@@ -2,9 +2,12 @@
 # guard 1 drives its loop the other way round, so a disappearance place has a different
 # outcome for each guard: associations shared by the guards (the paper, generalize: all)
 # against learned per guard (generalize: per_target); and both on the one shared path.
+# And a route that forks behind the wall (graphs/branching.yaml, branch taken with p = 0.3):
+# the learned probabilities of the two outcomes, and where the prediction heads.
 #   python -m ikaros_paper.claims experiments/beyond.yaml -o beyond.md
 description: per-target learning against shared learning
 seeds: 5
 ticks: 4600
 workers: 2
-conditions: [default, same_per_target, reversed_shared, reversed_per_target]
+branch_ticks: 10000          # twenty-one laps: twenty passages of the fork after the first lap
+conditions: [default, same_per_target, reversed_shared, reversed_per_target, branching]

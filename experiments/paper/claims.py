@@ -52,7 +52,7 @@ from .laps import lap_means
 ROOT = Path(__file__).resolve().parent.parent.parent          # the repository (editable install)
 EXPERIMENTS = Path(__file__).resolve().parent.parent
 CLAIMS_SPECS = ("claims.yaml", "beyond.yaml")     # the claims specs shipped in experiments/ (not sweeps)
-SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "workers", "conditions", "graphs"}
+SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions"}
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
 POOLINGS = {"fusion": None, "fusion_certainty": "certainty", "fusion_best": "best"}
 CAR_GRAPHS = {"car_color": ("car_color.yaml", {}), "car_motion": ("car_motion.yaml", {}),
@@ -80,8 +80,9 @@ def load_spec(path) -> dict:
     if unknown:
         raise SpecError(f"{path}:1: unknown key(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(SPEC_KEYS))}")
     out = {"seeds": spec.get("seeds", 10), "ticks": spec.get("ticks", 4600), "car_ticks": spec.get("car_ticks", 1040),
-           "workers": spec.get("workers", 2), "conditions": spec.get("conditions"), "path": path}
-    for key in ("seeds", "ticks", "car_ticks", "workers"):
+           "branch_ticks": spec.get("branch_ticks", 10000), "workers": spec.get("workers", 2),
+           "conditions": spec.get("conditions"), "path": path}
+    for key in ("seeds", "ticks", "car_ticks", "branch_ticks", "workers"):
         v = out[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise SpecError(f"{path}: '{key}' must be a positive integer, got {v!r}")
@@ -128,6 +129,7 @@ def conditions() -> dict:
     out["reversed_shared"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS})
     out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
     out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
+    out["branching"] = ("branching.yaml", {})
     out.update(CAR_GRAPHS)
     return out
 
@@ -193,19 +195,23 @@ def run_job(job: Job) -> dict:
     work = Path(tempfile.mkdtemp(prefix=f"claims_{job.condition}_{job.seed}_"))
     try:
         signals = None                                        # the graph's record: list
-        if job.condition in CAR_GRAPHS:
+        if job.condition == "branching":
+            measures = branching_measures(ROOT / "graphs" / graph, job.seed, job.ticks, work)
+            overrides = {}
+        elif job.condition in CAR_GRAPHS:
             path, overrides = ROOT / "graphs" / graph, {**overrides, **_car_overrides(job.seed)}
             loc = "motion_tracker" if job.condition == "car_motion" else "color_tracker"
             signals = ["scene.true_position", "scene.occluded", "scene.lap", f"{loc}.certainty", "attentive_tracker.*"]
         else:
             path = _multi_agent_with_poolings(work)
-        rt = Runtime(load_graph(path, overrides=overrides), seed=job.seed)
-        try:
-            rt.run(job.ticks, record=work / "rec", signals=signals)
-        finally:
-            rt.close()
-        rec = load_recording(work / "rec")
-        measures = car_measures(rec) if job.condition in CAR_GRAPHS else multi_agent_measures(rec)
+        if job.condition != "branching":
+            rt = Runtime(load_graph(path, overrides=overrides), seed=job.seed)
+            try:
+                rt.run(job.ticks, record=work / "rec", signals=signals)
+            finally:
+                rt.close()
+            rec = load_recording(work / "rec")
+            measures = car_measures(rec) if job.condition in CAR_GRAPHS else multi_agent_measures(rec)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     measures.update(condition=job.condition, seed=job.seed, ticks=job.ticks, overrides=overrides)
@@ -240,6 +246,55 @@ def multi_agent_measures(rec) -> dict:
     return {"per_lap_error_m": out}
 
 
+BRANCH_VANISH = (-0.14, 0.8)      # where the guard leaves the middle opening's view (graphs/branching.yaml)
+
+
+def branching_measures(graph, seed: int, ticks: int, work: Path) -> dict:
+    """graphs/branching.yaml: the learned outcomes of the disappearance at the fork and how
+    often the guard really took each route; whether the prediction heads for the likelier one."""
+    from ikaros_py import Runtime, load_graph, load_recording
+    rt = Runtime(load_graph(graph), seed=seed)
+    try:
+        rt.run(ticks, record=work / "rec")
+        modules = rt.built.modules
+        tracker, sim = modules["attentive_tracker"], modules["sim"]
+        assoc = tracker.associations()
+        routes = list(sim.route_log[0])
+        p_branch = float(sim.branch_probability[0])
+        radius = float(tracker.matching_radius)
+    finally:
+        rt.close()
+    rec = load_recording(work / "rec")
+    fork = [a for a in assoc if np.hypot(a["x"] - BRANCH_VANISH[0], a["y"] - BRANCH_VANISH[1]) <= radius
+            and a["successes"] >= 2]
+    # the route's outcome: the branch reappears lower (y 0.62) than the path (y 0.8)
+    path_p = sum(a["p"] for a in fork if a["y2"] > 0.71)
+    branch_p = sum(a["p"] for a in fork if a["y2"] <= 0.71)
+    path_place = next((a for a in sorted(fork, key=lambda a: -a["p"]) if a["y2"] > 0.71), None)
+    # ticks hidden after leaving the view at the fork, from lap 3 on: is the expected
+    # reappearance the path's (the likelier route's) place?
+    vis = np.asarray(rec["attentive_tracker.visible"])[:, 0] > 0.5
+    pos = np.asarray(rec["sim.positions"])[:, 0]
+    exp = np.asarray(rec["attentive_tracker.expected_appearance"])[:, 0]
+    laps = np.asarray(rec["sim.laps"])[:, 0]
+    toward, hidden = 0, 0
+    t = 1
+    while t < len(vis):
+        if vis[t - 1] and not vis[t] and np.hypot(*(pos[t - 1] - BRANCH_VANISH)) <= radius and laps[t] >= 2:
+            end = t
+            while end < len(vis) and not vis[end]:
+                end += 1
+            if path_place is not None:
+                d = np.hypot(exp[t:end, 0] - path_place["x2"], exp[t:end, 1] - path_place["y2"])
+                toward += int((d <= radius).sum())
+            hidden += end - t
+            t = end
+        t += 1
+    return {"passages": len(routes), "branch_fraction": float(np.mean(routes)) if routes else float("nan"),
+            "branch_probability": p_branch, "learned_path_p": path_p, "learned_branch_p": branch_p,
+            "outcomes_at_fork": len(fork), "prediction_toward_likelier": toward / hidden if hidden else float("nan")}
+
+
 def car_measures(rec) -> dict:
     """Per tunnel passage: fig3's numbers plus the hidden path's length and the shape of the
     certainty and prediction while hidden."""
@@ -269,7 +324,8 @@ def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) ->
     jobs = []
     runs = list(dict.fromkeys(served_by(c) for c in spec["conditions"]))
     for cond in runs:
-        ticks = spec["car_ticks"] if cond in CAR_GRAPHS else spec["ticks"]
+        ticks = spec["car_ticks"] if cond in CAR_GRAPHS else (spec["branch_ticks"] if cond == "branching"
+                                                               else spec["ticks"])
         jobs += [Job(cond, s, ticks, str(out / cond / f"seed{s}.json")) for s in seeds]
     results = {c: {} for c in runs}
     todo = []
@@ -354,7 +410,32 @@ def evaluate(results: dict) -> list[Claim]:
             claims += _fig3(cond, results[cond])
     if {"reversed_shared", "reversed_per_target"} <= set(results):
         claims += _generalize(results)
+    if "branching" in results:
+        claims += _branching(results["branching"])
     return claims
+
+
+def _branching(runs) -> list[Claim]:
+    p = runs[0]["branch_probability"]
+    path_p = np.array([r["learned_path_p"] for r in runs])
+    branch_p = np.array([r["learned_branch_p"] for r in runs])
+    drawn = np.array([r["branch_fraction"] for r in runs])
+    toward = np.array([r["prediction_toward_likelier"] for r in runs])
+    err = np.maximum(np.abs(path_p - (1 - drawn)), np.abs(branch_p - drawn))   # against what happened
+    nominal = np.abs(branch_p - p)
+    return [
+        Claim("beyond", f"a route forking behind the wall (p = {1 - p:.1f} / {p:.1f}): after "
+                        f"{min(r['passages'] for r in runs)} passages the learned probabilities are within 0.1 of "
+                        "how often the guard took each route",
+              f"learned path {_ms(path_p, 2)}, branch {_ms(branch_p, 2)}; taken: branch {_ms(drawn, 2)}; worst "
+              f"error {err.max():.2f}", bool(err.max() <= 0.1)),
+        Claim("beyond", f"the learned branch probability against the nominal {p:.1f} (reported: 20 passages of "
+                        "a 0.3 coin vary by ± 0.1 themselves)",
+              f"|learned − {p:.1f}| {_ms(nominal, 2)}; mean learned {branch_p.mean():.2f}", None),
+        Claim("beyond", "the prediction heads for the likelier route while the guard is hidden behind the fork "
+                        "(fraction of hidden ticks, lap 3 on)",
+              f"{_ms(toward, 2)}", bool(toward.mean() >= 0.9)),
+    ]
 
 
 def _mean_scouts_from_lap2(runs) -> np.ndarray:

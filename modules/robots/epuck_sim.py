@@ -156,6 +156,12 @@ class EpuckSim(Module):
     default 0.06 m, 0.8 cm at 0.04 m), and a lap takes P / speed within about 1%
     (the corner cut and the slowing down in turns about cancel).
 
+    A route that forks: a follower with a ``branches`` entry (a second closed polyline
+    from the same first vertex) draws, each time it passes that vertex, whether its next
+    lap follows the branch (probability ``branch_probability``, from ``self.rng``) or its
+    path; the first lap from the start follows the path.  Its ``laps`` counts passes of
+    the first vertex, and ``route_log[i]`` lists the routes drawn (0 path, 1 branch).
+
     After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
     (indices of path followers), ``progress(i)`` (arc length driven along the path by
     robot i, m) and ``path_points(i)`` ((n, 2) vertices, or an empty (0, 2) array).
@@ -190,6 +196,15 @@ class EpuckSim(Module):
                             doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
                                 "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
 
+    branches = Parameter(default=[], type="list", items="float", shape=(None, None, 2), unit="m",
+                         doc="one entry per robot: [] or a second closed polyline (metres, world frame) starting "
+                             "at the same first vertex as its path; on each lap the robot takes it instead of "
+                             "its path with probability branch_probability (a route that forks, e.g. behind an "
+                             "occluder)")
+    branch_probability = Parameter(default=[], type="list", items="float", shape=(None,), min=0.0, max=1.0,
+                                   doc="one entry per robot: the probability (0..1) of taking its branch on a lap, "
+                                       "drawn from rng as the robot passes its first vertex; missing entries are 0")
+
     poses = Output(shape=_n_robots, doc="(n, 3) [x, y, theta] of every robot: metres, radians, world frame")
     positions = Output(shape=_n_robots_2, doc="(n, 2) [x, y] of every robot, metres, world frame")
     laps = Output(shape=_n_robots_1, doc="(n,) completed laps of each path follower since its start, from "
@@ -215,6 +230,7 @@ class EpuckSim(Module):
                 raise self.parameter_error(name, f"must be a number in [0, {top:g}], got {value!r}" if top < math.inf
                                            else f"must be a non-negative number, got {value!r}")
         paths = self._check_paths(n)
+        self._branch_lines = self._check_branches(n, paths)
         starts = self._check_start(n)
         pose[:, 2] = wrap_angle(pose[:, 2])
 
@@ -223,7 +239,8 @@ class EpuckSim(Module):
         self.path_length = [0.0] * n
         f = len(self.followers)
         self._fidx = np.array(self.followers, dtype=np.intp)
-        smax = max([len(paths[i].points) for i in self.followers], default=1)
+        smax = max([len(paths[i].points) for i in self.followers] +
+                   [len(b.points) for b in self._branch_lines if b is not None], default=1)
         # Padded per-follower segment tables (f, smax): start point, direction, length,
         # arc length at the segment start; padding has length 0 and is never used.
         self._A = np.zeros((f, smax, 2))
@@ -286,6 +303,11 @@ class EpuckSim(Module):
         self._nok = np.zeros(w, bool)
         self._q = np.zeros(w + (2,))
         self._noise = np.zeros((f, 2))
+        # branching routes: rows that fork, the lap they are on, the route they take (0 path, 1 branch)
+        self._forking = [row for row, i in enumerate(self.followers) if self._branch_lines[i] is not None]
+        self._route = np.zeros(f, dtype=np.intp)
+        self._lap_count = np.zeros(f)
+        self.route_log = {i: [] for i in self.followers if self._branch_lines[i] is not None}
         self._write_outputs()
 
     def _check_paths(self, n):
@@ -304,6 +326,70 @@ class EpuckSim(Module):
                 raise self.parameter_error("paths", f"entry {i} {exc}, got {p!r}") from None
             out.append(arr)
         return out
+
+    def _check_branches(self, n, paths):
+        """The branch polyline of each robot (None where there is none), checked."""
+        branches, probs = self.branches, self.branch_probability
+        for name, value in (("branches", branches), ("branch_probability", probs)):
+            if len(value) > n:
+                raise self.parameter_error(name, f"has {len(value)} entries but there are {n} robots")
+        out = []
+        for i in range(n):
+            b = branches[i] if i < len(branches) else None
+            if not b:
+                out.append(None)
+                continue
+            if paths[i] is None:
+                raise self.parameter_error("branches", f"entry {i}: robot {i} has no path to branch from")
+            try:
+                line = ClosedPolyline(b, min_points=2)
+            except ValueError as exc:
+                raise self.parameter_error("branches", f"entry {i} {exc}, got {b!r}") from None
+            if not np.allclose(line.points[0], paths[i].points[0]):
+                raise self.parameter_error("branches", f"entry {i} starts at {line.points[0].tolist()}, not at "
+                                           f"its path's first vertex {paths[i].points[0].tolist()}")
+            out.append(line)
+        self._branch_p = [float(probs[i]) if i < len(probs) and probs[i] is not None else 0.0 for i in range(n)]
+        return out
+
+    def _set_route(self, row, line) -> None:
+        """Make follower ``row`` follow ``line`` from its first vertex: its segment tables."""
+        smax = self._A.shape[1]
+        k = len(line.points)
+        for arr in (self._A, self._D):
+            arr[row] = 0.0
+        self._len[row] = 0.0
+        self._cum[row] = 0.0
+        self._cum_lookup[row] = np.inf
+        self._A[row, :k], self._D[row, :k], self._len[row, :k] = line.points, line.segments, line.lengths
+        self._cum[row, :k] = line.starts
+        self._cum_lookup[row, :k] = line.starts
+        self._nseg[row] = k
+        self._L[row] = line.length
+        self._len2[row] = np.where(self._len[row] > 0, self._len[row] ** 2, 1.0)
+        self._valid[row] = self._len[row] > 0
+        for two, one in ((self._A2, self._A), (self._D2, self._D), (self._len_2, self._len),
+                         (self._len2_2, self._len2), (self._valid2, self._valid), (self._cum2, self._cum)):
+            two[row, :smax] = one[row]
+            two[row, smax:] = one[row]
+        self._lensafe_2[row] = np.sqrt(self._len2_2[row])
+        self._shift2[row, :smax] = 0.0
+        self._shift2[row, smax:] = line.length
+        self._back[row] = min(self.lookahead, 0.25 * line.length)
+        self._ahead[row] = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
+                               0.5 * line.length - self._back[row])
+
+    def _fork(self) -> None:
+        """At the first vertex, a forking follower draws the route of its next lap."""
+        for row in self._forking:
+            if self._s[row] < self._L[row]:
+                continue
+            i = self.followers[row]
+            self._s[row] -= self._L[row]                  # arc length from the first vertex again
+            self._lap_count[row] += 1
+            self._route[row] = int(self.rng.random() < self._branch_p[i])
+            self._set_route(row, self._branch_lines[i] if self._route[row] else self._lines[row])
+            self.route_log[i].append(int(self._route[row]))
 
     def _random_starts(self, starts):
         """``starts`` with the random shift and jitter added (lap fractions wrapped to [0, 1));
@@ -351,6 +437,8 @@ class EpuckSim(Module):
     def tick(self):
         if self.followers:
             self._project()
+            if self._forking:
+                self._fork()
         self._write_outputs()
         if self.followers:
             self._pursue()
@@ -362,6 +450,8 @@ class EpuckSim(Module):
         self.positions[...] = self._pose[:, :2]
         if self.followers:
             self.laps[self._fidx] = np.floor((self._s - self._s0) / self._L)
+            for row in self._forking:                     # laps: passes of the first vertex
+                self.laps[self.followers[row]] = self._lap_count[row]
 
     def _project(self):
         """Advance s by projecting each follower onto its path within the window around s."""
