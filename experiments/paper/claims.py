@@ -81,7 +81,8 @@ def load_spec(path) -> dict:
         raise SpecError(f"{path}:1: unknown key(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(SPEC_KEYS))}")
     out = {"seeds": spec.get("seeds", 10), "ticks": spec.get("ticks", 4600), "car_ticks": spec.get("car_ticks", 1040),
            "branch_ticks": spec.get("branch_ticks", 10000), "workers": spec.get("workers", 2),
-           "conditions": spec.get("conditions"), "path": path}
+           "conditions": spec.get("conditions"), "path": path,
+           "description": str(spec.get("description", "the paper's claims across seeds"))}
     for key in ("seeds", "ticks", "car_ticks", "branch_ticks", "workers"):
         v = out[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -431,7 +432,7 @@ def _branching(runs) -> list[Claim]:
               f"error {err.max():.2f}", bool(err.max() <= 0.1)),
         Claim("beyond", f"the learned branch probability against the nominal {p:.1f} (reported: 20 passages of "
                         "a 0.3 coin vary by ± 0.1 themselves)",
-              f"|learned − {p:.1f}| {_ms(nominal, 2)}; mean learned {branch_p.mean():.2f}", None),
+              f"distance from {p:.1f}: {_ms(nominal, 2)}; mean learned {branch_p.mean():.2f}", None),
         Claim("beyond", "the prediction heads for the likelier route while the guard is hidden behind the fork "
                         "(fraction of hidden ticks, lap 3 on)",
               f"{_ms(toward, 2)}", bool(toward.mean() >= 0.9)),
@@ -443,17 +444,29 @@ def _mean_scouts_from_lap2(runs) -> np.ndarray:
     return np.mean([_from_lap2(_curves(runs, s)) for s in SCOUTS], axis=0)
 
 
+def _mean_scouts_late(runs) -> np.ndarray:
+    """Per seed: the mean over the scouts of their error in laps 5-10 (m)."""
+    return np.mean([_late(_curves(runs, s)) for s in SCOUTS], axis=0)
+
+
 def _generalize(results) -> list[Claim]:
     shared, own = (_mean_scouts_from_lap2(results[c]) for c in ("reversed_shared", "reversed_per_target"))
     out = [Claim("beyond", "guards on different paths (guard 1 the other way round): per-target learning beats "
                            "shared learning (mean over scouts, laps 2+, mean over seeds)",
                  f"per_target {_ms(own)} m, shared {_ms(shared)} m, ratio {own.mean() / shared.mean():.2f} "
-                 f"(better in {int((own < shared).sum())}/{len(own)} seeds)", bool(own.mean() < shared.mean()))]
+                 f"(better in {int((own < shared).sum())}/{len(own)} seeds; laps 5-10: ratio "
+                 f"{_mean_scouts_late(results['reversed_per_target']).mean() / _mean_scouts_late(results['reversed_shared']).mean():.2f})",
+                 bool(own.mean() < shared.mean()))]
     if {"default", "same_per_target"} <= set(results):
-        a, b = _mean_scouts_from_lap2(results["default"]), _mean_scouts_from_lap2(results["same_per_target"])
-        out.append(Claim("beyond", "one shared path: per-target and shared learning tie (means within 15%)",
-                         f"per_target {_ms(b)} m, shared {_ms(a)} m, ratio {b.mean() / a.mean():.2f}",
-                         bool(abs(b.mean() / a.mean() - 1.0) <= 0.15)))
+        # the plateau: learning per guard needs each guard to see each outcome itself, so it is
+        # slower in laps 2-4 (reported), and the same once both have learned
+        a, b = _mean_scouts_late(results["default"]), _mean_scouts_late(results["same_per_target"])
+        early = (_mean_scouts_from_lap2(results["same_per_target"]).mean()
+                 / _mean_scouts_from_lap2(results["default"]).mean())
+        out.append(Claim("beyond", "one shared path: per-target and shared learning tie once learned (laps 5-10, "
+                                   "means within 15%)",
+                         f"per_target {_ms(b)} m, shared {_ms(a)} m, ratio {b.mean() / a.mean():.2f} (laps 2+: "
+                         f"{early:.2f}: learning alone is slower)", bool(abs(b.mean() / a.mean() - 1.0) <= 0.15)))
     return out
 
 
@@ -518,9 +531,11 @@ def _fig7(by_fov: dict) -> list[Claim]:
     if wide.shape[1] >= 5:
         narrow = curves[fovs[0]]
         ratio = narrow[:, 4].mean() / wide[:, 4].mean()
-        out.append(Claim("7", f"narrow fields approach the wide ones by lap 5 ({fovs[0]}° / {fovs[-1]}° at lap 5 ≤ 1.5)",
-                         f"lap 5: {fovs[0]}° {_ms(narrow[:, 4])} m, {fovs[-1]}° {_ms(wide[:, 4])} m, ratio {ratio:.2f}",
-                         bool(ratio <= 1.5)))
+        med = np.median(narrow[:, 4]) / np.median(wide[:, 4])
+        out.append(Claim("7", f"narrow fields approach the wide ones by lap 5: {fovs[0]}° / {fovs[-1]}° at lap 5 "
+                              "(the issue: state the ratio found)",
+                         f"lap 5: {fovs[0]}° {_ms(narrow[:, 4])} m, {fovs[-1]}° {_ms(wide[:, 4])} m; ratio of the "
+                         f"means {ratio:.2f}, of the medians {med:.2f}", None))
     return out
 
 
@@ -591,7 +606,7 @@ def _fig3(cond: str, runs) -> list[Claim]:
 def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
     n = {c: len(r) for c, r in results.items()}
     asserted = [c for c in claims if c.holds is not None]
-    lines = ["# The paper's claims across seeds", "",
+    lines = [f"# {spec.get('description', 'Claims across seeds')[:1].upper()}{spec.get('description', '')[1:]}", "",
              f"Made by `python -m ikaros_paper.claims {spec['path']}`: {spec['seeds']} seeds per condition, "
              f"{spec['ticks']} ticks per multi-agent run, {spec['car_ticks']} per car run "
              f"({sum(n.values())} runs). Mean ± sd over seeds.", "",
