@@ -64,13 +64,8 @@ class Runtime:
     def tick_index(self) -> int:
         return self.clock.tick
 
-    @property
-    def order(self) -> list[str]:
-        return self.built.order
-
-    @property
-    def outputs(self) -> dict[str, np.ndarray]:
-        return self.built.outputs
+    order = property(lambda self: self.executor.order, doc="Instance names in tick order.")
+    outputs = property(lambda self: self.executor.outputs, doc="Full output name -> its live array.")
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -189,10 +184,11 @@ class Runtime:
         ends the run, as a video file does)."""
         if ticks is None:
             return
-        for name, mod in self.net.modules.items():
+        for name, mod in self.built.modules.items():
             left = mod.available_ticks()
             if left is not None and left < ticks:
-                where = f"{mod._binding.where}: " if str(mod._binding.where) else ""
+                place = str(self.graph.instances[name].where)
+                where = f"{place}: " if place else ""
                 warnings.warn(f"{where}module '{name}' ({type(mod).__name__}) has data for {left} ticks, fewer "
                               f"than the {ticks} this run asks for: the run ends after {left}",
                               RuntimeWarning, stacklevel=3)

@@ -8,6 +8,7 @@ classes.  Shapes are the builder's business (see ``build.py``).
 """
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import math
 import re
@@ -18,15 +19,17 @@ import yaml
 from ..errors import GraphError, did_you_mean
 from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
-from .model import ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
-from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
+from .arithmetic import ExpressionError, evaluate
+from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
+from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
+from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
-TOP_KEYS = ("description", "params", "tick_duration", "ticks", "plugins", "modules", "connections", "record")
-MODULE_KEYS = ("class", "graph", "params", "description")
-CONNECTION_KEYS = ("from", "to", "delay")
 NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-SUBST_RE = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
-OVERRIDE_WHERE = "--set"
+SUBST_RE = re.compile(r"\$\{([^{}]*)\}")           # ${name} or ${arithmetic}, see arithmetic.py
+NAME_ONLY_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*$")
+GLOB_CHARS = re.compile(r"[*?\[]")
+COUNT_KEYS = {"count", "item"}         # a list item {count: N, item: X} becomes N items (see _substitute)
+MAX_COUNT = 100_000
 GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
 
 
@@ -50,6 +53,16 @@ class _Scope:
         return False, None, None
 
 
+class _Index(_Scope):
+    """The scope of one copy of a ``count:`` entry (or list item): ``i`` = 1..N, all else
+    from the enclosing scope."""
+
+    def __init__(self, parent: "_Scope | None", i: int):
+        super().__init__(parent.name if parent is not None else "", parent)
+        self.values["i"], self.where["i"] = i, Where("count")
+        self.declared.add("i")
+
+
 def specialize(cls, full: str, values: dict, param_where: dict, where: Where) -> type:
     """``cls.specialize`` for one instance: the class whose ports fit its parameters."""
     def locate(param, message):
@@ -58,18 +71,62 @@ def specialize(cls, full: str, values: dict, param_where: dict, where: Where) ->
     return cls.specialize(values, locate)
 
 
-def load_graph(path, overrides: dict | None = None, plugins=(), registry: Registry | None = None) -> Graph:
-    """Load and check a graph file.
+def load_graph(source, overrides: dict | None = None, plugins=(), registry: Registry | None = None,
+               base_dir=None) -> Graph:
+    """Load and check a graph: the one way in, for files, code and tests alike.
 
-    ``overrides`` maps ``instance.param`` (or ``group.param``, or a top-level graph
-    parameter name) to a value; strings are parsed like command-line text.
-    ``plugins`` are extra plugin files or import paths, as ``--plugin`` gives them.
-    Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad input.
+    ``source`` is a graph file (a path), a mapping with the keys of a graph file, or
+    YAML text (a string holding a newline or starting with ``{``).  A mapping or
+    text is checked exactly as a file is; its relative plugin files and group graph
+    files are found from ``base_dir`` (default: the current directory) and errors
+    name it ``<graph>``.  ``overrides`` maps ``instance.param`` (or ``group.param``,
+    or a top-level graph parameter name) to a value; strings are parsed like
+    command-line text.  ``plugins`` are extra plugin files, import paths or Module
+    classes (as ``--plugin`` gives them; a mapping's ``plugins:`` may list classes
+    too).  Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad
+    input.
     """
     registry = registry or Registry()
     for spec in plugins:
-        registry.add_plugin(spec, base_dir=Path.cwd(), file="--plugin")
-    return _Loader(registry, overrides or {}).load(Path(path))
+        _add_plugin(registry, spec, Path.cwd(), "--plugin", None)
+    loader = _Loader(registry, overrides or {})
+    if base_dir is not None:
+        loader.code_dir = Path(base_dir)
+    if isinstance(source, dict):
+        return loader.load(CODE_LABEL, doc=_marked(source), text=_fingerprint(source))
+    if isinstance(source, str) and ("\n" in source or source.lstrip().startswith("{")):
+        return loader.load(CODE_LABEL, doc=load_yaml_text(source, CODE_LABEL), text=source)
+    return loader.load(Path(source))
+
+
+def _marked(value):
+    """A mapping from code as the YAML loader's containers (no lines: errors give none)."""
+    if isinstance(value, dict):
+        out = MarkedDict((k, _marked(v)) for k, v in value.items())
+        out.lines = {}
+        return out
+    if isinstance(value, (list, tuple)):
+        out = MarkedList(_marked(v) for v in value)
+        out.lines = []
+        return out
+    return value
+
+
+def _fingerprint(doc) -> str:
+    """Text standing for a mapping's content in the recording's ``sources`` hashes."""
+    import json
+    return json.dumps(doc, sort_keys=True, default=lambda v: f"{getattr(v, '__module__', '')}."
+                      f"{getattr(v, '__qualname__', repr(v))}")
+
+
+def _add_plugin(registry: Registry, spec, base_dir, file, line):
+    """A plugin file or import path (a string), or a Module class given in code."""
+    if isinstance(spec, type):
+        registry.add_class(spec, file=file, line=line)
+    elif isinstance(spec, (str, Path)):
+        registry.add_plugin(str(spec), base_dir=base_dir, file=file, line=line)
+    else:
+        raise GraphError(f"plugin entries are file paths, module names or Module classes, got {spec!r}", file, line)
 
 
 class _Loader:
@@ -89,11 +146,12 @@ class _Loader:
         self.targets: dict[str, Where] = {}
         self.record: list = []
         self.sources: dict[str, str] = {}
+        self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
 
     # -- entry ----------------------------------------------------------------------
-    def load(self, path: Path) -> Graph:
+    def load(self, path: Path, doc=None, text=None) -> Graph:
         top = _Scope("", None)
-        doc, file = self._read(path, stack=())
+        doc, file = self._read(path, stack=()) if doc is None else self._check_top(doc, str(path), text)
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
@@ -127,7 +185,9 @@ class _Loader:
 
     def _read(self, path: Path, stack):
         doc, text = load_yaml_file(path)
-        file = str(path)
+        return self._check_top(doc, str(path), text)
+
+    def _check_top(self, doc, file, text):
         self.sources[file] = hashlib.sha256(text.encode()).hexdigest()
         if not isinstance(doc, MarkedDict):
             raise GraphError("a graph file must be a mapping with 'modules:' (and optionally "
@@ -138,16 +198,17 @@ class _Loader:
         return doc, file
 
     # -- expansion ------------------------------------------------------------------
+    def _dir_of(self, file) -> Path:
+        """Where relative plugin and group files of ``file`` are found."""
+        return self.code_dir if file == CODE_LABEL else Path(file).parent
+
     def _expand(self, doc, file, prefix, scope, entry_params, entry_file, stack):
-        base_dir = Path(file).parent
+        base_dir = self._dir_of(file)
         plugins = doc.get("plugins", [])
         if not isinstance(plugins, list):
             raise GraphError("'plugins' must be a list of files or module names", file, line_of(doc, "plugins"))
         for i, spec in enumerate(plugins):
-            if not isinstance(spec, str):
-                raise GraphError(f"plugin entries are file paths or module names, got {spec!r}",
-                                 file, line_of(plugins, i))
-            self.registry.add_plugin(spec, base_dir=base_dir, file=file, line=line_of(plugins, i))
+            _add_plugin(self.registry, spec, base_dir, file, line_of(plugins, i))
 
         self._fill_scope(doc, file, prefix, scope, entry_params, entry_file)
 
@@ -159,28 +220,16 @@ class _Loader:
             line = line_of(modules, name)
             if not isinstance(name, str) or not NAME_RE.match(name):
                 raise GraphError(f"invalid instance name {name!r}: use letters, digits and _", file, line)
-            full = prefix + name
-            if full in self.instances or full in self.groups:
-                raise GraphError(f"duplicate instance name '{full}'", file, line)
             if not isinstance(entry, dict):
-                raise GraphError(f"module '{full}' must be a mapping with 'class:' or 'graph:'", file, line)
-            for key in entry:
-                if key not in MODULE_KEYS:
-                    raise GraphError(f"unknown key '{key}' in module '{full}'{did_you_mean(key, MODULE_KEYS)}",
-                                     file, line_of(entry, key, line))
-            has_class, has_graph = "class" in entry, "graph" in entry
-            if has_class == has_graph:
-                what = "both 'class' and 'graph'" if has_class else "neither 'class' nor 'graph'"
-                raise GraphError(f"module '{full}' has {what}: give exactly one", file, line)
-            params = entry.get("params", MarkedDict())
-            if params is None:
-                params = MarkedDict()
-            if not isinstance(params, dict):
-                raise GraphError(f"'params' of '{full}' must be a mapping", file, line_of(entry, "params", line))
-            if has_class:
-                self._add_instance(full, entry, params, file, line, scope)
+                raise GraphError(f"module '{prefix + name}' must be a mapping with 'class:' or 'graph:'", file, line)
+            if "count" in entry:
+                # count: N makes instances NAME1 .. NAMEN; ${i} is 1 .. N inside the entry
+                n = self._count(entry["count"], scope, Where(file, line_of(entry, "count", line)),
+                                f"'count' of module '{prefix + name}'")
+                for k in range(1, n + 1):
+                    self._add_entry(prefix, f"{name}{k}", entry, file, line, _Index(scope, k), stack)
             else:
-                self._add_group(full, entry, params, file, line, scope, stack)
+                self._add_entry(prefix, name, entry, file, line, scope, stack)
 
         connections = doc.get("connections", [])
         if not isinstance(connections, list):
@@ -198,6 +247,43 @@ class _Loader:
             if not isinstance(pattern, str):
                 raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
+
+    def _add_entry(self, prefix, name, entry, file, line, scope, stack):
+        """One module or group entry of a ``modules:`` mapping under its (full) name."""
+        full = prefix + name
+        if full in self.instances or full in self.groups:
+            raise GraphError(f"duplicate instance name '{full}'", file, line)
+        for key in entry:
+            if key not in MODULE_KEYS:
+                raise GraphError(f"unknown key '{key}' in module '{full}'{did_you_mean(key, MODULE_KEYS)}",
+                                 file, line_of(entry, key, line))
+        has_class, has_graph = "class" in entry, "graph" in entry
+        if has_class == has_graph:
+            what = "both 'class' and 'graph'" if has_class else "neither 'class' nor 'graph'"
+            raise GraphError(f"module '{full}' has {what}: give exactly one", file, line)
+        params = entry.get("params", MarkedDict())
+        if params is None:
+            params = MarkedDict()
+        if not isinstance(params, dict):
+            raise GraphError(f"'params' of '{full}' must be a mapping", file, line_of(entry, "params", line))
+        if has_class:
+            self._add_instance(full, entry, params, file, line, scope)
+        else:
+            self._add_group(full, entry, params, file, line, scope, stack)
+
+    def _count(self, value, scope, where, what) -> int:
+        """A repetition count: a non-negative integer, or ${...} giving one."""
+        value = self._substitute(value, scope, where)
+        if isinstance(value, RawText):
+            try:
+                value = parse_text(value)
+            except yaml.YAMLError:
+                pass
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_COUNT:
+            raise GraphError(f"{what} must be an integer in 0..{MAX_COUNT}, got {value!r}", where.file, where.line)
+        return value
 
     def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
         """A group's parameters: file defaults < instantiating entry < --set."""
@@ -270,7 +356,7 @@ class _Loader:
         gline = line_of(entry, "graph", line)
         if not isinstance(ref, str):
             raise GraphError(f"'graph' of '{full}' must be a file path", file, gline)
-        child = Path(file).parent / self._substitute(ref, scope, Where(file, gline))
+        child = self._dir_of(file) / self._substitute(ref, scope, Where(file, gline))
         child_key = str(child.resolve())
         if any(str(Path(s).resolve()) == child_key for s in stack):
             chain = " -> ".join(Path(s).name for s in stack + (str(child),))
@@ -326,31 +412,68 @@ class _Loader:
         if not (is_integer(delay) and delay >= 0):
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
                              file, line_of(conn, "delay", line))
-        src, out = self._endpoint(self._substitute(conn["from"], scope, Where(file, line)), "from", file,
-                                  line_of(conn, "from", line), prefix)
-        dst, inp = self._endpoint(self._substitute(conn["to"], scope, Where(file, line)), "to", file,
-                                  line_of(conn, "to", line), prefix)
-        target = f"{dst}.{inp}"
-        if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
-            raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
-                             file, line)
-        self.targets[target] = Where(file, line)
-        self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+        ends = {}
+        for kind in ("from", "to"):
+            text = self._substitute(conn[kind], scope, Where(file, line))
+            ends[kind] = self._endpoints(text, kind, file, line_of(conn, kind, line), prefix)
+        if len(ends["from"]) > 1 and len(ends["to"]) > 1:
+            raise GraphError("a connection may use a pattern on one side only (many outputs to one multiple "
+                             "input, or one output to many inputs)", file, line)
+        if len(ends["from"]) > 1:
+            for dst, inp in ends["to"]:
+                if not self.instances[dst].cls.inputs[inp].multiple:
+                    raise GraphError(f"connection from '{conn['from']}': the pattern matches {len(ends['from'])} "
+                                     f"outputs, but input '{dst}.{inp}' ({self.instances[dst].class_name}) takes "
+                                     "one connection (it is not a multiple input)", file, line_of(conn, "from", line))
+        for src, out in ends["from"]:
+            for dst, inp in ends["to"]:
+                target = f"{dst}.{inp}"
+                if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
+                    raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
+                                     file, line)
+                self.targets[target] = Where(file, line)
+                self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+
+    def _endpoints(self, text, kind, file, line, prefix):
+        """[(instance, port)] named by ``text``: one INSTANCE.PORT, or a glob pattern over
+        full port names (``scout*.attentive_tracker.prediction``) in graph order."""
+        if not isinstance(text, str) or not GLOB_CHARS.search(text):
+            return [self._endpoint(text, kind, file, line, prefix)]
+        pattern = prefix + text
+        found = []
+        for full, inst in self.instances.items():
+            if not full.startswith(prefix):
+                continue
+            for port in (inst.cls.outputs if kind == "from" else inst.cls.inputs):
+                if fnmatch.fnmatchcase(f"{full}.{port}", pattern):
+                    found.append((full, port))
+        if not found:
+            word = "output" if kind == "from" else "input"
+            raise GraphError(f"connection {kind} '{text}': the pattern matches no {word}", file, line)
+        return found
 
     # -- substitution ---------------------------------------------------------------
     def _substitute(self, value, scope, where: Where):
-        """Replace ``${name}`` by a group parameter: the typed value when it is the
-        whole string, plain text otherwise.  Never evaluates anything."""
+        """Replace ``${name}`` by a group parameter and ``${expression}`` by its value
+        (arithmetic over numbers and parameters, see arithmetic.py): the typed value when it
+        is the whole string, plain text otherwise.  In a list, an item ``{count: N, item:
+        X}`` becomes N copies of X with ``${i}`` = 1..N.  Never evaluates code."""
         if isinstance(value, str):
             whole = SUBST_RE.fullmatch(value)
             if whole:
-                return self._lookup(whole.group(1), scope, where)
+                return self._value_of(whole.group(1), scope, where)
 
             def text(match):
-                return str(self._lookup(match.group(1), scope, where))
+                return str(self._value_of(match.group(1), scope, where))
             return type(value)(SUBST_RE.sub(text, value)) if isinstance(value, RawText) else SUBST_RE.sub(text, value)
         if isinstance(value, list):
-            out = MarkedList(self._substitute(v, scope, where) for v in value)
+            out = MarkedList()
+            for v in value:
+                if isinstance(v, dict) and set(v) == COUNT_KEYS:
+                    n = self._count(v["count"], scope, where, "'count' of a list item {count: N, item: X}")
+                    out.extend(self._substitute(v["item"], _Index(scope, k), where) for k in range(1, n + 1))
+                else:
+                    out.append(self._substitute(v, scope, where))
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", [])
             return out
         if isinstance(value, dict):
@@ -358,6 +481,25 @@ class _Loader:
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
             return out
         return value
+
+    def _value_of(self, text, scope, where):
+        """What ``${text}`` stands for: a parameter's value, or an arithmetic result."""
+        name = NAME_ONLY_RE.fullmatch(text)
+        if name:
+            return self._lookup(name.group(1), scope, where)
+
+        def number(n):
+            value = self._lookup(n, scope, where)
+            if isinstance(value, RawText):           # from --set: read as YAML
+                try:
+                    value = parse_text(value)
+                except yaml.YAMLError:
+                    pass
+            return value
+        try:
+            return evaluate(text, number)
+        except ExpressionError as exc:
+            raise GraphError(f"'${{{text}}}': {exc}", where.file, where.line) from None
 
     def _lookup(self, name, scope, where):
         found, value, _ = scope.lookup(name) if scope is not None else (False, None, None)

@@ -25,7 +25,12 @@ TICKS = 1400
 # The paper's one fixed starting condition (guards at lap fractions 0 and 0.5, no wheel
 # noise): these tests check single runs against the paper's figures; how the claims hold
 # over the seeds' random phases and noise is a question for sweeps over seeds.
-FIXED = {"sim.start_shift": 0.0, "sim.start_jitter": 0.0, "sim.wheel_noise": 0.0}
+FIXED = {"sim.start_shift": 0.0, "sim.start_jitter": 0.0, "sim.wheel_noise": 0.0,
+         # the paper's point robots: only obstacles hide.  With bodies (VisualFilter's default),
+         # a guard on the loop's near side hides the other one on the far side from a scout in
+         # line with both: scout 1's 360-degree lap-1 error is 0.171 m, no longer < 0.6 x the
+         # 30-degree field's 0.259 m (measured on this fixed condition, 1400 ticks).
+         **{f"scout{k}.visual_filter.robots_occlude": False for k in range(1, 5)}}
 
 
 @pytest.fixture(scope="module")
