@@ -1,7 +1,8 @@
 # The paper's claims across seeds (issue 9): every condition below runs once per seed, and
 # claims.md reports each claim of Figs 3, 6, 7, 8 and 9 as mean +- sd over the seeds and
 # whether it holds.  The seed moves what an experiment does not control (the guards' start
-# phase and wheel noise; the car's start and sensor noise).
+# phase and wheel noise; the car's start and sensor noise).  Multi-agent runs use the paper's
+# visibility rule (robots are points: scoutK.visual_filter.robots_occlude false).
 #   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~10 min on 2 idle cores)
 description: the paper's claims, over seeds
 seeds: 10

@@ -23,7 +23,8 @@ modules:
       start: [0.0]
       wheel_noise: 0.2
       speed: 0.1
-  visual_filter:     {class: VisualFilter, params: {self_index: 2, targets: [0, 1], fov: 360}}
+      obstacles: []            # visual occluders only: the guard drives through the wall's ends (as in multi_agent.yaml)
+  visual_filter:     {class: VisualFilter, params: {self_index: 2, targets: [0, 1], fov: 360, robots_occlude: false}}
   attentive_tracker:
     class: AttentiveTracker
     params: {matching_radius: 0.15, alpha: 0.97, fallback: last_seen, center: [0.0, 0.0]}

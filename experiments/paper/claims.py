@@ -117,6 +117,9 @@ REVERSED_PATHS = [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],       # gu
                   [[-0.8, 0.1], [-0.8, 0.8], [0.8, 0.8], [0.8, 0.1]],       # guard 1 the other way round
                   [], [], [], []]
 PER_TARGET = {f"{s}.attentive_tracker.generalize": "per_target" for s in SCOUTS}
+# The paper's visibility rule: only obstacles block sight, robots are points (VisualFilter's
+# robots_occlude, on by default since robots' bodies block sight).  The claims are the paper's.
+PAPER_VISIBILITY = {f"{s}.visual_filter.robots_occlude": False for s in SCOUTS}
 
 
 def conditions() -> dict:
@@ -131,6 +134,9 @@ def conditions() -> dict:
     out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
     out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
     out["branching"] = ("branching.yaml", {})
+    for name, (graph, ov) in list(out.items()):
+        if graph == "multi_agent.yaml":
+            out[name] = (graph, {**PAPER_VISIBILITY, **ov})
     out.update(CAR_GRAPHS)
     return out
 
@@ -140,6 +146,7 @@ def served_by(condition: str) -> str:
     default values (fig7's 60 degrees, fig8's medium openings), else itself."""
     graph, ov = conditions()[condition]
     defaults = _default_values()
+    ov = {k: v for k, v in ov.items() if k not in PAPER_VISIBILITY}
     if graph == "multi_agent.yaml" and ov and all(k in defaults and defaults[k] == v for k, v in ov.items()):
         return "default"
     return condition
@@ -303,6 +310,7 @@ def car_measures(rec) -> dict:
     truth = np.asarray(rec["scene.true_position"])
     occluded = np.asarray(rec["scene.occluded"])
     cert = np.asarray(rec["attentive_tracker.certainty"]).reshape(len(truth), -1)[:, 0]
+    vis = np.asarray(rec["attentive_tracker.visible"]).reshape(len(truth), -1)[:, 0] > 0.5
     for row, ep in zip(eps, occlusion.episodes(occluded, truth, rec["scene.lap"])):
         row["entry"] = list(ep.entry)
         path = truth[ep.start - 1: ep.end + 1]
@@ -310,7 +318,11 @@ def car_measures(rec) -> dict:
         c = cert[ep.ticks]
         k = int(np.argmin(c))
         row["certainty_rises"] = bool(k < len(c) - 1 and c[-1] > c[k] + 0.05)
-        row["certainty_only_falls"] = bool(np.all(np.diff(c) <= 1e-12))
+        # while the tracker itself holds the car hidden (it still sees part of it for the
+        # first ticks of the true occlusion, with a noisy localisation certainty)
+        t0 = ep.start + row["detection_delay_ticks"]
+        own = cert[t0:ep.end][~vis[t0:ep.end]]
+        row["certainty_only_falls"] = bool(np.all(np.diff(own) <= 1e-12))
     return {"episodes": eps}
 
 
