@@ -45,6 +45,7 @@ connections:
   - {from: sim.positions, to: "scout*.error.truth"}
   - {from: "scout*.attentive_tracker.prediction", to: fusion.predictions}
   - {from: "scout*.attentive_tracker.certainty", to: fusion.certainties}
+  - {from: "scout*.attentive_tracker.visible", to: fusion.visible}      # sightings: the reliability weights
   - {from: fusion.prediction, to: fusion_error.prediction}
   - {from: sim.positions, to: fusion_error.truth}
 record:

@@ -20,7 +20,7 @@ def test_forty_scouts_and_two_guards_by_default():
     sim = g.instances["sim"].params
     assert len(sim["robots"]) == 42 and sim["start"] == [0.0, 0.5]
     fusion_inputs = [c for c in g.connections if c.target == "fusion"]
-    assert len(fusion_inputs) == 80                      # prediction and certainty of every scout
+    assert len(fusion_inputs) == 120                     # prediction, certainty and visible of every scout
 
 
 def test_set_scouts_and_guards_runs_and_records_every_scout(tmp_path):
