@@ -106,9 +106,22 @@ class Runtime:
             tick = self.clock.tick
             raise RunError(f"recording failed at tick {tick}: {exc}", None, tick) from exc
 
+    def set_params(self, changes: dict) -> dict:
+        """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.
+
+        Checked like ``--set``; raises GraphError and changes nothing on a bad value.  A
+        recording being written notes every change with its tick in ``meta.json``
+        (``param_changes``: the first tick that runs with the new value).
+        """
+        from .live import set_live_parameters
+        applied = set_live_parameters(self.built, changes)
+        if self.recorder is not None:
+            self.recorder.note("param_changes", {"tick": self.clock.tick, "values": applied})
+        return applied
+
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
             realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
-            speed: float | None = None) -> int:
+            speed: float | None = None, controller=None) -> int:
         """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
 
         ``record`` is a directory to stream ``signals`` (glob patterns; default the
@@ -118,12 +131,17 @@ class Runtime:
         which also go into the recording's ``meta.json`` (``realtime``).  Returns the
         number of ticks run.  Raises RunError if a module raises (the recording stays
         readable up to the tick before) and Stopped on SIGINT/SIGTERM.
+
+        ``controller`` (e.g. the live page's bridge, ikaros_py/view) steers the run from
+        between batches of ticks: ``controller.next_batch(runtime, n)`` returns how many
+        ticks to run next (it may wait while paused, and paces real time itself); 0
+        ends the run, marked ``stopped`` with ``controller.stop_reason``.
         """
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and not (is_integer(ticks) and ticks > 0):
             raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
         self._warn_short_sources(ticks)
-        realtime = realtime or speed is not None
+        realtime = (realtime or speed is not None) and controller is None   # a controller paces itself
         pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
             if realtime else None
         recorder = None
@@ -143,7 +161,12 @@ class Runtime:
             remaining = ticks
             while remaining is None or remaining > 0:
                 n = HOUSEKEEPING_TICKS if remaining is None else min(remaining, HOUSEKEEPING_TICKS)
-                if realtime or check_finite:
+                if controller is not None:
+                    n = controller.next_batch(self, n if not check_finite else 1)
+                    if n == 0:
+                        status, reason = "stopped", controller.stop_reason
+                        break
+                elif realtime or check_finite:
                     n = 1      # pacing and NaN checks are per tick
                 done = self._step(n, recorder)
                 if check_finite:
@@ -209,6 +232,7 @@ class Runtime:
         return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
                 "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
                 "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
+                "views": self.graph.views,
                 "python": sys.version.split()[0], "versions": versions}
 
     def close(self) -> None:

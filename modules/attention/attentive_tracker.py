@@ -79,7 +79,7 @@ class AttentiveTracker(TargetTracker):
     Analysis: `self.memory` (EventMemory arrays) and `associations()`.
     """
 
-    matching_radius = Parameter(default=40.0, min=0.0,
+    matching_radius = Parameter(default=40.0, min=0.0, live=True,
                                 doc="two events match when closer than this (same frame as the positions)")
     time_tolerance = Parameter(default=2.0, min=1.0,
                                doc="a reappearance matches within [dt/tol, dt*tol] ticks; after dt*tol a failed trial")
@@ -99,6 +99,10 @@ class AttentiveTracker(TargetTracker):
     continue_certainty = Parameter(default=True,
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")
+
+    def parameters_changed(self, names):
+        if "matching_radius" in names:        # the memory keeps its own copy
+            self.memory.set_radius(self.matching_radius)
 
     def init_tracker(self):
         n, cap = self.n, self.max_associations

@@ -77,10 +77,11 @@ class CooperativeFusion(Module):
                     doc="(k, n) stacked: one connection per scout, its AttentiveTracker.visible (n,) (1 while "
                         "the scout sees the target), same scout order; needed by method reliability")
 
-    method = Parameter(default="reliability", choices=["reliability", "certainty", "best", "mean"],
+    method = Parameter(default="reliability", choices=["reliability", "certainty", "best", "mean"], live=True,
                        doc="reliability: certainty over recent prediction error against sightings (needs "
                            "visible); certainty: certainty-weighted mean (the paper); best: the most certain "
-                           "scout; mean: plain mean")
+                           "scout; mean: plain mean (changeable while running; the track record is kept "
+                           "whenever visible is connected)")
     error_scale = Parameter(default=0.03, min=1e-9,
                             doc="method reliability: m; a scout's squared error counts against it beyond "
                                 "error_scale**2 (about the error of a good hidden prediction)")
@@ -122,11 +123,10 @@ class CooperativeFusion(Module):
         self._b = np.zeros(n, bool)
         self._best = np.zeros(n, np.intp)
         self._cols = np.arange(n)
-        self._reliable = self.method == "reliability"
-        if self._reliable:
-            if self.visible is None:
-                raise GraphError("method reliability needs the input 'visible': connect each scout's "
-                                 "AttentiveTracker.visible, in the same scout order as predictions")
+        if self.method == "reliability" and self.visible is None:
+            raise GraphError("method reliability needs the input 'visible': connect each scout's "
+                             "AttentiveTracker.visible, in the same scout order as predictions")
+        if self.visible is not None:
             if self.visible.shape != (k, n):
                 raise GraphError(f"visible stacks {self.visible.shape[0]} connections of shape "
                                  f"{self.visible.shape[1:]} but predictions stack {k} of shape ({n}, 2)")
@@ -157,8 +157,9 @@ class CooperativeFusion(Module):
         np.copyto(self._p, 0.0, where=self._fb[..., None])
 
         # per-method weights and certainty
-        if self._reliable:
+        if self.visible is not None:           # the track record, whatever the method (it may change live)
             self._update_reliability(usable)
+        if self.method == "reliability" and self.visible is not None:
             np.add(self._m, self.error_scale ** 2, out=w)
             np.copyto(w, self.error_scale ** 2, where=self._sees)   # a sighting is not a guess
             np.power(c, self.certainty_power, out=self._wp[..., 1])
@@ -166,7 +167,7 @@ class CooperativeFusion(Module):
             np.subtract(1.0, c, out=self._wp[..., 0])
             np.prod(self._wp[..., 0], axis=0, out=self.certainty)
             np.subtract(1.0, self.certainty, out=self.certainty)
-        elif self.method == "certainty":
+        elif self.method in ("certainty", "reliability"):   # reliability switched on live without visible
             np.copyto(w, c)
             np.subtract(1.0, c, out=self._wp[..., 0])
             np.prod(self._wp[..., 0], axis=0, out=self.certainty)

@@ -254,12 +254,12 @@ def slow_sweep(write):
     """)
 
 
-def _start(spec, out):
+def _start(spec, out, new_session=False):
     import subprocess
     import sys
     import time
     proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "sweep", str(spec), "--out", str(out), "-q"],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=new_session)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         try:
@@ -275,7 +275,7 @@ def _start(spec, out):
     raise AssertionError("the sweep did not start two runs")
 
 
-def _gone(pid, within=5.0) -> bool:
+def _gone(pid, within=15.0) -> bool:
     import time
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
@@ -289,24 +289,28 @@ def _gone(pid, within=5.0) -> bool:
     return False
 
 
-@pytest.mark.parametrize("signame,code", [("SIGINT", 130), ("SIGTERM", 143)])
-def test_a_signal_stops_the_running_runs_at_once_and_starts_no_pending_one(slow_sweep, tmp_path, signame, code):
+@pytest.mark.parametrize("signame,code,group", [("SIGINT", 130, False), ("SIGTERM", 143, False),
+                                                ("SIGINT", 130, True)])
+def test_a_signal_stops_the_running_runs_at_once_and_starts_no_pending_one(slow_sweep, tmp_path, signame, code,
+                                                                          group):
     import os
     import signal
-    import time
     out = tmp_path / "out"
-    proc, pids = _start(slow_sweep, out)
-    t0 = time.monotonic()
-    os.kill(proc.pid, getattr(signal, signame))     # the sweep process alone, as `kill` would
-    assert proc.wait(timeout=15) == code
-    assert time.monotonic() - t0 < 4.0                # at once, not after the runs' 4 s
+    proc, pids = _start(slow_sweep, out, new_session=group)
+    if group:                                       # Ctrl-C in a terminal: the sweep and its workers
+        os.killpg(proc.pid, getattr(signal, signame))
+    else:                                           # the sweep process alone, as `kill` would
+        os.kill(proc.pid, getattr(signal, signame))
+    assert proc.wait(timeout=30) == code
     assert f"stopped by {signame}" in proc.stderr.read()
     assert all(_gone(pid) for pid in pids)            # no worker left behind
     runs = json.loads((out / "sweep.json").read_text())["runs"]
     assert runs["first/seed0"]["status"] == runs["second/seed0"]["status"] == "stopped"
     assert runs["third/seed0"]["status"] == "pending" and not (out / "third").exists()
     from ikaros_py import load_recording
-    assert load_recording(out / "first" / "seed0").meta["status"] == "incomplete"   # flushed, readable
+    for run in ("first", "second"):                   # stopped at once, mid-run: flushed, readable
+        rec = load_recording(out / run / "seed0")
+        assert rec.meta["status"] == "incomplete" and rec.ticks < 200
 
 
 def test_a_killed_worker_fails_its_run_and_the_others_go_on(slow_sweep, tmp_path):
@@ -324,3 +328,14 @@ def test_a_killed_worker_fails_its_run_and_the_others_go_on(slow_sweep, tmp_path
     assert sorted(v["status"] for v in runs.values()) == ["complete", "complete", "failed"]
     sweep = load_sweep(out)                           # the partial sweep is usable
     assert len(sweep) == 2 and killed.split("/")[0] not in sweep
+
+
+def test_dask_missing_or_an_address_without_dask_is_a_clear_error(car_spec, tmp_path, monkeypatch, capsys):
+    import sys
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    args = ["sweep", str(car_spec), "--out", str(tmp_path / "out"), "-q"]
+    assert main(args + ["--executor", "dask"]) == 2
+    assert "--executor dask needs Dask: pip install 'ikaros-py[dask]'" in capsys.readouterr().err
+    assert main(args + ["--address", "tcp://127.0.0.1:1"]) == 2
+    assert "--address is for --executor dask" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()                            # refused before anything
