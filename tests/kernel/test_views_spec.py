@@ -81,6 +81,6 @@ def test_paper_graphs_ship_views_and_the_schema_accepts_them():
 def test_describe_shows_live_parameters(capsys):
     from ikaros_py.cli import main
     assert main(["describe", "CooperativeFusion"]) == 0
-    assert "str in {certainty, best, mean}, live" in capsys.readouterr().out
+    assert "str in {reliability, certainty, best, mean}, live" in capsys.readouterr().out
     assert main(["describe", "EpuckSim"]) == 0
     assert ", live" not in capsys.readouterr().out
