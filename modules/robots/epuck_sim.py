@@ -178,6 +178,12 @@ class EpuckSim(Module):
     default 0.06 m, 0.8 cm at 0.04 m), and a lap takes P / speed within about 1%
     (the corner cut and the slowing down in turns about cancel).
 
+    A route that forks: a follower with a ``branches`` entry (a second closed polyline
+    from the same first vertex) draws, each time it passes that vertex, whether its next
+    lap follows the branch (probability ``branch_probability``, from ``self.rng``) or its
+    path; the first lap from the start follows the path.  Its ``laps`` counts passes of
+    the first vertex, and ``route_log[i]`` lists the routes drawn (0 path, 1 branch).
+
     After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
     (indices of path followers), ``progress(i)`` (arc length driven along the path by
     robot i, m), ``arc_position(i)`` (where it is along its path, m), ``start_fraction(i)``
@@ -220,6 +226,15 @@ class EpuckSim(Module):
                             doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
                                 "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
 
+    branches = Parameter(default=[], type="list", items="float", shape=(None, None, 2), unit="m",
+                         doc="one entry per robot: [] or a second closed polyline (metres, world frame) starting "
+                             "at the same first vertex as its path; on each lap the robot takes it instead of "
+                             "its path with probability branch_probability (a route that forks, e.g. behind an "
+                             "occluder)")
+    branch_probability = Parameter(default=[], type="list", items="float", shape=(None,), min=0.0, max=1.0,
+                                   doc="one entry per robot: the probability (0..1) of taking its branch on a lap, "
+                                       "drawn from rng as the robot passes its first vertex; missing entries are 0")
+
     poses = Output(shape=_n_robots, doc="(n, 3) [x, y, theta] of every robot: metres, radians, world frame")
     positions = Output(shape=_n_robots_2, doc="(n, 2) [x, y] of every robot, metres, world frame")
     laps = Output(shape=_n_robots_1, doc="(n,) completed laps of each path follower since its start, from "
@@ -245,6 +260,7 @@ class EpuckSim(Module):
                 raise self.parameter_error(name, f"must be a number in [0, {top:g}], got {value!r}" if top < math.inf
                                            else f"must be a non-negative number, got {value!r}")
         paths = self._check_paths(n)
+        self._branch_lines = self._check_branches(n, paths)
         starts = self._check_start(n)
         self._rects = self._check_bodies()
         pose[:, 2] = wrap_angle(pose[:, 2])
@@ -271,6 +287,10 @@ class EpuckSim(Module):
             track.ahead = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt,
                               0.5 * track.L - track.back)
 
+        # routes that fork (branches): the robots, their completed laps, the routes drawn
+        self._forking = {i for i in self.followers if self._branch_lines[i] is not None}
+        self._lap_count = [0] * n
+        self.route_log = {i: [] for i in self._forking}
         self._pose = pose                       # initial poses (the followers' state is in _tracks)
         for track in self._tracks:
             track.x, track.y, track.theta = (float(v) for v in pose[track.robot])
@@ -305,6 +325,46 @@ class EpuckSim(Module):
                 raise self.parameter_error("paths", f"entry {i} {exc}, got {p!r}") from None
             out.append(arr)
         return out
+
+    def _check_branches(self, n, paths):
+        """The branch polyline of each robot (None where there is none), checked."""
+        branches, probs = self.branches, self.branch_probability
+        for name, value in (("branches", branches), ("branch_probability", probs)):
+            if len(value) > n:
+                raise self.parameter_error(name, f"has {len(value)} entries but there are {n} robots")
+        out = []
+        for i in range(n):
+            b = branches[i] if i < len(branches) else None
+            if not b:
+                out.append(None)
+                continue
+            if paths[i] is None:
+                raise self.parameter_error("branches", f"entry {i}: robot {i} has no path to branch from")
+            try:
+                line = ClosedPolyline(b, min_points=2)
+            except ValueError as exc:
+                raise self.parameter_error("branches", f"entry {i} {exc}, got {b!r}") from None
+            if not np.allclose(line.points[0], paths[i].points[0]):
+                raise self.parameter_error("branches", f"entry {i} starts at {line.points[0].tolist()}, not at "
+                                           f"its path's first vertex {paths[i].points[0].tolist()}")
+            out.append(line)
+        self._branch_p = [float(probs[i]) if i < len(probs) and probs[i] is not None else 0.0 for i in range(n)]
+        return out
+
+    def _fork(self, k: int, track: "_Track") -> "_Track":
+        """Follower k has passed its first vertex: draw the route of its next lap (its
+        branch with probability branch_probability, from rng) and follow it from here."""
+        i = track.robot
+        take = self.rng.random() < self._branch_p[i]
+        new = _Track(i, self._branch_lines[i] if take else self._paths[i])
+        new.s, new.s0 = track.s - track.L, 0.0                  # arc length from the first vertex
+        new.back = min(self.lookahead, 0.25 * new.L)
+        new.ahead = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt, 0.5 * new.L - new.back)
+        new.x, new.y, new.theta = track.x, track.y, track.theta
+        self._tracks[k] = new
+        self._lap_count[i] += 1
+        self.route_log[i].append(int(take))
+        return new
 
     def _random_starts(self, starts):
         """``starts`` with the random shift and jitter added (lap fractions wrapped to [0, 1));
@@ -401,9 +461,12 @@ class EpuckSim(Module):
             i = track.robot
             x, y, theta = track.x, track.y, track.theta
             track.project(x, y)
+            if i in self._forking and track.s >= track.L:   # past the first vertex: a fork
+                track = self._fork(k, track)
             poses[3 * i], poses[3 * i + 1], poses[3 * i + 2] = x, y, theta
             positions[2 * i], positions[2 * i + 1] = x, y
-            laps[i] = math.floor((track.s - track.s0) / track.L)
+            laps[i] = (self._lap_count[i] if i in self._forking
+                       else math.floor((track.s - track.s0) / track.L))
             # pure pursuit toward the path point lookahead metres of arc beyond s
             gx, gy = track.point_at_arc(track.s + lookahead)
             alpha = wrap_angle_scalar(math.atan2(gy - y, gx - x) - theta)

@@ -48,7 +48,16 @@ class Localiser(Module):
                                doc="pixels: clusters whose bounding boxes are at most this far apart are one "
                                    "target (its pieces); 0 = off, every connected component is a cluster")
     expected_area = Parameter(default=0.0, min=0.0, doc="pixels: area of a fully visible target, for certainty; "
-                                                        "0 = automatic, the largest cluster area seen so far")
+                                                        "0 = automatic, from the recent areas (area_window, "
+                                                        "area_quantile)")
+    area_window = Parameter(default=50, min=0,
+                            doc="frames (with a cluster): with expected_area 0, the expected area is a quantile "
+                                "of the largest cluster's area over this many recent frames, so a cut or a "
+                                "burst of camera motion is forgotten after them (at 25 frames/s, 2 s); 0 = the "
+                                "largest area ever seen")
+    area_quantile = Parameter(default=0.8, min=0.0, max=1.0,
+                              doc="which quantile of the recent areas is the expected area (0.8: a target "
+                                  "partly hidden in a fifth of the recent frames still counts as fully visible)")
     max_targets = Parameter(default=1, doc="number of target slots in positions/certainties (>= 1)")
     match_radius = Parameter(default=64.0, min=0.0, doc="pixels: a cluster farther than this from a tracked "
                                                         "target's last position is a new target (0 = any "
@@ -70,5 +79,6 @@ class Localiser(Module):
         (max_targets >= 1 is checked by the shape rule of positions, before init.)"""
         h, w = self.mask.shape
         self._clusters = ClusterTracker((h, w), self.min_area, self.expected_area, self.max_targets,
-                                        self.match_radius, self.merge_distance)
+                                        self.match_radius, self.merge_distance, self.area_window,
+                                        self.area_quantile)
         self._clusters.reset_outputs(self.position, self.certainty, self.positions, self.certainties)
