@@ -21,14 +21,16 @@ The result, a :class:`BuiltGraph`, is data: what an executor runs.
 """
 from __future__ import annotations
 
+import collections
 import hashlib
 import heapq
+import os
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import GraphError
+from .errors import GraphError, describe_exception
 from .graph.model import ConnectionSpec, Graph
 from .module import BINDING_ATTRIBUTE, Binding, Module, Unresolved, _Clock
 from .parameters import is_integer
@@ -137,6 +139,98 @@ def _resolve(dtype_rule, module):
     return np.dtype(dtype_rule)
 
 
+def memory_budget() -> int:
+    """Bytes a graph's arrays may take: the machine's physical memory (1 TiB if unknown)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return 2**40
+
+
+def _nbytes(shape, dtype) -> int:
+    n = dtype.itemsize
+    for d in shape:
+        n *= int(d)                  # Python ints: exact however large
+    return n
+
+
+def _gib(nbytes: int) -> str:
+    try:
+        return f"{nbytes / 2**30:.1f} GiB"
+    except OverflowError:
+        return f"about 2**{nbytes.bit_length() - 30} GiB"
+
+
+def _check_memory(graph, modules, order, shapes, dtypes) -> None:
+    """Outputs and delay buffers, counted before anything is allocated: a delay of 10**9
+    ticks on a 1000-element output is a located error, not a 7 TiB allocation."""
+    budget = memory_budget()
+    total, biggest = 0, (0, None, "")
+    for name in order:
+        mod = modules[name]
+        for oname in type(mod).outputs:
+            size = _nbytes(shapes[f"{name}.{oname}"], dtypes[f"{name}.{oname}"])
+            where = graph.instances[name].where
+            if size > budget:
+                raise GraphError(f"module {_label(mod)}: output '{oname}' of shape {shapes[f'{name}.{oname}']} "
+                                 f"would need {_gib(size)}, more than this machine's memory ({_gib(budget)}); "
+                                 "check the parameters that size it", where.file, where.line)
+            total += size
+            biggest = max(biggest, (size, where, f"output '{name}.{oname}'"), key=lambda b: b[0])
+    deepest: dict[str, ConnectionSpec] = {}
+    for c in graph.connections:
+        if c.delay:
+            size = _nbytes(shapes[c.source_port], dtypes[c.source_port])
+            total += size                    # the connection's own buffer
+            if c.source_port not in deepest or c.delay > deepest[c.source_port].delay:
+                deepest[c.source_port] = c
+    for port, c in deepest.items():
+        size = _nbytes(shapes[port], dtypes[port])
+        ring = (c.delay - 1) * size          # past values kept for delays >= 2
+        if ring > budget:
+            raise GraphError(f"delay {c.delay} on '{port}' needs {_gib(ring)} of past values ({c.delay - 1} "
+                             f"x {size} bytes), more than this machine's memory ({_gib(budget)})",
+                             c.where.file, c.where.line)
+        total += ring
+        biggest = max(biggest, (ring, c.where, f"the delay {c.delay} on '{port}'"), key=lambda b: b[0])
+    if total > budget:
+        size, where, what = biggest
+        raise GraphError(f"the graph's outputs and delay buffers need {_gib(total)}, more than this machine's "
+                         f"memory ({_gib(budget)}); the largest is {what} ({_gib(size)})",
+                         where.file, where.line)
+
+
+def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
+    """Resolve what can be resolved of one module's input and output shapes; returns
+    the outputs ('inst.port') that resolved now."""
+    for iname, decl in type(mod).inputs.items():
+        conns = incoming.get((name, iname))
+        bound = mod._binding
+        if conns and iname not in bound.input_shapes and all(c.source_port in shapes for c in conns):
+            bound.input_shapes[iname], bound.input_dtypes[iname] = _incoming_shape(conns, decl, shapes, dtypes)
+    resolved = []
+    for oname, out in type(mod).outputs.items():
+        key = f"{name}.{oname}"
+        if key in shapes:
+            continue
+        try:
+            shape = _eval_shape(out.shape, mod, spec.param_where)
+            dtype = _resolve(out.dtype, mod)
+        except Unresolved:
+            continue
+        except GraphError:
+            raise
+        except (Exception, SystemExit) as exc:
+            raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
+                             f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
+        if any(d is None or d < 0 for d in shape):
+            raise GraphError(f"module {_label(mod)}: output '{oname}' resolved to an invalid "
+                             f"shape {shape}", spec.where.file, spec.where.line)
+        shapes[key], dtypes[key] = shape, dtype
+        resolved.append(key)
+    return resolved
+
+
 def build(graph: Graph, seed: int = 0) -> BuiltGraph:
     """The steps of the module docstring, 1-6 (``init_modules`` comes later)."""
     clock = _Clock(graph.tick_duration)
@@ -155,7 +249,11 @@ def instantiate(graph: Graph, seed: int, clock: _Clock) -> dict[str, Module]:
     """1. One instance per spec: parameters, name, rng, binding (in graph order)."""
     modules: dict[str, Module] = {}
     for spec in graph.instances.values():
-        obj = spec.cls()
+        try:
+            obj = spec.cls()
+        except (Exception, SystemExit) as exc:     # a plugin's __init__: bad input, at the instance's place
+            raise GraphError(f"module '{spec.name}' ({spec.class_name}): creating it failed: "
+                             f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
         obj.__dict__.update(spec.params)
         obj.name = spec.name
         obj.rng = np.random.default_rng(instance_seed(seed, spec.name))
@@ -217,37 +315,22 @@ def resolve_shapes(graph: Graph, modules: dict[str, Module], incoming) -> tuple[
     inputs learn theirs from their sources on the way (``Binding.input_shapes``)."""
     shapes: dict[str, tuple] = {}
     dtypes: dict[str, np.dtype] = {}
-    changed = True
-    while changed:
-        changed = False
-        for name, mod in modules.items():
-            spec = graph.instances[name]
-            bound = mod._binding
-            for iname, decl in type(mod).inputs.items():
-                conns = incoming.get((name, iname))
-                if conns and iname not in bound.input_shapes and all(c.source_port in shapes for c in conns):
-                    shape, dtype = _incoming_shape(conns, decl, shapes, dtypes)
-                    bound.input_shapes[iname], bound.input_dtypes[iname] = shape, dtype
-                    changed = True
-            for oname, out in type(mod).outputs.items():
-                key = f"{name}.{oname}"
-                if key in shapes:
-                    continue
-                try:
-                    shape = _eval_shape(out.shape, mod, spec.param_where)
-                    dtype = _resolve(out.dtype, mod)
-                except Unresolved:
-                    continue
-                except GraphError:
-                    raise
-                except Exception as exc:
-                    raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
-                                     f"{type(exc).__name__}: {exc}", spec.where.file, spec.where.line) from None
-                if any(d is None or d < 0 for d in shape):
-                    raise GraphError(f"module {_label(mod)}: output '{oname}' resolved to an invalid "
-                                     f"shape {shape}", spec.where.file, spec.where.line)
-                shapes[key], dtypes[key] = shape, dtype
-                changed = True
+    # A worklist, not sweeps over every module until nothing changes: a module is
+    # (re)visited only when one of its sources has just resolved, so a chain costs the
+    # same listed in any order (sweeping was quadratic for one listed against the flow).
+    consumers: dict[str, dict] = {}          # source port -> its targets (a dict: ordered, deterministic)
+    for c in graph.connections:
+        consumers.setdefault(c.source_port, {})[c.target] = None
+    pending = collections.deque(modules)
+    queued = set(modules)
+    while pending:
+        name = pending.popleft()
+        queued.discard(name)
+        for key in _resolve_module(name, modules[name], graph.instances[name], incoming, shapes, dtypes):
+            for target in consumers.get(key, ()):
+                if target not in queued:
+                    queued.add(target)
+                    pending.append(target)
     return shapes, dtypes
 
 
@@ -295,6 +378,7 @@ def check_inputs(graph: Graph, modules: dict[str, Module], incoming, shapes) -> 
 def allocate_outputs(graph: Graph, modules: dict[str, Module], order, shapes, dtypes) -> dict[str, np.ndarray]:
     """5. Every output array once ('inst.port' -> array), in tick order (so "the first bad
     output" means something), stored on its module under the port's attribute."""
+    _check_memory(graph, modules, order, shapes, dtypes)
     outputs: dict[str, np.ndarray] = {}
     for name in order:
         mod = modules[name]
@@ -304,10 +388,9 @@ def allocate_outputs(graph: Graph, modules: dict[str, Module], order, shapes, dt
                 arr = np.zeros(shapes[key], dtype=dtypes[key])
             except (MemoryError, ValueError) as exc:
                 where = graph.instances[name].where
-                size = float(np.prod(shapes[key], dtype=np.float64)) * dtypes[key].itemsize
                 raise GraphError(f"module {_label(mod)}: output '{oname}' of shape {shapes[key]} would need "
-                                 f"{size / 2**30:.1f} GiB ({type(exc).__name__}); check the parameters "
-                                 "that size it", where.file, where.line) from None
+                                 f"{_gib(_nbytes(shapes[key], dtypes[key]))} ({type(exc).__name__}); check the "
+                                 "parameters that size it", where.file, where.line) from None
             mod.__dict__[decl.attr] = arr
             outputs[key] = arr
     return outputs
@@ -369,7 +452,7 @@ def init_modules(net: BuiltGraph) -> None:
                 exc.file, exc.line = where.file, where.line
                 exc.message = f"module {_label(mod)}: {exc.message}"
             raise
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:
             where = mod._binding.where
-            raise GraphError(f"module {_label(mod)}: init failed: {type(exc).__name__}: {exc}",
+            raise GraphError(f"module {_label(mod)}: init failed: {describe_exception(exc)}",
                              where.file, where.line) from exc

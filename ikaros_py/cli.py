@@ -63,8 +63,10 @@ def cmd_run(args) -> int:
         run = dict(record=args.record, signals=signals, progress=not args.quiet, realtime=args.realtime,
                    check_finite=args.check_finite, overwrite=args.overwrite)
         ticks = _run_served(rt, args, run) if args.serve else rt.run(args.ticks, speed=args.speed, **run)
-    finally:
-        rt.close()
+    except BaseException:
+        rt.close(on_error="warn")       # the run's own error is the one to report
+        raise
+    rt.close()
     if not args.quiet:
         where = f"; recorded {len(rt.recorder.names)} signals to {args.record}" if rt.recorder else ""
         stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""
@@ -323,7 +325,7 @@ def _draw(draw, figure, rec, out, where, **options) -> int:
     except (KeyError, ValueError) as exc:
         raise GraphError(f"cannot draw {figure} from this recording: {exc.args[0] if exc.args else exc}",
                          where) from None
-    numbers = str(out).rsplit(".", 1)[0] + ".json"
+    numbers = Path(out).with_suffix(".json")          # beside the image: DIR.d/fig -> DIR.d/fig.json
     with open(numbers, "w") as fh:
         fh.write(json.dumps(jsonable(result), indent=1) + "\n")
     print("\n".join(summary_lines(jsonable(result))))
@@ -390,7 +392,9 @@ def make_parser() -> argparse.ArgumentParser:
     replay_help = ("play INSTANCE's connected outputs from the recording in RUN_DIR instead of running it "
                    "(repeatable); the run ends with the recording")
     r.add_argument("--replay", action="append", metavar="INSTANCE=RUN_DIR", help=replay_help)
-    r.add_argument("--overwrite", action="store_true", help="allow --record into a non-recording directory")
+    r.add_argument("--overwrite", action="store_true",
+                   help="allow --record into a directory that holds other files (they are kept: only "
+                        "the recorder's own files are ever deleted)")
     r.add_argument("--realtime", action="store_true",
                    help="keep ticks on the wall clock at tick_duration; falling behind is reported "
                         "(stderr, progress line, meta.json)")
@@ -532,7 +536,8 @@ def _say_recording(args):
         if is_recording(args.record):
             try:
                 n = load_recording(args.record).ticks
-                print(f"recording in {args.record} holds ticks 0..{n - 1} (marked incomplete)", file=sys.stderr)
+                held = f"ticks 0..{n - 1}" if n else "no ticks (the run failed in its first tick)"
+                print(f"recording in {args.record} holds {held} (marked incomplete)", file=sys.stderr)
             except GraphError:
                 pass
 

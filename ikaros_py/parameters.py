@@ -12,9 +12,11 @@ import numbers
 import re
 
 import numpy as np
-import yaml
+
+from .errors import GraphError, shown
 
 REQUIRED = object()  # sentinel: the parameter has no default and must be given
+INT_LIMIT = 2**63    # int parameters fit numpy's int64 (shapes, counts, seeds): |value| < 2**63
 
 TYPES = ("float", "int", "bool", "str", "list", "array")
 ITEM_TYPES = ("float", "int", "bool", "str")
@@ -44,8 +46,10 @@ def parse_text(text: str):
     """Command-line text as a value: a YAML scalar or list (``2`` → int, ``[1, 2]`` → list).
 
     A number in exponent notation without a dot (``1e-3``), which YAML 1.1 reads as a
-    string, is a float.  Raises yaml.YAMLError on text YAML cannot read."""
-    value = yaml.safe_load(str(text))
+    string, is a float.  Parsed by the graph files' loader, with its limits; raises
+    GraphError on text it cannot read."""
+    from .graph.yaml_lines import load_yaml_text    # here, not at the top: graph imports us
+    value = load_yaml_text(str(text), "--set")
     if isinstance(value, str) and _EXPONENT_RE.fullmatch(value.strip()):
         return float(value)
     return value
@@ -77,8 +81,9 @@ class Parameter:
     ``type`` is one of ``float, int, bool, str, list, array`` (``array``: a number or a
     nested list of numbers, delivered as a float64 numpy array).  It is inferred from
     ``default`` when not given.  ``choices`` restricts the allowed values; ``min`` and
-    ``max`` bound numeric ones (for a list or array: every number in it).  A default of
-    ``None`` makes the parameter optional.
+    ``max`` bound numeric ones (for a list or array: every number in it); a bounded
+    parameter refuses NaN and infinity unless ``allow_nonfinite=True``.  Integers must fit
+    in 64 bits.  A default of ``None`` makes the parameter optional.
 
     A list or array may declare what it holds:
 
@@ -101,7 +106,8 @@ class Parameter:
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
                  min=None, max=None, doc: str = "", items: str | None = None, shape=None,
-                 unit: str | None = None, live: bool = False):
+                 unit: str | None = None, live: bool = False,
+                 allow_nonfinite: bool = False):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
@@ -123,6 +129,7 @@ class Parameter:
         self.unit = unit
         self.choices = list(choices) if choices is not None else None
         self.min, self.max = min, max
+        self.allow_nonfinite = allow_nonfinite
         self.doc = doc
         self.live = bool(live)
         self.name = None
@@ -169,14 +176,14 @@ class Parameter:
         if isinstance(value, RawText) and self.type != "str":
             try:
                 value = parse_text(value)
-            except yaml.YAMLError:
-                raise ConversionError(f"expects {self._a()}, got {str(value)!r}") from None
+            except GraphError as exc:
+                raise ConversionError(f"expects {self._a()}, got {shown(str(value))} ({exc.message})") from None
             if value is None and self.default is None:
                 return None
         converted = getattr(self, "_to_" + self.type)(value)
         if self.choices is not None and converted not in self.choices:
             raise ConversionError(
-                f"must be one of {', '.join(map(repr, self.choices))}, got {value!r}")
+                f"must be one of {', '.join(map(repr, self.choices))}, got {shown(value)}")
         if self.type in ("float", "int"):
             self._check_bounds(converted, "")
         elif self.type == "list" and (self.shape is not None or self.items is not None):
@@ -186,10 +193,14 @@ class Parameter:
         return converted
 
     def _check_bounds(self, v, where: str):
+        if self.min is None and self.max is None:
+            return
+        if not self.allow_nonfinite and not math.isfinite(v):
+            raise ConversionError(f"{where}must be a finite number (it has a range), got {shown(v)}")
         if self.min is not None and v < self.min:
-            raise ConversionError(f"{where}must be >= {self.min}, got {v!r}")
+            raise ConversionError(f"{where}must be >= {self.min}, got {shown(v)}")
         if self.max is not None and v > self.max:
-            raise ConversionError(f"{where}must be <= {self.max}, got {v!r}")
+            raise ConversionError(f"{where}must be <= {self.max}, got {shown(v)}")
 
     def _check_nested(self, v, depth: int, path: str):
         """The list ``v`` at nesting ``depth`` against ``shape`` and ``items``; returns it converted."""
@@ -197,10 +208,10 @@ class Parameter:
         shape = self.shape
         if shape is not None and depth < len(shape):
             if not isinstance(v, (list, tuple)):
-                raise ConversionError(f"{where}must be a list{self._expected()}, got {v!r}")
+                raise ConversionError(f"{where}must be a list{self._expected()}, got {shown(v)}")
             want = shape[depth]
             if want is not None and len(v) != want:
-                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {v!r}")
+                raise ConversionError(f"{where}must have {want} entries{self._expected()}, got {shown(v)}")
             return [self._check_nested(x, depth + 1, f"{path}[{i}]") for i, x in enumerate(v)]
         if self.items is None:
             return v
@@ -214,11 +225,11 @@ class Parameter:
             return None
         ok = {"float": is_number, "int": lambda x: is_integer(x) or (is_number(x) and float(x).is_integer()),
               "bool": lambda x: isinstance(x, (bool, np.bool_)), "str": lambda x: isinstance(x, str)}[kind](v)
-        if ok and kind in ("float", "int") and not math.isfinite(v):
+        if ok and kind in ("float", "int") and not math.isfinite(v) and not self.allow_nonfinite:
             ok = False
         if not ok:
             raise ConversionError(f"{where}must be {_ARTICLE[kind]}{' or null' if self.items.endswith('?') else ''}"
-                                  f"{self._expected()}, got {v!r}")
+                                  f"{self._expected()}, got {shown(v)}")
         v = {"float": float, "int": int, "bool": bool, "str": str}[kind](v)
         if kind in ("float", "int"):
             self._check_bounds(v, where)
@@ -228,14 +239,14 @@ class Parameter:
         if self.shape is not None:
             dims = self.shape
             if arr.ndim != len(dims) or any(d is not None and n != d for n, d in zip(arr.shape, dims)):
-                raise ConversionError(f"must have shape {self._shape_text()}, got {arr.tolist()!r}")
+                raise ConversionError(f"must have shape {self._shape_text()}, got {_shown_array(arr)}")
         if (self.min is not None or self.max is not None or self.shape is not None) and arr.size:
-            if not np.all(np.isfinite(arr)):
-                raise ConversionError(f"must hold finite numbers, got {arr.tolist()!r}")
+            if not self.allow_nonfinite and not np.all(np.isfinite(arr)):
+                raise ConversionError(f"must hold finite numbers, got {_shown_array(arr)}")
             if self.min is not None and arr.min() < self.min:
-                raise ConversionError(f"values must be >= {self.min}, got {arr.tolist()!r}")
+                raise ConversionError(f"values must be >= {self.min}, got {_shown_array(arr)}")
             if self.max is not None and arr.max() > self.max:
-                raise ConversionError(f"values must be <= {self.max}, got {arr.tolist()!r}")
+                raise ConversionError(f"values must be <= {self.max}, got {_shown_array(arr)}")
 
     def _shape_text(self) -> str:
         return "(" + ", ".join("n" if d is None else str(d) for d in self.shape) + ("," if len(self.shape) == 1 else "") + ")"
@@ -256,21 +267,25 @@ class Parameter:
                 "str": "a string", "list": "a list", "array": "a number or a list of numbers"}[self.type]
 
     def _fail(self, value):
-        raise ConversionError(f"expects {self._a()}, got {value!r}")
+        raise ConversionError(f"expects {self._a()}, got {shown(value)}")
 
     def _to_float(self, v):
         if not is_number(v):
             self._fail(v)
-        return float(v)
+        try:
+            return float(v)
+        except OverflowError:
+            raise ConversionError(f"is too large for a float, got {shown(v)}") from None
 
     def _to_int(self, v):
         if not is_number(v):
             self._fail(v)
-        if isinstance(v, numbers.Integral):
-            return int(v)
-        if float(v).is_integer():
-            return int(v)
-        self._fail(v)
+        if not isinstance(v, numbers.Integral):
+            if not (math.isfinite(v) and float(v).is_integer()):
+                self._fail(v)
+        if not -INT_LIMIT < int(v) < INT_LIMIT:
+            raise ConversionError(f"must fit in 64 bits (|value| < 2**63), got {shown(v)}")
+        return int(v)
 
     def _to_bool(self, v):
         if isinstance(v, (bool, np.bool_)):
@@ -296,7 +311,12 @@ class Parameter:
             self._fail(v)
         try:
             arr = np.array(v, dtype=np.float64)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             self._fail(v)
         arr.setflags(write=False)  # shared by every tick: a module must copy to change it
         return arr
+
+
+def _shown_array(arr) -> str:
+    """An array for an error line: as a list when small, numpy's summary when large."""
+    return shown(arr.tolist() if arr.size <= 1000 else arr)

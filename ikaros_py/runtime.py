@@ -21,7 +21,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import BuiltGraph, build, init_modules
-from .errors import GraphError, RunError, Stopped
+from .errors import GraphError, RunError, Stopped, describe_exception, shown
 from .executor import SerialExecutor
 from .graph.model import Graph
 from .pacing import Pacer
@@ -45,6 +45,8 @@ class Runtime:
 
     def __init__(self, graph: Graph, seed: int = 0, executor=SerialExecutor):
         self.graph = graph
+        if not (is_integer(seed) and 0 <= seed < 2**63):
+            raise GraphError(f"the seed must be an integer from 0 to 2**63 - 1, got {shown(seed)}", "--seed")
         self.seed = int(seed)
         self.built: BuiltGraph = build(graph, self.seed)
         self.executor = executor(self.built)
@@ -94,7 +96,12 @@ class Runtime:
 
     # -- running ----------------------------------------------------------------------------
     def step(self) -> None:
-        """Run exactly one tick."""
+        """Run exactly one tick.
+
+        A Runtime whose tick was cut short (a module raised, rebound an output, a signal)
+        is failed: ``step`` and ``run`` then raise RunError, since running on would run
+        the modules before the culprit twice in that tick.  Its outputs can still be read;
+        build a new Runtime to start again."""
         self._step(1, None)
 
     def _step(self, n: int, recorder) -> int:
@@ -138,8 +145,10 @@ class Runtime:
         ends the run, marked ``stopped`` with ``controller.stop_reason``.
         """
         ticks = self.graph.ticks if ticks is None else ticks
-        if ticks is not None and not (is_integer(ticks) and ticks > 0):
-            raise GraphError(f"ticks must be a positive integer, got {ticks!r}", "--ticks")
+        if ticks is not None and not (is_integer(ticks) and 0 < ticks < 2**63):
+            raise GraphError(f"ticks must be a positive integer, got {shown(ticks)}", "--ticks")
+        if getattr(self.executor, "failed", None) is not None:
+            raise self.executor.refusal()        # before a recorder would replace an earlier recording
         self._warn_short_sources(ticks)
         realtime = (realtime or speed is not None) and controller is None   # a controller paces itself
         pacer = self.pacer = Pacer(self.clock.dt, 1.0 if speed is None else speed, self.clock.tick) \
@@ -147,8 +156,9 @@ class Runtime:
         recorder = None
         if record is not None:
             names = self.match_signals(self.graph.record if signals is None else signals)
+            places = {n: self.graph.instances[n.rpartition(".")[0]].where for n in names}
             recorder = RecordingWriter(record, {n: self.built.outputs[n] for n in names},
-                                       self._meta(), overwrite=overwrite)
+                                       self._meta(), overwrite=overwrite, places=places)
         self.recorder = recorder
         self.clock.record_dir = None if record is None else str(record)
         bar = _progress(ticks) if progress else None
@@ -182,6 +192,9 @@ class Runtime:
                     break
                 if pacer is not None:
                     pacer.after_tick(self.clock.tick - start_tick)
+            check_rebinding = getattr(self.executor, "check_rebinding", None)
+            if check_rebinding is not None:
+                check_rebinding()                # the last batch too: "complete" never covers a frozen output
         except KeyboardInterrupt:
             status, reason = "incomplete", "stopped by SIGINT"
             raise Stopped("SIGINT", 130) from None
@@ -235,13 +248,28 @@ class Runtime:
                 "views": self.graph.views,
                 "python": sys.version.split()[0], "versions": versions}
 
-    def close(self) -> None:
-        """Call every module's close() once (files, devices)."""
+    def close(self, on_error: str = "raise") -> None:
+        """Call every module's close() once (files, devices).
+
+        Every module is closed even if one's close() raises; the first failure is then
+        raised as a RunError naming the module (``on_error="warn"``: a warning instead,
+        for closing after a run that already failed)."""
         if self._closed:
             return
         self._closed = True
+        failures = []
         for mod in self.built.modules.values():
-            mod.close()
+            try:
+                mod.close()
+            except (Exception, SystemExit) as exc:
+                failures.append(f"module '{mod.name}' ({type(mod).__name__}) raised in close(): "
+                                f"{describe_exception(exc)}")
+        if failures and on_error == "warn":
+            for text in failures:
+                warnings.warn(text, RuntimeWarning, stacklevel=2)
+        elif failures:
+            more = f" (and {len(failures) - 1} more)" if len(failures) > 1 else ""
+            raise RunError(failures[0] + more)
 
     def __enter__(self):
         return self

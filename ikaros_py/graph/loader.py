@@ -14,18 +14,16 @@ import math
 import re
 from pathlib import Path
 
-import yaml
-
-from ..errors import GraphError, did_you_mean
-from ..parameters import ConversionError, RawText, is_integer, is_number, parse_text
+from ..errors import GraphError, did_you_mean, shown
+from ..parameters import INT_LIMIT, ConversionError, RawText, is_integer, is_number, parse_text
 from ..plugins import Registry
 from .arithmetic import ExpressionError, evaluate
 from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
 from .views import check_views
-from .yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
+from .yaml_lines import MAX_VALUES, MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
-NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")    # \Z, not $: "a\n" is not a name
 SUBST_RE = re.compile(r"\$\{([^{}]*)\}")           # ${name} or ${arithmetic}, see arithmetic.py
 NAME_ONLY_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*$")
 GLOB_CHARS = re.compile(r"[*?\[]")
@@ -127,7 +125,8 @@ def _add_plugin(registry: Registry, spec, base_dir, file, line):
     elif isinstance(spec, (str, Path)):
         registry.add_plugin(str(spec), base_dir=base_dir, file=file, line=line)
     else:
-        raise GraphError(f"plugin entries are file paths, module names or Module classes, got {spec!r}", file, line)
+        raise GraphError(f"plugin entries are file paths, module names or Module classes, got {shown(spec)}",
+                         file, line)
 
 
 class _Loader:
@@ -141,6 +140,7 @@ class _Loader:
             if not isinstance(key, str) or not all(NAME_RE.match(p) for p in key.split(".")):
                 raise GraphError(f"--set {key}: expected NAME.PARAM=VALUE with dotted names", OVERRIDE_WHERE)
         self.consumed: set = set()
+        self.counted = 0                 # modules and list items made by count: so far
         self.instances: dict[str, InstanceSpec] = {}
         self.groups: dict[str, GroupSpec] = {}
         self.connections: list[ConnectionSpec] = []
@@ -158,12 +158,12 @@ class _Loader:
         self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         ticks = self._graph_key(doc, file, "ticks", None)
-        if ticks is not None and not (is_integer(ticks) and ticks > 0):
-            raise self._key_error("ticks", f"'ticks' must be a positive integer, got {ticks!r}", doc, file)
+        if ticks is not None and not (is_integer(ticks) and 0 < ticks < INT_LIMIT):
+            raise self._key_error("ticks", f"'ticks' must be a positive integer, got {shown(ticks)}", doc, file)
         dt = self._graph_key(doc, file, "tick_duration", 1.0)
         if not (is_number(dt) and math.isfinite(dt) and dt > 0):
             raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
-                                  f"got {dt!r}", doc, file)
+                                  f"got {shown(dt)}", doc, file)
         views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
@@ -191,7 +191,7 @@ class _Loader:
         if isinstance(value, RawText):
             try:
                 value = parse_text(value)
-            except yaml.YAMLError:
+            except GraphError:
                 pass         # stays text: the key's check names it
         return value
 
@@ -242,7 +242,7 @@ class _Loader:
         for name, entry in modules.items():
             line = line_of(modules, name)
             if not isinstance(name, str) or not NAME_RE.match(name):
-                raise GraphError(f"invalid instance name {name!r}: use letters, digits and _", file, line)
+                raise GraphError(f"invalid instance name {shown(name)}: use letters, digits and _", file, line)
             if not isinstance(entry, dict):
                 raise GraphError(f"module '{prefix + name}' must be a mapping with 'class:' or 'graph:'", file, line)
             if "count" in entry:
@@ -268,7 +268,7 @@ class _Loader:
             raise GraphError("'record' must be a list of output name patterns", file, line_of(doc, "record"))
         for i, pattern in enumerate(record):
             if not isinstance(pattern, str):
-                raise GraphError(f"record patterns are strings, got {pattern!r}", file, line_of(record, i))
+                raise GraphError(f"record patterns are strings, got {shown(pattern)}", file, line_of(record, i))
             self.record.append((prefix + pattern, Where(file, line_of(record, i, line_of(doc, "record")))))
         if "views" in doc:
             self.views.append((doc["views"], file, line_of(doc, "views"), prefix))
@@ -302,12 +302,17 @@ class _Loader:
         if isinstance(value, RawText):
             try:
                 value = parse_text(value)
-            except yaml.YAMLError:
+            except GraphError:
                 pass
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_COUNT:
-            raise GraphError(f"{what} must be an integer in 0..{MAX_COUNT}, got {value!r}", where.file, where.line)
+            raise GraphError(f"{what} must be an integer in 0..{MAX_COUNT}, got {shown(value)}", where.file,
+                             where.line)
+        self.counted += value        # counts nest (a counted group of counted modules): bound their product
+        if self.counted > MAX_VALUES:
+            raise GraphError(f"{what}: the counts of this graph make more than {MAX_VALUES} modules and items "
+                             "in all", where.file, where.line)
         return value
 
     def _fill_scope(self, doc, file, prefix, scope, entry_params, entry_file):
@@ -324,7 +329,7 @@ class _Loader:
             for key, value in values.items():
                 where = Where(vfile, line_of(values, key))
                 if not isinstance(key, str) or not NAME_RE.match(key):
-                    raise GraphError(f"invalid parameter name {key!r}", where.file, where.line)
+                    raise GraphError(f"invalid parameter name {shown(key)}", where.file, where.line)
                 scope.values[key] = self._substitute(value, lookup_scope, where)
                 scope.where[key] = where
                 scope.declared.add(key)
@@ -406,7 +411,7 @@ class _Loader:
     # -- connections ----------------------------------------------------------------
     def _endpoint(self, text, kind, file, line, prefix):
         if not isinstance(text, str) or "." not in text:
-            raise GraphError(f"connection '{kind}' must be INSTANCE.PORT, got {text!r}", file, line)
+            raise GraphError(f"connection '{kind}' must be INSTANCE.PORT, got {shown(text)}", file, line)
         inst_name, _, port = text.rpartition(".")
         full = prefix + inst_name
         inst = self.instances.get(full)
@@ -434,8 +439,8 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if not (is_integer(delay) and delay >= 0):
-            raise GraphError(f"delay must be a non-negative integer number of ticks, got {delay!r}",
+        if not (is_integer(delay) and 0 <= delay < INT_LIMIT):
+            raise GraphError(f"delay must be a non-negative integer number of ticks, got {shown(delay)}",
                              file, line_of(conn, "delay", line))
         ends = {}
         for kind in ("from", "to"):
@@ -478,12 +483,24 @@ class _Loader:
         return found
 
     # -- substitution ---------------------------------------------------------------
-    def _substitute(self, value, scope, where: Where):
+    def _substitute(self, value, scope, where: Where, memo=None):
         """Replace ``${name}`` by a group parameter and ``${expression}`` by its value
         (arithmetic over numbers and parameters, see arithmetic.py): the typed value when it
         is the whole string, plain text otherwise.  In a list, an item ``{count: N, item:
-        X}`` becomes N copies of X with ``${i}`` = 1..N.  Never evaluates code."""
+        X}`` becomes N copies of X with ``${i}`` = 1..N.  Never evaluates code.
+
+        A list or mapping without ``${}`` or counts is returned as it is, not copied, and
+        one that YAML aliases share is substituted once per scope (``memo``): an
+        alias-heavy value stays linear in what the file holds."""
+        if isinstance(value, (list, dict)):
+            memo = {} if memo is None else memo
+            key = id(value)
+            if key not in memo:
+                memo[key] = self._substitute_container(value, scope, where, memo)
+            return memo[key]
         if isinstance(value, str):
+            if "${" not in value:
+                return value
             whole = SUBST_RE.fullmatch(value)
             if whole:
                 return self._value_of(whole.group(1), scope, where)
@@ -491,21 +508,28 @@ class _Loader:
             def text(match):
                 return str(self._value_of(match.group(1), scope, where))
             return type(value)(SUBST_RE.sub(text, value)) if isinstance(value, RawText) else SUBST_RE.sub(text, value)
+        return value
+
+    def _substitute_container(self, value, scope, where, memo):
         if isinstance(value, list):
-            out = MarkedList()
+            items = []
             for v in value:
                 if isinstance(v, dict) and set(v) == COUNT_KEYS:
                     n = self._count(v["count"], scope, where, "'count' of a list item {count: N, item: X}")
-                    out.extend(self._substitute(v["item"], _Index(scope, k), where) for k in range(1, n + 1))
+                    items.extend(self._substitute(v["item"], _Index(scope, k), where) for k in range(1, n + 1))
                 else:
-                    out.append(self._substitute(v, scope, where))
+                    items.append(self._substitute(v, scope, where, memo))
+            if len(items) == len(value) and all(a is b for a, b in zip(items, value)):
+                return value
+            out = MarkedList(items)
             out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", [])
             return out
-        if isinstance(value, dict):
-            out = MarkedDict((k, self._substitute(v, scope, where)) for k, v in value.items())
-            out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
-            return out
-        return value
+        items = {k: self._substitute(v, scope, where, memo) for k, v in value.items()}
+        if all(items[k] is v for k, v in value.items()):
+            return value
+        out = MarkedDict(items)
+        out.line, out.lines = getattr(value, "line", 0), getattr(value, "lines", {})
+        return out
 
     def _value_of(self, text, scope, where):
         """What ``${text}`` stands for: a parameter's value, or an arithmetic result."""
@@ -518,7 +542,7 @@ class _Loader:
             if isinstance(value, RawText):           # from --set: read as YAML
                 try:
                     value = parse_text(value)
-                except yaml.YAMLError:
+                except GraphError:
                     pass
             return value
         try:
