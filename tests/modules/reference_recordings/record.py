@@ -31,8 +31,8 @@ ROOT = HERE.parent.parent.parent
 # graph file -> (ticks, seed, classes recorded); the classes are the ones whose speed is
 # being worked on (issue 10), so a faster version must give the same results.
 REFERENCES = {
-    "multi_agent": ("graphs/multi_agent.yaml", 600, 7, ["EpuckSim", "VisualFilter", "PredictionError",
-                                                        "RobotHead"]),
+    "multi_agent": ("graphs/multi_agent.yaml", 1400, 7, ["EpuckSim", "VisualFilter", "PredictionError",
+                                                        "RobotHead", "AttentiveTracker"]),
 }
 
 
