@@ -51,6 +51,7 @@ import math
 import numpy as np
 
 from ikaros_py import Parameter
+from ikaros_py.flat import flat_view
 
 from .event_memory import EventMemory
 from .tracker_ports import TargetTracker
@@ -117,6 +118,22 @@ class AttentiveTracker(TargetTracker):
         self._per_target = self.generalize == "per_target"
         self._soonest = self.anticipate == "soonest"
         self._c0 = np.ones(n)                    # certainty at the last visible tick
+        # the earliest T at which a pending association of each target expires (its
+        # dt x time_tolerance; inf with none pending): until then _expire has nothing to do.
+        # Pending rows and dt change only at events and expiries, which recompute it.
+        self._next_expiry = [math.inf] * n
+        self._window = np.zeros(cap)
+        # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
+        mem = self.memory
+        self._f_dt, self._f_x2, self._f_y2, self._f_p = (flat_view(a) for a in (mem.dt, mem.x2, mem.y2, mem.p))
+        self._f_wm, self._f_c0, self._f_chosen = flat_view(self._wm), flat_view(self._c0), flat_view(self._chosen)
+        self._f_pending = flat_view(self._pending)
+        self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
+        self._out_exp, self._out_tta = flat_view(self.expected_appearance), flat_view(self.time_to_appearance)
+
+    def _update_expiry(self, i) -> None:
+        np.multiply(self.memory.dt, self.time_tolerance, out=self._window)   # as EventMemory.expired
+        self._next_expiry[i] = float(np.min(self._window, where=self._pending[i], initial=np.inf))
 
     def associations(self) -> list[dict]:
         """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
@@ -173,6 +190,7 @@ class AttentiveTracker(TargetTracker):
         """Fail the pending associations of hidden target i whose time window is over."""
         row = self._pending[i]
         if not row.any():
+            self._next_expiry[i] = math.inf
             return
         ex = self.memory.expired(T, self.time_tolerance, row, out=self._expired)
         if ex.any():
@@ -181,65 +199,85 @@ class AttentiveTracker(TargetTracker):
             k = self._chosen[i]
             if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
                 self._chosen[i] = self._choose(row, T)
+            self._update_expiry(i)
 
     # -- the tick ----------------------------------------------------------------------
     def track(self):
+        disappeared, appeared = self._f_disappeared, self._f_appeared
+        events = False
         for i in range(self.n):
-            if self._disappeared[i]:
+            if disappeared[i]:
                 self._on_disappear(i)
-            elif self._appeared[i]:
+                events = True
+            elif appeared[i]:
                 self._on_appear(i)
-        mem, alpha = self.memory, self.alpha
-        pred, cert, exp, tta = self.prediction, self.certainty, self.expected_appearance, self.time_to_appearance
+                events = True
+        if events:                                # pending rows or dt may have changed, for any target
+            for i in range(self.n):
+                self._update_expiry(i)
+        alpha, soonest, cap = self.alpha, self._soonest, self.max_associations
+        continue_certainty = self.continue_certainty
+        mdt, mx2, my2, mp = self._f_dt, self._f_x2, self._f_y2, self._f_p
+        pred, cert, exp, tta = self._out_pred, self._out_cert, self._out_exp, self._out_tta
+        vis, ever_seen, T_of, pos, cert_in = self._f_vis, self._f_ever_seen, self._f_T, self._f_pos, self._f_cert
+        wm, c0_of, chosen, pending, next_expiry = (self._f_wm, self._f_c0, self._f_chosen, self._f_pending,
+                                                   self._next_expiry)
         for i in range(self.n):
-            if self._vis[i]:
-                pred[i] = exp[i] = self._pos[i]
-                cert[i] = self._c0[i] = self._cert[i]
+            ix, iy = 2 * i, 2 * i + 1
+            if vis[i]:
+                pred[ix] = exp[ix] = pos[ix]
+                pred[iy] = exp[iy] = pos[iy]
+                cert[i] = c0_of[i] = cert_in[i]
                 tta[i] = -1.0
                 continue
-            if not self._ever_seen[i]:
-                pred[i] = exp[i] = self._center
+            if not ever_seen[i]:
+                pred[ix] = exp[ix] = self._cx
+                pred[iy] = exp[iy] = self._cy
                 cert[i] = 0.0
                 tta[i] = -1.0
                 continue
-            T = int(self._T[i])
-            self._expire(i, T)
-            k = self._chosen[i]
-            if self._soonest and k >= 0 and T - 1 <= mem.dt[k] < T:   # its time just passed: the next one due
-                k = self._chosen[i] = self._choose(self._pending[i], T)
-            x, y = self._wm[i]
-            c0 = self._c0[i] if self.continue_certainty else 1.0
+            T = T_of[i]
+            if next_expiry[i] < T:
+                self._expire(i, T)
+            k = chosen[i]
+            if soonest and k >= 0 and T - 1 <= mdt[k] < T:   # its time just passed: the next one due
+                k = chosen[i] = self._choose(self._pending[i], T)
+            x, y = wm[ix], wm[iy]
+            c0 = c0_of[i] if continue_certainty else 1.0
             if k < 0:                             # no expectation: hold the disappearance place
-                pred[i] = exp[i] = x, y
+                pred[ix] = exp[ix] = x
+                pred[iy] = exp[iy] = y
                 cert[i] = c0 * alpha ** T
                 tta[i] = -1.0
                 continue
-            dt, x2, y2 = mem.dt[k], mem.x2[k], mem.y2[k]
+            dt, x2, y2 = mdt[k], mx2[k], my2[k]
             u = min(T, dt) / dt
-            pred[i, 0] = x + u * (x2 - x)
-            pred[i, 1] = y + u * (y2 - y)
-            exp[i] = x2, y2
+            pred[ix] = x + u * (x2 - x)
+            pred[iy] = y + u * (y2 - y)
+            exp[ix], exp[iy] = x2, y2
             # paper: certainty dips between the two events, back up at the expected reappearance;
             # it starts from the last visible certainty and ends at p (no jump at either end)
-            p = mem.p[k]
+            p = mp[k]
             if T <= dt:
                 cert[i] = (c0 + u * (p - c0)) * alpha ** min(T, dt - T)
             else:
                 cert[i] = p * alpha ** (T - dt)
-            tta[i] = max(dt - T, 0.0) if self._pending[i, k] else -1.0
+            tta[i] = max(dt - T, 0.0) if pending[i * cap + k] else -1.0
 
     def attend_hidden(self):
+        vis, tta, chosen, mp = self._f_vis, self._out_tta, self._f_chosen, self._f_p
         best, best_t, best_p = -1, math.inf, -1.0
         for i in range(self.n):
-            t = self.time_to_appearance[i]
-            if self._vis[i] or t < 0:
+            t = tta[i]
+            if vis[i] or t < 0:
                 continue
-            p = self.memory.p[self._chosen[i]]
+            p = mp[chosen[i]]
             if t < best_t or (t == best_t and p > best_p):
                 best, best_t, best_p = i, t, p
+        att = self._out_attention
         if best >= 0:
-            self.attention[...] = self.expected_appearance[best]
+            att[0], att[1] = self._out_exp[2 * best], self._out_exp[2 * best + 1]
         elif self.fallback == "last_seen" and (k := self.most_recently_hidden()) >= 0:
-            self.attention[...] = self._wm[k]
+            att[0], att[1] = self._wm[k]
         else:
-            self.attention[...] = self._center
+            att[0], att[1] = self._cx, self._cy

@@ -13,11 +13,13 @@ counted in ticks.
 """
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
+from ikaros_py.flat import flat_view
 
 __all__ = ["TargetTracker", "n_targets"]
 
@@ -98,14 +100,7 @@ class TargetTracker(Module):
         self._last_seen = np.tile(self._center, (n, 1))   # position at the last visible tick
         self._T = np.zeros(n, np.int64)          # ticks since the last visible tick
         self._gap = np.zeros(n, np.int64)        # at an appearance: ticks since the last sighting
-        # scratch
-        self._finite2 = np.zeros((n, 2), bool)
-        self._bad = np.zeros(n, bool)
-        self._stay = np.zeros(n, bool)
-        self._b = np.zeros(n, bool)
-        self._d = np.zeros(n)
-        self._diff = np.zeros((n, 2))
-        self._vis_col = self._vis[:, None]       # a view: follows _vis
+        self._b = np.zeros(n, bool)              # scratch (hidden_decay)
         self.appearances = 0                     # event totals, for tests and analysis
         self.disappearances = 0
 
@@ -113,6 +108,17 @@ class TargetTracker(Module):
         self.expected_appearance[...] = self._center
         self.time_to_appearance[...] = -1.0
         self.attention[...] = self._center       # the first focus
+        # flat views for the per-tick work: a handful of targets is faster in plain Python
+        # floats than in numpy calls (ikaros_py/flat.py); the arrays above stay the state
+        self._in_pos, self._in_cert = flat_view(self._src_pos), flat_view(self._src_cert)
+        self._f_pos, self._f_cert = flat_view(self._pos), flat_view(self._cert)
+        self._f_vis, self._f_was_vis, self._f_hidden = (flat_view(a) for a in (self._vis, self._was_vis,
+                                                                               self._hidden))
+        self._f_appeared, self._f_disappeared = flat_view(self._appeared), flat_view(self._disappeared)
+        self._f_ever_seen, self._f_last_seen = flat_view(self._ever_seen), flat_view(self._last_seen)
+        self._f_T, self._f_gap = flat_view(self._T), flat_view(self._gap)
+        self._out_visible, self._out_attention = flat_view(self.visible), flat_view(self.attention)
+        self._cx, self._cy = float(self._center[0]), float(self._center[1])
         self.init_tracker()
 
     def _bind_inputs(self):
@@ -153,41 +159,51 @@ class TargetTracker(Module):
     def tick(self):
         self.read_inputs()
         self.track()
-        np.copyto(self.visible, self._vis)
+        visible, vis = self._out_visible, self._f_vis
+        for i in range(self.n):
+            visible[i] = 1.0 if vis[i] else 0.0
         self.attend()
 
     def read_inputs(self) -> None:
         """Copy the detections, apply hysteresis, find this tick's events, count hidden ticks."""
-        pos, cert = self._pos, self._cert
-        np.copyto(pos, self._src_pos)
-        np.copyto(cert, self._src_cert)
-        np.isfinite(pos, out=self._finite2)
-        np.logical_and(self._finite2[:, 0], self._finite2[:, 1], out=self._bad)
-        np.isfinite(cert, out=self._b)
-        np.logical_and(self._bad, self._b, out=self._bad)
-        np.logical_not(self._bad, out=self._bad)              # now: unusable detection
-        np.copyto(cert, 0.0, where=self._bad)
-        np.clip(cert, 0.0, 1.0, out=cert)
-
-        # hysteresis: visible ones stay while >= disappear_threshold, hidden ones
-        # need > appear_threshold, so noise between the two makes no events
-        np.copyto(self._was_vis, self._vis)
-        np.greater_equal(cert, self.disappear_threshold, out=self._stay)
-        np.greater(cert, self.appear_threshold, out=self._vis)
-        np.copyto(self._vis, self._stay, where=self._was_vis)
-        np.greater(self._vis, self._was_vis, out=self._appeared)
-        np.greater(self._was_vis, self._vis, out=self._disappeared)
-        np.logical_not(self._vis, out=self._hidden)
-        self.appearances += int(np.count_nonzero(self._appeared))
-        self.disappearances += int(np.count_nonzero(self._disappeared))
-
-        # T counts from the last visible tick: 1 at the first hidden tick, and at a
-        # reappearance the hidden interval Δt = t_appear - t_last_seen
-        self._T += 1
-        np.copyto(self._gap, self._T, where=self._appeared)
-        np.copyto(self._T, 0, where=self._vis)
-        np.copyto(self._last_seen, pos, where=self._vis_col)
-        np.logical_or(self._ever_seen, self._vis, out=self._ever_seen)
+        src_pos, src_cert = self._in_pos, self._in_cert
+        pos, cert, vis, was_vis, hidden = self._f_pos, self._f_cert, self._f_vis, self._f_was_vis, self._f_hidden
+        appeared, disappeared, ever_seen = self._f_appeared, self._f_disappeared, self._f_ever_seen
+        last_seen, T, gap = self._f_last_seen, self._f_T, self._f_gap
+        off, on = self.disappear_threshold, self.appear_threshold
+        finite = math.isfinite
+        n_app = n_dis = 0
+        for i in range(self.n):
+            x, y, c = src_pos[2 * i], src_pos[2 * i + 1], src_cert[i]
+            pos[2 * i], pos[2 * i + 1] = x, y
+            if not (finite(x) and finite(y) and finite(c)):
+                c = 0.0                                   # an unusable detection: not visible
+            elif c < 0.0:
+                c = 0.0
+            elif c > 1.0:
+                c = 1.0
+            cert[i] = c
+            # hysteresis: visible ones stay while >= disappear_threshold, hidden ones
+            # need > appear_threshold, so noise between the two makes no events
+            was = was_vis[i] = vis[i]
+            v = vis[i] = c >= off if was else c > on
+            hidden[i] = not v
+            a = appeared[i] = v and not was
+            d = disappeared[i] = was and not v
+            n_app += a
+            n_dis += d
+            # T counts from the last visible tick: 1 at the first hidden tick, and at a
+            # reappearance the hidden interval Δt = t_appear - t_last_seen
+            t = T[i] + 1
+            if a:
+                gap[i] = t
+            if v:
+                t = 0
+                last_seen[2 * i], last_seen[2 * i + 1] = x, y
+                ever_seen[i] = True
+            T[i] = t
+        self.appearances += n_app
+        self.disappearances += n_dis
 
     def track(self) -> None:
         """Write prediction, certainty, expected_appearance, time_to_appearance (subclass)."""
@@ -195,12 +211,22 @@ class TargetTracker(Module):
 
     def attend(self) -> None:
         """Focus on the visible target closest to the current focus; else ``attend_hidden``."""
-        if self._vis.any():
-            np.subtract(self._pos, self.attention, out=self._diff)
-            np.multiply(self._diff, self._diff, out=self._diff)
-            np.add(self._diff[:, 0], self._diff[:, 1], out=self._d)
-            np.copyto(self._d, np.inf, where=self._hidden)
-            self.attention[...] = self._pos[int(np.argmin(self._d))]
+        vis, pos, att = self._f_vis, self._f_pos, self._out_attention
+        ax, ay = att[0], att[1]
+        best, best_d, any_visible = 0, math.inf, False   # as numpy's argmin: the first smallest, a NaN first
+        for i in range(self.n):
+            if not vis[i]:
+                continue
+            any_visible = True
+            dx, dy = pos[2 * i] - ax, pos[2 * i + 1] - ay
+            d = dx * dx + dy * dy
+            if d != d:
+                best = i
+                break
+            if d < best_d:
+                best, best_d = i, d
+        if any_visible:
+            att[0], att[1] = pos[2 * best], pos[2 * best + 1]
         else:
             self.attend_hidden()
 
@@ -210,11 +236,12 @@ class TargetTracker(Module):
 
     def most_recently_hidden(self) -> int:
         """Index of the seen-before hidden target that disappeared last, or -1."""
-        np.copyto(self._d, self._T)
-        np.logical_not(self._ever_seen, out=self._b)
-        np.copyto(self._d, np.inf, where=self._b)
-        k = int(np.argmin(self._d))
-        return k if self._ever_seen[k] else -1
+        ever_seen, T = self._f_ever_seen, self._f_T
+        best, best_t = -1, math.inf
+        for i in range(self.n):
+            if ever_seen[i] and T[i] < best_t:
+                best, best_t = i, T[i]
+        return best
 
     def hidden_decay(self) -> None:
         """certainty = input certainty while visible, alpha**T while hidden, 0 if never seen."""

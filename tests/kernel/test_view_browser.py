@@ -182,9 +182,10 @@ def _drawn_pixels(page, selector) -> int:
 
 def test_screenshot_during_the_multi_agent_run(page, served, tmp_path):
     """Fig. 5 live: the arena shows the robots moving; a screenshot is taken (IKAROS_SCREENSHOTS=DIR keeps it)."""
-    # more ticks than the graph's 4600: the simulation now runs them in a few seconds, and the
-    # page must find the run still going
-    run = served(ROOT / "graphs" / "multi_agent.yaml", paused=False, ticks=10**7)
+    # more ticks than the graph's 4600, paced at 20x real time: unpaced, the simulation now runs
+    # thousands of ticks a second, more than the plot's window (90 s of sim time) between two of
+    # the page's polls, so the plot never holds more than a sample or two
+    run = served(ROOT / "graphs" / "multi_agent.yaml", paused=False, ticks=10**7, realtime=True, speed=20)
     deadline = time.time() + 20
     while run.rt.clock.tick < 300 and time.time() < deadline:
         time.sleep(0.05)

@@ -60,12 +60,12 @@ class ServedRun:
     """A Runtime run with a LiveBridge in a background thread, and its PageServer."""
 
     def __init__(self, graph_path, ticks=None, record=None, paused=True, realtime=False, token=None,
-                 overrides=None):
+                 overrides=None, speed=None):
         from ikaros_py import Runtime, load_graph
         from ikaros_py.view.bridge import LiveBridge
         from ikaros_py.view.server import PageServer
         self.rt = Runtime(load_graph(graph_path, overrides=overrides or {}), seed=0)
-        self.bridge = LiveBridge(self.rt, paused=paused, realtime=realtime)
+        self.bridge = LiveBridge(self.rt, paused=paused, realtime=realtime, speed=speed)
         self.server = PageServer(self.bridge, "127.0.0.1", 0, token).start()
         self.base = f"http://127.0.0.1:{self.server.port}"
         self.error = None
