@@ -190,7 +190,9 @@ def main(argv=None) -> int:
     cv2.setNumThreads(args.threads)
     n = args.ticks
 
-    params = {"target_rgb": list(TARGET), "tolerance": TOL, "min_intensity": MIN_I, "min_area": MIN_AREA}
+    # area_window 0: certainty from the largest area seen, the rule the bare pipeline makes
+    params = {"target_rgb": list(TARGET), "tolerance": TOL, "min_intensity": MIN_I, "min_area": MIN_AREA,
+              "area_window": 0}
     plain, specks = make_frames(), make_frames(specks=300)
     runners = [("textbook numpy float64 + default CCL", loop_runner(textbook_pipeline(plain)), max(n // 10, 20))]
     for label, frames in (("", plain), (", specks", specks)):
