@@ -29,10 +29,12 @@ HERE = Path(__file__).parent
 ROOT = HERE.parent.parent.parent
 
 # graph file -> (ticks, seed, classes recorded); the classes are the ones whose speed is
-# being worked on (issue 10), so a faster version must give the same results.
+# being worked on (issue 10), so a faster version must give the same results.  CooperativeFusion
+# is not among them: its multiple input (predictions from every scout) cannot be fed through
+# ModuleHarness, which sees one stacked array of the wrong shape.
 REFERENCES = {
     "multi_agent": ("graphs/multi_agent.yaml", 1400, 7, ["EpuckSim", "VisualFilter", "PredictionError",
-                                                        "RobotHead", "AttentiveTracker"]),
+                                                        "RobotHead", "AttentiveTracker", "EpistemicAction"]),
 }
 
 
