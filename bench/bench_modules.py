@@ -5,7 +5,7 @@
 For every instance in tests/modules/reference_recordings/*.npz, the module class as it is
 now and as it was at the baseline commit (default: the last one before issue 10's speed
 work; its source read with ``git show``, imported as a throw-away package) are each fed
-the recorded inputs tick by tick; only the ``tick`` calls are timed.  Parameters the
+the recorded inputs tick by tick; only the ``tick`` calls are timed.  Parameters and inputs the
 baseline does not know (added since, e.g. VisualFilter's robots_occlude) are left out
 for it, so it may do less work than today's version.  Both run in the same process, interleaved, best of
 ``--repeats``: the ratio baseline / now is what this benchmark reports (microseconds
@@ -63,7 +63,8 @@ def baseline_class(cls, commit: str, cache: dict):
 def time_instance(cls, entry, index, data) -> float:
     """Seconds per tick of one instance of ``cls`` fed its recorded inputs."""
     from ikaros_py.testing import ModuleHarness
-    inputs = {port: data[key] for port, key in entry["inputs"].items()}
+    # inputs and parameters the baseline does not know (added since) are left out for it
+    inputs = {port: data[key] for port, key in entry["inputs"].items() if port in cls.inputs}
     params = {k: v for k, v in entry["params"].items() if k in cls.parameters}
     h = ModuleHarness(cls, params=params, inputs={p: v[0] for p, v in inputs.items()},
                       seed=index["seed"], tick_duration=index["tick_duration"], name=entry["name"])

@@ -36,6 +36,7 @@ import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
+from ikaros_py.flat import flat_view
 
 from ..geometry import wrap_angle_scalar as wrap_angle
 
@@ -207,6 +208,11 @@ class EpistemicAction(Module):
         self._was_vis = np.zeros(n, bool)
         self._vanished = -1                           # the target that was visible last
         self._lean_margin = math.radians(self.lean_margin)
+        # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
+        self._n = n
+        self._f_visible, self._f_tta = flat_view(self.visible), flat_view(self.time_to_appearance)
+        self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
+        self._f_hidden, self._f_cand = flat_view(self._hidden), flat_view(self._cand)
         self._full_turn = self.scan_width >= 360.0
         self._half = math.radians(self.scan_width) / 2.0
         self._home = 0.0 if self.home is None else wrap_angle(self.home)
@@ -233,15 +239,17 @@ class EpistemicAction(Module):
         return 0.5 * field_width(self.field) if self.field is not None else math.nan
 
     def _expected_hidden(self) -> int:
-        """The hidden target with an expectation that is due soonest, or -1."""
-        cand, key = self._cand, self._key
-        np.greater_equal(self.time_to_appearance, 0.0, out=cand)
-        np.logical_and(cand, self._hidden, out=cand)
-        if not cand.any():
-            return -1
-        key.fill(np.inf)
-        np.copyto(key, self.time_to_appearance, where=cand)
-        return int(np.argmin(key))
+        """The hidden target with an expectation that is due soonest, or -1 (the candidates are
+        left in ``_cand``)."""
+        tta, hidden, cand = self._f_tta, self._f_hidden, self._f_cand
+        best, best_t, any_cand = 0, math.inf, False       # as numpy's argmin: the first smallest
+        for i in range(self._n):
+            c = cand[i] = tta[i] >= 0.0 and hidden[i]
+            if c:
+                any_cand = True
+                if tta[i] < best_t:
+                    best, best_t = i, tta[i]
+        return best if any_cand else -1
 
     def _lean_point(self):
         """What to lean toward while tracking: a hidden target's reappearance due within `lead`,
@@ -375,13 +383,18 @@ class EpistemicAction(Module):
             if math.isfinite(h):
                 self._home = wrap_angle(h)
                 self.target_direction[0] = self._home
-        np.copyto(self._was_vis, self._vis)
-        np.greater(self.visible, 0.5, out=self._vis)
-        np.logical_not(self._vis, out=self._hidden)
-        np.greater(self._was_vis, self._vis, out=self._b)
-        if self._b.any():
-            self._vanished = int(np.argmax(self._b))
-        if self._vis.any():
+        visible, vis, was_vis, hidden = self._f_visible, self._f_vis, self._f_was_vis, self._f_hidden
+        vanished, any_visible = -1, False
+        for i in range(self._n):
+            was = was_vis[i] = vis[i]
+            v = vis[i] = visible[i] > 0.5
+            hidden[i] = not v
+            any_visible = any_visible or v
+            if vanished < 0 and was and not v:
+                vanished = i                        # the first target that vanished this tick
+        if vanished >= 0:
+            self._vanished = vanished
+        if any_visible:
             self._since_visible = 0
             self._lost_place[...] = self.attention
             self._set(TRACK, self.attention)
