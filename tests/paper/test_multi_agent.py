@@ -131,9 +131,10 @@ def test_same_seed_same_recording_other_seed_other_run(tmp_path):
 
 def test_fig9_pooling_by_the_most_certain_scout_beats_every_scout(tmp_path):
     s = sweep(tmp_path, "fig9.yaml")
-    assert list(s) == ["weighted", "most_certain"]
+    assert list(s) == ["reliability", "weighted", "most_certain"]
     assert main(["plot", "fig9", str(tmp_path / "fig9.yaml"), "-o", str(tmp_path / "fig9.png")]) == 0
     numbers = json.loads((tmp_path / "fig9.json").read_text())["mean_error_from_lap_2_m"]
     scouts = [v for k, v in numbers.items() if k.startswith("scout")]
     assert numbers["fusion most_certain"] < min(scouts)
+    assert numbers["fusion reliability"] < min(scouts)      # the default rule (measured: 0.055 against 0.094 m)
     assert numbers["fusion weighted"] < np.mean(scouts)
