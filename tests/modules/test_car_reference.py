@@ -1,10 +1,11 @@
 """The car graphs' trackers give what they gave before they were made faster (issue 10).
 
-`reference_recordings/car_trackers.npz` holds every output of `attentive_tracker`,
-`kalman_tracker` and `last_seen_tracker` over 600 ticks (seed 3) of car_color, car_motion and
-car_uturn, made by `tracker_outputs` below at commit bbfa2ee, the last one before the trackers'
-shared code moved to plain floats on flat views.  To re-make it (only for a deliberate change
-of behaviour): `python tests/modules/test_car_reference.py`.
+`reference_recordings/graphs/car_trackers.npz` (whole-graph outputs; the folder above it holds
+the per-module references) holds every output of `attentive_tracker`, `kalman_tracker` and
+`last_seen_tracker` over 600 ticks (seed 3) of car_color, car_motion and car_uturn, made by
+`tracker_outputs` below at commit bbfa2ee, the last one before the trackers' shared code moved
+to plain floats on flat views.  To re-make it (only for a deliberate change of behaviour):
+`python tests/modules/test_car_reference.py`.
 """
 from pathlib import Path
 
@@ -14,7 +15,7 @@ import pytest
 from ikaros_py import Runtime, load_graph
 
 ROOT = Path(__file__).parents[2]
-REFERENCE = Path(__file__).parent / "reference_recordings" / "car_trackers.npz"
+REFERENCE = Path(__file__).parent / "reference_recordings" / "graphs" / "car_trackers.npz"
 GRAPHS = ("car_color", "car_motion", "car_uturn")
 TRACKERS = ("attentive_tracker", "kalman_tracker", "last_seen_tracker")
 TICKS, SEED = 600, 3
