@@ -1,4 +1,5 @@
 import textwrap
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -22,3 +23,22 @@ def write(tmp_path):
 @pytest.fixture
 def plugin_file():
     return HERE / "kernel" / "plugins" / "kernel_modules.py"
+
+
+def _peak_allocation(step, ticks: int) -> int:
+    """Bytes allocated at peak (above what was live before) while calling ``step()`` ``ticks`` times."""
+    tracemalloc.start()
+    try:
+        tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
+        for _ in range(ticks):
+            step()
+        return tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.fixture
+def peak_allocation():
+    """peak_allocation(step, ticks) -> bytes: the steady-state allocation check of the hot path."""
+    return _peak_allocation

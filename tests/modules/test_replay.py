@@ -169,21 +169,15 @@ def test_recording_source_errors_point_at_the_graph_file(car_run, write, capsys,
     assert err.startswith(f"{g}:2: module 'src' (RecordingSource): {message}") and err.count("\n") == 1, err
 
 
-def test_playing_allocates_nothing_per_tick(car_run):
-    import tracemalloc
+def test_playing_allocates_nothing_per_tick(car_run, peak_allocation):
 
     from ikaros_py.graph.replay import replay
     rt = Runtime(replay(load_graph(CAR), "color_tracker", car_run), seed=3)
     for _ in range(5):
         rt.step()                                  # warm up
-    tracemalloc.start()
     try:
-        base = tracemalloc.get_traced_memory()[0]
-        for _ in range(30):
-            rt.step()
-        peak = tracemalloc.get_traced_memory()[1] - base
+        peak = peak_allocation(rt.step, 30)
     finally:
-        tracemalloc.stop()
         rt.close()
     assert peak < 64 * 1024, f"{peak / 1024:.0f} KB at peak during 30 replayed ticks"
     assert same_bits(rt["color_tracker.position"], load_recording(car_run)["color_tracker.position"][34])
