@@ -21,6 +21,10 @@ never looked at again, so its p never grows.  ``anticipate: soonest`` (the defau
 takes the *probable* outcomes (p ≥ ``probable_fraction`` × the best p of the pending
 ones) in the order they are due: the one with the smallest Δt whose time has not
 passed; when T passes its Δt, the next one; after the last, that last one (late).
+An outcome stays the prediction ``overdue`` ticks after it is due (its time to
+appearance 0) before the next one takes over: a guard with wheel noise is as often a
+few ticks late as early, and a head that turns away at the due tick misses half of
+its reappearances there, which then lose p until they drop out.
 ``anticipate: most_probable`` is the paper's rule.
 
 Certainty while hidden (``continue_certainty``).  The paper's c = α^min(T, Δt − T)
@@ -65,7 +69,7 @@ class AttentiveTracker(TargetTracker):
     after dt ticks teach the association <x, y> -> <x', y', dt, p>. While hidden,
     T ticks after the last sighting, a matching association (anticipate: soonest =
     the probable ones, p >= probable_fraction x the best, in the order they are due;
-    most_probable = the paper's) predicts x = x + (T/dt)(x' - x) (T clamped at dt;
+    most_probable = the paper's; an outcome stays chosen `overdue` ticks past its dt) predicts x = x + (T/dt)(x' - x) (T clamped at dt;
     after dt it holds <x', y'>) with certainty
     ((1 - T/dt) c0 + (T/dt) p) * alpha**min(T, dt - T), then p * alpha**(T - dt)
     after dt; c0 is the certainty at the last visible tick (1 with
@@ -97,6 +101,10 @@ class AttentiveTracker(TargetTracker):
     probable_fraction = Parameter(default=0.5, min=0.0, max=1.0,
                                   doc="with anticipate: soonest, an outcome is probable when its p is at least "
                                       "this fraction of the best pending p (1: only the most probable ones)")
+    overdue = Parameter(default=10, min=0,
+                        doc="with anticipate: soonest, ticks an outcome stays the prediction after it is due "
+                            "before the next one takes over (a target that is a little late is still looked "
+                            "for there); 0: the next one at once")
     continue_certainty = Parameter(default=True,
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")
@@ -151,7 +159,7 @@ class AttentiveTracker(TargetTracker):
     def _choose(self, row, T) -> int:
         """The pending association of ``row`` that predicts, T ticks after the last sighting."""
         if self._soonest:
-            return self.memory.soonest(row, T, self.probable_fraction)
+            return self.memory.soonest(row, T - self.overdue, self.probable_fraction)
         return self.memory.best(row)
 
     def _on_appear(self, i):
@@ -215,7 +223,7 @@ class AttentiveTracker(TargetTracker):
         if events:                                # pending rows or dt may have changed, for any target
             for i in range(self.n):
                 self._update_expiry(i)
-        alpha, soonest, cap = self.alpha, self._soonest, self.max_associations
+        alpha, soonest, cap, overdue = self.alpha, self._soonest, self.max_associations, self.overdue
         continue_certainty = self.continue_certainty
         mdt, mx2, my2, mp = self._f_dt, self._f_x2, self._f_y2, self._f_p
         pred, cert, exp, tta = self._out_pred, self._out_cert, self._out_exp, self._out_tta
@@ -240,7 +248,7 @@ class AttentiveTracker(TargetTracker):
             if next_expiry[i] < T:
                 self._expire(i, T)
             k = chosen[i]
-            if soonest and k >= 0 and T - 1 <= mdt[k] < T:   # its time just passed: the next one due
+            if soonest and k >= 0 and T - 1 <= mdt[k] + overdue < T:   # overdue: the next one due
                 k = chosen[i] = self._choose(self._pending[i], T)
             x, y = wm[ix], wm[iy]
             c0 = c0_of[i] if continue_certainty else 1.0

@@ -6,13 +6,21 @@ region ... In the case of low certainty, the epistemic action module starts to
 explore its environment although it will shift back the attention as soon as its
 time for the agent to appear."
 
-Two rules go past the paper (each can be switched off to get the paper's behaviour):
+Three rules go past the paper (each can be switched off to get the paper's behaviour):
 
 - ``lean`` — while a target is tracked, the head leans toward a hidden target's due
   reappearance (or, if none is due, its predicted place) as far as it can while the
   tracked target stays in the visual field.  The paper's "a visible target wins"
   otherwise never lets a scout that is following one guard see where the other one
   comes back, and the outcome it misses is never learned.
+- ``leave`` — while a target is tracked and another's reappearance is due within ``lead``
+  ticks but does not fit in the field beside it, the head glances at the reappearance;
+  once that target is seen (its reappearance is learned), it returns to where the target it
+  left would be at its last velocity (``return_ticks``).  The paper's "a visible target
+  wins" plus ``lean`` alone still miss it when the two are further apart than the field:
+  with a 60° field, which guard a scout follows when the other comes out of an opening is
+  set by the guards' relative phase, and a scout that misses one reappearance every lap
+  learns a straight line through the wall for that stretch (0.6 m off for ~150 ticks).
 - ``search`` — when nothing is visible or due, the head searches back and forth around
   the direction of the hidden target's predicted place (the tracker's interpolation
   between where it vanished and where it is expected) instead of a blind sweep; the
@@ -41,9 +49,9 @@ from ikaros_py.flat import flat_view
 from ..geometry import wrap_angle_scalar as wrap_angle
 
 __all__ = ["EpistemicAction", "wrap_angle", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
-           "SEARCH"]
+           "SEARCH", "RETURN"]
 
-TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH = 0, 1, 2, 3, 4
+TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH, RETURN = 0, 1, 2, 3, 4, 5
 _TWO_PI = 2.0 * math.pi
 
 
@@ -75,7 +83,14 @@ class EpistemicAction(Module):
       of a hidden target due within `lead` ticks; else (`prediction` connected)
       another visible target (so that both stay in view and neither flickers at
       the edge of the field); else the prediction of the hidden target with an
-      expectation due soonest.
+      expectation due soonest. With `leave`, a due reappearance further than
+      fov - 2 lean_margin from the attention direction: look lean_margin inside the
+      field's far edge from it (mode 1), remembering the tracked target's place and
+      velocity.
+    5 return (ahead of 0 track): after `leave`, the reappearance has been seen, the
+      left target is still hidden and at most `return_ticks` ticks have passed: look
+      where it would be, its place plus its last velocity times the ticks since it
+      was left (also when nothing is visible, after anticipate).
     1 anticipate: among hidden targets with an expectation (time_to_appearance
       >= 0) one is due within `lead` ticks or has certainty >= certainty_threshold:
       look at expected_appearance of the soonest such target (ties: the more
@@ -159,6 +174,15 @@ class EpistemicAction(Module):
                          "far as the tracked target stays in the field (false: the paper, a visible target wins)")
     lean_margin = Parameter(default=5.0, min=0.0,
                             doc="degrees kept between the tracked target and the edge of the field when leaning")
+    leave = Parameter(default=True,
+                      doc="with lean, while tracking: when a hidden target's reappearance is due within `lead` "
+                          "ticks and does not fit in the field beside the tracked target, look at the "
+                          "reappearance (a missed reappearance is never learned; the tracked target's course "
+                          "is known); false: the tracked target wins")
+    return_ticks = Parameter(default=30, min=0,
+                             doc="after leaving a tracked target for a due reappearance, look for it where it "
+                                 "would be at its last velocity (mode 5; leaned toward while another target is "
+                                 "tracked) for at most this many ticks, until it is seen again")
     search = Parameter(default=True,
                        doc="when nothing is visible or due, search around a hidden target's predicted direction "
                            "before sweeping (false: the paper's sweep)")
@@ -170,7 +194,8 @@ class EpistemicAction(Module):
                                               "to RobotHead.target_direction")
     mode = Output(shape=(1,), doc="(1,) 0 track a visible target, 1 anticipate a reappearance, "
                                   "2 linger where a target vanished, 3 explore (sweep), 4 search around a "
-                                  "hidden target's predicted direction")
+                                  "hidden target's predicted direction, 5 return to a target left for a "
+                                  "due reappearance")
 
     def init(self):
         N, cols = self.poses.shape
@@ -208,6 +233,14 @@ class EpistemicAction(Module):
         self._was_vis = np.zeros(n, bool)
         self._vanished = -1                           # the target that was visible last
         self._lean_margin = math.radians(self.lean_margin)
+        self._prev = np.full((n, 2), np.nan)          # prediction at the previous tick (velocities)
+        self._left = -1                               # the target left for a due reappearance ...
+        self._left_k = 0                              # ... ticks ago ...
+        self._left_at = np.zeros(2)                   # ... where it was then (world m) ...
+        self._left_v = np.zeros(2)                    # ... and its velocity (m/tick)
+        self._return = np.zeros(2)                    # where it would be now
+        self._left_for = -1                           # the target whose reappearance it was left for
+        self._due = -1
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._n = n
         self._f_visible, self._f_tta = flat_view(self.visible), flat_view(self.time_to_appearance)
@@ -252,13 +285,17 @@ class EpistemicAction(Module):
         return best if any_cand else -1
 
     def _lean_point(self):
-        """What to lean toward while tracking: a hidden target's reappearance due within `lead`,
-        else another visible target (keep both in view), else a hidden target's predicted place."""
+        """What to lean toward while tracking, and whether it is a due reappearance: a hidden
+        target's reappearance due within `lead`, else another visible target (keep both in
+        view), else a hidden target's predicted place."""
         k = self._expected_hidden()
         if k >= 0 and self.time_to_appearance[k] <= self.lead:
-            return self.expected_appearance[k]
+            self._due = k
+            return self.expected_appearance[k], True
         if self.prediction is None:
-            return None
+            return None, False
+        if self._returning():
+            return self._return, False
         # the tracked target is the visible one at the attention point; another visible one?
         np.subtract(self.prediction[:, 0], self.attention[0], out=self._c)
         np.multiply(self._c, self._c, out=self._c)
@@ -267,15 +304,16 @@ class EpistemicAction(Module):
         np.add(self._c, self._key, out=self._c)
         np.copyto(self._c, -1.0, where=self._hidden)
         if np.count_nonzero(self._vis) > 1:
-            return self.prediction[int(np.argmax(self._c))]    # the visible one farthest from the focus
-        return self.prediction[k] if k >= 0 else None
+            return self.prediction[int(np.argmax(self._c))], False   # the visible one farthest from the focus
+        return (self.prediction[k] if k >= 0 else None), False
 
     def _lean(self) -> None:
-        """Turn from the tracked target toward another place, keeping the tracked one in the field."""
+        """Turn from the tracked target toward another place, keeping the tracked one in the field;
+        with `leave`, a due reappearance that does not fit beside it wins (mode anticipate)."""
         half = self._half_field()
         if not math.isfinite(half):
             return
-        point = self._lean_point()
+        point, due = self._lean_point()
         if point is None:
             return
         track = self._direction(float(self.attention[0]), float(self.attention[1]))
@@ -283,8 +321,51 @@ class EpistemicAction(Module):
         if not (math.isfinite(track) and math.isfinite(want)):
             return
         room = max(half - self._lean_margin, 0.0)
-        delta = min(max(wrap_angle(want - track), -room), room)
-        self.target_direction[0] = wrap_angle(track + delta)
+        d = wrap_angle(want - track)
+        if due and self.leave and abs(d) > 2.0 * room:
+            # both do not fit: the reappearance lean_margin inside the field's far edge, the
+            # field reaching back toward the tracked target as far as it can
+            self.target_direction[0] = wrap_angle(want - math.copysign(room, d))
+            self.mode[0] = ANTICIPATE
+            self._leave_tracked()
+            return
+        self.target_direction[0] = wrap_angle(track + min(max(d, -room), room))
+
+    def _leave_tracked(self) -> None:
+        """Remember the tracked target (the visible one at the attention point) and its velocity,
+        to come back to it (`return_ticks`)."""
+        if self.prediction is None or self.return_ticks <= 0 or self._left >= 0:
+            return
+        ax, ay = float(self.attention[0]), float(self.attention[1])
+        j, best = -1, math.inf
+        for i in range(self._n):
+            if self._vis[i]:
+                d = (float(self.prediction[i, 0]) - ax) ** 2 + (float(self.prediction[i, 1]) - ay) ** 2
+                if d < best:
+                    j, best = i, d
+        if j < 0:
+            return
+        self._left, self._left_k, self._left_for = j, 0, self._due
+        self._left_at[0], self._left_at[1] = self.prediction[j]
+        vx = float(self.prediction[j, 0]) - float(self._prev[j, 0])
+        vy = float(self.prediction[j, 1]) - float(self._prev[j, 1])
+        ok = self._was_vis[j] and math.isfinite(vx + vy)
+        self._left_v[0], self._left_v[1] = (vx, vy) if ok else (0.0, 0.0)
+
+    def _returning(self) -> bool:
+        """Whether a target left for a due reappearance is still to be looked for (its place in
+        ``_return``)."""
+        j = self._left
+        if j < 0:
+            return False
+        if self._vis[j] or self._left_k > self.return_ticks:
+            self._left = self._left_for = -1
+            return False
+        if not self._hidden[j]:
+            return False
+        self._return[0] = self._left_at[0] + self._left_v[0] * self._left_k
+        self._return[1] = self._left_at[1] + self._left_v[1] * self._left_k
+        return True
 
     def _search(self) -> bool:
         """Sweep +-fov/2 around the predicted direction of a hidden target with an expectation,
@@ -394,23 +475,36 @@ class EpistemicAction(Module):
                 vanished = i                        # the first target that vanished this tick
         if vanished >= 0:
             self._vanished = vanished
+        if self._left >= 0:
+            self._left_k += 1
         if any_visible:
             self._since_visible = 0
             self._lost_place[...] = self.attention
-            self._set(TRACK, self.attention)
-            if self.lean:
-                self._lean()
+            if self._left_for >= 0 and vis[self._left_for] and self._returning():
+                self._set(RETURN, self._return)    # the reappearance was seen: back to the one left
+            else:
+                self._set(TRACK, self.attention)
+                if self.lean:
+                    self._lean()
+            self._keep_prediction()
             return
         self._since_visible += 1
         k = self._anticipated()
         if k >= 0:
             self._set(ANTICIPATE, self.expected_appearance[k])
+        elif self._returning():
+            self._set(RETURN, self._return)
         elif self._since_visible <= self.linger and not self._expects(self._vanished):
             self._set(LINGER, self._lost_place)
         elif not (self.search and self._search()):
             self._searching = False
             self._explore()
             self.mode[0] = EXPLORE
+        self._keep_prediction()
+
+    def _keep_prediction(self) -> None:
+        if self.prediction is not None:
+            np.copyto(self._prev, self.prediction)
 
     def _set(self, mode: int, point) -> None:
         self._exploring = False

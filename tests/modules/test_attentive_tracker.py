@@ -366,7 +366,7 @@ def _teach_late_then_early(h):
 
 
 def test_soonest_anticipates_the_sooner_probable_outcome_then_moves_on_to_the_next():
-    h = single()
+    h = single(overdue=0)
     _teach_late_then_early(h)
     pos, cert = pass_(START, B, dt=60)
     out = feed(h, pos[:5 + 40], cert[:5 + 40])                    # hidden T = 1..40
@@ -379,6 +379,22 @@ def test_soonest_anticipates_the_sooner_probable_outcome_then_moves_on_to_the_ne
     np.testing.assert_array_equal(tta[T > 20], 60.0 - T[T > 20])
     k = 40 - 1                                                    # T = 40: on the START -> B line
     np.testing.assert_allclose(pred[k], np.add(START, (40 / 60) * np.subtract(B, START)), atol=1e-9)
+
+
+def test_an_overdue_outcome_stays_the_prediction_for_overdue_ticks_then_the_next_one():
+    """A target a little late (wheel noise) is still looked for where it is due: A (due at
+    T = 20) stays the expectation, due now (tta 0), until T = 20 + overdue; then B."""
+    h = single(overdue=7)
+    _teach_late_then_early(h)
+    pos, cert = pass_(START, B, dt=60)
+    out = feed(h, pos[:5 + 40], cert[:5 + 40])                    # hidden T = 1..40
+    T = np.arange(1, 41)
+    att, tta = out["attention"][5:45], out["time_to_appearance"][5:45, 0]
+    held = T <= 27
+    np.testing.assert_array_equal(att[held], np.tile(A, (held.sum(), 1)))
+    np.testing.assert_array_equal(tta[held], np.maximum(20.0 - T[held], 0.0))
+    np.testing.assert_array_equal(att[~held], np.tile(B, ((~held).sum(), 1)))
+    np.testing.assert_array_equal(tta[~held], 60.0 - T[~held])
 
 
 def test_most_probable_is_the_papers_rule():

@@ -327,7 +327,7 @@ def test_field_width_agrees_with_a_real_visual_filter():
 
 
 def test_lean_turns_toward_a_due_reappearance_as_far_as_the_tracked_target_stays_in_view():
-    h = full_harness(fov=60.0, lean_margin=5.0, lead=10)
+    h = full_harness(fov=60.0, lean_margin=5.0, lead=10, leave=False)
     seen = dict(visible=[1.0, 0.0], attention=at(0.0), prediction=[at(0.0), at(80.0)],
                 time_to_appearance=[-1.0, 5.0], expected_appearance=[at(0.0), at(60.0)])
     h.step(**seen)
@@ -339,6 +339,48 @@ def test_lean_turns_toward_a_due_reappearance_as_far_as_the_tracked_target_stays
     assert state(h) == (TRACK, pytest.approx(math.radians(25.0)))
     h.step(prediction=[at(0.0), at(-20.0)])
     assert state(h) == (TRACK, pytest.approx(math.radians(-20.0)))
+
+
+RETURN = 5
+
+
+def test_leave_glances_at_a_due_reappearance_that_does_not_fit_then_returns_to_the_tracked_target():
+    h = full_harness(fov=60.0, lean_margin=5.0, lead=10, return_ticks=30)
+    # target 0 tracked, moving -1 degree per tick at r = 2; target 1 due at 70 degrees
+    h.step(visible=[1.0, 0.0], attention=at(0.0), prediction=[at(0.0), at(80.0)],
+           time_to_appearance=[-1.0, 50.0], expected_appearance=[at(0.0), at(70.0)])
+    assert h["mode"][0] == TRACK
+    h.step(attention=at(-1.0), prediction=[at(-1.0), at(80.0)], time_to_appearance=[-1.0, 5.0])
+    # 71 degrees apart > 60 - 2 x 5: the reappearance 5 degrees inside the field's far edge
+    assert state(h) == (ANTICIPATE, pytest.approx(math.radians(70.0 - 25.0)))
+    h.step(visible=[0.0, 0.0], time_to_appearance=[-1.0, 3.0])        # the tracked one is out of view
+    assert state(h) == (ANTICIPATE, pytest.approx(math.radians(70.0)))
+    # the reappearance is seen 2 ticks after leaving: back to where target 0 would be now
+    left_at, v = np.array(at(-1.0)), np.subtract(at(-1.0), at(0.0))
+    h.step(visible=[0.0, 1.0], attention=at(70.0), prediction=[at(-1.0), at(70.0)],
+           time_to_appearance=[-1.0, -1.0])
+    mode, direction = state(h)
+    assert mode == RETURN
+    assert direction == pytest.approx(toward(*(left_at + 2 * v)))
+    h.step(visible=[1.0, 1.0], attention=at(-5.0), prediction=[at(-5.0), at(70.0)])   # found: track again
+    assert h["mode"][0] == TRACK
+
+
+def test_leave_returns_for_at_most_return_ticks_and_false_keeps_the_tracked_target():
+    def glance(**params):
+        h = full_harness(fov=60.0, lean_margin=5.0, lead=10, **params)
+        h.step(visible=[1.0, 0.0], attention=at(0.0), prediction=[at(0.0), at(80.0)],
+               time_to_appearance=[-1.0, 5.0], expected_appearance=[at(0.0), at(90.0)])
+        return h
+    h = glance(return_ticks=2)
+    assert h["mode"][0] == ANTICIPATE
+    h.step(visible=[0.0, 1.0], attention=at(90.0), prediction=[at(0.0), at(90.0)], time_to_appearance=[-1.0, -1.0])
+    assert h["mode"][0] == RETURN
+    h.step()
+    h.step()                                                        # 3 ticks: given up, track target 1
+    assert h["mode"][0] == TRACK
+    h = glance(leave=False)
+    assert state(h) == (TRACK, pytest.approx(math.radians(25.0)))
 
 
 def test_lean_keeps_two_visible_targets_in_view():
