@@ -7,7 +7,7 @@
 #   python -m ikaros_paper.claims experiments/beyond.yaml -o beyond.md
 description: per-target learning against shared learning
 seeds: 5
-ticks: 4600
+ticks: 4700                  # ten complete laps of the guards
 workers: 2
 branch_ticks: 10000          # twenty-one laps: twenty passages of the fork after the first lap
 conditions: [default, same_per_target, reversed_shared, reversed_per_target, branching]

@@ -1,12 +1,13 @@
 # The paper's claims across seeds (issue 9): every condition below runs once per seed, and
 # claims.md reports each claim of Figs 3, 6, 7, 8 and 9 as mean +- sd over the seeds and
 # whether it holds.  The seed moves what an experiment does not control (the guards' start
-# phase and wheel noise; the car's start and sensor noise).  Multi-agent runs use the paper's
-# visibility rule (robots are points: scoutK.visual_filter.robots_occlude false).
+# phase and wheel noise; the car's start and sensor noise).  The graphs run as shipped: robots'
+# bodies block sight; `visibility: points` gives the paper's rule (robots_occlude false).
 #   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~10 min on 2 idle cores)
 description: the paper's claims, over seeds
 seeds: 10
-ticks: 4600                  # ten laps of the guards
+ticks: 4700                  # ten complete laps of the guards (a lap is 460 ticks plus the noise)
+visibility: bodies
 car_ticks: 1500              # four passages of the car through each tunnel
 workers: 2
 # fov60 and openings_medium_0.20m are the default condition (run once).  fig7's 120 and 180

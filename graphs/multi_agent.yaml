@@ -6,7 +6,8 @@
 #   ikaros-py run graphs/multi_agent.yaml --record runs/multi && ikaros-py plot fig6 runs/multi
 description: four scouts learning to predict two guards (paper Figs 4-6, 9)
 tick_duration: 0.1             # seconds per tick
-ticks: 4600                    # ten laps of the guards (4.6 m at 0.1 m/s)
+ticks: 4700                    # ten complete laps of the guards (4.6 m at 0.1 m/s, and some slack:
+                               # wheel noise and waiting make the laps a little longer)
 params:
   # axis-aligned rectangles [xmin, ymin, xmax, ymax]; inherited by every VisualFilter.
   # The wall at y 0.40-0.50 has openings 0.2 m wide centred on x = -0.5, 0, 0.5.

@@ -9,7 +9,8 @@
 # World frame: metres, x right, y up, arena [-1, 1] x [-1, 1]; angles in radians.
 description: N scouts on a grid learning to predict M guards on the paper's loop
 tick_duration: 0.1             # seconds per tick
-ticks: 4600                    # ten laps of the guards (4.6 m at 0.1 m/s)
+ticks: 4700                    # ten complete laps of the guards (4.6 m at 0.1 m/s, and some slack:
+                               # wheel noise and waiting make the laps a little longer)
 params:
   scouts: 40                   # number of scouts
   guards: 2                    # number of guards on the loop

@@ -52,7 +52,8 @@ from .laps import lap_means
 ROOT = Path(__file__).resolve().parent.parent.parent          # the repository (editable install)
 EXPERIMENTS = Path(__file__).resolve().parent.parent
 CLAIMS_SPECS = ("claims.yaml", "beyond.yaml")     # the claims specs shipped in experiments/ (not sweeps)
-SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions"}
+SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions", "visibility"}
+VISIBILITY = ("bodies", "points")
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
 POOLINGS = {"fusion": None, "fusion_certainty": "certainty", "fusion_best": "best"}
 CAR_GRAPHS = {"car_color": ("car_color.yaml", {}), "car_motion": ("car_motion.yaml", {}),
@@ -79,7 +80,8 @@ def load_spec(path) -> dict:
     unknown = set(spec) - SPEC_KEYS
     if unknown:
         raise SpecError(f"{path}:1: unknown key(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(SPEC_KEYS))}")
-    out = {"seeds": spec.get("seeds", 10), "ticks": spec.get("ticks", 4600), "car_ticks": spec.get("car_ticks", 1040),
+    out = {"seeds": spec.get("seeds", 10), "ticks": spec.get("ticks", 4700),
+           "visibility": spec.get("visibility", "bodies"), "car_ticks": spec.get("car_ticks", 1040),
            "branch_ticks": spec.get("branch_ticks", 10000), "workers": spec.get("workers", 2),
            "conditions": spec.get("conditions"), "path": path,
            "description": str(spec.get("description", "the paper's claims across seeds"))}
@@ -87,6 +89,9 @@ def load_spec(path) -> dict:
         v = out[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise SpecError(f"{path}: '{key}' must be a positive integer, got {v!r}")
+    if out["visibility"] not in VISIBILITY:
+        raise SpecError(f"{path}: 'visibility' must be one of {', '.join(VISIBILITY)} (bodies: robots block sight, "
+                        f"as in the graphs; points: the paper's rule), got {out['visibility']!r}")
     known = list(conditions())
     if out["conditions"] is None:
         out["conditions"] = known
@@ -117,13 +122,15 @@ REVERSED_PATHS = [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],       # gu
                   [[-0.8, 0.1], [-0.8, 0.8], [0.8, 0.8], [0.8, 0.1]],       # guard 1 the other way round
                   [], [], [], []]
 PER_TARGET = {f"{s}.attentive_tracker.generalize": "per_target" for s in SCOUTS}
-# The paper's visibility rule: only obstacles block sight, robots are points (VisualFilter's
-# robots_occlude, on by default since robots' bodies block sight).  The claims are the paper's.
+# The claims are measured on the graphs as shipped: robots' bodies block sight (VisualFilter's
+# robots_occlude).  The paper's visibility rule (robots are points) is the spec key
+# `visibility: points`, which adds these overrides to every multi-agent condition.
 PAPER_VISIBILITY = {f"{s}.visual_filter.robots_occlude": False for s in SCOUTS}
 
 
-def conditions() -> dict:
-    """condition name -> (graph file, overrides)."""
+def conditions(visibility: str = "bodies") -> dict:
+    """condition name -> (graph file, overrides); ``visibility`` "points" turns robots_occlude off
+    in the multi-agent conditions (the paper's rule), "bodies" (default) keeps the graphs' own."""
     out = {"default": ("multi_agent.yaml", {})}
     for v, ov in _spec_overrides("fig7.yaml").items():
         out[f"fov{v}"] = ("multi_agent.yaml", ov)
@@ -134,9 +141,10 @@ def conditions() -> dict:
     out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
     out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
     out["branching"] = ("branching.yaml", {})
-    for name, (graph, ov) in list(out.items()):
-        if graph == "multi_agent.yaml":
-            out[name] = (graph, {**PAPER_VISIBILITY, **ov})
+    if visibility == "points":
+        for name, (graph, ov) in list(out.items()):
+            if graph == "multi_agent.yaml":
+                out[name] = (graph, {**PAPER_VISIBILITY, **ov})
     out.update(CAR_GRAPHS)
     return out
 
@@ -189,6 +197,7 @@ class Job:
     seed: int
     ticks: int
     out: str                       # where its measures go (JSON)
+    visibility: str = "bodies"     # "points": robots do not block sight (the paper's rule)
 
 
 def _car_overrides(seed: int) -> dict:
@@ -199,7 +208,7 @@ def _car_overrides(seed: int) -> dict:
 def run_job(job: Job) -> dict:
     """Run one condition with one seed; return (and write) its measures."""
     from ikaros_py import Runtime, load_graph, load_recording
-    graph, overrides = conditions()[job.condition]
+    graph, overrides = conditions(job.visibility)[job.condition]
     work = Path(tempfile.mkdtemp(prefix=f"claims_{job.condition}_{job.seed}_"))
     try:
         signals = None                                        # the graph's record: list
@@ -222,7 +231,8 @@ def run_job(job: Job) -> dict:
             measures = car_measures(rec) if job.condition in CAR_GRAPHS else multi_agent_measures(rec)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    measures.update(condition=job.condition, seed=job.seed, ticks=job.ticks, overrides=overrides)
+    measures.update(condition=job.condition, seed=job.seed, ticks=job.ticks, overrides=overrides,
+                    visibility=job.visibility)
     Path(job.out).parent.mkdir(parents=True, exist_ok=True)
     Path(job.out).write_text(json.dumps(measures, indent=1, default=_jsonable))
     return measures
@@ -339,14 +349,15 @@ def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) ->
     for cond in runs:
         ticks = spec["car_ticks"] if cond in CAR_GRAPHS else (spec["branch_ticks"] if cond == "branching"
                                                                else spec["ticks"])
-        jobs += [Job(cond, s, ticks, str(out / cond / f"seed{s}.json")) for s in seeds]
+        jobs += [Job(cond, s, ticks, str(out / cond / f"seed{s}.json"), spec.get("visibility", "bodies"))
+                 for s in seeds]
     results = {c: {} for c in runs}
     todo = []
     for job in jobs:
         p = Path(job.out)
         if resume and p.exists():
             m = json.loads(p.read_text())
-            if m.get("ticks") == job.ticks:
+            if m.get("ticks") == job.ticks and m.get("visibility", "points") == job.visibility:
                 results[job.condition][job.seed] = m
                 continue
         todo.append(job)
@@ -621,19 +632,22 @@ def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
     lines = [f"# {spec.get('description', 'Claims across seeds')[:1].upper()}{spec.get('description', '')[1:]}", "",
              f"Made by `python -m ikaros_paper.claims {spec['path']}`: {spec['seeds']} seeds per condition, "
              f"{spec['ticks']} ticks per multi-agent run, {spec['car_ticks']} per car run "
-             f"({sum(n.values())} runs). Mean ± sd over seeds.", "",
+             f"({sum(n.values())} runs). Mean ± sd over seeds. "
+             + ("Robots' bodies block sight (the graphs as shipped)." if spec.get("visibility", "bodies") == "bodies"
+                else "Robots are points to each other's sight (the paper's rule, `visibility: points`)."), "",
              f"**{sum(c.holds for c in asserted)} of {len(asserted)} claims hold.**", "",
              "| Fig. | claim | measured | holds |", "|---|---|---|---|"]
     for c in claims:
         mark = "—" if c.holds is None else ("yes" if c.holds else "**no**")
         lines.append(f"| {c.figure} | {c.statement} | {c.measured} | {mark} |")
-    lines += ["", "Per-lap error (m, mean over seeds) of the default condition:", "",
-              "| | " + " | ".join(f"lap {k}" for k in range(1, 11)) + " |", "|---|" + "---|" * 10]
-    if "default" in results:
-        for name in (*SCOUTS, *POOLINGS):
-            if all(name in r["per_lap_error_m"] for r in results["default"]):
-                m = _curves(results["default"], name).mean(axis=0)
-                lines.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in m[:10]) + " |")
+    if "default" in results and results["default"]:
+        names = [x for x in (*SCOUTS, *POOLINGS) if all(x in r["per_lap_error_m"] for r in results["default"])]
+        curves = {x: _curves(results["default"], x).mean(axis=0)[:10] for x in names}
+        laps = min((len(c) for c in curves.values()), default=0)      # complete laps in every run
+        lines += ["", f"Per-lap error (m, mean over seeds) of the default condition ({laps} complete laps):", "",
+                  "| | " + " | ".join(f"lap {k}" for k in range(1, laps + 1)) + " |", "|---|" + "---|" * laps]
+        for x in names:
+            lines.append(f"| {x} | " + " | ".join(f"{v:.3f}" for v in curves[x][:laps]) + " |")
     return "\n".join(lines) + "\n"
 
 
