@@ -19,8 +19,9 @@ wheel noise in ``graphs/multi_agent.yaml``; the car's start and sensor noise her
 - ``fov<N>``: scout 1's visual field, the values of ``experiments/fig7.yaml`` — Fig. 7;
 - ``openings_<variant>``: the other variants of ``experiments/fig8.yaml`` — Fig. 8;
 - ``reversed_shared``, ``reversed_per_target``, ``same_per_target``: beyond the paper, guard 1
-  driving its loop the other way round, with associations shared by the guards or learned per
-  guard (``generalize``), and per guard on the one shared path;
+  driving an inner lane of the loop the other way round, with associations shared by the guards or learned per
+  guard (``generalize``), and per guard on the one shared path; ``same_shared_360`` and
+  ``same_per_target_360``: the one shared path with every scout's field all around;
 - ``car_color``, ``car_motion``, ``car_two_tunnels`` (a second tunnel on the top straight),
   ``car_uturn`` (a tunnel hiding a U-turn): the car graphs — Fig. 3 and its hidden-track
   variants.
@@ -118,10 +119,15 @@ def _default_values() -> dict:
             "scout1.visual_filter.fov": scout["modules"]["visual_filter"]["params"]["fov"]}
 
 
+# Guard 1 the other way round on a lane 0.1 m inside guard 0's: on the same line the two would
+# meet head-on and, as bodies that never overlap, wait for each other for ever (EpuckSim).
+# 0.1 m apart they pass (bodies need 0.074 m), and their disappearance places are within the
+# matching radius (0.15 m) of each other's, with different outcomes.
 REVERSED_PATHS = [[[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]],       # guard 0 as before
-                  [[-0.8, 0.1], [-0.8, 0.8], [0.8, 0.8], [0.8, 0.1]],       # guard 1 the other way round
+                  [[-0.7, 0.2], [-0.7, 0.7], [0.7, 0.7], [0.7, 0.2]],       # guard 1: inner lane, reversed
                   [], [], [], []]
 PER_TARGET = {f"{s}.attentive_tracker.generalize": "per_target" for s in SCOUTS}
+ALL_AROUND = {f"{s}.visual_filter.fov": 360 for s in SCOUTS}
 # The claims are measured on the graphs as shipped: robots' bodies block sight (VisualFilter's
 # robots_occlude).  The paper's visibility rule (robots are points) is the spec key
 # `visibility: points`, which adds these overrides to every multi-agent condition.
@@ -140,6 +146,9 @@ def conditions(visibility: str = "bodies") -> dict:
     out["reversed_shared"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS})
     out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
     out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
+    # the same with fields all around: every outcome of each guard can be seen
+    out["same_shared_360"] = ("multi_agent.yaml", dict(ALL_AROUND))
+    out["same_per_target_360"] = ("multi_agent.yaml", {**PER_TARGET, **ALL_AROUND})
     out["branching"] = ("branching.yaml", {})
     if visibility == "points":
         for name, (graph, ov) in list(out.items()):
@@ -338,11 +347,9 @@ def car_measures(rec) -> dict:
 
 # -- running the lot ------------------------------------------------------------------------------
 
-def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) -> tuple[dict, list[str]]:
-    """Every (condition, seed) of the spec, in ``spec['workers']`` processes.
-
-    Returns ({condition: [measures by seed]}, [one line per failed run]); a failed run does not
-    stop the others."""
+def plan(spec: dict, out: Path, resume: bool = False) -> tuple[list, dict, list]:
+    """The runs of a spec: (conditions run, {condition: {seed: measures}} already measured in
+    ``out`` (with ``resume``: same ticks and visibility), the jobs still to run)."""
     seeds = list(range(spec["seeds"]))
     jobs = []
     runs = list(dict.fromkeys(served_by(c) for c in spec["conditions"]))
@@ -361,6 +368,15 @@ def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) ->
                 results[job.condition][job.seed] = m
                 continue
         todo.append(job)
+    return runs, results, todo
+
+
+def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) -> tuple[dict, list[str]]:
+    """Every (condition, seed) of the spec, in ``spec['workers']`` processes.
+
+    Returns ({condition: [measures by seed]}, [one line per failed run]); a failed run does not
+    stop the others."""
+    runs, results, todo = plan(spec, out, resume)
     t0 = time.monotonic()
     done = 0
     failed = []
@@ -434,6 +450,7 @@ def evaluate(results: dict) -> list[Claim]:
             claims += _fig3(cond, results[cond])
     if {"reversed_shared", "reversed_per_target"} <= set(results):
         claims += _generalize(results)
+    claims += _shared_path(results)
     if "branching" in results:
         claims += _branching(results["branching"])
     return claims
@@ -474,22 +491,36 @@ def _mean_scouts_late(runs) -> np.ndarray:
 
 def _generalize(results) -> list[Claim]:
     shared, own = (_mean_scouts_from_lap2(results[c]) for c in ("reversed_shared", "reversed_per_target"))
-    out = [Claim("beyond", "guards on different paths (guard 1 the other way round): per-target learning beats "
+    out = [Claim("beyond", "guards on different paths (guard 1 the other way round, inner lane): per-target learning beats "
                            "shared learning (mean over scouts, laps 2+, mean over seeds)",
                  f"per_target {_ms(own)} m, shared {_ms(shared)} m, ratio {own.mean() / shared.mean():.2f} "
                  f"(better in {int((own < shared).sum())}/{len(own)} seeds; laps 5-10: ratio "
                  f"{_mean_scouts_late(results['reversed_per_target']).mean() / _mean_scouts_late(results['reversed_shared']).mean():.2f})",
                  bool(own.mean() < shared.mean()))]
+    return out
+
+
+def _shared_path(results) -> list[Claim]:
+    """One shared path: learning per guard needs each guard to see each outcome itself.  With
+    fields all around every outcome is seen and the two tie; with the 60-degree heads a scout
+    misses some outcomes of one guard (it is following the other then), and shared learning
+    fills them in from the other guard's sightings at the same place."""
+    out = []
+    if {"same_shared_360", "same_per_target_360"} <= set(results):
+        a, b = _mean_scouts_late(results["same_shared_360"]), _mean_scouts_late(results["same_per_target_360"])
+        out.append(Claim("beyond", "one shared path, fields of 360° (every outcome seen): per-target and shared "
+                                   "learning tie once learned (laps 5-10, means within 15%)",
+                         f"per_target {_ms(b)} m, shared {_ms(a)} m, ratio {b.mean() / a.mean():.2f}",
+                         bool(abs(b.mean() / a.mean() - 1.0) <= 0.15)))
     if {"default", "same_per_target"} <= set(results):
-        # the plateau: learning per guard needs each guard to see each outcome itself, so it is
-        # slower in laps 2-4 (reported), and the same once both have learned
         a, b = _mean_scouts_late(results["default"]), _mean_scouts_late(results["same_per_target"])
         early = (_mean_scouts_from_lap2(results["same_per_target"]).mean()
                  / _mean_scouts_from_lap2(results["default"]).mean())
-        out.append(Claim("beyond", "one shared path: per-target and shared learning tie once learned (laps 5-10, "
-                                   "means within 15%)",
+        out.append(Claim("beyond", "one shared path, 60° heads (reported): per-target against shared learning, "
+                                   "laps 5-10 (shared learning fills in a guard's outcomes the scout missed "
+                                   "from the other guard's sightings)",
                          f"per_target {_ms(b)} m, shared {_ms(a)} m, ratio {b.mean() / a.mean():.2f} (laps 2+: "
-                         f"{early:.2f}: learning alone is slower)", bool(abs(b.mean() / a.mean() - 1.0) <= 0.15)))
+                         f"{early:.2f}; better for shared in {int((a < b).sum())}/{len(a)} seeds)", None))
     return out
 
 

@@ -101,3 +101,47 @@ def test_bad_specs_are_refused(tmp_path, capsys):
     bad.write_text("seed: 10\n")
     assert claims.main([str(bad)]) == 2
     assert "unknown key(s) seed" in capsys.readouterr().err
+
+
+def test_visibility_points_is_the_papers_rule_and_bodies_the_graphs_own(tmp_path):
+    bodies, points = claims.conditions(), claims.conditions("points")
+    assert not any("robots_occlude" in k for k in bodies["default"][1])
+    assert all(points["default"][1][f"{s}.visual_filter.robots_occlude"] is False for s in claims.SCOUTS)
+    assert points["fov30"][1]["scout1.visual_filter.fov"] == 30
+    assert points["car_color"] == bodies["car_color"]              # the car graphs have no robots
+    spec = tmp_path / "s.yaml"
+    spec.write_text("seeds: 1\nvisibility: glass\n")
+    with pytest.raises(claims.SpecError, match="'visibility' must be one of bodies, points"):
+        claims.load_spec(spec)
+
+
+def test_resume_does_not_reuse_measures_made_with_the_other_visibility(short):
+    spec, out, _, _ = short
+    _, kept, todo = claims.plan(spec, out / "runs", resume=True)
+    assert todo == [] and all(len(r) == 2 for r in kept.values())
+    _, kept, todo = claims.plan({**spec, "visibility": "points"}, out / "runs", resume=True)
+    assert all(r == {} for r in kept.values())
+    assert {(j.condition, j.seed, j.visibility) for j in todo} == {
+        (c, s, "points") for c in ("default", "car_color") for s in (0, 1)}
+
+
+def test_per_lap_table_has_a_column_per_complete_lap(short):
+    spec, _, results, _ = short
+    text = claims.markdown(claims.evaluate(results), spec, results)
+    header = next(line for line in text.splitlines() if line.startswith("| | lap 1"))
+    n = header.count("lap ")
+    rows = [line for line in text.splitlines() if line.startswith("| scout1 |")]
+    assert n == min(len(r["per_lap_error_m"]["scout1"]) for r in results["default"])
+    assert rows and all(row.count("|") == n + 2 for row in rows)
+
+
+def test_shared_path_claims_compare_per_target_and_shared_learning():
+    def runs(late):
+        return [{"per_lap_error_m": {s: [0.4] + [late] * 9 for s in claims.SCOUTS}} for _ in range(3)]
+    got = claims._shared_path({"same_shared_360": runs(0.10), "same_per_target_360": runs(0.105),
+                               "default": runs(0.10), "same_per_target": runs(0.12)})
+    tie, reported = got
+    assert tie.holds is True and "ratio 1.05" in tie.measured
+    assert reported.holds is None and "ratio 1.20" in reported.measured and "3/3 seeds" in reported.measured
+    got = claims._shared_path({"same_shared_360": runs(0.10), "same_per_target_360": runs(0.13)})
+    assert [c.holds for c in got] == [False]

@@ -138,3 +138,26 @@ def test_fig9_pooling_by_the_most_certain_scout_beats_every_scout(tmp_path):
     assert numbers["fusion most_certain"] < min(scouts)
     assert numbers["fusion reliability"] < min(scouts)      # the default rule (measured: 0.055 against 0.094 m)
     assert numbers["fusion weighted"] < np.mean(scouts)
+
+
+def _scout1_late_error(tmp_path, seed, ticks, **overrides):
+    from ikaros_paper.claims import per_lap_error
+    rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml", overrides=overrides), seed=seed)
+    out = tmp_path / f"run{len(list(tmp_path.iterdir()))}"
+    try:
+        rt.run(ticks, record=out, signals=["sim.laps", "scout1.error.error"])
+    finally:
+        rt.close()
+    rec = load_recording(out)
+    laps = per_lap_error(rec["scout1.error.error"], rec["sim.laps"])
+    return float(np.mean(laps[3:5]))
+
+
+def test_glancing_at_a_due_reappearance_frees_scout1_from_the_phase_trap(tmp_path):
+    """Seed 1: scout 1 follows guard 1 along the bottom when guard 0 comes out of the left opening
+    55-65 degrees away.  Without `leave` it never sees that reappearance and learns a straight
+    line through the wall (laps 4-5: 0.147 m when measured); glancing at it and returning to
+    guard 1 takes it to 0.115 m, near the other seeds' 0.086 m."""
+    off = _scout1_late_error(tmp_path, 1, 2400, **{f"scout{k}.epistemic_action.leave": False for k in range(1, 5)})
+    on = _scout1_late_error(tmp_path, 1, 2400)
+    assert on < 0.85 * off, (on, off)
