@@ -75,6 +75,7 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     run = served(realtime=True)
     page.goto(run.base + "/")
     page.wait_for_selector("[data-module='noise']")
+    page.wait_for_selector("body[data-ready='true']")          # every control wired
     tree = page.text_content("#tree")
     assert all(name in tree for name in ("ramp", "picture", "noise", "Ramp", "Picture"))
     assert page.locator(".widget").count() == 3                    # the graph's views, without clicking
@@ -151,6 +152,7 @@ def test_replay_timeline_seeks(page, tmp_path):
     try:
         page.goto(f"http://127.0.0.1:{server.port}/")
         page.wait_for_selector("[data-module='ramp']")
+        page.wait_for_selector("body[data-ready='true']")      # the timeline listens from now on
         assert page.is_visible("#timeline") and not page.is_visible("#realtime")
         page.eval_on_selector("#timeline", "t => { t.value = 42; t.dispatchEvent(new Event('input')); "
                                            "t.dispatchEvent(new Event('change')); }")

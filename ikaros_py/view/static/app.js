@@ -528,14 +528,7 @@ async function start() {
   $("title").textContent = g.data.path || "";
   document.title = `ikaros-py ${st.data.mode}: ${g.data.path || ""}`;
   showState(st.data);
-  buildTree(g.data);
-  if (st.data.mode === "replay" && st.data.variants && st.data.variants.length) {
-    $("variant-box").classList.remove("hidden");
-    $("variant").replaceChildren(...st.data.variants.map((v) => el("option", { value: v }, v)));
-    $("variant").value = st.data.variant;
-  }
-  for (const v of g.data.views || []) if (KINDS[v.type]) addWidget(v);
-  await loadParams();
+  // the controls work from now on: a page that shows the graph must not ignore a click or a seek
   $("play").onclick = () => control(Object.assign({ action: "play" },
     S.state.mode === "replay" ? { speed: Number($("speed").value) } : {}));
   $("pause").onclick = () => control({ action: "pause" });
@@ -550,9 +543,18 @@ async function start() {
   const tl = $("timeline");
   tl.addEventListener("input", () => { S.seeking = true; control({ action: "seek", tick: Number(tl.value) }); });
   tl.addEventListener("change", () => { S.seeking = false; });
+  buildTree(g.data);
+  if (st.data.mode === "replay" && st.data.variants && st.data.variants.length) {
+    $("variant-box").classList.remove("hidden");
+    $("variant").replaceChildren(...st.data.variants.map((v) => el("option", { value: v }, v)));
+    $("variant").value = st.data.variant;
+  }
+  for (const v of g.data.views || []) if (KINDS[v.type]) addWidget(v);
+  await loadParams();
   setInterval(poll, POLL_MS);
   setInterval(loadParams, 2000);
   poll();
+  document.body.dataset.ready = "true";      // everything is wired (tests and scripts wait for this)
 }
 
 start();
