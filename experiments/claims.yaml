@@ -14,4 +14,4 @@ workers: 2
 # degrees are left out to keep the report within ~25 min on a shared machine (30, 60 and 360
 # span the range).  The experiments beyond the paper: experiments/beyond.yaml.
 conditions: [default, fov30, fov60, fov360, openings_narrow_0.10m, openings_medium_0.20m,
-             openings_wide_0.35m, car_color, car_motion, car_uturn]
+             openings_wide_0.35m, car_color, car_motion, car_two_tunnels, car_uturn]
