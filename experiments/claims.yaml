@@ -3,15 +3,14 @@
 # whether it holds.  The seed moves what an experiment does not control (the guards' start
 # phase and wheel noise; the car's start and sensor noise).  The graphs run as shipped: robots'
 # bodies block sight; `visibility: points` gives the paper's rule (robots_occlude false).
-#   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~10 min on 2 idle cores)
+#   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~2 min on 2 idle cores)
 description: the paper's claims, over seeds
 seeds: 10
 ticks: 4700                  # ten complete laps of the guards (a lap is 460 ticks plus the noise)
 visibility: bodies
 car_ticks: 1500              # four passages of the car through each tunnel
 workers: 2
-# fov60 and openings_medium_0.20m are the default condition (run once).  fig7's 120 and 180
-# degrees are left out to keep the report within ~25 min on a shared machine (30, 60 and 360
-# span the range).  The experiments beyond the paper: experiments/beyond.yaml.
-conditions: [default, fov30, fov60, fov360, openings_narrow_0.10m, openings_medium_0.20m,
+# fov60 and openings_medium_0.20m are the default condition (run once).  The experiments beyond
+# the paper: experiments/beyond.yaml.
+conditions: [default, fov30, fov60, fov120, fov180, fov360, openings_narrow_0.10m, openings_medium_0.20m,
              openings_wide_0.35m, car_color, car_motion, car_two_tunnels, car_uturn]
