@@ -19,8 +19,8 @@ wheel noise in ``graphs/multi_agent.yaml``; the car's start and sensor noise her
 - ``fov<N>``: scout 1's visual field, the values of ``experiments/fig7.yaml`` — Fig. 7;
 - ``openings_<variant>``: the other variants of ``experiments/fig8.yaml`` — Fig. 8;
 - ``reversed_shared``, ``reversed_per_target``, ``same_per_target``: beyond the paper, guard 1
-  driving an inner lane of the loop the other way round, with associations shared by the guards or learned per
-  guard (``generalize``), and per guard on the one shared path; ``same_shared_360`` and
+  driving an inner lane of the loop the other way round, with associations shared by the guards
+  or learned per guard (``generalize``), and per guard on the one shared path; ``same_shared_360`` and
   ``same_per_target_360``: the one shared path with every scout's field all around;
 - ``car_color``, ``car_motion``, ``car_two_tunnels`` (a second tunnel on the top straight),
   ``car_uturn`` (a tunnel hiding a U-turn): the car graphs — Fig. 3 and its hidden-track
@@ -364,6 +364,7 @@ def plan(spec: dict, out: Path, resume: bool = False) -> tuple[list, dict, list]
         p = Path(job.out)
         if resume and p.exists():
             m = json.loads(p.read_text())
+            # measures without the key were made before it existed, with robots as points
             if m.get("ticks") == job.ticks and m.get("visibility", "points") == job.visibility:
                 results[job.condition][job.seed] = m
                 continue
@@ -491,13 +492,13 @@ def _mean_scouts_late(runs) -> np.ndarray:
 
 def _generalize(results) -> list[Claim]:
     shared, own = (_mean_scouts_from_lap2(results[c]) for c in ("reversed_shared", "reversed_per_target"))
-    out = [Claim("beyond", "guards on different paths (guard 1 the other way round, inner lane): per-target learning beats "
-                           "shared learning (mean over scouts, laps 2+, mean over seeds)",
-                 f"per_target {_ms(own)} m, shared {_ms(shared)} m, ratio {own.mean() / shared.mean():.2f} "
-                 f"(better in {int((own < shared).sum())}/{len(own)} seeds; laps 5-10: ratio "
-                 f"{_mean_scouts_late(results['reversed_per_target']).mean() / _mean_scouts_late(results['reversed_shared']).mean():.2f})",
-                 bool(own.mean() < shared.mean()))]
-    return out
+    late = (_mean_scouts_late(results["reversed_per_target"]).mean()
+            / _mean_scouts_late(results["reversed_shared"]).mean())
+    return [Claim("beyond", "guards on different paths (guard 1 the other way round, inner lane): per-target "
+                            "learning beats shared learning (mean over scouts, laps 2+, mean over seeds)",
+                  f"per_target {_ms(own)} m, shared {_ms(shared)} m, ratio {own.mean() / shared.mean():.2f} "
+                  f"(better in {int((own < shared).sum())}/{len(own)} seeds; laps 5-10: ratio {late:.2f})",
+                  bool(own.mean() < shared.mean()))]
 
 
 def _shared_path(results) -> list[Claim]:

@@ -68,9 +68,9 @@ class AttentiveTracker(TargetTracker):
     <x, y> and the next appearance (certainty > appear_threshold) at <x', y'>
     after dt ticks teach the association <x, y> -> <x', y', dt, p>. While hidden,
     T ticks after the last sighting, a matching association (anticipate: soonest =
-    the probable ones, p >= probable_fraction x the best, in the order they are due;
-    most_probable = the paper's; an outcome stays chosen `overdue` ticks past its dt) predicts x = x + (T/dt)(x' - x) (T clamped at dt;
-    after dt it holds <x', y'>) with certainty
+    the probable ones, p >= probable_fraction x the best, in the order they are due,
+    each kept `overdue` ticks past its dt; most_probable = the paper's) predicts
+    x = x + (T/dt)(x' - x) (T clamped at dt; after dt it holds <x', y'>) with certainty
     ((1 - T/dt) c0 + (T/dt) p) * alpha**min(T, dt - T), then p * alpha**(T - dt)
     after dt; c0 is the certainty at the last visible tick (1 with
     continue_certainty false). With p = c0 = 1 this is the paper's

@@ -240,7 +240,6 @@ class EpistemicAction(Module):
         self._left_v = np.zeros(2)                    # ... and its velocity (m/tick)
         self._return = np.zeros(2)                    # where it would be now
         self._left_for = -1                           # the target whose reappearance it was left for
-        self._due = -1
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._n = n
         self._f_visible, self._f_tta = flat_view(self.visible), flat_view(self.time_to_appearance)
@@ -285,17 +284,16 @@ class EpistemicAction(Module):
         return best if any_cand else -1
 
     def _lean_point(self):
-        """What to lean toward while tracking, and whether it is a due reappearance: a hidden
-        target's reappearance due within `lead`, else another visible target (keep both in
-        view), else a hidden target's predicted place."""
+        """What to lean toward while tracking, and the target whose reappearance it is (-1 for
+        anything else): a hidden target's reappearance due within `lead`, else another visible
+        target (keep both in view), else a hidden target's predicted place."""
         k = self._expected_hidden()
         if k >= 0 and self.time_to_appearance[k] <= self.lead:
-            self._due = k
-            return self.expected_appearance[k], True
+            return self.expected_appearance[k], k
         if self.prediction is None:
-            return None, False
+            return None, -1
         if self._returning():
-            return self._return, False
+            return self._return, -1
         # the tracked target is the visible one at the attention point; another visible one?
         np.subtract(self.prediction[:, 0], self.attention[0], out=self._c)
         np.multiply(self._c, self._c, out=self._c)
@@ -304,8 +302,8 @@ class EpistemicAction(Module):
         np.add(self._c, self._key, out=self._c)
         np.copyto(self._c, -1.0, where=self._hidden)
         if np.count_nonzero(self._vis) > 1:
-            return self.prediction[int(np.argmax(self._c))], False   # the visible one farthest from the focus
-        return (self.prediction[k] if k >= 0 else None), False
+            return self.prediction[int(np.argmax(self._c))], -1   # the visible one farthest from the focus
+        return (self.prediction[k] if k >= 0 else None), -1
 
     def _lean(self) -> None:
         """Turn from the tracked target toward another place, keeping the tracked one in the field;
@@ -322,18 +320,18 @@ class EpistemicAction(Module):
             return
         room = max(half - self._lean_margin, 0.0)
         d = wrap_angle(want - track)
-        if due and self.leave and abs(d) > 2.0 * room:
+        if due >= 0 and self.leave and abs(d) > 2.0 * room:
             # both do not fit: the reappearance lean_margin inside the field's far edge, the
             # field reaching back toward the tracked target as far as it can
             self.target_direction[0] = wrap_angle(want - math.copysign(room, d))
             self.mode[0] = ANTICIPATE
-            self._leave_tracked()
+            self._leave_tracked(due)
             return
         self.target_direction[0] = wrap_angle(track + min(max(d, -room), room))
 
-    def _leave_tracked(self) -> None:
+    def _leave_tracked(self, due: int) -> None:
         """Remember the tracked target (the visible one at the attention point) and its velocity,
-        to come back to it (`return_ticks`)."""
+        to come back to it once target ``due`` has been seen (`return_ticks`)."""
         if self.prediction is None or self.return_ticks <= 0 or self._left >= 0:
             return
         ax, ay = float(self.attention[0]), float(self.attention[1])
@@ -345,7 +343,7 @@ class EpistemicAction(Module):
                     j, best = i, d
         if j < 0:
             return
-        self._left, self._left_k, self._left_for = j, 0, self._due
+        self._left, self._left_k, self._left_for = j, 0, due
         self._left_at[0], self._left_at[1] = self.prediction[j]
         vx = float(self.prediction[j, 0]) - float(self._prev[j, 0])
         vy = float(self.prediction[j, 1]) - float(self._prev[j, 1])
@@ -360,8 +358,6 @@ class EpistemicAction(Module):
             return False
         if self._vis[j] or self._left_k > self.return_ticks:
             self._left = self._left_for = -1
-            return False
-        if not self._hidden[j]:
             return False
         self._return[0] = self._left_at[0] + self._left_v[0] * self._left_k
         self._return[1] = self._left_at[1] + self._left_v[1] * self._left_k
@@ -503,7 +499,8 @@ class EpistemicAction(Module):
         self._keep_prediction()
 
     def _keep_prediction(self) -> None:
-        if self.prediction is not None:
+        """The predictions of this tick, for the velocity of a target left next tick (`leave`)."""
+        if self.leave and self.prediction is not None:
             np.copyto(self._prev, self.prediction)
 
     def _set(self, mode: int, point) -> None:
