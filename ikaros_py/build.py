@@ -25,7 +25,6 @@ import collections
 import hashlib
 import heapq
 import os
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,13 +67,6 @@ class BuiltGraph:
     @property
     def order(self) -> list[str]:
         return list(self.modules)
-
-
-def __getattr__(name):
-    if name == "Network":        # the old name of BuiltGraph
-        warnings.warn("ikaros_py.build.Network is now BuiltGraph", DeprecationWarning, stacklevel=2)
-        return BuiltGraph
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def instance_seed(seed: int, name: str) -> np.random.SeedSequence:

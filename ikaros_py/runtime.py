@@ -56,11 +56,6 @@ class Runtime:
         self._closed = False
         init_modules(self.built)
 
-    @property
-    def net(self) -> BuiltGraph:
-        """The built graph (the old name of ``built``)."""
-        return self.built
-
     # -- inspection ---------------------------------------------------------------------
     @property
     def tick_index(self) -> int:

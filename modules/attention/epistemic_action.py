@@ -48,7 +48,7 @@ from ikaros_py.flat import flat_view
 
 from ..geometry import wrap_angle_scalar as wrap_angle
 
-__all__ = ["EpistemicAction", "wrap_angle", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
+__all__ = ["EpistemicAction", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
            "SEARCH", "RETURN"]
 
 TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH, RETURN = 0, 1, 2, 3, 4, 5

@@ -1,6 +1,6 @@
 """The executor seam: a serial executor over the built graph with a small public interface;
 the built graph's named steps; the kernel's per-instance state in one reserved binding."""
-import warnings
+from pathlib import Path
 
 import pytest
 
@@ -90,18 +90,24 @@ def test_a_class_using_the_reserved_name_is_rejected():
     assert any("'_binding'" in p and "reserves" in p for p in problems)
 
 
-def test_network_is_a_deprecated_name_of_the_built_graph():
+def test_the_build_steps_run_in_their_documented_order(monkeypatch):
+    """What build() and the Runtime actually call, in order, against the list of the docstring."""
     import ikaros_py.build as b
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        assert b.Network is BuiltGraph
-    assert caught and caught[0].category is DeprecationWarning
-
-
-def test_the_build_steps_run_in_their_documented_order():
-    import ikaros_py.build as b
-    doc = b.__doc__
+    import ikaros_py.runtime as runtime_module
     steps = ["instantiate", "order_modules", "resolve_shapes", "check_inputs", "allocate_outputs",
              "bind_inputs", "init_modules"]
+    doc = b.__doc__
     assert [doc.index(f"``{s}``") for s in steps] == sorted(doc.index(f"``{s}``") for s in steps)
-    assert all(callable(getattr(b, s)) for s in steps)
+    called = []
+
+    def spy(name, real):
+        def wrapper(*args, **kwargs):
+            called.append(name)
+            return real(*args, **kwargs)
+        return wrapper
+    for s in steps:
+        monkeypatch.setattr(b, s, spy(s, getattr(b, s)))
+    monkeypatch.setattr(runtime_module, "init_modules", b.init_modules)   # the Runtime's own name for it
+    rt = Runtime(load_graph(Path(__file__).parents[2] / "graphs" / "demo.yaml"))
+    rt.close()
+    assert called == steps

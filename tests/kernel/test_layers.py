@@ -2,7 +2,6 @@
 the entry-point group ikaros_py.figures or a reference the user gives."""
 import ast
 import json
-import warnings
 from pathlib import Path
 
 import pytest
@@ -68,17 +67,6 @@ def test_a_figure_the_user_names_by_file_is_drawn(tmp_path, capsys):
     assert main(["plot", f"{tmp_path / 'myfig.py'}:draw", str(rec_dir), "-o", str(out)]) == 0
     assert out.read_text() == "image"
     assert json.loads((tmp_path / "out.json").read_text()) == {"ticks": 5}
-
-
-def test_the_old_analysis_path_still_gives_the_moved_classes():
-    from ikaros_py.modules.measure.prediction_error import PredictionError
-    from ikaros_py.modules.robots.cooperative_fusion import CooperativeFusion
-    import ikaros_py.modules.analysis as old
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        assert old.CooperativeFusion is CooperativeFusion
-        assert old.PredictionError is PredictionError
-    assert [w.category for w in caught] == [DeprecationWarning, DeprecationWarning]
 
 
 def test_a_recording_names_the_versions_of_what_provided_its_modules(tmp_path):

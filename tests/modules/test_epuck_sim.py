@@ -12,8 +12,9 @@ import pytest
 from ikaros_py.errors import GraphError
 from ikaros_py.modules.robots.epuck_sim import (EpuckSim, diff_drive_step, diff_drive_step_scalar,
                                                 saturate_wheels, twist_to_wheels, wheels_to_twist)
-from ikaros_py.modules.geometry import distance_to_polyline
 from ikaros_py.testing import ModuleHarness
+
+from geometry_reference import distance_to_polyline   # tests/modules/
 
 R, L, WMAX = 0.0205, 0.052, 6.28
 VMAX = R * WMAX

@@ -141,7 +141,7 @@ def test_a_graph_written_around_a_recording(car_run, write, tmp_path):
     assert cls.__name__ == "RecordingSource" and set(cls.outputs) >= {"position", "certainty", "positions"}
     rt = Runtime(graph, seed=3)
     try:
-        assert rt.net.outputs["detections.mask"].shape == load_recording(car_run)["color_tracker.mask"].shape[1:]
+        assert rt.built.outputs["detections.mask"].shape == load_recording(car_run)["color_tracker.mask"].shape[1:]
         assert rt.run() == TICKS            # no ticks given: the recording's end ends the run
     finally:
         rt.close()

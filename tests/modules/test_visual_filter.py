@@ -10,10 +10,7 @@ import pytest
 
 from ikaros_py import Runtime, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.geometry import (SegmentRectTest, distance_to_polyline, in_visual_field,
-                                        in_visual_field_scalar, segment_rect_intervals, segments_hit_rects,
-                                        sight_blocked, sight_blocked_by_bodies, wrap_angle,
-                                        wrap_angle_scalar)
+from ikaros_py.modules.geometry import sight_blocked_by_bodies
 from ikaros_py.modules.robots.visual_filter import VisualFilter
 from ikaros_py.testing import ModuleHarness
 
@@ -222,135 +219,6 @@ def test_bad_parameters_are_graph_errors(params, where):
 def test_a_lone_scout_has_nothing_to_watch():
     with pytest.raises(GraphError, match="parameter 'targets'"):
         vf(poses([0, 0, 0]))
-
-
-# -- geometry helpers ------------------------------------------------------------------------
-def brute_force_hits(p0, p1, rects, samples=2001):
-    t = np.linspace(0.0, 1.0, samples)
-    pts = p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :]          # (m, s, 2)
-    lo, hi = rects[:, :2], rects[:, 2:]
-    inside = np.all((pts[:, :, None, :] >= lo) & (pts[:, :, None, :] <= hi), axis=-1)   # (m, s, k)
-    return inside.any(axis=1)
-
-
-def test_segment_rect_test_against_brute_force_sampling():
-    rng = np.random.default_rng(12345)
-    m, k = 400, 6
-    p0 = rng.uniform(-1, 1, (m, 2))
-    p1 = p0 + rng.uniform(-0.8, 0.8, (m, 2)) * rng.choice([0.05, 1.0], (m, 1))   # short ones lie inside
-    p1[:40, 0] = p0[:40, 0]                                                 # vertical
-    p1[40:80, 1] = p0[40:80, 1]                                             # horizontal
-    p1[80:90] = p0[80:90]                                                   # points
-    c = rng.uniform(-1, 1, (k, 2))
-    half = rng.uniform(0.05, 0.5, (k, 2))
-    rects = np.concatenate([c - half, c + half], axis=1)
-    got = segments_hit_rects(p0, p1, rects)
-    brute = brute_force_hits(p0, p1, rects)
-    assert np.all(got[brute])                                 # every sampled hit is found
-    enter, exit_ = segment_rect_intervals(p0, p1, rects)
-    seg_len = np.hypot(*(p1 - p0).T)[:, None]
-    only_exact = got & ~brute & (seg_len > 0)                 # hits between samples: tiny overlaps
-    overlap = (exit_ - enter)[only_exact] * np.broadcast_to(seg_len, got.shape)[only_exact]
-    assert np.all(overlap <= 2 * seg_len.max() / 2000)
-    assert brute.sum() > 300 and (got & ~brute).sum() < 10
-    # the interval: its ends are on the rectangle, just outside is outside
-    lo, hi = rects[:, :2], rects[:, 2:]
-    i, j = np.nonzero(got & (seg_len > 0))
-    for t in (enter[i, j], exit_[i, j]):
-        pt = p0[i] + t[:, None] * (p1 - p0)[i]
-        assert np.all(pt >= lo[j] - 1e-12) and np.all(pt <= hi[j] + 1e-12)
-    inside_both = np.all((p0[:, None] > lo) & (p0[:, None] < hi) & (p1[:, None] > lo) & (p1[:, None] < hi),
-                         axis=-1)
-    assert inside_both.sum() > 5 and np.all(got[inside_both])
-
-
-def test_plain_float_tests_agree_with_the_vectorised_ones():
-    rng = np.random.default_rng(7)
-    m = 600
-    p0 = rng.uniform(-1, 1, (m, 2))
-    p1 = p0 + rng.uniform(-0.8, 0.8, (m, 2)) * rng.choice([0.05, 1.0], (m, 1))
-    p1[:40, 0] = p0[:40, 0]
-    p1[40:80, 1] = p0[40:80, 1]
-    p1[80:90] = p0[80:90]
-    c = rng.uniform(-1, 1, (6, 2))
-    half = rng.uniform(0.05, 0.5, (6, 2))
-    rects = np.concatenate([c - half, c + half], axis=1)
-    rects[5, 2] = rects[5, 0]                                               # a thin wall
-    want = segments_hit_rects(p0, p1, rects).any(axis=1)
-    tuples = [tuple(map(float, r)) for r in rects]
-    got = [sight_blocked(*map(float, a), *map(float, b), tuples) for a, b in zip(p0, p1)]
-    assert got == want.tolist() and 100 < sum(got) < m - 100
-    assert not sight_blocked(0.0, 0.0, 1.0, 1.0, [])
-    for fov in (10.0, 90.0, 359.0, 360.0):
-        heading = float(rng.uniform(-4, 4))
-        want = in_visual_field(p0[0], heading, p1, math.radians(fov), 0.9)
-        got = [in_visual_field_scalar(*map(float, p0[0]), heading, *map(float, q), 0.5 * math.radians(fov), 0.9)
-               for q in p1]
-        assert got == want.tolist()
-    assert in_visual_field_scalar(0.0, 0.0, math.nan, 0.0, 0.0, 0.5, 1.0)          # the origin itself
-    assert not in_visual_field_scalar(0.0, 0.0, math.nan, 0.5, 0.0, 0.5, 1.0)      # NaN heading sees nothing
-
-
-def test_segment_rect_edge_cases():
-    rect = np.array([[0.0, 0.0, 1.0, 1.0]])
-    cases = [
-        ([0.2, 0.2], [0.8, 0.8], True),       # wholly inside
-        ([-1, 0.5], [2, 0.5], True),          # through
-        ([-1, 1.0], [2, 1.0], True),          # along the top edge (touching counts)
-        ([-1, 1.0 + 1e-9], [2, 1.0 + 1e-9], False),
-        ([1.0, -1], [1.0, 2], True),          # along the right edge
-        ([1.5, 0.5], [1.5, 0.5], False),      # a point outside
-        ([0.5, 0.5], [0.5, 0.5], True),       # a point inside
-        ([-0.5, 0.5], [-0.1, 0.5], False),    # stops short
-        ([-1, 0], [0, -1], False),            # diagonal missing the corner
-        ([-1, 1], [1, -1], True),             # diagonal through the corner (0, 0)
-    ]
-    p0 = np.array([c[0] for c in cases], float)
-    p1 = np.array([c[1] for c in cases], float)
-    assert segments_hit_rects(p0, p1, rect)[:, 0].tolist() == [c[2] for c in cases]
-    # reversed segments give the same answer
-    assert segments_hit_rects(p1, p0, rect)[:, 0].tolist() == [c[2] for c in cases]
-    box = [tuple(map(float, rect[0]))]
-    for a, b, hit in cases:
-        assert sight_blocked(*map(float, a), *map(float, b), box) == hit
-        assert sight_blocked(*map(float, b), *map(float, a), box) == hit
-
-
-def test_segment_rect_test_reuses_its_arrays():
-    test = SegmentRectTest([[0, 0, 1, 1], [2, 2, 3, 3]], 3)
-    out = np.zeros(3, bool)
-    p1 = np.array([[0.5, 0.5], [2.5, 2.5], [-1.0, 0.0]])
-    assert test.blocked(np.array([-0.5, -0.5]), p1, out).tolist() == [True, True, False]
-    assert SegmentRectTest(np.zeros((0, 4)), 3).blocked(np.zeros(2), p1, out).tolist() == [False] * 3
-
-
-def test_wrap_angle():
-    a = np.array([0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 2 * math.pi, 1e-300, -1e-17, 7.0, -7.0])
-    w = wrap_angle(a)
-    assert np.all((w > -math.pi) & (w <= math.pi))
-    assert w[1] == math.pi and w[2] == math.pi and w[3] == pytest.approx(math.pi)
-    np.testing.assert_allclose(np.cos(w), np.cos(a), atol=1e-12)
-    np.testing.assert_allclose(np.sin(w), np.sin(a), atol=1e-12)
-    assert w[6] == 1e-300 and w[7] == -1e-17                  # in range: unchanged
-    for x in a:
-        assert wrap_angle_scalar(float(x)) == pytest.approx(float(wrap_angle(x)), abs=1e-15)
-    assert wrap_angle_scalar(-math.pi) == math.pi
-
-
-def test_in_visual_field_helper():
-    pts = np.array([[1, 0], [0, 1], [-1, 0], [0.9, 0.5], [0, 0]], float)
-    assert in_visual_field(np.zeros(2), 0.0, pts, math.radians(90), 1.5).tolist() == \
-        [True, False, False, True, True]
-    assert in_visual_field(np.zeros(2), math.pi, pts, math.radians(10), 1.5).tolist() == \
-        [False, False, True, False, True]      # across +-pi
-    assert in_visual_field(np.zeros(2), 0.0, pts, 2 * math.pi, 0.95).tolist() == [False] * 3 + [False, True]
-
-
-def test_distance_to_polyline():
-    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
-    d = distance_to_polyline([[0.5, -0.2], [0.5, 0.5], [2, 2], [0, 0.3]], square)
-    np.testing.assert_allclose(d, [0.2, 0.5, math.sqrt(2), 0.0], atol=1e-15)
-    assert distance_to_polyline([[0.5, 0.5]], square, closed=False)[0] == pytest.approx(0.5)
 
 
 # -- wired in a graph -------------------------------------------------------------------------
