@@ -291,7 +291,6 @@ class EpuckSim(Module):
         self._forking = {i for i in self.followers if self._branch_lines[i] is not None}
         self._lap_count = [0] * n
         self.route_log = {i: [] for i in self._forking}
-        self._pose = pose                       # initial poses (the followers' state is in _tracks)
         for track in self._tracks:
             track.x, track.y, track.theta = (float(v) for v in pose[track.robot])
         self.poses[...] = pose
@@ -309,45 +308,40 @@ class EpuckSim(Module):
         self._reach2 = (2.0 * self.body_radius) ** 2
         self._check_start_overlaps(pose)
 
-    def _check_paths(self, n):
-        paths = self.paths
-        if len(paths) > n:
-            raise self.parameter_error("paths", f"has {len(paths)} entries but there are {n} robots")
+    def _polylines(self, name, n):
+        """Parameter ``name``'s entries as closed polylines, one per robot (None where empty), checked."""
+        value = getattr(self, name)
+        if len(value) > n:
+            raise self.parameter_error(name, f"has {len(value)} entries but there are {n} robots")
         out = []
         for i in range(n):
-            p = paths[i] if i < len(paths) else None
+            p = value[i] if i < len(value) else None
             if not p:
                 out.append(None)
                 continue
             try:
-                arr = ClosedPolyline(p, min_points=2)
+                out.append(ClosedPolyline(p, min_points=2))
             except ValueError as exc:
-                raise self.parameter_error("paths", f"entry {i} {exc}, got {p!r}") from None
-            out.append(arr)
+                raise self.parameter_error(name, f"entry {i} {exc}, got {p!r}") from None
         return out
+
+    def _check_paths(self, n):
+        return self._polylines("paths", n)
 
     def _check_branches(self, n, paths):
         """The branch polyline of each robot (None where there is none), checked."""
-        branches, probs = self.branches, self.branch_probability
-        for name, value in (("branches", branches), ("branch_probability", probs)):
-            if len(value) > n:
-                raise self.parameter_error(name, f"has {len(value)} entries but there are {n} robots")
-        out = []
-        for i in range(n):
-            b = branches[i] if i < len(branches) else None
-            if not b:
-                out.append(None)
+        out = self._polylines("branches", n)
+        probs = self.branch_probability
+        if len(probs) > n:
+            raise self.parameter_error("branch_probability", f"has {len(probs)} entries but there are {n} robots")
+        for i, line in enumerate(out):
+            if line is None:
                 continue
             if paths[i] is None:
                 raise self.parameter_error("branches", f"entry {i}: robot {i} has no path to branch from")
-            try:
-                line = ClosedPolyline(b, min_points=2)
-            except ValueError as exc:
-                raise self.parameter_error("branches", f"entry {i} {exc}, got {b!r}") from None
             if not np.allclose(line.points[0], paths[i].points[0]):
                 raise self.parameter_error("branches", f"entry {i} starts at {line.points[0].tolist()}, not at "
                                            f"its path's first vertex {paths[i].points[0].tolist()}")
-            out.append(line)
         self._branch_p = [float(probs[i]) if i < len(probs) and probs[i] is not None else 0.0 for i in range(n)]
         return out
 
@@ -407,11 +401,6 @@ class EpuckSim(Module):
         if len(start) > n:
             raise self.parameter_error("start", f"has {len(start)} entries but there are {n} robots")
         return [start[i] if i < len(start) else 0.0 for i in range(n)]
-
-    def _point_at(self, row, s):
-        """Point (x, y) and heading (rad) of follower ``row``'s path at arc length s."""
-        line = self._tracks[row].line
-        return np.array(line.point_at(s)), line.heading_at(s)
 
     def path_points(self, i) -> np.ndarray:
         """(n, 2) vertices of robot i's path (world metres), or an empty (0, 2) array."""

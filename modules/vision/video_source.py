@@ -106,7 +106,6 @@ class VideoSource(Module):
         # resized BGR frame.
         self._bgr = self._pending
         self._small = np.empty((h, w, 3), np.uint8) if self._resize else None
-        self._have_next = True
         self._index = 0
         self._finished = False
 
