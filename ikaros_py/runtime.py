@@ -9,11 +9,13 @@ signals and the recording's metadata.  Housekeeping runs between batches of
 """
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import functools
 import re
 import signal
 import sys
+import threading
 import time
 import warnings
 from importlib import metadata
@@ -54,6 +56,7 @@ class Runtime:
         self.recorder: RecordingWriter | None = None
         self.pacer: Pacer | None = None      # the last run's pacing numbers (realtime runs)
         self._closed = False
+        self._busy = threading.Lock()        # one Runtime is not re-entrant: run/step one thread at a time
         init_modules(self.built)
 
     @property
@@ -102,7 +105,22 @@ class Runtime:
         is failed: ``step`` and ``run`` then raise RunError, since running on would run
         the modules before the culprit twice in that tick.  Its outputs can still be read;
         build a new Runtime to start again."""
-        self._step(1, None)
+        with self._exclusive("step"):
+            self._step(1, None)
+
+    @contextlib.contextmanager
+    def _exclusive(self, what: str):
+        """Refuse a second ``run``/``step`` while one is going on (another thread, or a module
+        calling back into its own Runtime): interleaved ticks would go into two recordings
+        that both say complete."""
+        if not self._busy.acquire(blocking=False):
+            raise RuntimeError(f"Runtime.{what}: this Runtime is already running (in another thread, or "
+                               "called from inside its own run); one Runtime runs one loop at a time: wait "
+                               "for it to return, or build a second Runtime")
+        try:
+            yield
+        finally:
+            self._busy.release()
 
     def _step(self, n: int, recorder) -> int:
         """``n`` ticks through the executor, the recorder capturing after each; a failure
@@ -143,7 +161,15 @@ class Runtime:
         between batches of ticks: ``controller.next_batch(runtime, n)`` returns how many
         ticks to run next (it may wait while paused, and paces real time itself); 0
         ends the run, marked ``stopped`` with ``controller.stop_reason``.
+
+        One Runtime runs in one thread at a time: a second ``run`` or ``step`` while this one
+        goes on raises RuntimeError (before it touches anything).
         """
+        with self._exclusive("run"):
+            return self._run(ticks, record, signals, progress, realtime, check_finite, overwrite, speed,
+                             controller)
+
+    def _run(self, ticks, record, signals, progress, realtime, check_finite, overwrite, speed, controller):
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < 2**63):
             raise GraphError(f"ticks must be a positive integer, got {shown(ticks)}", "--ticks")

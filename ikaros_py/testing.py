@@ -11,11 +11,14 @@ whole (two-module) graph through the ordinary builder and scheduler.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
 
-from .graph.loader import load_graph
+from .errors import GraphError, shown
+from .graph.loader import NAME_RE, load_graph
+from .graph.model import CODE_LABEL
 from .module import Module, Output
 from .runtime import Runtime
 
@@ -37,6 +40,20 @@ def _feed_class(input_name: str, example: np.ndarray) -> type:
     return Feed
 
 
+def _check_arguments(cls, params, inputs, name) -> None:
+    """What the harness is given, checked before anything is read from it: a clear TypeError
+    for the wrong kind of argument, a GraphError for a name a graph would refuse."""
+    if not (isinstance(cls, type) and issubclass(cls, Module)):
+        raise TypeError(f"ModuleHarness expects a Module subclass (the class, not an instance or a name), "
+                        f"got {shown(cls)}")
+    for what, value in (("params", params), ("inputs", inputs)):
+        if value is not None and not isinstance(value, Mapping):
+            raise TypeError(f"ModuleHarness {what}= expects a mapping of names to values, got {shown(value)}")
+    if not isinstance(name, str) or not all(NAME_RE.match(part) for part in name.split(".")):
+        raise GraphError(f"ModuleHarness name= must be an instance name (letters, digits and _, groups joined "
+                         f"by single dots, e.g. 'scout1.tracker'), got {shown(name)}", CODE_LABEL)
+
+
 class ModuleHarness:
     """One module class in a graph of its own, its inputs fed from the test.
 
@@ -49,9 +66,10 @@ class ModuleHarness:
 
     def __init__(self, cls: type, params: dict | None = None, inputs: dict | None = None,
                  seed: int = 0, tick_duration: float = 1.0, name: str = "m"):
+        _check_arguments(cls, params, inputs, name)
         inputs = {k: np.asarray(v) for k, v in (inputs or {}).items()}
         for iname in inputs:
-            if iname not in cls.inputs:
+            if not isinstance(iname, str) or iname not in cls.inputs:
                 raise ValueError(f"{cls.__name__} has no input '{iname}'")
         feeds = {iname: _feed_class(iname, example) for iname, example in inputs.items()}
         local = name.rpartition(".")[2]      # a dotted name (a module inside groups) is given after loading

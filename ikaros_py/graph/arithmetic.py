@@ -12,12 +12,15 @@ import math
 import numbers
 import operator
 
+from ..errors import shown
+
 __all__ = ["ExpressionError", "evaluate"]
 
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
            ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
 MAX_LENGTH = 200          # characters of one expression
+INT_BOUND = 2**63         # integers in and out of an expression stay inside 64 bits
 
 
 class ExpressionError(ValueError):
@@ -25,7 +28,14 @@ class ExpressionError(ValueError):
 
 
 def _number(value, what):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ExpressionError(f"{what} is {shown(value)}, not a finite number")
+    if isinstance(value, numbers.Integral) and not -INT_BOUND < value < INT_BOUND:
+        # before math.isfinite, which cannot convert a 300-digit int to a float (OverflowError)
+        bits = int(value).bit_length()         # not str(): Python refuses it beyond 4300 digits
+        raise ExpressionError(f"{what} is an integer of {bits} bits (about {int(bits * 0.30103) + 1} digits), "
+                              "outside the 64-bit range")
+    if not math.isfinite(value):
         raise ExpressionError(f"{what} is {value!r}, not a finite number")
     return value
 
@@ -53,7 +63,11 @@ def evaluate(text: str, lookup):
             left, right = walk(node.left), walk(node.right)
             if isinstance(node.op, (ast.Div, ast.FloorDiv, ast.Mod)) and right == 0:
                 raise ExpressionError("division by zero")
-            return _number(_BINARY[type(node.op)](left, right), "the result")
+            try:
+                result = _BINARY[type(node.op)](left, right)
+            except OverflowError:           # int / float mixes: 2**62 * 1e300 cannot be a float
+                raise ExpressionError("the result is too large for a number") from None
+            return _number(result, "the result")
         raise ExpressionError(f"'{ast.unparse(node)}' is not allowed: only numbers, parameter names, "
                                "+ - * / // % and parentheses")
     return walk(tree)

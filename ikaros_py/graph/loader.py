@@ -21,7 +21,7 @@ from .arithmetic import ExpressionError, evaluate
 from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
 from .views import check_views
-from .yaml_lines import MAX_VALUES, MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
+from .yaml_lines import MAX_DEPTH, MAX_VALUES, MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
 NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")    # \Z, not $: "a\n" is not a name
 SUBST_RE = re.compile(r"\$\{([^{}]*)\}")           # ${name} or ${arithmetic}, see arithmetic.py
@@ -29,6 +29,7 @@ NAME_ONLY_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*$")
 GLOB_CHARS = re.compile(r"[*?\[]")
 COUNT_KEYS = {"count", "item"}         # a list item {count: N, item: X} becomes N items (see _substitute)
 MAX_COUNT = 100_000
+MAX_INSTANCES = 100_000    # module instances one graph may build (each costs a few kB before any array)
 GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
 
 
@@ -92,23 +93,59 @@ def load_graph(source, overrides: dict | None = None, plugins=(), registry: Regi
     if base_dir is not None:
         loader.code_dir = Path(base_dir)
     if isinstance(source, dict):
-        return loader.load(CODE_LABEL, doc=_marked(source), text=_fingerprint(source))
+        doc = _marked(source)
+        return loader.load(CODE_LABEL, doc=doc, text=_fingerprint(doc))
     if isinstance(source, str) and ("\n" in source or source.lstrip().startswith("{")):
         return loader.load(CODE_LABEL, doc=load_yaml_text(source, CODE_LABEL), text=source)
     return loader.load(Path(source))
 
 
 def _marked(value):
-    """A mapping from code as the YAML loader's containers (no lines: errors give none)."""
-    if isinstance(value, dict):
-        out = MarkedDict((k, _marked(v)) for k, v in value.items())
-        out.lines = {}
-        return out
-    if isinstance(value, (list, tuple)):
-        out = MarkedList(_marked(v) for v in value)
-        out.lines = []
-        return out
-    return value
+    """A mapping from code as the YAML loader's containers (no lines: errors give none).
+
+    Held to the YAML loader's limits, since code may hand over anything: nesting deeper than
+    ``MAX_DEPTH`` and a value that contains itself are GraphErrors (not RecursionError),
+    mapping keys must be plain scalars as in YAML, and a container shared at many places is
+    converted once and shared, its expanded size counted up to ``MAX_VALUES``."""
+    done: dict[int, tuple] = {}          # id -> (converted, expanded size); keeps the originals alive
+    open_ids: set[int] = set()
+
+    def convert(v, depth):
+        if not isinstance(v, (dict, list, tuple)):
+            return v, 1
+        key = id(v)
+        if key in done:
+            return done[key][0], done[key][1]
+        if key in open_ids:
+            raise GraphError(f"a {type(v).__name__} given in code contains itself (a recursive structure)",
+                             CODE_LABEL)
+        if depth > MAX_DEPTH:
+            raise GraphError(f"a value given in code is nested more than {MAX_DEPTH} levels deep", CODE_LABEL)
+        open_ids.add(key)
+        size = 1
+        if isinstance(v, dict):
+            out = MarkedDict()
+            for k, item in v.items():
+                if not (k is None or isinstance(k, (str, int, float, bool))):
+                    raise GraphError(f"mapping keys given in code must be plain values (text, numbers), got "
+                                     f"{shown(k)} ({type(k).__name__})", CODE_LABEL)
+                out[k], n = convert(item, depth + 1)
+                size += n + 1
+            out.lines = {}
+        else:
+            out = MarkedList()
+            for item in v:
+                converted, n = convert(item, depth + 1)
+                out.append(converted)
+                size += n
+            out.lines = []
+        open_ids.discard(key)
+        if size > MAX_VALUES:
+            raise GraphError(f"a value given in code expands to more than {MAX_VALUES} values", CODE_LABEL)
+        done[key] = (out, size, v)
+        return out, size
+
+    return convert(value, 1)[0]
 
 
 def _entry_line(value, index, line):
@@ -125,8 +162,12 @@ def _entry_line(value, index, line):
 def _fingerprint(doc) -> str:
     """Text standing for a mapping's content in the recording's ``sources`` hashes."""
     import json
-    return json.dumps(doc, sort_keys=True, default=lambda v: f"{getattr(v, '__module__', '')}."
-                      f"{getattr(v, '__qualname__', repr(v))}")
+    def default(v):
+        return f"{getattr(v, '__module__', '')}.{getattr(v, '__qualname__', repr(v))}"
+    try:
+        return json.dumps(doc, sort_keys=True, default=default)
+    except TypeError:                     # keys of mixed types (1 and "a") cannot be sorted
+        return json.dumps(doc, default=default)
 
 
 def _add_plugin(registry: Registry, spec, base_dir, file, line):
@@ -258,10 +299,17 @@ class _Loader:
                 raise GraphError(f"module '{prefix + name}' must be a mapping with 'class:' or 'graph:'", file, line)
             if "count" in entry:
                 # count: N makes instances NAME1 .. NAMEN; ${i} is 1 .. N inside the entry
-                n = self._count(entry["count"], scope, Where(file, line_of(entry, "count", line)),
-                                f"'count' of module '{prefix + name}'")
+                at = Where(file, line_of(entry, "count", line))
+                n = self._count(entry["count"], scope, at, f"'count' of module '{prefix + name}'")
+                if "class" in entry and len(self.instances) + n > MAX_INSTANCES:   # before making any
+                    self._too_many(at, f"'count' of module '{prefix + name}' ({n})")
+                before = len(self.instances)
                 for k in range(1, n + 1):
                     self._add_entry(prefix, f"{name}{k}", entry, file, line, _Index(scope, k), stack)
+                    if k == 1 and before + n * (len(self.instances) - before) > MAX_INSTANCES:
+                        # the first copy tells what every copy costs: refuse the estimate, not at the end
+                        self._too_many(at, f"'count' of group '{prefix + name}' ({n} copies of "
+                                       f"{len(self.instances) - before} modules)")
             else:
                 self._add_entry(prefix, name, entry, file, line, scope, stack)
 
@@ -306,6 +354,12 @@ class _Loader:
             self._add_instance(full, entry, params, file, line, scope)
         else:
             self._add_group(full, entry, params, file, line, scope, stack)
+
+    def _too_many(self, where, what):
+        raise GraphError(f"{what}: the graph would build more than {MAX_INSTANCES} module instances "
+                         f"({len(self.instances)} so far), the budget of one graph (it would take minutes and "
+                         "gigabytes before the first tick); use fewer or array-valued modules", where.file,
+                         where.line)
 
     def _count(self, value, scope, where, what) -> int:
         """A repetition count: a non-negative integer, or ${...} giving one."""
@@ -352,6 +406,8 @@ class _Loader:
                 self.consumed.add(key)
 
     def _add_instance(self, full, entry, params, file, line, scope):
+        if len(self.instances) >= MAX_INSTANCES:
+            self._too_many(Where(file, line), f"module '{full}'")
         cls_name = entry["class"]
         if not isinstance(cls_name, str):
             raise GraphError(f"'class' of '{full}' must be a class name", file, line_of(entry, "class", line))

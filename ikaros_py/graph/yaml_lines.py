@@ -18,11 +18,19 @@ A graph file is data, never code, and may come from anyone, so loading is bounde
 - a number in exponent notation without a dot (``1e-9``) is a float, not the text YAML 1.1
   makes of it;
 - merge keys (``<<: *base``) work as YAML says: keys written in the mapping override
-  merged ones; a key written twice is an error.
+  merged ones; a key written twice is an error;
+- a file is read only up to :data:`MAX_FILE_BYTES` (checked with ``stat`` and a bounded
+  read, so ``/dev/zero`` or a pipe that never ends is refused, not read forever); a
+  character YAML does not allow (a NUL byte) is one located line; an integer written with
+  more than :data:`MAX_INT_DIGITS` digits is refused by its length before it is converted
+  (64-bit bounds are the parameters' check, which needs the value; Python itself refuses
+  to convert more than 4300 digits).
 """
 from __future__ import annotations
 
+import os
 import re
+import stat
 
 import yaml
 
@@ -30,11 +38,14 @@ from ..errors import GraphError, shown
 
 MAX_DEPTH = 64               # nested lists/mappings; real graph files need fewer than 10
 MAX_VALUES = 2_000_000       # values a document may expand to, aliases counted every time used
+MAX_FILE_BYTES = 64 << 20    # a graph or spec file; the largest real graphs are a few hundred kB
+MAX_INT_DIGITS = 1000        # digits of one integer literal (2**63 has 19; more is refused by length)
 
 _Base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml when PyYAML was built with it
 MERGE_TAG = "tag:yaml.org,2002:merge"
 STR_TAG, FLOAT_TAG = "tag:yaml.org,2002:str", "tag:yaml.org,2002:float"
 _EXPONENT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+INT_TAG = "tag:yaml.org,2002:int"
 
 
 class MarkedDict(dict):
@@ -87,7 +98,7 @@ class _Builder:
         self.open: set[int] = set()
         self.scalars = {"tag:yaml.org,2002:str": None, "tag:yaml.org,2002:null": None,
                         "tag:yaml.org,2002:timestamp": None,      # a date stays its text
-                        "tag:yaml.org,2002:int": loader.construct_yaml_int,
+                        INT_TAG: self._integer,
                         "tag:yaml.org,2002:float": loader.construct_yaml_float,
                         "tag:yaml.org,2002:bool": loader.construct_yaml_bool}
 
@@ -122,6 +133,18 @@ class _Builder:
                                  "bomb?); write the values out or use fewer aliases", None, _line(node))
         self.done[key] = out
         return out
+
+    def _integer(self, node):
+        # the length first: converting a huge decimal literal is quadratic in its digits (and
+        # Python refuses more than 4300 with a ValueError that names no line)
+        digits = sum(c.isdigit() for c in node.value)
+        if digits > MAX_INT_DIGITS:
+            raise GraphError(f"integer with {digits} digits: far outside the 64-bit range of numbers a graph "
+                             f"may hold (at most {MAX_INT_DIGITS} digits are read)", None, _line(node))
+        try:
+            return self.loader.construct_yaml_int(node)
+        except ValueError as exc:
+            raise GraphError(f"invalid integer {shown(node.value)}: {exc}", None, _line(node)) from None
 
     def _sequence(self, node, depth):
         items, lines, size = MarkedList(), [], 1
@@ -179,22 +202,57 @@ def load_yaml_text(text: str, file: str):
         col = f" (column {mark.column + 1})" if mark else ""
         problem = exc.problem or exc.context or "syntax error"
         raise GraphError(f"invalid YAML: {problem}{col}", file, line) from None
+    except yaml.reader.ReaderError as exc:       # a character YAML refuses (NUL, other controls)
+        pos = exc.position if isinstance(exc.position, int) and 0 <= exc.position <= len(text) else 0
+        line = text.count("\n", 0, pos) + 1
+        col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        raise GraphError(f"invalid YAML: character #x{exc.character:04x} is not allowed in a YAML file "
+                         f"(column {col}; {exc.reason})" if isinstance(exc.character, int) else
+                         f"invalid YAML: {exc.reason} (column {col})", file, line) from None
     except yaml.YAMLError as exc:
-        raise GraphError(f"invalid YAML: {exc}", file) from None
+        raise GraphError("invalid YAML: " + " ".join(str(exc).split()), file) from None
     except RecursionError:       # the pure-Python parser (no libyaml) recursing into deep nesting
         raise GraphError(f"YAML nested more than {MAX_DEPTH} levels deep", file) from None
     finally:
         loader.dispose()
 
 
-def load_yaml_file(path):
+def read_text_bounded(path, limit: int | None = None) -> str:
+    """The UTF-8 text of ``path``, refused (GraphError) when larger than ``limit`` bytes: the
+    size is checked with ``stat`` before reading and the read itself stops after ``limit + 1``
+    bytes (a device or a pipe has no size to stat)."""
+    limit = MAX_FILE_BYTES if limit is None else limit
+    too_big = f"file larger than {_size(limit)}: not a graph or spec file (is it a device or a data file?)"
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        with open(path, "rb") as fh:
+            st = os.fstat(fh.fileno())
+            if stat.S_ISREG(st.st_mode) and st.st_size > limit:
+                raise GraphError(too_big, str(path))
+            if stat.S_ISDIR(st.st_mode):
+                raise GraphError("is a directory, not a file", str(path))
+            data = fh.read(limit + 1)
     except FileNotFoundError:
         raise GraphError("file not found", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GraphError(f"cannot read file: {exc}", str(path)) from None
+    except IsADirectoryError:
+        raise GraphError("is a directory, not a file", str(path)) from None
+    except OSError as exc:
+        raise GraphError(f"cannot read file: {exc.strerror or exc}", str(path)) from None
+    if len(data) > limit:
+        raise GraphError(too_big, str(path))
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise GraphError(f"cannot read file: not UTF-8 text (byte {exc.start + 1})", str(path), line) from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")      # as text mode reads it (universal newlines)
+
+
+def _size(n: int) -> str:
+    return f"{n >> 20} MB" if n >= 1 << 20 else f"{n} bytes"
+
+
+def load_yaml_file(path):
+    text = read_text_bounded(path)
     return load_yaml_text(text, str(path)), text
 
 
