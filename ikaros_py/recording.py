@@ -15,6 +15,7 @@ validated (:func:`load_recording`).
 """
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -71,7 +72,7 @@ def _write_json(path: Path, data) -> None:
     os.replace(tmp, path)  # atomic: a reader never sees half a file; replaces a link, never follows it
 
 
-def _create(path: Path, mode: str = "wb"):
+def _create(path: Path, mode: str = "wb", buffering: int = -1):
     """Open a recorder's file for writing, never through a symbolic link planted there
     (it would let the recording overwrite a file outside the directory)."""
     try:
@@ -81,7 +82,18 @@ def _create(path: Path, mode: str = "wb"):
             raise GraphError(f"record directory holds a symbolic link named {path.name}; refusing to write "
                              "through it", str(path.parent)) from None
         raise
-    return os.fdopen(fd, mode, **({"encoding": "utf-8"} if "b" not in mode else {}))
+    return os.fdopen(fd, mode, buffering, **({"encoding": "utf-8"} if "b" not in mode else {}))
+
+
+def _write_all(fh, data: bytes) -> None:
+    """Write all of ``data`` to an unbuffered file (a raw write may write less than asked: a
+    disk that fills up, a file-size limit); an OSError says why it stopped."""
+    view = memoryview(data)
+    while view:
+        n = fh.write(view)
+        if not n:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        view = view[n:]
 
 
 def _read_json(path: Path):
@@ -121,21 +133,24 @@ def recorder_files(path) -> list[str]:
 
 
 # -- the lock: one writer per directory ------------------------------------------------------
+_UNREADABLE = "?"
+
+
 def _lock_owner(path: Path):
-    """(pid, host) of the lock in ``path``, or None if there is none."""
+    """(pid, host) of the lock in ``path``, or None if there is none; pid is None when the
+    lock holds no valid "PID HOST" (a writer that died while making it, a disk that was
+    full), host is "?" when the lock cannot be read at all."""
     try:
         text = (path / LOCK).read_text(encoding="utf-8", errors="replace")
     except FileNotFoundError:
         return None
     except OSError:
-        return (None, "?")
+        return (None, _UNREADABLE)
     pid, _, host = text.strip().partition(" ")
-    return (int(pid) if pid.isdigit() else None, host)
+    return (int(pid) if pid.isdigit() and 0 < int(pid) < 2**31 and host else None, host.strip())
 
 
 def _alive(pid) -> bool:
-    if pid is None:
-        return True                  # unreadable lock: assume someone holds it
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -145,39 +160,89 @@ def _alive(pid) -> bool:
     return True
 
 
-def _check_not_locked(path: Path) -> None:
+def _check_not_locked(path: Path, what: str = "record directory") -> None:
     owner = _lock_owner(path)
     if owner is None:
         return
     pid, host = owner
-    if host == socket.gethostname() and not _alive(pid):
-        warnings.warn(f"{path}: removed a stale lock left by process {pid}, which is no longer running",
-                      RuntimeWarning, stacklevel=3)
+    if pid is None and host != _UNREADABLE:
+        # a lock is made whole (written beside it, then linked into place), so one without a
+        # valid pid was never a live writer's: it is stale, whoever left it
+        stale = f"removed a lock that names no process ({LOCK} holds no valid 'PID HOST')"
+    elif pid is not None and host == socket.gethostname() and not _alive(pid):
+        stale = f"removed a stale lock left by process {pid}, which is no longer running"
+    else:
+        who = f"process {pid} on {host}" if pid is not None else "a process whose lock cannot be read"
+        raise GraphError(f"{what} {path} is being written by {who} (lock file {LOCK}); "
+                         "wait for that run to end or choose another directory", str(path))
+    warnings.warn(f"{path}: {stale}", RuntimeWarning, stacklevel=3)
+    try:
+        (path / LOCK).unlink()
+    except FileNotFoundError:
+        pass
+
+
+def lock_is_held(path) -> bool:
+    """Whether a live process holds the lock of ``path`` (a directory a run writes into)."""
+    owner = _lock_owner(Path(path))
+    if owner is None:
+        return False
+    pid, host = owner
+    if pid is None:
+        return host == _UNREADABLE
+    return host != socket.gethostname() or _alive(pid)
+
+
+def _link_lock(path: Path, text: str) -> None:
+    """Put the lock file in place whole: written beside it, then hard-linked to its name
+    (which fails if it exists), so no reader ever sees it empty.  On a file system
+    without hard links, created exclusively and written."""
+    tmp = path / f"{LOCK}.{os.getpid()}.{time.monotonic_ns()}"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        with os.fdopen(fd, "wb", buffering=0) as fh:
+            _write_all(fh, text.encode())
         try:
-            (path / LOCK).unlink()
-        except FileNotFoundError:
-            pass
-        return
-    raise GraphError(f"record directory {path} is being written by process {pid} on {host} (lock file {LOCK}); "
-                     "wait for that run to end or choose another directory", str(path))
+            os.link(tmp, path / LOCK)
+            return
+        except FileExistsError:
+            raise
+        except OSError as exc:
+            if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
+                raise
+        fd = os.open(path / LOCK, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        try:
+            with os.fdopen(fd, "wb", buffering=0) as fh:
+                _write_all(fh, text.encode())
+        except BaseException:
+            _unlink_quietly(path / LOCK)
+            raise
+    finally:
+        _unlink_quietly(tmp)
 
 
-def acquire_lock(path: Path) -> Path:
-    """Take the directory's lock file (``.ikaros-lock``: "PID HOST"), created exclusively;
-    a lock whose process is gone (same host) is stale and taken over."""
+def _unlink_quietly(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def acquire_lock(path: Path, what: str = "record directory") -> Path:
+    """Take the directory's lock file (``.ikaros-lock``: "PID HOST"), put in place whole; a
+    lock whose process is gone (same host), or that names no process, is stale and taken
+    over.  A disk too full to hold it is a GraphError, and leaves no lock behind."""
     for _ in range(3):
-        _check_not_locked(path)
+        _check_not_locked(path, what)
         try:
-            fd = os.open(path / LOCK, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            _link_lock(path, f"{os.getpid()} {socket.gethostname()}\n")
         except FileExistsError:
             continue                 # someone was quicker: look again who it is
         except OSError as exc:
-            raise GraphError(f"cannot write into record directory {path}: {exc.strerror or exc}", str(path)) from None
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{os.getpid()} {socket.gethostname()}\n")
+            raise GraphError(f"cannot write into {what} {path}: {exc.strerror or exc}", str(path)) from None
         return path / LOCK
-    _check_not_locked(path)
-    raise GraphError(f"record directory {path}: cannot take the lock file {LOCK}", str(path))
+    _check_not_locked(path, what)
+    raise GraphError(f"{what} {path}: cannot take the lock file {LOCK}", str(path))
 
 
 def release_lock(lock: Path) -> None:
@@ -256,6 +321,7 @@ class RecordingWriter:
             raise GraphError(f"cannot create record directory: {exc}", str(path)) from None
         self._lock = acquire_lock(path)
         self._files = []
+        self._broken: OSError | None = None      # the write that failed (disk full, file-size limit)
         try:
             self._open(path, signals, meta, overwrite)
         except BaseException as exc:
@@ -274,6 +340,7 @@ class RecordingWriter:
         self._chunk = rows
         self._buffers = [np.zeros((rows,) + a.shape, dtype=a.dtype) for a in self._sources]
         self._pairs = list(zip(self._buffers, self._sources))
+        self._row_bytes = [a.nbytes for a in self._sources]
         self._row = 0
         self._flushed = 0
         self._last_flush = time.monotonic()
@@ -281,7 +348,8 @@ class RecordingWriter:
         for i, (name, arr) in enumerate(zip(self._names, self._sources)):
             fname = f"{i:04d}_{name}.bin"
             index[name] = {"dtype": arr.dtype.str, "shape": list(arr.shape), "file": fname}
-            self._files.append(_create(self.path / fname))
+            self._files.append(_create(self.path / fname, buffering=0))   # unbuffered: no bytes left
+            # in a buffer to be written after a failure cut the file back to whole ticks
         self.meta = dict(meta, status="running", ticks_recorded=0,
                          files=[META, SIGNALS] + [info["file"] for info in index.values()])
         _write_json(self.path / SIGNALS, index)
@@ -301,16 +369,37 @@ class RecordingWriter:
             self.flush()
 
     def flush(self) -> None:
+        """Append the buffered ticks to the data files and rewrite meta.json.
+
+        A write that fails (disk full, ``ulimit -f``, the directory gone) cuts every data
+        file back to the ticks flushed before it, so what is on disk is whole ticks and
+        ``ticks_recorded`` says how many; the writer is then broken (``close`` only writes
+        the meta) and the OSError is raised."""
+        if self._broken is not None:
+            raise self._broken
         rows = self._row
         if rows:
-            for fh, buf in zip(self._files, self._buffers):
-                fh.write(buf[:rows].tobytes())
-                fh.flush()
+            try:
+                for fh, buf in zip(self._files, self._buffers):
+                    _write_all(fh, buf[:rows].tobytes())
+            except OSError as exc:
+                self._break(exc)
+                raise
             self._flushed += rows
             self._row = 0
         self.meta["ticks_recorded"] = self._flushed
         _write_json(self.path / META, self.meta)
         self._last_flush = time.monotonic()
+
+    def _break(self, exc: OSError) -> None:
+        self._broken = exc
+        self._row = 0
+        for fh, row in zip(self._files, self._row_bytes):
+            try:
+                os.ftruncate(fh.fileno(), self._flushed * row)   # whole ticks only; frees the space
+                fh.seek(0, os.SEEK_END)
+            except OSError:
+                pass
 
     def note(self, key: str, entry) -> None:
         """Append ``entry`` to the list ``meta[key]`` and rewrite meta.json now."""
@@ -318,17 +407,50 @@ class RecordingWriter:
         _write_json(self.path / META, self.meta)
 
     def close(self, status: str = "complete", reason: str | None = None, **extra) -> None:
-        """Flush what is buffered and mark the recording complete or incomplete."""
+        """Flush what is buffered and mark the recording complete or incomplete.
+
+        If the data cannot be written (now or before), meta.json still says ``incomplete``
+        with the ticks that are on disk and why, and the OSError is raised: a recording is
+        never left ``running`` by a full disk."""
+        failure = self._broken
+        if failure is None:
+            try:
+                self.flush()
+            except OSError as exc:
+                failure = exc
+        if failure is not None and status == "complete":
+            status, reason = "incomplete", f"recording failed: {failure.strerror or failure}"
         self.meta["status"] = status
         if reason:
             self.meta["reason"] = reason
         self.meta.update(extra)
+        self.meta["ticks_recorded"] = self._flushed
         try:
-            self.flush()
+            _write_meta_anyhow(self.path / META, self.meta)
         finally:
             for fh in self._files:
-                fh.close()
+                try:
+                    fh.close()
+                except OSError:
+                    pass
             release_lock(self._lock)
+        if failure is not None:
+            raise failure
+
+
+def _write_meta_anyhow(path: Path, meta: dict) -> None:
+    """meta.json atomically if possible, else in place: on a full disk the new file of the
+    atomic write may find no block while rewriting the old one's (freed by O_TRUNC) does."""
+    try:
+        _write_json(path, meta)
+        return
+    except OSError:
+        _unlink_quietly(path.with_suffix(".tmp"))
+        if not path.is_file() or path.is_symlink():
+            raise
+    data = json.dumps(strict_json(meta), indent=1, allow_nan=False).encode()
+    with _create(path, "wb", buffering=0) as fh:
+        _write_all(fh, data)
 
 
 class Recording(dict):

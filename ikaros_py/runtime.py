@@ -129,7 +129,9 @@ class Runtime:
             return self.executor.step(n, recorder.capture if recorder is not None else None)
         except OSError as exc:
             tick = self.clock.tick
-            raise RunError(f"recording failed at tick {tick}: {exc}", None, tick) from exc
+            raise RunError(f"recording failed at tick {tick}: {exc.strerror or exc}"
+                           f"{' (' + exc.filename + ')' if isinstance(exc.filename, str) else ''}",
+                           None, tick) from exc
 
     def set_params(self, changes: dict) -> dict:
         """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.
@@ -190,6 +192,7 @@ class Runtime:
         bar = _progress(ticks) if progress else None
         start_tick, t0 = self.clock.tick, time.perf_counter()
         status, reason = "complete", None
+        close_failure = None
         old_term = _install_sigterm()
         if pacer is not None:
             pacer.start()
@@ -237,8 +240,12 @@ class Runtime:
                 extra = {"realtime": pacer.report()} if pacer is not None else {}
                 try:
                     recorder.close(status, reason, ticks_run=ran, seconds=round(elapsed, 3), **extra)
-                except OSError:
-                    pass  # the directory vanished or the disk is full: what was flushed stays
+                except OSError as exc:   # the disk is full, the directory vanished: what was flushed stays
+                    close_failure = exc
+        if close_failure is not None:    # only when the run itself went well: its own error comes first
+            tick = self.clock.tick
+            raise RunError(f"recording failed at the end of the run (tick {tick}): "
+                           f"{close_failure.strerror or close_failure}", None, tick) from close_failure
         return self.clock.tick - start_tick
 
     def _warn_short_sources(self, ticks):
