@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import time
 from pathlib import Path
 import traceback
 import warnings
@@ -495,7 +497,38 @@ def _warn(message, category, filename, lineno, file=None, line=None):
     print(f"warning: {message}", file=sys.stderr)
 
 
+THREAD_WAIT = 2.0      # seconds the command waits at its end for threads a plugin left running
+
+
 def main(argv=None) -> int:
+    """Run one command; returns its exit code.  Threads a plugin started and left running
+    (not daemon threads) do not keep the process alive: after THREAD_WAIT seconds they are
+    warned about and, on the command line (``argv`` None), the process exits without them
+    (output flushed first)."""
+    import threading
+    before = set(threading.enumerate())
+    code = _main(argv)
+    deadline = time.monotonic() + THREAD_WAIT
+    stray = [t for t in threading.enumerate() if t not in before and not t.daemon and t.is_alive()]
+    for thread in stray:
+        thread.join(max(0.0, deadline - time.monotonic()))
+    stray = [t for t in stray if t.is_alive()]
+    if stray:
+        names = ", ".join(repr(t.name) for t in stray[:5])
+        print(f"warning: {len(stray)} thread(s) started by a plugin still running after the command ended "
+              f"({names}); exiting without waiting for them (make them daemon threads, or end them in "
+              "close())", file=sys.stderr)
+        if argv is None:
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(code)
+    return code
+
+
+def _main(argv=None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

@@ -82,6 +82,14 @@ def cap(message: str, limit: int = MESSAGE_LIMIT) -> str:
     return f"{message[:keep]} ...({len(message) - 2 * keep} characters cut)... {message[-keep:]}"
 
 
+def is_foreign_failure(exc: BaseException) -> bool:
+    """Whether ``exc``, raised by someone else's code (a plugin's import, tick or close), is
+    that code's failure to report: anything but KeyboardInterrupt (Ctrl-C keeps its meaning)
+    and the kernel's own errors, including ``sys.exit()`` and BaseException subclasses that
+    are not Exceptions."""
+    return not isinstance(exc, (KeyboardInterrupt, IkarosError))
+
+
 def describe_exception(exc: BaseException) -> str:
     """``Type: message`` of an exception from someone else's code, even when its
     ``__str__`` raises, and never longer than one readable line."""

@@ -42,7 +42,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .build import BuiltGraph
-from .errors import GraphError, RunError, Stopped, describe_exception
+from .errors import RunError, describe_exception, is_foreign_failure
 
 __all__ = ["SerialExecutor"]
 
@@ -116,8 +116,7 @@ class SerialExecutor:
             if after_tick is not None and _passed_through(exc.__traceback__, after_tick):
                 raise                             # the caller's, after a complete tick
             error = exc if isinstance(exc, RunError) else \
-                self.module_error(exc) if isinstance(exc, (Exception, SystemExit)) and \
-                not isinstance(exc, (GraphError, Stopped)) else None
+                self.module_error(exc) if is_foreign_failure(exc) else None   # any BaseException but Ctrl-C
             self.failed = error or RunError(describe_exception(exc), None, clock.tick)   # a signal, a GraphError
             if error is None or error is exc:
                 raise

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GraphError, describe_exception, did_you_mean
+from .errors import GraphError, describe_exception, did_you_mean, is_foreign_failure
 from .module import BINDING_ATTRIBUTE, Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
@@ -106,6 +106,8 @@ class Registry:
         self._entry: dict[str, importlib.metadata.EntryPoint] = {}
         self._loaded: dict[str, type] = {}
         self._plugin_sources: set[str] = set()
+        self.plugin_hashes: dict[str, str] = {}    # plugin file -> sha256 of its content (meta.json sources)
+        self._file_of: dict[str, str] = {}         # plugin key -> its file
         self._add_builtins()
         if entry_points:
             self._add_entry_points()
@@ -119,7 +121,10 @@ class Registry:
             self._entry.setdefault(ep.name, ep)
 
     def add_plugin(self, spec: str, base_dir=None, file=None, line=None) -> list[str]:
-        """Import a plugin file or module and register its Module subclasses."""
+        """Import a plugin file or module and register its Module subclasses.
+
+        Two plugins defining a class of the same name are refused, both named; the file's
+        content hash is kept in ``plugin_hashes`` (a graph's ``sources``)."""
         key = plugin_key(spec, base_dir)
         if key in self._plugin_sources:
             return []
@@ -130,8 +135,18 @@ class Registry:
             problems = check_module_class(cls)
             if problems:
                 raise GraphError(f"plugin {origin}: " + "; ".join(problems), file, line)
+            known = self._plugin.get(cls.__name__)
+            if known is not None and known[0] is not cls:
+                # keyed by class name, the second would silently run as the first everywhere
+                raise GraphError(f"two plugins define a module class named '{cls.__name__}': {known[1]} and "
+                                 f"{origin}; rename one of them", file, line)
             self._plugin[cls.__name__] = (cls, origin)
             found.append(cls.__name__)
+        path = getattr(module, "__file__", None)
+        if path and Path(path).is_file():
+            path = origin if _is_file(spec) else str(path)
+            self.plugin_hashes[path] = _hash_file(path)
+            self._file_of[key] = path
         if not found:
             raise GraphError(f"plugin {origin} defines no Module subclass", file, line)
         return found
@@ -181,7 +196,9 @@ class Registry:
                                  " (see 'ikaros-py modules')", file, line)
         except GraphError:
             raise
-        except (Exception, SystemExit) as exc:    # sys.exit() in a plugin must not decide our exit code
+        except BaseException as exc:    # sys.exit() in a plugin must not decide our exit code
+            if not is_foreign_failure(exc):
+                raise
             raise GraphError(f"module class '{name}' ({self.origin(name)}) failed to load: "
                              f"{_exc_summary(exc)}", file, line) from None
         problems = check_module_class(cls)
@@ -189,6 +206,22 @@ class Registry:
             raise GraphError(f"module class '{name}' ({self.origin(name)}): " + "; ".join(problems), file, line)
         self._loaded[name] = cls
         return cls
+
+
+def _hash_file(path) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return "unreadable"
+
+
+def plugin_source(registry, spec, base_dir=None):
+    """(file, sha256) of a plugin ``spec`` already added to ``registry``, or None (a class
+    given in code, a module without a file)."""
+    if not isinstance(spec, (str, Path)):
+        return None
+    path = registry._file_of.get(plugin_key(str(spec), base_dir))
+    return None if path is None else (path, registry.plugin_hashes[path])
 
 
 def _is_file(spec: str) -> bool:
@@ -218,13 +251,17 @@ def import_plugin(spec, base_dir=None, file=None, line=None):
             module = importlib.util.module_from_spec(module_spec)
             sys.modules[mod_name] = module
             module_spec.loader.exec_module(module)
-        except (Exception, SystemExit) as exc:  # any import failure is the plugin's, reported with its place
+        except BaseException as exc:  # any import failure is the plugin's, reported with its place
             sys.modules.pop(mod_name, None)
+            if not is_foreign_failure(exc):
+                raise
             raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
         return module, str(path)
     try:
         module = importlib.import_module(spec)
-    except (Exception, SystemExit) as exc:
+    except BaseException as exc:
+        if not is_foreign_failure(exc):
+            raise
         raise GraphError(f"plugin module '{spec}' failed to import: {_exc_summary(exc)}",
                          file, line) from None
     return module, getattr(module, "__file__", spec) or spec

@@ -23,7 +23,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import BuiltGraph, build, init_modules
-from .errors import GraphError, RunError, Stopped, describe_exception, shown
+from .errors import GraphError, RunError, Stopped, describe_exception, is_foreign_failure, shown
 from .executor import SerialExecutor
 from .graph.model import Graph
 from .pacing import Pacer
@@ -294,7 +294,9 @@ class Runtime:
         for mod in self.built.modules.values():
             try:
                 mod.close()
-            except (Exception, SystemExit) as exc:
+            except BaseException as exc:
+                if not is_foreign_failure(exc):
+                    raise
                 failures.append(f"module '{mod.name}' ({type(mod).__name__}) raised in close(): "
                                 f"{describe_exception(exc)}")
         if failures and on_error == "warn":

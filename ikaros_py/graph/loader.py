@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..errors import GraphError, did_you_mean, shown
 from ..parameters import INT_LIMIT, ConversionError, RawText, is_integer, is_number, parse_text
-from ..plugins import Registry
+from ..plugins import Registry, plugin_source
 from .arithmetic import ExpressionError, evaluate
 from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
@@ -90,6 +90,8 @@ def load_graph(source, overrides: dict | None = None, plugins=(), registry: Regi
     for spec in plugins:
         _add_plugin(registry, spec, Path.cwd(), "--plugin", None)
     loader = _Loader(registry, overrides or {})
+    for spec in plugins:
+        loader.add_plugin_source(spec, Path.cwd())
     if base_dir is not None:
         loader.code_dir = Path(base_dir)
     if isinstance(source, dict):
@@ -203,6 +205,12 @@ class _Loader:
         self._parsed: dict[str, tuple] = {}          # resolved path -> (document, text)
         self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
 
+    def add_plugin_source(self, spec, base_dir) -> None:
+        """The plugin file's content hash joins the graph files' in ``sources`` (meta.json)."""
+        found = plugin_source(self.registry, spec, base_dir)
+        if found is not None:
+            self.sources[found[0]] = found[1]
+
     # -- entry ----------------------------------------------------------------------
     def load(self, path: Path, doc=None, text=None) -> Graph:
         top = _Scope("", None)
@@ -284,6 +292,7 @@ class _Loader:
             raise GraphError("'plugins' must be a list of files or module names", file, line_of(doc, "plugins"))
         for i, spec in enumerate(plugins):
             _add_plugin(self.registry, spec, base_dir, file, line_of(plugins, i))
+            self.add_plugin_source(spec, base_dir)
 
         self._fill_scope(doc, file, prefix, scope, entry_params, entry_file)
 
