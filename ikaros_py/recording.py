@@ -16,6 +16,7 @@ validated (:func:`load_recording`).
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import math
 import os
@@ -34,6 +35,7 @@ LOCK = ".ikaros-lock"       # "PID HOST" while a writer has the directory
 STORABLE_KINDS = "biufcmMSU"
 CHUNK_BYTES = 4 << 20      # per signal chunk, so a flush writes a few MB at most
 FLUSH_SECONDS = 1.0
+MAX_FILE_NAME = 120        # bytes of a data file's name (the limit of most file systems is 255)
 
 
 def jsonable(value):
@@ -289,6 +291,39 @@ def prepare_directory(path, overwrite: bool = False, locked: bool = False) -> Pa
     return path
 
 
+def remove_recording(path) -> bool:
+    """Delete the recording in ``path`` the way re-recording does: the files its manifest
+    lists (and a stale lock), then the directory if that leaves it empty; a user's files
+    stay, and so does the directory.  A recording a live process is writing is left alone
+    (returns False)."""
+    path = Path(path)
+    if not path.is_dir() or path.is_symlink():
+        return True
+    if lock_is_held(path):
+        return False
+    if is_recording(path):
+        for name in recorder_files(path):
+            _unlink_quietly(path / name)
+    if (path / LOCK).exists():
+        _unlink_quietly(path / LOCK)       # not held (checked above): a dead writer's
+    try:
+        path.rmdir()                       # only if nothing else is in it
+    except OSError:
+        pass
+    return True
+
+
+def data_file_name(index: int, name: str) -> str:
+    """The data file of signal ``name``: ``0003_scout1.tracker.y.bin``; a long name keeps a
+    readable prefix and a hash of the whole (file names have at most 255 bytes)."""
+    fname = f"{index:04d}_{name}.bin"
+    if len(fname.encode()) <= MAX_FILE_NAME:
+        return fname
+    digest = hashlib.sha256(name.encode()).hexdigest()[:12]
+    prefix = name.encode()[:MAX_FILE_NAME - 32].decode("utf-8", "ignore")
+    return f"{index:04d}_{prefix}~{digest}.bin"
+
+
 def storable_problem(dtype) -> str | None:
     """Why an array of ``dtype`` cannot go into a recording (raw bytes, memory-mapped back), or None."""
     dtype = np.dtype(dtype)
@@ -346,7 +381,7 @@ class RecordingWriter:
         self._last_flush = time.monotonic()
         index = {}
         for i, (name, arr) in enumerate(zip(self._names, self._sources)):
-            fname = f"{i:04d}_{name}.bin"
+            fname = data_file_name(i, name)
             index[name] = {"dtype": arr.dtype.str, "shape": list(arr.shape), "file": fname}
             self._files.append(_create(self.path / fname, buffering=0))   # unbuffered: no bytes left
             # in a buffer to be written after a failure cut the file back to whole ticks

@@ -55,21 +55,24 @@ import time
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
-from .errors import GraphError, IkarosError, Stopped, did_you_mean
+from .errors import GraphError, IkarosError, RunError, Stopped, did_you_mean, shown
 from .graph.model import Where
 from .graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
 from .parameters import is_integer
-from .recording import is_recording, jsonable, load_recording, prepare_directory
+from .recording import (LOCK, acquire_lock, is_recording, jsonable, load_recording, lock_is_held,
+                        prepare_directory, release_lock, remove_recording)
 
 SPEC_KEYS = ("description", "graph", "ticks", "seed", "seeds", "signals", "set", "variants", "grid",
              "results", "figure")
 SWEEP_FILE = "sweep.json"
 RESULTS_FILE = "results.csv"
+SCRATCH_DIR = ".ikaros-scratch"   # OUT/.ikaros-scratch/: the runs' recordings under --no-recordings
+MAX_VARIANT_NAME = 100            # bytes of a variant name (a directory name: at most 255 on most systems)
 RESULTS_GROUP = "ikaros_py.results"
 ID_COLUMNS = ("run", "variant", "seed")
 TEXT_COLUMNS = ("run", "variant")      # never read back as numbers (a variant may be called "1")
 EXECUTORS = ("local", "dask")
-_RESERVED = {SWEEP_FILE, RESULTS_FILE}
+_RESERVED = {SWEEP_FILE, RESULTS_FILE, SCRATCH_DIR, LOCK}
 _STOP_WAIT = 5.0            # seconds a stopped worker gets to flush its recording before SIGKILL
 _SELF_STOP_WAIT = 1.0       # seconds a worker interrupted with the sweep gets to end by itself
 
@@ -80,6 +83,16 @@ def _label(value) -> str:
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_") or "x"
 
 
+def _short(name: str) -> str:
+    """A grid variant's name as a directory name: long values keep a readable prefix and a
+    hash of the whole name (two long names never meet)."""
+    if len(name.encode()) <= MAX_VARIANT_NAME:
+        return name
+    digest = hashlib.sha256(name.encode()).hexdigest()[:12]
+    prefix = name.encode()[:MAX_VARIANT_NAME - 14].decode("utf-8", "ignore").rstrip("_")
+    return f"{prefix}~{digest}"
+
+
 def check_variant_name(name, file, line) -> str:
     """A variant name becomes a directory name: one plain path component, nothing else."""
     text = str(name)
@@ -87,6 +100,9 @@ def check_variant_name(name, file, line) -> str:
            or PurePosixPath(text).is_absolute() or PureWindowsPath(text).is_absolute()
            or len(PurePosixPath(text).parts) != 1 or len(PureWindowsPath(text).parts) != 1
            or text.startswith("-") or any(ord(c) < 32 for c in text))
+    if not bad and len(text.encode()) > MAX_VARIANT_NAME:
+        raise GraphError(f"variant name {shown(text)} is longer than {MAX_VARIANT_NAME} bytes: it becomes a "
+                         "directory name; choose a shorter one", file, line)
     if bad:
         raise GraphError(f"variant name {text!r} cannot be a directory name: use letters, digits and . _ - "
                          "(no path separators, no '..', not absolute"
@@ -99,16 +115,19 @@ def _seeds(doc, file) -> list[int]:
         raise GraphError("give 'seeds:' (a count or a list) or 'seed:', not both", file, line_of(doc, "seeds"))
     if "seeds" not in doc:
         seed = doc.get("seed", 0)
-        if not is_integer(seed):
-            raise GraphError(f"'seed' must be an integer, got {seed!r}", file, line_of(doc, "seed"))
+        if not (is_integer(seed) and 0 <= seed < 2**63):
+            raise GraphError(f"'seed' must be an integer from 0 to 2**63 - 1, got {shown(seed)}", file,
+                             line_of(doc, "seed"))
         return [seed]
     seeds, line = doc["seeds"], line_of(doc, "seeds")
     if is_integer(seeds):
         if seeds <= 0:
             raise GraphError(f"'seeds' as a count must be positive, got {seeds}", file, line)
+        if seeds > 100_000:
+            raise GraphError(f"'seeds' as a count must be at most 100000, got {shown(seeds)}", file, line)
         return list(range(seeds))
     if (isinstance(seeds, list) and seeds
-            and all(is_integer(s) and s >= 0 for s in seeds)):
+            and all(is_integer(s) and 0 <= s < 2**63 for s in seeds)):
         if len(set(seeds)) != len(seeds):
             raise GraphError(f"'seeds' lists a seed twice: {seeds}", file, line)
         return list(seeds)
@@ -168,7 +187,7 @@ def load_spec(path) -> dict:
     if grid:
         keys = list(grid)
         for combo in itertools.product(*(grid[k] for k in keys)):
-            name = "__".join(f"{k.rsplit('.', 1)[-1]}={_label(v)}" for k, v in zip(keys, combo))
+            name = _short("__".join(f"{k.rsplit('.', 1)[-1]}={_label(v)}" for k, v in zip(keys, combo)))
             name = check_variant_name(name, file, line_of(doc, "grid"))
             if name in variants:
                 raise GraphError(f"grid variant '{name}' has the name of a variant above", file, line_of(doc, "grid"))
@@ -202,11 +221,22 @@ def check_variants(spec: dict) -> dict:
     """Load the graph once per variant (cheap) so a typo fails before hours of running.
 
     Returns the content hashes of the graph files (for the sweep's fingerprint)."""
+    from .build import _check_memory, check_inputs, incoming_connections, instantiate, order_modules, resolve_shapes
     from .graph import load_graph
+    from .module import _Clock
     sources = {}
     for name, overrides in spec["variants"].items():
         try:
             graph = load_graph(spec["graph"], overrides=overrides)
+            _locate_overrides(graph, spec["spec"], spec["lines"][name])
+            # the builder's checks too (order, shapes, inputs), without allocating a single array:
+            # a bad value in the 57th run is exit 2 before the first run, not a failure after 56
+            modules = instantiate(graph, 0, _Clock(graph.tick_duration))
+            order = order_modules(graph, modules)
+            incoming = incoming_connections(graph, modules)
+            shapes, dtypes = resolve_shapes(graph, modules, incoming)
+            check_inputs(graph, modules, incoming, shapes)
+            _check_memory(graph, modules, order, shapes, dtypes)
         except GraphError as exc:
             line = _line_of_error(spec, name, exc)
             raise GraphError(f"variant '{name}': {exc}", spec["spec"], line) from None
@@ -299,7 +329,7 @@ def run_one(job: dict) -> dict:
         _locate_overrides(graph, job["spec"], job["lines"])
         record = job["record"]
         if record is None:         # the rows still come from a recording: a private scratch one
-            scratch = record = tempfile.mkdtemp(prefix="ikaros-run-")
+            scratch = record = _scratch_dir(job.get("scratch"))
         rt = Runtime(graph, seed=job["seed"])
         try:
             ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=scratch is not None)
@@ -320,12 +350,70 @@ def run_one(job: dict) -> dict:
             shutil.rmtree(scratch, ignore_errors=True)
 
 
+def _scratch_dir(root) -> str:
+    """A run's scratch recording under ``OUT/.ikaros-scratch`` (a killed run leaves it where the
+    next sweep into OUT removes it, never in the system's temp folder); the temp folder
+    only when OUT cannot be reached (a Dask worker on another machine)."""
+    if root:
+        try:
+            Path(root).mkdir(parents=True, exist_ok=True)
+            return tempfile.mkdtemp(prefix="run-", dir=root)
+        except OSError:
+            pass
+    return tempfile.mkdtemp(prefix="ikaros-run-")
+
+
+def clean_scratch(out: Path) -> None:
+    """Remove the scratch recordings of earlier sweeps into ``out`` that nobody writes any more
+    (killed runs); a scratch recording a live worker holds stays."""
+    root = out / SCRATCH_DIR
+    if not root.is_dir() or root.is_symlink():
+        return
+    for child in root.iterdir():
+        if child.is_dir() and not child.is_symlink() and not lock_is_held(child):
+            shutil.rmtree(child, ignore_errors=True)
+    try:
+        root.rmdir()
+    except OSError:
+        pass
+
+
 # -- executors -------------------------------------------------------------------------------
-def _child(conn, job):
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent: int) -> None:
+    """A worker must not outlive its sweep (a SIGKILLed sweep would leave it writing while a
+    resumed one starts the same run): on Linux the kernel sends it SIGTERM when the parent
+    dies (prctl PR_SET_PDEATHSIG), elsewhere a thread watches the parent's pid.  SIGTERM
+    stops the run cleanly: its recording is flushed and marked incomplete."""
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent:             # the parent died before the request took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+    if not armed:
+        import threading
+
+        def watch():
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os.kill(os.getpid(), signal.SIGTERM)
+        threading.Thread(target=watch, name="ikaros-parent-watch", daemon=True).start()
+
+
+def _child(conn, job, parent=None):
     # a forked child inherits the sweep's handlers: Ctrl-C interrupts the run, SIGTERM ends it
     # (the runtime turns it into a clean stop once the run has started)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent is not None:
+        _die_with_parent(parent)
     result = run_one(job)
     try:
         conn.send(result)
@@ -347,7 +435,8 @@ class LocalExecutor:
 
     def submit(self, run_id: str, job: dict) -> dict:
         recv, send = self._mp.Pipe(duplex=False)
-        proc = self._mp.Process(target=_child, args=(send, job), name=f"ikaros-run {run_id}", daemon=True)
+        proc = self._mp.Process(target=_child, args=(send, job, os.getpid()), name=f"ikaros-run {run_id}",
+                                daemon=True)
         proc.start()
         send.close()
         self.running[run_id] = (proc, recv)
@@ -526,13 +615,24 @@ class ResultsTable:
         self.rows: dict[str, list[dict]] = {}
 
     def load_existing(self, keep: set) -> None:
-        """Rows of earlier runs (``--resume``) as the text they were written as."""
-        if not self.path.is_file():
+        """Rows of earlier runs (``--resume``) as the text they were written as.  A file cut
+        short loses its last, partial line (every row the table writes ends in a newline)
+        and any row with fewer cells than the header; a file that cannot be read gives no
+        rows (``rebuild`` makes them again from the recordings)."""
+        try:
+            text = self.path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
             return
-        with open(self.path, newline="", encoding="utf-8") as fh:
-            for row in csv.DictReader(fh):
+        if not text.endswith("\n"):
+            text = text[: text.rfind("\n") + 1]
+        try:
+            for row in csv.DictReader(io.StringIO(text, newline="")):
+                if None in row or None in row.values():       # too many or too few cells
+                    continue
                 if row.get("run") in keep:
                     self.rows.setdefault(row["run"], []).append(row)
+        except csv.Error:
+            self.rows.clear()
 
     def add(self, run: Run, rows: list[dict]) -> None:
         head = {"run": run.id, "variant": run.variant, "seed": run.seed}
@@ -555,14 +655,26 @@ class ResultsTable:
             for row in self.rows.get(run_id, []):
                 writer.writerow([_cell(row.get(c)) for c in cols])
         tmp = self.path.with_suffix(".tmp")
-        tmp.write_text(buf.getvalue(), encoding="utf-8")
-        os.replace(tmp, self.path)
+        try:
+            tmp.write_text(buf.getvalue(), encoding="utf-8")
+            os.replace(tmp, self.path)
+        except OSError:
+            tmp.unlink(missing_ok=True)
+            raise
 
 
 def _write_index(out: Path, index: dict) -> None:
+    """sweep.json atomically; on a full disk (no block for a new file), rewritten in place."""
+    text = json.dumps(jsonable(index), indent=1)
     tmp = out / (SWEEP_FILE + ".tmp")
-    tmp.write_text(json.dumps(jsonable(index), indent=1), encoding="utf-8")
-    os.replace(tmp, out / SWEEP_FILE)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, out / SWEEP_FILE)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        if not (out / SWEEP_FILE).is_file() or (out / SWEEP_FILE).is_symlink():
+            raise
+        (out / SWEEP_FILE).write_text(text, encoding="utf-8")
 
 
 def _raise_sigterm(signum, frame):
@@ -575,10 +687,16 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
               address: str | None = None) -> dict:
     """Run every (variant, seed) of ``spec`` (from load_spec); returns the sweep index.
 
-    ``resume`` skips runs already complete in ``out`` (the spec must be the same one);
-    ``record=False`` keeps no recordings (results.csv still gets every row).  Raises Stopped
-    on SIGINT/SIGTERM after stopping the running runs; what finished is in the index and in
-    results.csv.
+    ``resume`` skips runs already complete in ``out`` (the spec must be the same one; rows
+    missing from a results.csv deleted or cut short are made again from the recordings);
+    ``record=False`` keeps no recordings (results.csv still gets every row; the runs record
+    into ``OUT/.ikaros-scratch``, removed as they end).  Raises Stopped on SIGINT/SIGTERM
+    after stopping the running runs; what finished is in the index and in results.csv.
+
+    One sweep at a time writes into ``out`` (the lock file ``OUT/.ikaros-lock``); a re-run
+    deletes only the recorder's files in the run folders (a user's files stay) and never a
+    recording a live process holds.  Every variant's graph is loaded and its shapes resolved
+    before the first run starts.
     """
     check_executor(executor, address)
     sources = check_variants(spec)
@@ -586,62 +704,125 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     ticks = ticks or spec["ticks"]
     stamp = fingerprint(spec, ticks, sources)
     previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None
-    if out.is_dir() and any(out.iterdir()) and previous is None and not overwrite:
+    if out.is_dir() and previous is None and not overwrite and \
+            any(p.name not in (LOCK, SCRATCH_DIR) for p in out.iterdir()):
         raise GraphError(f"sweep directory {out} exists and is not a sweep; choose another or pass --overwrite",
                          str(out))
     if resume and previous is not None and previous.get("fingerprint") != stamp:
         raise GraphError(f"--resume: {out} holds a sweep of a different spec ({_what_changed(previous, spec, ticks)});"
                          " run without --resume to start it afresh, or choose another --out", str(out / SWEEP_FILE))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise GraphError(f"cannot create the sweep directory: {exc.strerror or exc}", str(out)) from None
+    lock = acquire_lock(out, what="sweep directory")      # a second sweep into OUT: refused, one line
+    try:
+        previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None   # as it is now we hold it
+        return _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp,
+                           previous)
+    finally:
+        release_lock(lock)
+
+
+def _done_before(spec, out, previous) -> dict:
+    """Runs an earlier sweep into ``out`` completed (``--resume``), with their recordings there."""
+    done = {}
+    for run in runs_of(spec):
+        status = previous.get("runs", {}).get(run.id, {})
+        if isinstance(status, dict) and status.get("status") == "complete" and \
+                (not status.get("recorded") or is_recording(out / run.id)):
+            done[run.id] = status
+    return done
+
+
+def _rebuild_rows(spec, out, table, done_before, by_id) -> None:
+    """``--resume`` after results.csv was deleted or cut short: the rows of a complete run that
+    the file no longer holds (fewer than its index entry counted) are made again from its
+    recording; a run without one (``--no-recordings``) is run again."""
+    for run_id, status in list(done_before.items()):
+        have = len(table.rows.get(run_id, []))
+        want = status.get("rows")
+        if (have == want) if is_integer(want) else have > 0:
+            continue
+        table.rows.pop(run_id, None)
+        rows = None
+        if status.get("recorded") and is_recording(out / run_id):
+            try:
+                _, rows = results_rows(load_recording(out / run_id), status.get("results") or spec["results"])
+            except Exception:        # a damaged recording, a results function that fails: run it again
+                rows = None
+        if rows is None:
+            del done_before[run_id]
+        else:
+            table.add(by_id[run_id], jsonable(rows))
+
+
+def _wait_unlocked(path: Path, seconds: float = _STOP_WAIT) -> bool:
+    """Whether ``path`` is free of a live writer, waiting up to ``seconds`` for one that is
+    ending (a worker of a killed sweep flushing its recording after SIGTERM)."""
+    deadline = time.monotonic() + seconds
+    while lock_is_held(path):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.1)
+    return True
+
+
+def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp, previous):
     runs = runs_of(spec)
-    done_before = {}
-    if resume and previous is not None:
-        for run in runs:
-            status = previous.get("runs", {}).get(run.id, {})
-            if status.get("status") == "complete" and (not status.get("recorded") or is_recording(out / run.id)):
-                done_before[run.id] = status
-    out.mkdir(parents=True, exist_ok=True)
+    by_id = {r.id: r for r in runs}
+    done_before = _done_before(spec, out, previous) if resume and previous is not None else {}
     table = ResultsTable(spec, out / RESULTS_FILE)
     table.load_existing(set(done_before))
+    _rebuild_rows(spec, out, table, done_before, by_id)
     index = {k: v for k, v in spec.items() if k != "lines"}
     index.update(ticks=ticks, fingerprint=stamp, executor=executor, recorded=record,
                  runs={r.id: done_before.get(r.id, {"status": "pending"}) for r in runs})
     todo = [r for r in runs if r.id not in done_before]
-    if not resume:
-        for stale in [p for p in out.iterdir() if p.is_dir() and p.name not in spec["variants"]
-                      and previous is not None and p.name in previous.get("variants", {})]:
-            shutil.rmtree(stale, ignore_errors=True)   # variants of the sweep this one replaces
+    clean_scratch(out)
+    if not resume and previous is not None:
+        for stale in [p for p in out.iterdir() if p.is_dir() and not p.is_symlink()
+                      and p.name not in spec["variants"] and p.name in previous.get("variants", {})]:
+            _remove_variant(stale)                   # variants of the sweep this one replaces
     for run in todo:               # an older recording of a run about to be redone (made when it starts)
-        if is_recording(out / run.id):
-            shutil.rmtree(out / run.id, ignore_errors=True)
-    table.write()
-    _write_index(out, index)
-    by_id = {r.id: r for r in runs}
+        remove_recording(out / run.id)
+    _write_tables(out, table, index)
     bar = _bar(len(runs), len(done_before)) if progress else None
     failures = 0
     pool = make_executor(executor, workers, address)
     old_term = signal.signal(signal.SIGTERM, _raise_sigterm) if _main_thread() else None
     pending = list(todo)
+    scratch = None if record else str((out / SCRATCH_DIR).resolve())
     try:
         while pending or pool.running:
             while pending and len(pool.running) < pool.capacity:
                 run = pending.pop(0)
-                if record:
-                    prepare_directory(out / run.variant / f"seed{run.seed}", overwrite=True)
-                where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
+                try:
+                    if record:
+                        folder = out / run.variant / f"seed{run.seed}"
+                        _wait_unlocked(folder)
+                        prepare_directory(folder, overwrite=True)
+                except GraphError as exc:        # a live writer holds it, a file is in the way: that run's
+                    failures += 1
+                    index["runs"][run.id] = {"status": "failed", "error": str(exc)}
+                    _write_tables(out, None, index)
+                    if bar is not None:
+                        bar.update(1)
+                    continue
+                where = pool.submit(run.id, _job(spec, run, ticks, out if record else None, scratch))
                 index["runs"][run.id] = where
-                _write_index(out, index)
+                _write_tables(out, None, index)
             stopped_by = None
             for run_id, result in pool.wait(0.5):
                 rows = result.pop("rows", None)
                 if result["status"] == "complete":
                     table.add(by_id[run_id], rows or [])
-                    table.write()
                     result["recorded"] = record
                     result["rows"] = len(rows or [])
                 else:
                     failures += 1
                 index["runs"][run_id] = result
-                _write_index(out, index)
+                _write_tables(out, table if result["status"] == "complete" else None, index)
                 if result["status"] == "stopped":       # Ctrl-C reached the workers (the whole process
                     stopped_by = Stopped(result.get("signal", "SIGINT"), result.get("exit_code", 130))  # group)
                 if bar is not None:
@@ -649,15 +830,20 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
                     bar.set_postfix_str(f"failed {failures}" if failures else "", refresh=True)
             if stopped_by is not None:
                 raise stopped_by
-    except (KeyboardInterrupt, Stopped) as exc:
-        stop = exc if isinstance(exc, Stopped) else Stopped("SIGINT", 130)
+    except (KeyboardInterrupt, Stopped, _WriteFailed) as exc:
+        stop = exc if isinstance(exc, (Stopped, _WriteFailed)) else Stopped("SIGINT", 130)
         pool.stop()
         for run_id, status in index["runs"].items():     # also a run whose result the signal cut off
             if status.get("status") == "running":
                 index["runs"][run_id] = {"status": "stopped", "error": str(stop)}
             elif status.get("status") == "queued":      # on Dask and not begun: never started
                 index["runs"][run_id] = {"status": "pending"}
-        _write_index(out, index)
+        try:
+            _write_index(out, index)
+        except OSError:
+            pass                                        # the disk is still full: the error says so
+        if isinstance(stop, _WriteFailed):
+            raise RunError(str(stop)) from None
         raise stop from None
     finally:
         if old_term is not None:
@@ -667,14 +853,44 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
         finally:
             if bar is not None:
                 bar.close()
+            clean_scratch(out)
     return index
 
 
-def _job(spec, run: Run, ticks, out) -> dict:
+class _WriteFailed(Exception):
+    """results.csv or sweep.json could not be written (disk full): the sweep stops."""
+
+
+def _write_tables(out: Path, table, index) -> None:
+    """results.csv (if ``table``) then sweep.json; a failed write stops the sweep with one message."""
+    for name, write in ((RESULTS_FILE, table.write if table is not None else None),
+                        (SWEEP_FILE, lambda: _write_index(out, index))):
+        if write is None:
+            continue
+        try:
+            write()
+        except OSError as exc:
+            raise _WriteFailed(f"{out}: cannot write {name}: {exc.strerror or exc}; the sweep stopped (what "
+                               "ended is in the recordings: --resume makes the table again)") from None
+
+
+def _remove_variant(folder: Path) -> None:
+    """A variant folder of a replaced sweep: each seed's recording (recorder files only), then the
+    folder if nothing is left in it."""
+    for child in folder.iterdir():
+        if child.is_dir() and not child.is_symlink() and child.name.startswith("seed"):
+            remove_recording(child)
+    try:
+        folder.rmdir()
+    except OSError:
+        pass
+
+
+def _job(spec, run: Run, ticks, out, scratch=None) -> dict:
     return {"graph": spec["graph"], "overrides": spec["variants"][run.variant], "lines": spec["lines"][run.variant],
             "spec": spec["spec"], "ticks": ticks, "seed": run.seed, "signals": spec["signals"],
             "record": None if out is None else str((out / run.variant / f"seed{run.seed}").resolve()),
-            "results": spec["results"]}
+            "results": spec["results"], "scratch": scratch}
 
 
 def _what_changed(previous, spec, ticks) -> str:
