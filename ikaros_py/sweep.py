@@ -247,8 +247,12 @@ def check_variants(spec: dict) -> dict:
 def _line_of_error(spec, name, exc) -> int | None:
     """The spec line of the override an error names (``--set KEY: ...``)."""
     lines = spec.get("lines", {}).get(name, {})
+    text = str(exc)
     for key, line in lines.items():
-        if key in str(exc):
+        if key in text:
+            return line
+    for key, line in lines.items():          # an error of the module an override sets (its shapes)
+        if f"'{key.rpartition('.')[0]}'" in text:
             return line
     return None
 
@@ -332,7 +336,9 @@ def run_one(job: dict) -> dict:
             scratch = record = _scratch_dir(job.get("scratch"))
         rt = Runtime(graph, seed=job["seed"])
         try:
-            ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=scratch is not None)
+            # overwrite: a run folder is the sweep's, and may hold a user's files beside the recording
+            # (overwrite never deletes what the recorder did not make)
+            ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=True)
         finally:
             rt.close()
         used, rows = results_rows(load_recording(record), job["results"])
@@ -757,10 +763,10 @@ def _rebuild_rows(spec, out, table, done_before, by_id) -> None:
             table.add(by_id[run_id], jsonable(rows))
 
 
-def _wait_unlocked(path: Path, seconds: float = _STOP_WAIT) -> bool:
-    """Whether ``path`` is free of a live writer, waiting up to ``seconds`` for one that is
-    ending (a worker of a killed sweep flushing its recording after SIGTERM)."""
-    deadline = time.monotonic() + seconds
+def _wait_unlocked(path: Path, seconds: float | None = None) -> bool:
+    """Whether ``path`` is free of a live writer, waiting up to ``seconds`` (default
+    ``_STOP_WAIT``) for one that is ending (a worker of a killed sweep flushing after SIGTERM)."""
+    deadline = time.monotonic() + (_STOP_WAIT if seconds is None else seconds)
     while lock_is_held(path):
         if time.monotonic() > deadline:
             return False
@@ -789,6 +795,9 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
     _write_tables(out, table, index)
     bar = _bar(len(runs), len(done_before)) if progress else None
     failures = 0
+    if executor == "local":          # every forked worker would scan the installed distributions again
+        from .runtime import _packages_distributions
+        _packages_distributions()
     pool = make_executor(executor, workers, address)
     old_term = signal.signal(signal.SIGTERM, _raise_sigterm) if _main_thread() else None
     pending = list(todo)
