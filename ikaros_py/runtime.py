@@ -9,11 +9,13 @@ signals and the recording's metadata.  Housekeeping runs between batches of
 """
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import functools
 import re
 import signal
 import sys
+import threading
 import time
 import warnings
 from importlib import metadata
@@ -21,7 +23,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import BuiltGraph, build, init_modules
-from .errors import GraphError, RunError, Stopped, describe_exception, shown
+from .errors import GraphError, RunError, Stopped, describe_exception, is_foreign_failure, shown
 from .executor import SerialExecutor
 from .graph.model import Graph
 from .pacing import Pacer
@@ -54,6 +56,7 @@ class Runtime:
         self.recorder: RecordingWriter | None = None
         self.pacer: Pacer | None = None      # the last run's pacing numbers (realtime runs)
         self._closed = False
+        self._busy = threading.Lock()        # one Runtime is not re-entrant: run/step one thread at a time
         init_modules(self.built)
 
     # -- inspection ---------------------------------------------------------------------
@@ -97,7 +100,22 @@ class Runtime:
         is failed: ``step`` and ``run`` then raise RunError, since running on would run
         the modules before the culprit twice in that tick.  Its outputs can still be read;
         build a new Runtime to start again."""
-        self._step(1, None)
+        with self._exclusive("step"):
+            self._step(1, None)
+
+    @contextlib.contextmanager
+    def _exclusive(self, what: str):
+        """Refuse a second ``run``/``step`` while one is going on (another thread, or a module
+        calling back into its own Runtime): interleaved ticks would go into two recordings
+        that both say complete."""
+        if not self._busy.acquire(blocking=False):
+            raise RuntimeError(f"Runtime.{what}: this Runtime is already running (in another thread, or "
+                               "called from inside its own run); one Runtime runs one loop at a time: wait "
+                               "for it to return, or build a second Runtime")
+        try:
+            yield
+        finally:
+            self._busy.release()
 
     def _step(self, n: int, recorder) -> int:
         """``n`` ticks through the executor, the recorder capturing after each; a failure
@@ -106,7 +124,9 @@ class Runtime:
             return self.executor.step(n, recorder.capture if recorder is not None else None)
         except OSError as exc:
             tick = self.clock.tick
-            raise RunError(f"recording failed at tick {tick}: {exc}", None, tick) from exc
+            raise RunError(f"recording failed at tick {tick}: {exc.strerror or exc}"
+                           f"{' (' + exc.filename + ')' if isinstance(exc.filename, str) else ''}",
+                           None, tick) from exc
 
     def set_params(self, changes: dict) -> dict:
         """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.
@@ -138,7 +158,15 @@ class Runtime:
         between batches of ticks: ``controller.next_batch(runtime, n)`` returns how many
         ticks to run next (it may wait while paused, and paces real time itself); 0
         ends the run, marked ``stopped`` with ``controller.stop_reason``.
+
+        One Runtime runs in one thread at a time: a second ``run`` or ``step`` while this one
+        goes on raises RuntimeError (before it touches anything).
         """
+        with self._exclusive("run"):
+            return self._run(ticks, record, signals, progress, realtime, check_finite, overwrite, speed,
+                             controller)
+
+    def _run(self, ticks, record, signals, progress, realtime, check_finite, overwrite, speed, controller):
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < 2**63):
             raise GraphError(f"ticks must be a positive integer, got {shown(ticks)}", "--ticks")
@@ -159,6 +187,7 @@ class Runtime:
         bar = _progress(ticks) if progress else None
         start_tick, t0 = self.clock.tick, time.perf_counter()
         status, reason = "complete", None
+        close_failure = None
         old_term = _install_sigterm()
         if pacer is not None:
             pacer.start()
@@ -206,8 +235,12 @@ class Runtime:
                 extra = {"realtime": pacer.report()} if pacer is not None else {}
                 try:
                     recorder.close(status, reason, ticks_run=ran, seconds=round(elapsed, 3), **extra)
-                except OSError:
-                    pass  # the directory vanished or the disk is full: what was flushed stays
+                except OSError as exc:   # the disk is full, the directory vanished: what was flushed stays
+                    close_failure = exc
+        if close_failure is not None:    # only when the run itself went well: its own error comes first
+            tick = self.clock.tick
+            raise RunError(f"recording failed at the end of the run (tick {tick}): "
+                           f"{close_failure.strerror or close_failure}", None, tick) from close_failure
         return self.clock.tick - start_tick
 
     def _warn_short_sources(self, ticks):
@@ -256,7 +289,9 @@ class Runtime:
         for mod in self.built.modules.values():
             try:
                 mod.close()
-            except (Exception, SystemExit) as exc:
+            except BaseException as exc:
+                if not is_foreign_failure(exc):
+                    raise
                 failures.append(f"module '{mod.name}' ({type(mod).__name__}) raised in close(): "
                                 f"{describe_exception(exc)}")
         if failures and on_error == "warn":
