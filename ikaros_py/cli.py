@@ -54,6 +54,7 @@ def cmd_run(args) -> int:
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]
     if args.paused and not args.serve:
         raise GraphError("--paused only makes sense with --serve (start paused, play from the page)", "--paused")
+    _check_run_options(args, graph)
     if args.executor == "batched":
         from .batched import BatchedExecutor
         rt = Runtime(graph, seed=args.seed, executor=BatchedExecutor)
@@ -73,6 +74,24 @@ def cmd_run(args) -> int:
         late = f"; {rt.pacer.summary()}" if rt.pacer is not None and rt.pacer.late_ticks else ""
         print(f"ran {ticks} ticks{stop}{where}{late}", file=sys.stderr)
     return EXIT_OK
+
+
+def _check_run_options(args, graph) -> None:
+    """Every pacing and page option checked before anything is built or created (a record
+    directory, a socket): bad input leaves nothing behind."""
+    from .pacing import check_pacing
+    if args.serve or args.realtime or args.speed is not None:    # a served run starts in real time
+        check_pacing(graph.tick_duration, 1.0 if args.speed is None else args.speed,
+                     "--speed" if args.speed is not None else ("--realtime" if args.realtime else "--serve"))
+    if args.serve:
+        _check_page_options(args)
+
+
+def _check_page_options(args) -> None:
+    from .view.server import check_token
+    if not 0 <= args.port <= 65535:
+        raise GraphError(f"--port must be 0..65535 (0: any free port), got {args.port}", "--port")
+    check_token(args.token, args.host)
 
 
 def _run_served(rt, args, run: dict) -> int:
@@ -103,6 +122,7 @@ def _run_served(rt, args, run: dict) -> int:
 def cmd_view(args) -> int:
     from .view.replay import ReplaySource
     from .view.server import PageServer
+    _check_page_options(args)
     source = ReplaySource(args.run)
     server = PageServer(source, args.host, args.port, args.token)
     server.start()

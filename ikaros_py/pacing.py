@@ -30,6 +30,26 @@ def check_speed(speed) -> float:
     return value
 
 
+MAX_PERIOD = 86400.0        # wall-clock seconds per tick that pacing accepts (a day)
+
+
+def check_pacing(tick_duration, speed, where: str = "--speed") -> float:
+    """``speed`` checked (:func:`check_speed`) and with it the wall-clock period of a tick,
+    ``tick_duration / speed``: it must be finite and at most ``MAX_PERIOD`` seconds (a
+    sleep beyond that is no pacing, and beyond ~10^9 s Python cannot even sleep it).
+    Returns ``speed``; a GraphError located at ``where`` otherwise."""
+    value = check_speed(speed)
+    try:
+        period = float(tick_duration) / value
+    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+        period = math.inf
+    if not math.isfinite(period) or period > MAX_PERIOD:
+        raise GraphError(f"cannot pace {float(tick_duration):g} s ticks at {value:g}x real time: a tick would take "
+                         f"{period:g} s of wall-clock time (tick_duration / speed); at most {MAX_PERIOD:g} s",
+                         where)
+    return value
+
+
 class Pacer:
     """Sleeps between ticks so that ``speed`` × real time is kept; measures the lag.
 
@@ -38,8 +58,8 @@ class Pacer:
     after each tick with the number of ticks run so far in this run.
     """
 
-    def __init__(self, tick_duration: float, speed: float = 1.0, start_tick: int = 0):
-        self.speed = check_speed(speed)
+    def __init__(self, tick_duration: float, speed: float = 1.0, start_tick: int = 0, where: str = "--speed"):
+        self.speed = check_pacing(tick_duration, speed, where)
         self.tick_duration = float(tick_duration)
         self.period = self.tick_duration / self.speed       # wall-clock seconds per tick
         # Behind by more than this (seconds) counts as late: a tenth of a tick, at least

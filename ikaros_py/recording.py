@@ -332,9 +332,16 @@ class RecordingWriter:
 
 
 class Recording(dict):
-    """Full output name → array of shape (ticks, *output_shape), plus ``meta``."""
+    """Full output name → array of shape (ticks, *output_shape), plus ``meta``.
+
+    The arrays are memory maps of the data files; :meth:`rows` reads rows from the files
+    instead, for a reader that lives long (``view``): a file cut short after loading is
+    then a GraphError, where touching a map past the file's end kills the process (SIGBUS).
+    """
 
     meta: dict
+    path: Path
+    _files: dict
 
     @property
     def ticks(self) -> int:
@@ -347,6 +354,105 @@ class Recording(dict):
         dt = float(self.meta.get("tick_duration", 1.0))
         start = int(self.meta.get("start_tick", 0))
         return (start + np.arange(self.ticks)) * dt
+
+    def rows(self, name: str, rows) -> np.ndarray:
+        """(len(rows), *shape) copy of signal ``name`` at the row indices ``rows`` (each in
+        0..ticks-1), read from its data file with checked lengths, never through the map."""
+        arr = self[name]
+        rows = [int(r) for r in rows]
+        if any(not 0 <= r < arr.shape[0] for r in rows):
+            raise IndexError(f"rows of '{name}' are 0..{arr.shape[0] - 1}")
+        source = getattr(self, "_files", {}).get(name)
+        if source is None:                              # zeros (no ticks or a zero-size output)
+            return np.array(arr[rows]) if rows else np.zeros((0,) + arr.shape[1:], arr.dtype)
+        file, dtype, shape, row = source
+        out = np.empty((len(rows),) + shape, dtype=dtype)
+        flat = out.reshape(len(rows), -1).view(np.uint8).reshape(len(rows), row) if rows else None
+        try:
+            fd = os.open(file, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        except OSError as exc:
+            raise GraphError(f"cannot read the data of '{name}' ({file.name}): {exc.strerror or exc}",
+                             str(self.path)) from None
+        try:
+            for i, r in enumerate(rows):
+                data = os.pread(fd, row, r * row)
+                if len(data) != row:
+                    raise GraphError(f"the data of '{name}' ({file.name}) was cut short after it was loaded: "
+                                     f"tick row {r} is no longer there", str(self.path))
+                flat[i] = np.frombuffer(data, dtype=np.uint8)
+        finally:
+            os.close(fd)
+        return out
+
+
+MAX_TICKS = 2**40                 # ticks_recorded / start_tick beyond this are no run's
+MAX_TICKS_WITHOUT_DATA = 10**7    # a recording of zero-size signals only: its ticks are meta.json's word
+STATUSES = ("running", "complete", "incomplete", "stopped")
+
+
+def check_meta(path: Path, meta: dict) -> None:
+    """Every field of ``meta.json`` that a reader uses, checked like the data: a GraphError
+    naming the directory and the field otherwise (``plot``: exit 2; ``view``: a message)."""
+    def bad(key, want, value):
+        raise GraphError(f"{META}: {key!r} must be {want}, got {shown(value)}", str(path))
+
+    def integer(key, low=0, high=MAX_TICKS):
+        value = meta.get(key, 0)
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            bad(key, f"an integer in {low}..{high}", value)
+    if meta.get("status") not in STATUSES:
+        bad("status", " or ".join(STATUSES), meta.get("status"))
+    integer("ticks_recorded")
+    integer("start_tick")
+    if "tick_duration" in meta:
+        dt = meta["tick_duration"]
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt <= 0:
+            bad("tick_duration", "a positive number of seconds", dt)
+    if not isinstance(meta.get("graph"), (str, type(None))):
+        bad("graph", "the graph file's path (a string) or null", meta.get("graph"))
+    params = meta.get("params", {})
+    if not isinstance(params, dict) or not all(isinstance(v, dict) for v in params.values()):
+        bad("params", "an object of INSTANCE -> {PARAM: value}", params)
+    if not isinstance(meta.get("graph_params", {}), dict):
+        bad("graph_params", "an object of NAME -> value", meta.get("graph_params"))
+    changes = meta.get("param_changes", [])
+    if not isinstance(changes, list):
+        bad("param_changes", "a list of {tick, values}", changes)
+    start = meta.get("start_tick", 0)
+    for i, change in enumerate(changes):
+        if not isinstance(change, dict) or set(change) != {"tick", "values"}:
+            bad(f"param_changes[{i}]", "an object {tick, values}", change)
+        tick = change["tick"]
+        if isinstance(tick, bool) or not isinstance(tick, int) or not start <= tick <= MAX_TICKS:
+            bad(f"param_changes[{i}].tick", f"an integer tick in {start}..{MAX_TICKS}", tick)
+        values = change["values"]
+        if not isinstance(values, dict) or not all(isinstance(k, str) and "." in k for k in values):
+            bad(f"param_changes[{i}].values", "an object of INSTANCE.PARAM -> value", values)
+    views = meta.get("views", [])
+    if views is not None:
+        _check_recorded_views(views, f"{path}/{META}")
+
+
+def _check_recorded_views(views, where: str) -> None:
+    """A recording's ``views`` checked as a graph's are (structure, widget types, keys),
+    except that names need not exist: the page flags what the recording lacks."""
+    from .graph import views as widgets
+
+    class Recorded(widgets._Checker):
+        def output(self, node, key, pattern=True):
+            name = node[key]
+            if not isinstance(name, str) or not name:
+                self.fail(f"output names are strings, got {shown(name)}", node, key)
+            if not pattern and any(c in name for c in "*?["):
+                self.fail(f"'{name}': give one output here, not a pattern", node, key)
+            return name
+    if not isinstance(views, list):
+        raise GraphError(f"{META}: 'views' must be a list of widgets, got {shown(views)}", where)
+    for view in views:
+        try:
+            Recorded(where, None, "", (), lambda name: True).widget(view)
+        except (TypeError, AttributeError):
+            raise GraphError(f"views: malformed widget {shown(view)}", where) from None
 
 
 def load_recording(path) -> Recording:
@@ -364,15 +470,18 @@ def load_recording(path) -> Recording:
         if not (path / name).is_file():
             raise GraphError(f"not a recording (no {name})", str(path))
     meta, index = _read_checked(path, META), _read_checked(path, SIGNALS)
+    check_meta(path, meta)
     flushed = meta.get("ticks_recorded", 0)
-    if isinstance(flushed, bool) or not isinstance(flushed, int) or flushed < 0:
-        raise GraphError(f"{META}: 'ticks_recorded' must be a non-negative integer, got {shown(flushed)}", str(path))
     arrays, rows = {}, {}
     for name, info in index.items():
         file, dtype, shape, row = _signal_entry(path, name, info)
         arrays[name] = (file, dtype, shape)
         if row:                                      # a zero-size output says nothing about ticks
             rows[name] = file.stat().st_size // row
+    if not rows and flushed > MAX_TICKS_WITHOUT_DATA and arrays:
+        raise GraphError(f"{META}: 'ticks_recorded' is {flushed}, but every signal is zero-size, so no data "
+                         f"file can confirm it; at most {MAX_TICKS_WITHOUT_DATA} ticks of such a recording are "
+                         "read", str(path))
     ticks = min(rows.values(), default=flushed)
     if meta.get("status") == "complete":
         short = {n: r for n, r in rows.items() if r < flushed}
@@ -382,9 +491,11 @@ def load_recording(path) -> Recording:
                              f"but {META} says {flushed} were recorded", str(path))
         ticks = flushed
     rec = Recording()
+    rec.path, rec._files = path, {}
     for name, (file, dtype, shape) in arrays.items():
         if ticks and name in rows:
             rec[name] = np.memmap(file, dtype=dtype, mode="r", shape=(ticks,) + shape)
+            rec._files[name] = (file, dtype, shape, dtype.itemsize * int(np.prod(shape, dtype=np.int64)))
         else:
             rec[name] = np.zeros((ticks,) + shape, dtype=dtype)
             rec[name].flags.writeable = False

@@ -240,12 +240,14 @@ class Runtime:
                                f"(NaN or Inf) after tick {tick}", inst, tick)
 
     def _meta(self) -> dict:
+        from .view.describe import recorded_description
         classes = {type(m) for m in self.built.modules.values()}
         versions = distribution_versions({__name__.partition(".")[0]} | {c.__module__.partition(".")[0] for c in classes})
         return {"graph": self.graph.path, "sources": self.graph.sources, "seed": self.seed,
                 "tick_duration": self.graph.tick_duration, "start_tick": self.clock.tick,
                 "params": self.graph.describe_params(), "graph_params": _jsonable(self.graph.params),
                 "views": self.graph.views,
+                "description": recorded_description(self.graph),     # what `view` shows: data, no plugins
                 "python": sys.version.split()[0], "versions": versions}
 
     def close(self, on_error: str = "raise") -> None:

@@ -19,9 +19,16 @@ With a token (any ``--host`` other than loopback, or ``--token``) every request 
 carry it: header ``X-Ikaros-Token``, ``Authorization: Bearer``, query ``?token=`` (which
 also sets a cookie so the page's own requests carry it), else 401.  Nothing else is
 served: no route maps a request to a file except the three fixed static files.
+
+Bodies are bounded (:class:`_BodyLimit`: ``MAX_BODY`` bytes, 413 from ``Content-Length``
+before reading, or as soon as the count passes it; each part within ``BODY_SECONDS``)
+and parsed by :func:`parse_json`, which answers 400 with a message for anything that is
+not plain JSON (too deep, a number too long, not UTF-8).  The read routes never take a
+server thread: they answer from the bridge's copied snapshot on the event loop.
 """
 from __future__ import annotations
 
+import asyncio
 import hmac
 import json
 from importlib import resources
@@ -33,12 +40,21 @@ from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 
 from ..errors import GraphError
-from .bridge import array_json
+from .bridge import NotCopiedYet, array_json
 
 STATIC = {"index.html": "text/html; charset=utf-8", "app.js": "text/javascript; charset=utf-8",
           "style.css": "text/css; charset=utf-8"}
 COOKIE = "ikaros_token"
 MAX_NAMES = 256
+MAX_BODY = 1 << 20          # bytes of a POST body (a control or a parameter edit is a few hundred)
+BODY_SECONDS = 10.0         # for each part of a body to arrive
+MAX_DEPTH = 64              # nesting of a JSON body
+MAX_DIGITS = 400            # of a number in a JSON body (a float has ~17 significant)
+OUTPUT_WAIT = 1.0           # seconds an output request waits for the loop to copy a new output
+
+
+class BadBody(ValueError):
+    """A request body that is not the JSON asked for (400, with this message)."""
 
 
 def _static(name: str) -> bytes:
@@ -62,40 +78,49 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         name = request.path_params.get("name", "index.html")
         return Response(files[name], media_type=STATIC[name], headers={"Cache-Control": "no-store"})
 
-    def state(request):
+    # The read routes are async: they run on the event loop and never wait on a tick, so a
+    # slow tick cannot fill the server's threads (sources answer from copies, at once).
+    async def state(request):
         return _Json(source.state_dict())
 
-    def graph(request):
-        return _Json(source.graph())
+    async def graph(request):
+        try:
+            return _Json(source.graph())
+        except GraphError as exc:
+            return _error(exc.message, 409)
 
-    def outputs(request):
+    async def outputs(request):
         names = [n for n in request.query_params.get("names", "").split(",") if n]
         if not names:
             return _error("give ?names=INSTANCE.OUTPUT,... (see /api/graph for the outputs)")
         if len(names) > MAX_NAMES:
             return _error(f"at most {MAX_NAMES} names per request")
-        try:
-            tick, values, seconds = source.outputs(names)
-        except KeyError as exc:
-            return _error(f"no output '{exc.args[0]}' to show (see /api/graph)", 404)
+        got = await _copied(source, names)
+        if isinstance(got, Response):
+            return got
+        tick, values, seconds = got
         out = {n: array_json(v) for n, v in values.items()}
         return _Json(out, headers={"X-Ikaros-Tick": str(tick), "X-Ikaros-Time": repr(float(seconds))})
 
-    def image(request):
+    async def image(request):
         name, ext = request.path_params["name"], request.path_params["ext"]
+        got = await _copied(source, [name])
+        if isinstance(got, Response):
+            return got
+        tick, values, _ = got
+        from starlette.concurrency import run_in_threadpool
         try:
-            tick, values, _ = source.outputs([name])
-        except KeyError:
-            return _error(f"no output '{name}' to show", 404)
-        try:
-            data = encode_image(values[name], ext)
+            data = await run_in_threadpool(encode_image, values[name], ext)     # off the event loop
         except ValueError as exc:
             return _error(str(exc))
         return Response(data, media_type="image/png" if ext == "png" else "image/jpeg",
                         headers={"X-Ikaros-Tick": str(tick), "Cache-Control": "no-store"})
 
     async def control(request):
-        body = await _body(request)
+        try:
+            body = await _body(request)
+        except BadBody as exc:
+            return _error(str(exc))
         if not isinstance(body, dict) or "action" not in body:
             return _error('expected {"action": "play"|"pause"|"step"|"stop"}')
         from starlette.concurrency import run_in_threadpool
@@ -104,7 +129,7 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         except ValueError as exc:
             return _error(str(exc))
 
-    def history(request):
+    async def history(request):
         names = [n for n in request.query_params.get("names", "").split(",") if n]
         if not hasattr(source, "history"):
             return _error("history is served for recordings (ikaros-py view); a live page keeps its own", 404)
@@ -118,13 +143,21 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
             h = source.history(names, seconds)
         except KeyError as exc:
             return _error(f"no output '{exc.args[0]}' in the recording", 404)
+        except GraphError as exc:
+            return _error(exc.message, 409)
         return _Json({"time": h["time"], "values": {n: array_json(v)["value"] for n, v in h["values"].items()}})
 
-    def params(request):
-        return _Json(source.params())
+    async def params(request):
+        try:
+            return _Json(source.params())
+        except GraphError as exc:
+            return _error(exc.message, 409)
 
     async def set_params(request):
-        body = await _body(request)
+        try:
+            body = await _body(request)
+        except BadBody as exc:
+            return _error(str(exc))
         if not isinstance(body, dict) or not body:
             return _error('expected a mapping of NAME.PARAM to values, e.g. {"attentive_tracker.alpha": 0.5}')
         from starlette.concurrency import run_in_threadpool
@@ -148,6 +181,7 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         Route("/api/params", set_params, methods=["POST"]),
     ]
     app = Starlette(routes=routes)
+    app.add_middleware(_BodyLimit)
     if hosts:
         from starlette.middleware.trustedhost import TrustedHostMiddleware
         app.add_middleware(TrustedHostMiddleware, allowed_hosts=list(hosts))
@@ -165,21 +199,136 @@ def _checked_static(page):
 
 
 def _checked_ext(image):
-    def handler(request):
+    async def handler(request):
         if request.path_params["ext"] not in ("png", "jpg"):
             return _error("images are served as .png or .jpg", 404)
-        return image(request)
+        return await image(request)
     return handler
 
 
+async def _copied(source, names):
+    """(tick, values, seconds) of ``names`` from the source's copies, or the error Response.
+
+    An output not copied yet is asked for and waited for on the event loop (no thread),
+    at most ``OUTPUT_WAIT``; during a slow tick the answer is then 503 with Retry-After:
+    the output exists (never 404), its first copy comes after the tick."""
+    deadline = asyncio.get_running_loop().time() + OUTPUT_WAIT
+    while True:
+        try:
+            return source.outputs(names, wait=False)
+        except KeyError as exc:
+            return _error(f"no output '{exc.args[0]}' to show (see /api/graph)", 404)
+        except GraphError as exc:
+            return _error(exc.message, 409)
+        except NotCopiedYet as exc:
+            if asyncio.get_running_loop().time() >= deadline:
+                return JSONResponse({"error": f"output '{exc.args[0]}' is copied after the tick in progress; "
+                                     "ask again"}, status_code=503, headers={"Retry-After": "1"})
+        await asyncio.sleep(0.02)
+
+
 async def _body(request: Request):
+    """The request's JSON body (BadBody if it is not JSON of the usual kind)."""
     # JSON only: a form or text/plain POST from another site's page (no CORS preflight) is refused
     if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
-        return None
+        raise BadBody("POST bodies must be JSON (Content-Type: application/json)")
+    return parse_json(await request.body() or b"null")
+
+
+def parse_json(raw: bytes):
+    """A request body as JSON, bounded: nesting at most ``MAX_DEPTH``, numbers at most
+    ``MAX_DIGITS`` characters, UTF-8; anything else is BadBody with what was wrong."""
     try:
-        return json.loads(await request.body() or b"null")
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        return None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise BadBody("the body is not UTF-8 text") from None
+    depth = _depth(text)
+    if depth > MAX_DEPTH:
+        raise BadBody(f"the JSON body nests {depth} levels deep; at most {MAX_DEPTH}")
+
+    def number(kind):
+        def parse(token):
+            if len(token) > MAX_DIGITS:
+                raise BadBody(f"a number in the JSON body has {len(token)} characters; at most {MAX_DIGITS}")
+            return kind(token)
+        return parse
+
+    def constant(name):
+        raise BadBody(f"{name} is not JSON")
+    try:
+        return json.loads(text, parse_int=number(int), parse_float=number(float), parse_constant=constant)
+    except BadBody:
+        raise
+    except (ValueError, RecursionError) as exc:
+        raise BadBody(f"the body is not valid JSON: {exc}") from None
+
+
+def _depth(text: str) -> int:
+    """Deepest nesting of ``[``/``{`` outside strings (a scan: no recursion, any length)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+class _BodyLimit:
+    """ASGI middleware: a request body of at most ``MAX_BODY`` bytes (413 beyond), each part
+    arriving within ``BODY_SECONDS`` (408 otherwise), read whole before the route runs."""
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope["method"] in ("GET", "HEAD"):
+            return await self.app(scope, receive, send)
+        headers = dict(scope.get("headers") or [])
+        length = headers.get(b"content-length", b"").strip()
+        if length and (not length.isdigit() or len(length) > 12 or int(length) > MAX_BODY):
+            return await _too_large(scope, receive, send)
+        chunks, size = [], 0
+        while True:
+            try:
+                message = await asyncio.wait_for(receive(), BODY_SECONDS)
+            except asyncio.TimeoutError:
+                response = _error(f"the body did not arrive within {BODY_SECONDS:g} s", 408)
+                return await response(scope, receive, send)
+            if message["type"] != "http.request":
+                return                                  # the client went away
+            size += len(message.get("body", b""))
+            if size > MAX_BODY:
+                return await _too_large(scope, receive, send)
+            chunks.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                break
+        body, sent = b"".join(chunks), False
+
+        async def replay():
+            nonlocal sent
+            if not sent:
+                sent = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+        return await self.app(scope, replay, send)
+
+
+async def _too_large(scope, receive, send):
+    response = JSONResponse({"error": f"the body is larger than {MAX_BODY} bytes"}, status_code=413,
+                            headers={"Connection": "close"})
+    return await response(scope, receive, send)
 
 
 def encode_image(arr: np.ndarray, ext: str) -> bytes:

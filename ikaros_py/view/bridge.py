@@ -12,7 +12,12 @@ thread, the bridge
   paused, runs single ticks for ``step``, and paces real time when asked.
 
 The server side (:meth:`control`, :meth:`outputs`, :meth:`set_params`) only reads the
-latest snapshot or queues a request and waits for the loop to acknowledge it.
+latest snapshot or queues a request and waits for the loop to acknowledge it.  Reads
+never wait on a tick: ``state_dict`` and ``outputs(wait=False)`` answer from the copies
+at once (an output not copied yet raises :class:`NotCopiedYet`, and is copied at the
+next snapshot).  A parameter edit is applied only when the loop goes on to run a tick
+with it: one not taken in time is withdrawn (and refused), one pending when the run
+stops is refused, so an edit answered 200 is always logged at a tick that runs.
 """
 from __future__ import annotations
 
@@ -22,12 +27,16 @@ import time
 import numpy as np
 
 from ..errors import GraphError
-from ..pacing import Pacer
+from ..pacing import Pacer, check_pacing
 
 SNAPSHOT_HZ = 10.0
 BATCH_SECONDS = 0.02       # a control or a snapshot is never more than this late
 WATCH_SECONDS = 3.0        # an output nobody asked for in this long is no longer copied
 REQUEST_TIMEOUT = 5.0
+
+
+class NotCopiedYet(Exception):
+    """An existing output that the loop has not copied yet (args: its name): ask again."""
 
 
 class Snapshot:
@@ -45,7 +54,9 @@ class LiveBridge:
     def __init__(self, runtime, paused: bool = False, realtime: bool = True, speed: float | None = None,
                  watch=()):
         self.rt = runtime
-        self.speed = 1.0 if speed is None else float(speed)     # times real time, when realtime
+        # checked here, before the run creates a recording: a speed the loop cannot pace is bad input
+        self.speed = check_pacing(runtime.clock.dt, 1.0 if speed is None else speed, "--speed") \
+            if realtime or speed is not None else 1.0
         self._cond = threading.Condition()
         self.state = "paused" if paused else "running"
         self.realtime = bool(realtime)
@@ -69,16 +80,19 @@ class LiveBridge:
         now = time.perf_counter()
         self._measure(rt, now)
         with self._cond:
-            self._apply_edits(rt)
+            if not self._stop:
+                self._apply_edits(rt)
             if self._due_snapshot(rt, now):
                 self._take_snapshot(rt, now)
             while not self._stop and self.state == "paused" and not self._steps:
                 self._pace = None
                 self._cond.wait(0.05)
-                self._apply_edits(rt)
+                if not self._stop:
+                    self._apply_edits(rt)
                 if self._new_names or self.snapshot.tick != rt.clock.tick:
                     self._take_snapshot(rt, time.perf_counter())
             if self._stop:
+                self._refuse_edits("the run is stopping; the edit was not applied")
                 return 0
             if self.state == "paused":           # a step: exactly one tick, then pause again
                 self._steps -= 1
@@ -131,9 +145,17 @@ class LiveBridge:
             self._edits = []
             self._cond.notify_all()
 
+    def _refuse_edits(self, message):
+        for edit in self._edits:
+            edit[2], edit[3] = message, True
+        if self._edits:
+            self._edits = []
+            self._cond.notify_all()
+
     def finish(self, reason: str | None = None) -> None:
         """The loop returned: serve the last values from now on (nothing ticks any more)."""
         with self._cond:
+            self._refuse_edits("the run has ended; the edit was not applied")
             self.finished = True
             self.state = "stopped"
             self.end_reason = reason
@@ -182,6 +204,11 @@ class LiveBridge:
                 on = body.get("on")
                 if not isinstance(on, bool):
                     raise ValueError("'realtime' takes {\"on\": true|false}")
+                if on:
+                    try:
+                        check_pacing(self.rt.clock.dt, self.speed)
+                    except GraphError as exc:
+                        raise ValueError(exc.message) from None
                 self.realtime = on
                 self._pace = None
             else:
@@ -189,11 +216,13 @@ class LiveBridge:
             self._cond.notify_all()
         return self.state_dict()
 
-    def outputs(self, names) -> tuple[int, dict, float]:
+    def outputs(self, names, wait: bool = True) -> tuple[int, dict, float]:
         """The latest copies of ``names``: (ticks completed, {name: array}, time of those values).
 
         The values are what tick ``ticks - 1`` produced, at ``(ticks - 1) * dt`` seconds
-        (the same time axis as a recording's ``rec.time``).
+        (the same time axis as a recording's ``rec.time``).  A name not copied yet is
+        asked for; ``wait`` False raises :class:`NotCopiedYet` at once instead of waiting
+        (up to ``REQUEST_TIMEOUT``) for the loop to copy it — the page's server never waits.
         """
         unknown = [n for n in names if n not in self.rt.built.outputs]
         if unknown:
@@ -210,10 +239,14 @@ class LiveBridge:
                 else:
                     self._new_names = True
                     self._cond.notify_all()
-                    self._wait(lambda: all(n in self.snapshot.values for n in names) or self.finished)
+                    if wait:
+                        self._wait(lambda: all(n in self.snapshot.values for n in names) or self.finished)
                     if self.finished and not all(n in self.snapshot.values for n in names):
                         self._take_snapshot(self.rt, time.perf_counter())
             snap = self.snapshot
+            late = [n for n in names if n not in snap.values]
+            if late:
+                raise NotCopiedYet(late[0])
         return snap.tick, {n: snap.values[n] for n in names}, (snap.tick - 1) * self.rt.clock.dt
 
     def set_params(self, changes) -> dict:
@@ -225,7 +258,8 @@ class LiveBridge:
             self._edits.append(edit)
             self._cond.notify_all()
             if not self._wait(lambda: edit[3]):
-                raise GraphError("the run did not take the edit in time (is a tick very slow?)")
+                self._edits = [e for e in self._edits if e is not edit]     # withdrawn under the lock: the loop will never apply it
+                raise GraphError("the run did not take the edit in time (a tick is slow); it was not applied")
         if edit[2] is not None:
             raise GraphError(edit[2])
         return edit[1]

@@ -1,7 +1,9 @@
 """What ``GET /api/graph`` returns: modules, groups, connections, outputs and views, as JSON."""
 from __future__ import annotations
 
+from ..errors import GraphError, shown
 from ..graph.views import resolve_views
+from ..parameters import is_integer
 
 
 def describe_graph(graph, shapes: dict, views=None) -> dict:
@@ -51,3 +53,92 @@ def resolved(desc: dict, graph_params: dict, module_params: dict) -> dict:
     desc = dict(desc)
     desc["views"] = jsonable(resolve_views(desc["views"], desc["outputs"], param_lookup(graph_params, module_params)))
     return desc
+
+
+# -- the recording's own copy ------------------------------------------------------------------
+def recorded_description(graph) -> dict:
+    """What a recording keeps of its graph (``meta.json`` → ``description``), as plain data,
+    so that ``view`` never loads the graph file or imports a plugin: modules (class name,
+    group, declared inputs and outputs), groups, connections, and the live parameters'
+    declarations (type, doc, choices)."""
+    from ..recording import strict_json
+    modules, live = [], {}
+    for name, inst in graph.instances.items():
+        modules.append({"name": name, "class": inst.class_name, "group": inst.group,
+                        "outputs": [f"{name}.{o}" for o in inst.cls.outputs], "inputs": list(inst.cls.inputs)})
+        for p, decl in inst.cls.parameters.items():
+            if decl.live:
+                live[f"{name}.{p}"] = {"type": decl.describe_type(), "doc": decl.doc or "",
+                                       "choices": decl.choices}
+    return strict_json({"path": graph.path, "modules": modules,
+                        "groups": [{"name": g.name, "file": g.file} for g in graph.groups.values()],
+                        "connections": [{"from": c.source_port, "to": c.target_port, "delay": c.delay}
+                                        for c in graph.connections],
+                        "live": live})
+
+
+def check_description(desc, where: str) -> dict:
+    """A recorded ``description`` checked as data (GraphError at ``where`` naming the field)."""
+    def bad(field, problem):
+        raise GraphError(f"meta.json: 'description' {field}: {problem}", where)
+
+    def text(v, field, optional=False):
+        if not (isinstance(v, str) or (optional and v is None)):
+            bad(field, f"must be a string, got {shown(v)}")
+        return v
+
+    def strings(v, field):
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            bad(field, f"must be a list of strings, got {shown(v)}")
+        return list(v)
+
+    def records(key, fields):
+        items = desc.get(key, [])
+        if not isinstance(items, list):
+            bad(key, f"must be a list, got {shown(items)}")
+        for i, item in enumerate(items):
+            if not isinstance(item, dict) or not set(fields) <= set(item):
+                bad(f"{key}[{i}]", f"must be an object with {', '.join(fields)}")
+        return items
+    if not isinstance(desc, dict):
+        bad("", f"must be an object, got {shown(desc)}")
+    text(desc.get("path"), "path", optional=True)
+    modules = []
+    for i, m in enumerate(records("modules", ("name", "class", "group", "outputs", "inputs"))):
+        modules.append({"name": text(m["name"], f"modules[{i}].name"), "class": text(m["class"], f"modules[{i}].class"),
+                        "group": text(m["group"], f"modules[{i}].group"),
+                        "outputs": strings(m["outputs"], f"modules[{i}].outputs"),
+                        "inputs": strings(m["inputs"], f"modules[{i}].inputs")})
+    groups = [{"name": text(g["name"], f"groups[{i}].name"), "file": text(g["file"], f"groups[{i}].file", True)}
+              for i, g in enumerate(records("groups", ("name", "file")))]
+    connections = []
+    for i, c in enumerate(records("connections", ("from", "to", "delay"))):
+        if not is_integer(c["delay"]) or c["delay"] < 0:
+            bad(f"connections[{i}].delay", f"must be a non-negative integer, got {shown(c['delay'])}")
+        connections.append({"from": text(c["from"], f"connections[{i}].from"),
+                            "to": text(c["to"], f"connections[{i}].to"), "delay": c["delay"]})
+    live = desc.get("live", {})
+    if not isinstance(live, dict):
+        bad("live", f"must be an object, got {shown(live)}")
+    checked_live = {}
+    for key, decl in live.items():
+        if not isinstance(decl, dict):
+            bad(f"live.{key}", "must be an object with type, doc, choices")
+        choices = decl.get("choices")
+        if choices is not None and not isinstance(choices, list):
+            bad(f"live.{key}.choices", f"must be a list or null, got {shown(choices)}")
+        checked_live[key] = {"type": text(decl.get("type", ""), f"live.{key}.type"),
+                             "doc": text(decl.get("doc", ""), f"live.{key}.doc"), "choices": choices}
+    return {"path": desc.get("path"), "modules": modules, "groups": groups, "connections": connections,
+            "live": checked_live}
+
+
+def describe_recorded(desc: dict | None, shapes: dict, tick_duration: float, views) -> dict:
+    """``/api/graph`` of a recording from its checked description (None: only the signal
+    names are known); outputs are the recorded ones."""
+    base = describe_graph(None, shapes, views=views)
+    if desc is None:
+        return dict(base, tick_duration=tick_duration)
+    modules = [dict(m, outputs=[o for o in m["outputs"] if o in shapes]) for m in desc["modules"]]
+    return dict(base, path=desc["path"], tick_duration=tick_duration, modules=modules, groups=desc["groups"],
+                connections=desc["connections"])

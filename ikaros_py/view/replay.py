@@ -3,21 +3,25 @@
 The same routes as a live run, read from the recording instead of a runtime: ``state``
 gives the tick under the cursor, ``outputs`` the recorded values there, ``control``
 plays (at ``speed`` × real time), pauses, steps, seeks and opens another variant of a
-sweep directory.  A recording still being written (or cut short) shows what is on disk
-and is re-read as it grows.  Only the recording's own files are ever read.
+sweep directory (its recordings one or two levels down: ``OUT/<variant>/seed<k>``).  A
+recording still being written (or cut short) shows what is on disk and is re-read as it
+grows.  Only the recording's own files are ever read, and only as data: the graph is
+shown from the recording's own copy (``meta.json`` → ``description``), never by loading
+the graph file or importing a plugin.  Values are read from the data files with checked
+lengths (:meth:`Recording.rows`), so a file cut short under the view is a message (409),
+then a re-read, never a crash; a recording that fails its checks on a re-read keeps the
+last good one on show and says why (``state`` → ``problem``).
 """
 from __future__ import annotations
 
-import hashlib
 import threading
 import time
 from pathlib import Path
 
-import numpy as np
 
 from ..errors import GraphError
 from ..recording import is_recording, load_recording
-from .describe import describe_graph, resolved
+from .describe import check_description, describe_recorded, resolved
 
 RELOAD_SECONDS = 1.0
 
@@ -30,7 +34,7 @@ class ReplaySource:
         if is_recording(self.root):
             self.variants = []
         elif self.root.is_dir():
-            self.variants = sorted(d.name for d in self.root.iterdir() if d.is_dir() and is_recording(d))
+            self.variants = find_recordings(self.root)
             if not self.variants:
                 raise GraphError("neither a recording (meta.json) nor a directory of recordings (a sweep)",
                                  str(path))
@@ -44,18 +48,38 @@ class ReplaySource:
     def _open(self, variant):
         self.variant = variant
         self.path = self.root if variant is None else self.root / variant
-        self.rec = load_recording(self.path)
+        rec = load_recording(self.path)
+        desc = rec.meta.get("description")
+        self.description = None if desc is None else check_description(desc, str(self.path))
+        self.rec, self.problem = rec, None
         self._loaded = time.monotonic()
         self.cursor = 0
         self.playing, self.speed, self._ref = False, 1.0, None
-        self.graph_spec = _graph_of(self.rec.meta)
         self._graph_json = None
 
-    def _refresh(self):
-        """Re-read a recording that may still grow (not yet marked complete/stopped)."""
-        if self.rec.meta.get("status") == "running" and time.monotonic() - self._loaded >= RELOAD_SECONDS:
-            self.rec = load_recording(self.path)
+    def _refresh(self, force: bool = False):
+        """Re-read a recording that may still grow (not yet marked complete/stopped), or
+        one whose data was found cut short (``force``)."""
+        due = time.monotonic() - self._loaded >= RELOAD_SECONDS
+        if (force or self.rec.meta.get("status") == "running") and due:
             self._loaded = time.monotonic()
+            try:
+                rec = load_recording(self.path)
+            except GraphError as exc:
+                self.problem = exc.message      # keep showing the last good reading, and say why
+                return
+            self.rec, self.problem = rec, None
+            self.cursor = min(self.cursor, max(0, rec.ticks - 1))
+
+    def _rows(self, name, rows):
+        """Recorded rows of ``name``, read from the file (a cut-short file: GraphError, a re-read)."""
+        try:
+            return self.rec.rows(name, rows)
+        except GraphError as exc:
+            self.problem = exc.message
+            self._loaded = -float("inf")
+            self._refresh(force=True)
+            raise
 
     @property
     def dt(self) -> float:
@@ -86,7 +110,8 @@ class ReplaySource:
                     "mode": "replay", "time": round((self.start + self.cursor) * self.dt, 9),
                     "first_tick": self.start, "ticks": n, "speed": self.speed,
                     "status": self.rec.meta.get("status"), "variant": self.variant, "variants": self.variants,
-                    "param_changes": self.rec.meta.get("param_changes", [])}
+                    "param_changes": self.rec.meta.get("param_changes", []),
+                    **({"problem": self.problem} if self.problem else {})}
 
     def control(self, body: dict) -> dict:
         action = body.get("action")
@@ -121,7 +146,12 @@ class ReplaySource:
                 name = body.get("variant")
                 if name not in self.variants:
                     raise ValueError(f"no variant {name!r}; this directory holds: {', '.join(self.variants) or 'none'}")
-                self._open(name)
+                current = self.variant
+                try:
+                    self._open(name)
+                except GraphError as exc:
+                    self._open(current)
+                    raise ValueError(f"cannot open {name}: {exc}") from None
             elif action == "stop":
                 self.playing = False
                 self.stop_requested.set()
@@ -132,7 +162,7 @@ class ReplaySource:
             state["state"] = "stopped"
         return state
 
-    def outputs(self, names) -> tuple[int, dict, float]:
+    def outputs(self, names, wait: bool = True) -> tuple[int, dict, float]:
         """(tick under the cursor, {name: recorded value}, its time in seconds: ``rec.time``)."""
         with self._lock:
             self._advance()
@@ -142,7 +172,7 @@ class ReplaySource:
             if self.rec.ticks == 0:
                 raise KeyError(names[0] if names else "")
             tick = self.start + self.cursor
-            return tick, {n: np.array(self.rec[n][self.cursor]) for n in names}, tick * self.dt
+            return tick, {n: self._rows(n, [self.cursor])[0] for n in names}, tick * self.dt
 
     def history(self, names, seconds: float, points: int = 400) -> dict:
         """The last ``seconds`` up to the cursor, at most ``points`` rows (evenly strided):
@@ -159,7 +189,7 @@ class ReplaySource:
             if self.rec.ticks == 0:
                 rows = []
             time_axis = [(self.start + r) * self.dt for r in rows]
-            values = {n: np.asarray(self.rec[n])[rows].reshape(len(rows), -1) for n in names}
+            values = {n: self._rows(n, rows).reshape(len(rows), -1) for n in names}
         return {"time": time_axis, "values": values}
 
     def graph(self) -> dict:
@@ -167,8 +197,8 @@ class ReplaySource:
             if self._graph_json is None:
                 meta = self.rec.meta
                 shapes = {n: (a.shape[1:], a.dtype.name) for n, a in self.rec.items()}
-                desc = describe_graph(self.graph_spec, shapes, views=meta.get("views"))
-                self._graph_json = resolved(dict(desc, mode="replay", tick_duration=self.dt),
+                desc = describe_recorded(self.description, shapes, self.dt, meta.get("views"))
+                self._graph_json = resolved(dict(desc, mode="replay"),
                                             meta.get("graph_params", {}), meta.get("params", {}))
             return self._graph_json
 
@@ -177,13 +207,9 @@ class ReplaySource:
         with self._lock:
             self._advance()
             meta, out = self.rec.meta, {}
-            if self.graph_spec is not None:
-                for name, inst in self.graph_spec.instances.items():
-                    for p, decl in inst.cls.parameters.items():
-                        if decl.live:
-                            value = meta.get("params", {}).get(name, {}).get(p)
-                            out[f"{name}.{p}"] = {"value": value, "type": decl.describe_type(), "doc": decl.doc,
-                                                  "choices": decl.choices}
+            for key, decl in (self.description or {}).get("live", {}).items():
+                name, _, p = key.rpartition(".")
+                out[key] = dict(decl, value=meta.get("params", {}).get(name, {}).get(p))
             for change in meta.get("param_changes", []):
                 if change["tick"] <= self.start + self.cursor:
                     for key, value in change["values"].items():
@@ -194,17 +220,17 @@ class ReplaySource:
         raise GraphError("this is a recording: its parameters cannot change (run the graph with --serve)")
 
 
-def _graph_of(meta):
-    """The recorded graph's description, if its file is still there, unchanged (same sha256)."""
-    from ..graph import load_graph
-    path = meta.get("graph")
-    want = (meta.get("sources") or {}).get(path)
-    if not path or not want:
-        return None
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-        if hashlib.sha256(text.encode()).hexdigest() != want:
-            return None
-        return load_graph(path)
-    except (OSError, GraphError, UnicodeDecodeError):
-        return None
+def find_recordings(root: Path) -> list[str]:
+    """The recordings in ``root`` one or two levels down (a sweep's ``<variant>/seed<k>``),
+    as paths relative to it ("a", "a/seed0"), sorted; links are not followed out."""
+    found = []
+    for child in sorted(root.iterdir()):
+        if child.is_symlink() or not child.is_dir():
+            continue
+        if is_recording(child):
+            found.append(child.name)
+            continue
+        for grandchild in sorted(child.iterdir()):
+            if not grandchild.is_symlink() and grandchild.is_dir() and is_recording(grandchild):
+                found.append(f"{child.name}/{grandchild.name}")
+    return found
