@@ -87,7 +87,9 @@ class PageServer:
         # Loopback without a token: accept only loopback Host headers (a DNS-rebinding page cannot pass)
         hosts = None if token else ["127.0.0.1", "localhost", "[::1]", host]
         config = uvicorn.Config(make_app(source, token, hosts), log_level="warning", access_log=False,
-                                lifespan="off", timeout_graceful_shutdown=1)
+                                lifespan="off", timeout_graceful_shutdown=1, http=_guarded_protocol(),
+                                limit_concurrency=MAX_CONNECTIONS + 1, timeout_keep_alive=KEEP_ALIVE_SECONDS,
+                                h11_max_incomplete_event_size=HEADER_BYTES, backlog=BACKLOG)
         self._server = uvicorn.Server(config)
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._sock]},
                                         name="ikaros-view", daemon=True)
