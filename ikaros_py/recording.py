@@ -505,14 +505,20 @@ def load_recording(path) -> Recording:
 
 def _read_checked(path: Path, name: str) -> dict:
     try:
-        data = json.loads((path / name).read_bytes().decode("utf-8"))
+        data = json.loads((path / name).read_bytes().decode("utf-8"), parse_constant=_no_constant)
     except OSError as exc:
         raise GraphError(f"cannot read {name}: {exc.strerror or exc}", str(path)) from None
-    except ValueError:                               # not UTF-8, or not JSON
+    except (ValueError, RecursionError):             # not UTF-8, not JSON (NaN is not), or nested too deep
         raise GraphError(f"{name} is not valid JSON (damaged, or not a recording's file)", str(path)) from None
     if not isinstance(data, dict):
         raise GraphError(f"{name} must hold a JSON object, got {type(data).__name__}", str(path))
     return data
+
+
+def _no_constant(name):
+    """NaN and Infinity are not JSON (the recorder writes them as strings): refused on read,
+    so that nothing read back can make the page's strict JSON fail."""
+    raise ValueError(f"{name} is not JSON")
 
 
 def _signal_entry(path: Path, name, info):
