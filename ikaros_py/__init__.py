@@ -9,7 +9,7 @@ The public API::
 """
 from .errors import GraphError, IkarosError, RunError, Stopped
 from .graph import Graph, load_graph
-from .module import Input, Module, Output, Parameter, Unresolved
+from .module import Input, Module, Output, Parameter, State, Transient, Unresolved
 from .plugins import Registry, check_module_class
 from .recording import load_recording
 from .runtime import Runtime
@@ -26,6 +26,6 @@ def __getattr__(name):
         return getattr(sweep, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-__all__ = ["Module", "Input", "Output", "Parameter", "Unresolved", "load_graph", "Graph", "Runtime",
+__all__ = ["Module", "Input", "Output", "Parameter", "State", "Transient", "Unresolved", "load_graph", "Graph", "Runtime",
            "load_recording", "load_results", "load_sweep", "Registry", "check_module_class", "GraphError",
            "RunError", "Stopped", "IkarosError", "ModuleHarness"]

@@ -42,6 +42,11 @@ def _load(args):
 
 def cmd_run(args) -> int:
     from .runtime import Runtime
+    if args.resume:
+        return _cmd_resume(args)
+    if args.graph is None:
+        raise GraphError("run needs a GRAPH (or --resume RUN_DIR)", "run")
+    _check_state_args(args)
     graph = _load(args)
     if args.record and args.replay:
         from .graph.replay import parse_replay
@@ -60,9 +65,15 @@ def cmd_run(args) -> int:
     else:
         rt = Runtime(graph, seed=args.seed)
     try:
+        if args.load_state:
+            rt.load_state(args.load_state, only=args.load_only or None)
         run = dict(record=args.record, signals=signals, progress=not args.quiet, realtime=args.realtime,
                    check_finite=args.check_finite, overwrite=args.overwrite)
+        if args.checkpoint_every is not None:
+            run.update(checkpoint_every=args.checkpoint_every, run_info=_run_info(args, graph, signals))
         ticks = _run_served(rt, args, run) if args.serve else rt.run(args.ticks, speed=args.speed, **run)
+        if args.save_state:
+            rt.save_state(args.save_state)
     except BaseException:
         rt.close(on_error="warn")       # the run's own error is the one to report
         raise
@@ -72,6 +83,96 @@ def cmd_run(args) -> int:
         stop = f" ({rt.clock.stop_reason})" if rt.clock.stop_reason else ""
         late = f"; {rt.pacer.summary()}" if rt.pacer is not None and rt.pacer.late_ticks else ""
         print(f"ran {ticks} ticks{stop}{where}{late}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _check_state_args(args) -> None:
+    """The state flags, checked before anything runs."""
+    if args.load_only and not args.load_state:
+        raise GraphError("--load-only picks instances of the state given with --load-state", "--load-only")
+    if args.save_state:
+        folder = Path(args.save_state).resolve().parent
+        if not folder.is_dir():
+            raise GraphError(f"--save-state {args.save_state}: the folder {folder} does not exist", "--save-state")
+        if Path(args.save_state).is_dir():
+            raise GraphError(f"--save-state {args.save_state} is a directory; name a file", "--save-state")
+
+
+def _run_info(args, graph, signals) -> dict:
+    """How this run was started, for ``run --resume`` (paths made absolute)."""
+    import os
+
+    def absolute(p):
+        return os.path.abspath(p) if p and os.path.exists(p) else p
+    return {"graph": absolute(args.graph), "set": _overrides(args.set), "plugin": [absolute(p) for p in args.plugin or []],
+            "replay": args.replay or [], "seed": args.seed, "ticks": args.ticks if args.ticks is not None else graph.ticks,
+            "signals": signals, "executor": args.executor, "checkpoint_every": args.checkpoint_every,
+            "load_state": absolute(args.load_state), "load_only": args.load_only or []}
+
+
+def _cmd_resume(args) -> int:
+    """run --resume RUN_DIR: continue a stopped, interrupted or killed run from its last
+    checkpoint, cutting its recording to that tick and appending to it."""
+    from .graph import load_graph
+    from .recording import is_recording, load_recording
+    from .runtime import Runtime, checkpoints
+    from .state import StateFileError
+    run_dir = Path(args.resume)
+    if args.graph is not None:
+        raise GraphError("--resume takes the graph and its settings from the run's meta.json: give no GRAPH",
+                         "--resume")
+    if not is_recording(run_dir):
+        raise GraphError("--resume: not a recording", str(run_dir))
+    old = load_recording(run_dir)
+    info = old.meta.get("run")
+    if not isinstance(info, dict) or not isinstance(info.get("graph"), str):
+        raise GraphError("--resume: this recording was not made with --checkpoint-every (meta.json has no 'run')",
+                         str(run_dir))
+    if old.meta.get("status") == "complete":
+        print(f"{run_dir}: the run is complete; nothing to resume", file=sys.stderr)
+        return EXIT_OK
+    graph = load_graph(info["graph"], overrides=info.get("set") or {}, plugins=info.get("plugin") or [])
+    if info.get("replay"):
+        from .graph.replay import parse_replay, replay
+        for item in info["replay"]:
+            graph = replay(graph, *parse_replay(item))
+    executor = {}
+    if info.get("executor") == "batched":
+        from .batched import BatchedExecutor
+        executor = {"executor": BatchedExecutor}
+    start = int(old.meta.get("start_tick", 0))
+    rt = Runtime(graph, seed=info.get("seed", 0), **executor)
+    try:
+        tick, used = start, None
+        for tick_k, path in reversed(checkpoints(run_dir)):
+            try:
+                rt.load_state(path)
+            except StateFileError as exc:           # a damaged newest one: the one before it
+                warnings.warn(f"{path}: skipped: {exc.message}", RuntimeWarning, stacklevel=1)
+                continue
+            tick, used = tick_k, path
+            break
+        if used is None:                            # killed before its first checkpoint: from the start
+            rt.close()
+            rt = Runtime(graph, seed=info.get("seed", 0), **executor)
+            if info.get("load_state"):
+                rt.load_state(info["load_state"], only=info.get("load_only") or None)
+        total = info.get("ticks")
+        remaining = None if total is None else start + total - tick
+        if not args.quiet:
+            print(f"resuming {run_dir} at tick {tick}" + (f" from {used.name}" if used else " (no checkpoint yet: "
+                  "from the start)"), file=sys.stderr)
+        ticks = 0
+        if remaining is None or remaining > 0:
+            ticks = rt.run(remaining, record=run_dir, signals=info.get("signals") or None, progress=not args.quiet,
+                           checkpoint_every=info.get("checkpoint_every"), append_at=tick - start, run_info=info)
+    except BaseException:
+        rt.close(on_error="warn")
+        raise
+    rt.close()
+    if not args.quiet:
+        print(f"ran {ticks} more ticks; the recording in {run_dir} holds {load_recording(run_dir).ticks}",
+              file=sys.stderr)
     return EXIT_OK
 
 
@@ -364,8 +465,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show full tracebacks")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    def graph_args(sp, with_set=True):
-        sp.add_argument("graph", help="the YAML graph file")
+    def graph_args(sp, with_set=True, optional=False):
+        sp.add_argument("graph", help="the YAML graph file", **({"nargs": "?"} if optional else {}))
         if with_set:
             sp.add_argument("--set", action="append", metavar="NAME.PARAM=VALUE",
                             help="override a module or group parameter, a graph parameter, or the "
@@ -381,7 +482,7 @@ def make_parser() -> argparse.ArgumentParser:
                                         "--host)")
 
     r = sub.add_parser("run", help="run a graph", description="Run a graph (batch mode: as fast as possible).")
-    graph_args(r)
+    graph_args(r, optional=True)
     r.add_argument("--ticks", type=int, help="number of ticks (default: the graph's 'ticks')")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
     r.add_argument("--executor", choices=["serial", "batched"], default="serial",
@@ -402,6 +503,20 @@ def make_parser() -> argparse.ArgumentParser:
                    help="run at X times real time (implies --realtime; 0.5 = half speed)")
     r.add_argument("--check-finite", action="store_true", help="stop at the first NaN/Inf in any output")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    st = r.add_argument_group("state and checkpoints")
+    st.add_argument("--save-state", metavar="PATH", help="after the last tick, write the run's state to PATH "
+                    "(one .npz of arrays and JSON)")
+    st.add_argument("--load-state", metavar="PATH", help="start from the state in PATH (saved by --save-state or a "
+                    "checkpoint): the clock continues from its tick, so a recording starts there")
+    st.add_argument("--load-only", action="append", metavar="PATTERN",
+                    help="with --load-state: load only the instances matching this glob (repeatable); the others "
+                         "and the clock start fresh, e.g. '*.attentive_tracker' keeps what the scouts learned")
+    st.add_argument("--checkpoint-every", type=int, metavar="N",
+                    help="every N ticks write a checkpoint into the --record directory (atomically; the last two "
+                         "kept), for --resume")
+    st.add_argument("--resume", metavar="RUN_DIR",
+                    help="continue the stopped, interrupted or killed run recorded in RUN_DIR (made with "
+                         "--checkpoint-every) from its last checkpoint, appending to its recording (no GRAPH)")
     served = r.add_argument_group("live page (needs the 'view' extra)")
     served.add_argument("--serve", action="store_true",
                         help="serve the live page and its API while running (real time; the page can switch "

@@ -143,6 +143,27 @@ class SerialExecutor:
             copyto(ring[pos, ...], source)
             entry[3] = (pos + 1) % n
 
+    # -- state (ikaros_py/state.py) ------------------------------------------------------
+    def delay_state(self) -> list[tuple[list[np.ndarray], np.ndarray | None]]:
+        """Per delay line (``built.delay_lines`` order): its buffers, and its ring of past
+        values in age order (row 0 the oldest), whatever slot this executor writes next."""
+        pos = {id(entry[1]): entry[3] for entry in self._rings}
+        out = []
+        for line in self.built.delay_lines:
+            ring = None
+            if line.ring is not None:
+                ring = np.roll(line.ring, -pos[id(line.ring)], axis=0)
+            out.append(([buf for buf, _ in line.targets], ring))
+        return out
+
+    def load_delay_state(self, rings: list) -> None:
+        """Put rings in age order (as ``delay_state`` gives them) back, in place; the
+        buffers the caller copies itself."""
+        pos = {id(entry[1]): entry[3] for entry in self._rings}
+        for line, ring in zip(self.built.delay_lines, rings):
+            if line.ring is not None:
+                np.copyto(line.ring, np.roll(ring, pos[id(line.ring)], axis=0))
+
     # -- the module contract ------------------------------------------------------------
     def module_error(self, exc: BaseException) -> RunError:
         """A RunError naming the module whose code raised ``exc`` and the tick."""

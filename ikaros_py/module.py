@@ -16,6 +16,31 @@ parameter's converted value, every output's preallocated numpy array and every
 input's read-only view (``None`` for an unconnected optional input).  Plain
 attribute access is therefore as fast as Python allows, and modules write outputs
 in place (``self.y[:] = ...``, ``self.y += ...``, ``np.add(a, b, out=self.y)``).
+
+A module's memory -- anything a tick changes that a later tick reads -- is part of the
+run's state (``Runtime.save_state``/``load_state``, ikaros_py/state.py).  The kernel saves
+every output, delay buffer and ``self.rng`` itself; everything else a tick changes is
+declared next to the ports, as one of two kinds::
+
+    class Delay(Module):
+        x = Input()
+        y = Output(shape="x")
+        _ring = State(doc="the last `ticks` values of x")      # saved and restored
+        _pos = State(doc="the ring's slot read and written next")
+        _work = Transient(doc="scratch: written before it is read, every tick")
+
+``State`` attributes are saved as data (numpy arrays, Python numbers, strings, None,
+lists/tuples/dicts of those, numpy Generators, and objects whose own class declares
+``State``/``Transient`` attributes, e.g. a helper table) and restored *in place*: an
+array is copied into the array ``init`` made (same shape and dtype, so flat views over
+it stay valid), a list or dict has its contents replaced, a Generator its bit state, a
+helper object its declared attributes; a plain number or string is set.  For an object
+that is none of these (an OpenCV filter), ``State(save=..., load=...)`` names two
+methods: ``save(self) -> data`` and ``load(self, data)``.  After loading, the kernel calls
+``state_restored()`` (seek a file, re-derive a cache).  ``Transient`` attributes change
+during a run but are not state: work arrays every tick overwrites before reading, an
+open file.  ``ikaros-py check`` runs a class, flags any attribute a tick changed that
+is neither, and checks that save -> load -> tick gives what an uninterrupted tick gives.
 """
 from __future__ import annotations
 
@@ -24,7 +49,7 @@ import numpy as np
 from .errors import GraphError
 from .parameters import Parameter
 
-__all__ = ["Module", "Input", "Output", "Parameter", "Unresolved"]
+__all__ = ["Module", "Input", "Output", "Parameter", "Unresolved", "State", "Transient"]
 
 
 class Unresolved(Exception):
@@ -109,6 +134,58 @@ class Output(_Port):
         if obj is None:
             return self
         raise AttributeError(f"output '{self.name}' is allocated when the graph is built")
+
+
+class _Declared:
+    """A class-level declaration of an instance attribute the module sets itself (in
+    ``init`` or ``tick``): the instance's value shadows it (a non-data descriptor, as
+    ports are), so reading it before it is set is an error naming it."""
+
+    kind = "declared"
+
+    def __init__(self, doc: str = ""):
+        self.doc = doc
+        self.attr = None
+
+    def __set_name__(self, owner, attr):
+        self.attr = attr
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        raise AttributeError(f"{type(obj).__name__}.{self.attr} ({self.kind}) is read before it is set "
+                             "(set it in init)")
+
+
+class State(_Declared):
+    """Declares an attribute as part of the run's state: saved by ``Runtime.save_state``
+    and restored in place by ``load_state`` (see the module docstring for what it may
+    hold).  ``save``/``load``: names of methods (or functions) ``save(self) -> data`` and
+    ``load(self, data)`` for a value the kernel cannot save itself."""
+
+    kind = "state"
+
+    def __init__(self, doc: str = "", save=None, load=None):
+        super().__init__(doc)
+        if (save is None) != (load is None):
+            raise TypeError("State(save=..., load=...): give both or neither")
+        self.save, self.load = save, load
+
+
+class Transient(_Declared):
+    """Declares an attribute that changes during a run but is not state: a work array a
+    tick writes before it reads it, an open file or device the module reopens."""
+
+    kind = "transient"
+
+
+def declared_state(cls) -> dict[str, State]:
+    """attr -> State of ``cls`` (any class: modules and the helper objects they hold)."""
+    return {k: v for klass in reversed(cls.__mro__) for k, v in vars(klass).items() if isinstance(v, State)}
+
+
+def declared_transient(cls) -> dict[str, Transient]:
+    return {k: v for klass in reversed(cls.__mro__) for k, v in vars(klass).items() if isinstance(v, Transient)}
 
 
 class _Clock:
@@ -263,6 +340,10 @@ class Module:
 
     def init(self) -> None:
         """Called once after shapes are resolved and outputs allocated."""
+
+    def state_restored(self) -> None:
+        """Called after ``Runtime.load_state`` put back this instance's outputs, ``rng`` and
+        declared ``State``: re-derive what depends on them (seek a file, refill a cache)."""
 
     def parameters_changed(self, names: set) -> None:
         """Called between two ticks after parameters declared ``live=True`` got new values.

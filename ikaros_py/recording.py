@@ -239,8 +239,11 @@ class RecordingWriter:
     """Copies chosen output arrays into chunk buffers each tick; appends them to disk."""
 
     def __init__(self, path, signals: dict[str, np.ndarray], meta: dict, overwrite: bool = False,
-                 places: dict | None = None):
-        """``places`` maps a signal name to where its module is (a ``Where``), for errors."""
+                 places: dict | None = None, append_at: int | None = None):
+        """``places`` maps a signal name to where its module is (a ``Where``), for errors.
+        ``append_at``: continue the recording already in ``path`` (a resumed run): its data
+        files are cut to that many ticks and appended to, its meta.json kept and updated."""
+        self._append_at = append_at
         for name, arr in signals.items():
             problem = storable_problem(arr.dtype)      # a zero-size output is fine: it loads as (ticks, 0)
             if problem:
@@ -267,6 +270,8 @@ class RecordingWriter:
             raise
 
     def _open(self, path, signals, meta, overwrite):
+        if self._append_at is not None:
+            return self._open_append(Path(path), signals, meta, self._append_at)
         self.path = prepare_directory(path, overwrite, locked=True)
         self._names = list(signals)
         self._sources = [signals[n] for n in self._names]
@@ -286,6 +291,55 @@ class RecordingWriter:
                          files=[META, SIGNALS] + [info["file"] for info in index.values()])
         _write_json(self.path / SIGNALS, index)
         _write_json(self.path / META, self.meta)
+
+    def _open_append(self, path, signals, meta, rows):
+        """Reopen the recording in ``path`` cut to ``rows`` ticks (``--resume``): the same
+        signals, shapes and dtypes, or a GraphError."""
+        old = load_recording(path)
+        index = _read_checked(path, SIGNALS)
+        if list(index) != list(signals):
+            raise GraphError(f"cannot append: the recording holds the signals {list(index)}, the run records "
+                             f"{list(signals)}", str(path))
+        self.path = path
+        self._names = list(signals)
+        self._sources = [signals[n] for n in self._names]
+        for name, arr in zip(self._names, self._sources):
+            file, dtype, shape, row = _signal_entry(path, name, index[name])
+            if dtype != arr.dtype or shape != arr.shape:
+                raise GraphError(f"cannot append: signal '{name}' is recorded as {dtype} {list(shape)}, the run "
+                                 f"makes {arr.dtype} {list(arr.shape)}", str(path))
+            if row and file.stat().st_size < rows * row:
+                raise GraphError(f"cannot append at tick {rows} of the recording: the data of '{name}' holds "
+                                 f"only {file.stat().st_size // row} ticks", str(path))
+            fd = os.open(file, os.O_WRONLY | getattr(os, "O_NOFOLLOW", 0))
+            fh = os.fdopen(fd, "wb")
+            fh.truncate(rows * row)                  # what ran after the checkpoint runs again
+            fh.seek(rows * row)
+            self._files.append(fh)
+        rows_per_chunk = max(1, min(1024, min((CHUNK_BYTES // max(1, a.nbytes) for a in self._sources),
+                                              default=1024)))
+        self._chunk = rows_per_chunk
+        self._buffers = [np.zeros((rows_per_chunk,) + a.shape, dtype=a.dtype) for a in self._sources]
+        self._pairs = list(zip(self._buffers, self._sources))
+        self._row = 0
+        self._flushed = rows
+        self._last_flush = time.monotonic()
+        kept = {k: v for k, v in old.meta.items() if k not in ("reason", "ticks_run", "seconds", "realtime")}
+        self.meta = dict(kept, status="running", ticks_recorded=rows)
+        self.meta.setdefault("resumed", []).append({"tick": int(old.meta.get("start_tick", 0)) + rows,
+                                                    "versions": meta.get("versions")})
+        _write_json(self.path / META, self.meta)
+
+    def add_file(self, name: str) -> None:
+        """Count ``name`` (a state file written into the directory) among the recorder's files."""
+        if name not in self.meta["files"]:
+            self.meta["files"].append(name)
+            _write_json(self.path / META, self.meta)
+
+    def remove_file(self, name: str) -> None:
+        if name in self.meta["files"]:
+            self.meta["files"].remove(name)
+            _write_json(self.path / META, self.meta)
 
     @property
     def names(self) -> list[str]:

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import fnmatch
 import functools
+import os
 import re
 import signal
 import sys
 import time
 import warnings
 from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 
@@ -29,6 +31,17 @@ from .parameters import is_integer
 from .recording import RecordingWriter
 
 HOUSEKEEPING_TICKS = 256   # progress, stop and rebinding checks happen this often
+CHECKPOINT_PREFIX = "checkpoint"
+
+
+def checkpoints(record_dir) -> list[tuple[int, Path]]:
+    """(tick, path) of the checkpoint files in a record directory, oldest first."""
+    found = []
+    for p in Path(record_dir).glob(f"{CHECKPOINT_PREFIX}-*.npz"):
+        tick = p.stem.partition("-")[2]
+        if tick.isdigit():
+            found.append((int(tick), p))
+    return sorted(found)
 
 
 class Runtime:
@@ -54,6 +67,7 @@ class Runtime:
         self.recorder: RecordingWriter | None = None
         self.pacer: Pacer | None = None      # the last run's pacing numbers (realtime runs)
         self._closed = False
+        self.loaded_state: dict | None = None   # what load_state loaded (goes into meta.json)
         init_modules(self.built)
 
     @property
@@ -113,6 +127,55 @@ class Runtime:
             tick = self.clock.tick
             raise RunError(f"recording failed at tick {tick}: {exc}", None, tick) from exc
 
+    # -- state (ikaros_py/state.py) ----------------------------------------------------------
+    def save_state(self, path) -> Path:
+        """Write the run's whole state now (between ticks) to the file ``path`` (one .npz of
+        arrays and JSON, written atomically); returns the path.  ``load_state`` on a Runtime
+        of the same graph continues from it, bit for bit."""
+        from . import state
+        index, arrays = state.capture(self)
+        return state.write(path, index, arrays)
+
+    def load_state(self, path, only=None) -> dict:
+        """Continue from the state file ``path``: every output, delay buffer, generator and
+        declared ``State`` as saved, and the clock at the saved tick (a recording made next
+        starts there).  ``only``: glob patterns over instance names; then only those
+        instances' outputs, rng and state are loaded (their class must match, their
+        parameters may differ) and the clock and the rest stay as they are.  A bad file is a
+        GraphError naming the file and the instance, and changes nothing."""
+        from . import state
+        info = state.load(self, path, only)
+        if info["only"] is None and getattr(self.executor, "_checked_at", None) is not None:
+            self.executor._checked_at = self.clock.tick     # rebinding checks keep their rhythm from here
+        self.loaded_state = info
+        return info
+
+    def save_state_in_record_dir(self, prefix: str = "state") -> str:
+        """Save the state into the record directory of the run going on, as
+        ``PREFIX-TICK.npz`` (counted among the recorder's files); returns the file's name."""
+        recorder = self.recorder
+        if recorder is None:
+            raise GraphError("saving the state from a run needs its record directory: run with --record DIR")
+        name = f"{prefix}-{self.clock.tick:09d}.npz"
+        recorder.flush()             # the recording holds every tick up to the state's
+        self.save_state(Path(recorder.path) / name)
+        recorder.add_file(name)
+        return name
+
+    def _checkpoint(self, recorder) -> None:
+        """A checkpoint at this tick; the older ones but the last (two kept) are removed."""
+        self.save_state_in_record_dir(CHECKPOINT_PREFIX)
+        for old in checkpoints(recorder.path)[:-2]:
+            try:
+                os.unlink(old[1])
+            except OSError:
+                pass
+            recorder.remove_file(old[1].name)
+
+    def _versions(self) -> dict:
+        classes = {type(m) for m in self.built.modules.values()}
+        return distribution_versions({__name__.partition(".")[0]} | {c.__module__.partition(".")[0] for c in classes})
+
     def set_params(self, changes: dict) -> dict:
         """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.
 
@@ -128,7 +191,8 @@ class Runtime:
 
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
             realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
-            speed: float | None = None, controller=None) -> int:
+            speed: float | None = None, controller=None, checkpoint_every: int | None = None,
+            append_at: int | None = None, run_info: dict | None = None) -> int:
         """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
 
         ``record`` is a directory to stream ``signals`` (glob patterns; default the
@@ -143,6 +207,12 @@ class Runtime:
         between batches of ticks: ``controller.next_batch(runtime, n)`` returns how many
         ticks to run next (it may wait while paused, and paces real time itself); 0
         ends the run, marked ``stopped`` with ``controller.stop_reason``.
+
+        ``checkpoint_every`` N: every N ticks (clock ticks that are multiples of N) the state
+        is written into the record directory as ``checkpoint-TICK.npz`` (atomically; the last
+        two kept), what ``ikaros-py run --resume`` continues from.  ``append_at``: continue
+        the recording in ``record`` from that many ticks (a resumed run).  ``run_info``: how
+        the run was started, kept in meta.json (``run``) for ``--resume``.
         """
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < 2**63):
@@ -157,10 +227,22 @@ class Runtime:
         if record is not None:
             names = self.match_signals(self.graph.record if signals is None else signals)
             places = {n: self.graph.instances[n.rpartition(".")[0]].where for n in names}
+            meta = self._meta()
+            if run_info is not None:
+                meta["run"] = _jsonable(run_info)
+            if self.loaded_state is not None:
+                meta["loaded_state"] = self.loaded_state
             recorder = RecordingWriter(record, {n: self.built.outputs[n] for n in names},
-                                       self._meta(), overwrite=overwrite, places=places)
+                                       meta, overwrite=overwrite, places=places, append_at=append_at)
         self.recorder = recorder
         self.clock.record_dir = None if record is None else str(record)
+        if checkpoint_every is not None:
+            if not (is_integer(checkpoint_every) and 0 < checkpoint_every < 2**63):
+                raise GraphError(f"--checkpoint-every must be a positive integer, got {shown(checkpoint_every)}",
+                                 "--checkpoint-every")
+            if recorder is None:
+                raise GraphError("--checkpoint-every writes into the record directory: give --record DIR",
+                                 "--checkpoint-every")
         bar = _progress(ticks) if progress else None
         start_tick, t0 = self.clock.tick, time.perf_counter()
         status, reason = "complete", None
@@ -178,7 +260,11 @@ class Runtime:
                         break
                 elif realtime or check_finite:
                     n = 1      # pacing and NaN checks are per tick
+                if checkpoint_every is not None:
+                    n = min(n, checkpoint_every - self.clock.tick % checkpoint_every)   # stop at the next one
                 done = self._step(n, recorder)
+                if checkpoint_every is not None and done and self.clock.tick % checkpoint_every == 0:
+                    self._checkpoint(recorder)
                 if check_finite:
                     self._check_finite()
                 if remaining is not None:
@@ -206,7 +292,7 @@ class Runtime:
             if bar is not None:
                 bar.close()
             if recorder is not None:
-                ran = self.clock.tick - start_tick
+                ran = self.clock.tick - (start_tick if append_at is None else recorder.meta.get("start_tick", 0))
                 elapsed = time.perf_counter() - t0
                 extra = {"realtime": pacer.report()} if pacer is not None else {}
                 try:

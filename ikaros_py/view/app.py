@@ -9,7 +9,8 @@ Routes (``source`` is a :class:`~.bridge.LiveBridge` or a :class:`~.replay.Repla
 ``GET /api/outputs``       ``?names=a.b,c.d`` → ``{"a.b": {"shape", "dtype", "value"}, ...}``
 ``GET /api/image/N.png``   an image output (``.jpg`` too), encoded here, off the tick path
 ``GET /api/history``       view only: ``?names=...&seconds=S``, the last S seconds up to the cursor
-``POST /api/control``      ``{"action": play|pause|step|stop}`` (+ ``realtime``; in view
+``POST /api/control``      ``{"action": play|pause|step|stop}`` (+ ``realtime``, live ``save_state``: the
+                           state into the record directory, answered as ``saved``; in view
                            ``seek`` with ``tick``, ``open`` with ``variant``, ``speed``)
 ``GET /api/params``        every run-time (live) parameter with its value
 ``POST /api/params``       ``{"NAME.PARAM": value, ...}`` → 200, or 400 ``{"error"}``

@@ -55,6 +55,7 @@ class LiveBridge:
         self._steps = 0
         self._stop = False
         self._edits: list = []          # [changes, result, error, done] queued by requests
+        self._saves: list = []          # [None, file name, error, done]: save_state requests
         self._watch = {n: float("inf") for n in watch}   # always copied (e.g. the graph's views)
         self._new_names = False
         self.snapshot = Snapshot(runtime.clock.tick, {}, 0.0)
@@ -121,6 +122,15 @@ class LiveBridge:
         self._cond.notify_all()
 
     def _apply_edits(self, rt):
+        for req in self._saves:         # save_state requests: between two ticks, in the loop's thread
+            try:
+                req[1] = rt.save_state_in_record_dir()
+            except Exception as exc:    # noqa: BLE001 - the page gets the reason, the run goes on
+                req[2] = str(exc)
+            req[3] = True
+        if self._saves:
+            self._saves = []
+            self._cond.notify_all()
         for edit in self._edits:
             try:
                 edit[1] = rt.set_params(edit[0])
@@ -156,8 +166,10 @@ class LiveBridge:
         return out
 
     def control(self, body: dict) -> dict:
-        """play, pause, step, stop, realtime (``{"on": bool}``); returns the state after it."""
+        """play, pause, step, stop, realtime (``{"on": bool}``), save_state; returns the state after it."""
         action = body.get("action")
+        if action == "save_state":
+            return self._save_state()
         with self._cond:
             if action == "stop":
                 self._stop = True
@@ -188,6 +200,23 @@ class LiveBridge:
                 raise ValueError(f"unknown action {action!r}; use play, pause, step, stop or realtime")
             self._cond.notify_all()
         return self.state_dict()
+
+    def _save_state(self) -> dict:
+        """``{"action": "save_state"}``: the loop writes the state into the record directory
+        between two ticks; the answer names the file (``saved``)."""
+        with self._cond:
+            if self.finished:
+                name = self.rt.save_state_in_record_dir()     # nothing ticks any more: save here
+            else:
+                req = [None, None, None, False]
+                self._saves.append(req)
+                self._cond.notify_all()
+                if not self._wait(lambda: req[3]):
+                    raise ValueError("the run did not save its state in time (is a tick very slow?)")
+                if req[2] is not None:
+                    raise ValueError(req[2])
+                name = req[1]
+        return dict(self.state_dict(), saved=name)
 
     def outputs(self, names) -> tuple[int, dict, float]:
         """The latest copies of ``names``: (ticks completed, {name: array}, time of those values).

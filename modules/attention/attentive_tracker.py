@@ -54,7 +54,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Parameter
+from ikaros_py import Parameter, State, Transient
 from ikaros_py.flat import flat_view
 
 from .event_memory import EventMemory
@@ -108,6 +108,15 @@ class AttentiveTracker(TargetTracker):
     continue_certainty = Parameter(default=True,
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")
+
+    memory = State(doc="the learned associations (EventMemory: places, dt, trials, successes, p)")
+    _wm = State(doc="(n, 2) working memory: each target's disappearance place")
+    _wm_active = State(doc="(n,) a disappearance waits for its reappearance")
+    _pending = State(doc="(n, capacity) associations on trial for each hidden target")
+    _chosen = State(doc="(n,) the association predicting each hidden target (-1: none)")
+    _c0 = State(doc="(n,) certainty at the last visible tick")
+    _next_expiry = State(doc="per target: the earliest T at which a pending association expires")
+    _expired, _siblings, _protect, _window = (Transient(doc="scratch") for _ in range(4))
 
     def parameters_changed(self, names):
         if "matching_radius" in names:        # the memory keeps its own copy

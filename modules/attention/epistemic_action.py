@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
@@ -196,6 +196,29 @@ class EpistemicAction(Module):
                                   "2 linger where a target vanished, 3 explore (sweep), 4 search around a "
                                   "hidden target's predicted direction, 5 return to a target left for a "
                                   "due reappearance")
+
+    _vis = State(doc="(n,) visible at the last tick")
+    _was_vis = State(doc="(n,) visible the tick before")
+    _hidden = State(doc="(n,) hidden at the last tick")
+    _cand = State(doc="(n,) candidates of the last search")
+    _lost_place = State(doc="the focus at the last visible tick")
+    _since_visible = State(doc="ticks since a target was last visible")
+    _explore_start = State(doc="exploring: where the sweep began (direction or phase, rad)")
+    _explore_k = State(doc="exploring ticks so far")
+    _exploring = State(doc="mode explore is running")
+    _search_u = State(doc="phase of the search sweep, rad of head travel")
+    _search_k = State(doc="search sweeps done")
+    _searching = State(doc="mode search is running")
+    _vanished = State(doc="the target that was visible last")
+    _prev = State(doc="(n, 2) the predictions of the previous tick")
+    _left = State(doc="the target left for a due reappearance (-1: none)")
+    _left_k = State(doc="ticks since it was left")
+    _left_at = State(doc="where it was then")
+    _left_v = State(doc="its velocity then, m/tick")
+    _return = State(doc="where it would be now")
+    _left_for = State(doc="the target whose reappearance it was left for")
+    _home = State(doc="the middle of the exploring sweep, rad")
+    _b, _b2, _key, _c = (Transient(doc="scratch") for _ in range(4))
 
     def init(self):
         N, cols = self.poses.shape

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ikaros_py import State, Transient
+
 __all__ = ["EventMemory"]
 
 
@@ -34,6 +36,16 @@ class EventMemory:
     - ``owner``      the target that created the entry (used with per-target learning)
     - ``created``    creation order (older = smaller), for eviction among ties
     """
+
+    x, y = State(doc="disappearance places"), State(doc="")
+    x2, y2 = State(doc="reappearance places"), State(doc="")
+    dt, p = State(doc="ticks to the reappearance"), State(doc="successes / trials")
+    trials, successes, count = State(doc="resolved trials"), State(doc="successes"), State(doc="merged events")
+    owner, created, used = State(doc="creating target"), State(doc="creation order"), State(doc="entry in use")
+    size = State(doc="entries in use")
+    _serial = State(doc="the next creation number")
+    _d, _e, _f, _m, _m2, _m3 = (Transient(doc="scratch") for _ in range(6))
+    _cand, _due, _key = (Transient(doc="scratch") for _ in range(3))
 
     def set_radius(self, radius: float) -> None:
         """Events match when closer than ``radius`` (the frame of the positions)."""

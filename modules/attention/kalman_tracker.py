@@ -4,7 +4,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ikaros_py import Parameter
+from ikaros_py import Parameter, State, Transient
 
 from .tracker_ports import TargetTracker
 
@@ -33,6 +33,21 @@ class KalmanTracker(TargetTracker):
                                   doc="prior variance of the velocity at a (re)start, (units/tick)^2")
     reset_gap = Parameter(default=30, min=0,
                           doc="a reappearance after more than this many hidden ticks restarts the filter")
+
+    _filters = State(doc="each target's filter: state and covariance, predicted and corrected",
+                     save="_save_filters", load="_load_filters")
+    _started = State(doc="(n,) whether each filter has started")
+    _meas, _state0 = Transient(doc="scratch"), Transient(doc="scratch")
+
+    _FILTER_STATE = ("statePre", "statePost", "errorCovPre", "errorCovPost")   # what predict/correct read
+
+    def _save_filters(self):
+        return [[getattr(kf, name).copy() for name in self._FILTER_STATE] for kf in self._filters]
+
+    def _load_filters(self, data):
+        for kf, arrays in zip(self._filters, data):
+            for name, arr in zip(self._FILTER_STATE, arrays):
+                setattr(kf, name, arr.copy())    # cv2 wraps the buffer: each filter its own copy
 
     def init_tracker(self):
         F = np.array([[1, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]], np.float32)

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
@@ -79,6 +79,21 @@ class TargetTracker(Module):
                                  doc="a hidden target is visible when its certainty rises above this")
     alpha = Parameter(default=0.97, min=0.0, max=1.0, live=True,
                       doc="certainty decay base per tick while a target is hidden")
+
+    _vis = State(doc="(n,) visible after hysteresis, at the last tick")
+    _was_vis = State(doc="(n,) visible the tick before")
+    _hidden = State(doc="(n,) not visible")
+    _ever_seen = State(doc="(n,) seen at least once")
+    _last_seen = State(doc="(n, 2) position at the last visible tick")
+    _T = State(doc="(n,) ticks since the last visible tick")
+    _gap = State(doc="(n,) at the last appearance: ticks since the sighting before")
+    appearances = State(doc="appearance events so far")
+    disappearances = State(doc="disappearance events so far")
+    _pos = Transient(doc="scratch: this tick's detections")
+    _cert = Transient(doc="scratch: this tick's clipped certainties")
+    _appeared = Transient(doc="scratch: this tick's appearance events")
+    _disappeared = Transient(doc="scratch: this tick's disappearance events")
+    _b = Transient(doc="scratch")
 
     # -- set-up ----------------------------------------------------------------------
     def init(self):

@@ -1,6 +1,6 @@
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State
 
 
 class Delay(Module):
@@ -13,6 +13,8 @@ class Delay(Module):
     x = Input(doc="the signal")
     ticks = Parameter(default=1, min=1, doc="delay in ticks")
     y = Output(shape="x", dtype="x", doc="x from `ticks` ticks ago, same shape and dtype as x")
+    _ring = State(doc="the last `ticks` values of x, one row per tick")
+    _pos = State(doc="the ring's row read and written next")
 
     def init(self):
         self._ring = np.zeros((self.ticks,) + self.y.shape, dtype=self.y.dtype)

@@ -5,7 +5,7 @@ import fnmatch
 
 import numpy as np
 
-from ikaros_py import Module, Output, Parameter
+from ikaros_py import Module, Output, Parameter, State
 from ikaros_py.errors import GraphError
 from ikaros_py.recording import load_recording
 
@@ -50,6 +50,7 @@ class RecordingSource(Module):
                             "outputs are named by the part after the last dot")
 
     played: dict = {}          # output name -> recorded signal name (set by specialize)
+    _next = State(doc="the recorded tick played next (the cursor)")
 
     @classmethod
     def specialize(cls, params, locate):

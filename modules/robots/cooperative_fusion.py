@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 
 __all__ = ["CooperativeFusion"]
@@ -102,6 +102,12 @@ class CooperativeFusion(Module):
                                          "of each target (columns sum to 1, or 0 with no usable scout)")
     error = Output(shape=_weights, doc="(k, n) method reliability: each scout's recent RMS prediction error "
                                        "for each target against sightings (m); 0 before any comparison")
+
+    _m = State(doc="(k, n) each scout's running mean squared error against sightings, m^2")
+    _count = State(doc="(k, n) comparisons so far")
+    _usable, _f3, _fb, _c, _w, _p, _wp, _maxc, _sum, _fallback, _none, _b, _best = \
+        (Transient(doc="scratch") for _ in range(13))
+    _sees, _learn, _seen, _nsee, _z, _d, _e2, _rate = (Transient(doc="scratch") for _ in range(8))
 
     def init(self):
         k, n = self.predictions.shape[:2]

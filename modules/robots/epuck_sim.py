@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Module, Output, Parameter
+from ikaros_py import Module, Output, Parameter, State, Transient
 from ikaros_py.flat import flat_view
 
 from ..geometry import ClosedPolyline, wrap_angle, wrap_angle_scalar
@@ -241,6 +241,28 @@ class EpuckSim(Module):
                                          "the arc length driven along its path (0 for stationary robots)")
     wheel_speeds = Output(shape=_n_robots_2, doc="(n, 2) [left, right] wheel speeds commanded this tick, "
                                                  "rad/s, within +-max_wheel_speed")
+
+    _tracks = State(doc="each path follower's route (path or branch), arc length s and s0, and pose",
+                    save="_save_tracks", load="_load_tracks")
+    _lap_count = State(doc="completed laps of each forking follower")
+    route_log = State(doc="the routes drawn by each forking follower (0 path, 1 branch)")
+    _cx = State(doc="x of every robot's centre, m (plain floats)")
+    _cy = State(doc="y of every robot's centre, m")
+    _noise = Transient(doc="scratch: this tick's wheel noise")
+
+    def _save_tracks(self):
+        return [[t.robot, int(t.line is not self._paths[t.robot]), t.s, t.s0, t.x, t.y, t.theta]
+                for t in self._tracks]
+
+    def _load_tracks(self, data):
+        tracks = []
+        for robot, branch, s, s0, x, y, theta in data:
+            t = _Track(robot, self._branch_lines[robot] if branch else self._paths[robot])
+            t.s, t.s0, t.x, t.y, t.theta = s, s0, x, y, theta
+            t.back = min(self.lookahead, 0.25 * t.L)           # the search window, as in init and _fork
+            t.ahead = min(2.0 * self.lookahead + 2.0 * self.max_linear_speed * self.dt, 0.5 * t.L - t.back)
+            tracks.append(t)
+        self._tracks[:] = tracks
 
     # -- set-up ----------------------------------------------------------------------------
     def init(self):

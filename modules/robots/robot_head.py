@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State
 
 from ..geometry import wrap_angle_scalar
 
@@ -35,6 +35,7 @@ class RobotHead(Module):
     max_speed = Parameter(default=3.0, doc="turn rate limit, rad/s (>= 0; 0 freezes the head)")
 
     direction = Output(shape=(1,), doc="(1,) head direction, world frame, rad, wrapped to (-pi, pi]")
+    _dir = State(doc="the head direction, rad (a plain float: what direction shows)")
 
     def init(self):
         if not math.isfinite(self.initial_direction):

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.flat import flat_view
 
 from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies, wrap_angle
@@ -103,6 +103,8 @@ class VisualFilter(Module):
                                      "heading + fov/2 (left) and heading - fov/2 (right); for plots only; for "
                                      "fov >= 180 it is a poor approximation of the sector (at 360 both "
                                      "corners coincide behind the scout)")
+
+    _seen = State(doc="per target: seen at least once (an unseen one shows the scout's position)")
 
     # -- set-up ------------------------------------------------------------------------------
     def init(self):

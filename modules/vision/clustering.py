@@ -25,6 +25,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from ikaros_py import State, Transient
+
 
 # Grana's BBDT labelling: measured on 640x480 masks with one OpenCV thread (OpenCV 5.1),
 # connectedComponentsWithStats takes ~0.55 ms with BBDT against ~1.55 ms with the default
@@ -141,6 +143,10 @@ class SlotKeeper:
     A slot that gets no cluster keeps its last position with certainty 0.
     """
 
+    pos = State(doc="(n, 2) each slot's last position, pixels")
+    active = State(doc="(n,) held a target in the previous frame")
+    used = State(doc="(n,) ever held a target")
+
     def __init__(self, n: int, match_radius: float, start: np.ndarray):
         self.n = int(n)
         self.match_radius = float(match_radius)
@@ -203,6 +209,12 @@ class ClusterTracker:
     the largest area ever seen would set the scale for the rest of the video.
     ``area_window`` 0: the largest area seen so far (the earlier rule).
     """
+
+    largest_seen = State(doc="the largest cluster area seen, pixels")
+    _areas = State(doc="ring of recent largest areas, pixels")
+    _n_areas = State(doc="areas taken in so far")
+    slots = State(doc="the target slots (SlotKeeper)")
+    _sorted, _labels = Transient(doc="scratch"), Transient(doc="scratch")
 
     def __init__(self, image_shape, min_area: int, expected_area: float, max_targets: int,
                  match_radius: float, merge_distance: float = 0.0, area_window: int = 0,

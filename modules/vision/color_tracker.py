@@ -6,7 +6,7 @@ import math
 import cv2
 import numpy as np
 
-from ikaros_py import Output, Parameter
+from ikaros_py import Output, Parameter, Transient
 
 from .localiser import Localiser
 
@@ -37,6 +37,7 @@ class ColorTracker(Localiser):
     mask = Output(shape=Localiser.mask.shape, dtype="uint8",
                   doc="255 = target colour: the classified pixels that are clustered (after the opening "
                       "when clean is true)")
+    _rgb, _abc, _plane, _bright = (Transient(doc="scratch of the classification") for _ in range(4))
 
     def init(self):
         rgb = self.target_rgb

@@ -7,7 +7,7 @@ parameters, declared here once.  Image frame: pixels, x right, y down.
 """
 from __future__ import annotations
 
-from ikaros_py import Input, Module, Output, Parameter
+from ikaros_py import Input, Module, Output, Parameter, State
 
 from .clustering import ClusterTracker
 
@@ -73,6 +73,8 @@ class Localiser(Module):
                                                "whose target vanished keeps its last position")
     certainties = Output(shape=_slot_count, doc="certainty of each slot of positions (0 for a vanished target)")
     mask = Output(shape=_image_plane, dtype="uint8", doc="255 = marked pixel: what is clustered")
+
+    _clusters = State(doc="the clustering's memory: expected-area window, target slots (ClusterTracker)")
 
     def init_clusters(self) -> None:
         """Set up ``self._clusters`` for the image size and write the initial outputs.

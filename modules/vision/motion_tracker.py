@@ -4,7 +4,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ikaros_py import Output, Parameter
+from ikaros_py import Output, Parameter, State, Transient
 
 from .localiser import Localiser
 
@@ -44,6 +44,10 @@ class MotionTracker(Localiser):
 
     mask = Output(shape=Localiser.mask.shape, dtype="uint8",
                   doc="255 = changed pixel: the thresholded, cleaned and dilated change that is clustered")
+    _previous = State(doc="mode frame: the last frame, grey (the reference)")
+    _background = State(doc="mode background: the running average, grey")
+    _started = State(doc="whether a reference frame exists")
+    _grey, _change, _eroded = (Transient(doc="scratch") for _ in range(3))
 
     def init(self):
         if not 0.0 < self.adaptation <= 1.0:

@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 
-from ikaros_py import Module, Output, Parameter
+from ikaros_py import Module, Output, Parameter, State, Transient
 
 from ..geometry import ClosedPolyline
 
@@ -117,6 +117,12 @@ class TrackScene(Module):
     true_position = Output(shape=(2,), doc="car centre [x, y], pixels, image frame")
     occluded = Output(shape=(1,), doc="1.0 while the car centre is inside a tunnel interval, else 0.0")
     lap = Output(shape=(1,), doc="completed laps (0 during the first lap)")
+
+    travelled = State(doc="arc length the car has driven since the start, pixels")
+    fraction = State(doc="lap fraction where the car is (0..1)")
+    distractor_positions = State(doc="(n, 2) distractor centres, pixels")
+    _distractor_v = State(doc="(n, 2) distractor velocities, pixels per tick")
+    _under = Transient(doc="scratch: road and moving objects before the tunnels are drawn")
 
     # -- set-up -------------------------------------------------------------------------
     def init(self):

@@ -11,7 +11,7 @@ os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 import cv2  # noqa: E402
 import numpy as np
 
-from ikaros_py import Module, Output, Parameter
+from ikaros_py import Module, Output, Parameter, State, Transient
 
 
 def _open(module):
@@ -97,6 +97,12 @@ class VideoSource(Module):
 
     image = Output(shape=_image_shape, dtype="uint8", doc="the current frame, (height, width, 3) RGB")
     frame = Output(shape=(1,), doc="index of the frame shown (0-based; restarts at 0 when looping)")
+    _index = State(doc="the frame shown next (its position in the file; restored by reading up to it)")
+    _finished = State(doc="whether the file has ended")
+    _bgr = Transient(doc="the frame read ahead (re-read from the file after a load)")
+    _small = Transient(doc="scratch: the resized frame")
+    _resize = Transient(doc="whether frames are resized (set again when a frame is read)")
+    _pending = Transient(doc="the first frame, read when the graph is built (the read-ahead buffer after)")
 
     def init(self):
         _open(self)
@@ -131,6 +137,19 @@ class VideoSource(Module):
             self._resize = frame.shape[:2] != self.image.shape[:2]
             if self._resize and self._small is None:
                 self._small = np.empty(self.image.shape, np.uint8)
+
+    def state_restored(self):
+        """Open the file anew and read it frame by frame up to the frame shown next (exact,
+        where seeking in a compressed video may not be); a camera has no position."""
+        if self._finished or not self.path:
+            return
+        self._cap.release()
+        self._cap = cv2.VideoCapture(self.path)
+        ok, frame = self._cap.read(self._bgr)            # frame 0
+        for _ in range(self._index):
+            ok, frame = self._cap.read(self._bgr)
+        if not ok or frame is not self._bgr:
+            raise RuntimeError(f"cannot read {self._what} up to frame {self._index} again after loading the state")
 
     def _show(self, bgr):
         if self._resize:

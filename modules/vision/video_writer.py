@@ -7,7 +7,7 @@ import os
 import cv2
 import numpy as np
 
-from ikaros_py import GraphError, Input, Module, Parameter
+from ikaros_py import GraphError, Input, Module, Parameter, State, Transient
 
 CODECS = {".mp4": "mp4v", ".avi": "MJPG"}
 PATH_BGR = (0, 0, 0)            # predicted path: black line
@@ -44,6 +44,15 @@ class VideoWriter(Module):
     path = Parameter(default="", doc="output video file, .mp4 or .avi ('' = write nothing)")
     fps = Parameter(default=25.0, min=0.1, doc="frame rate written into the file, frames per second")
     trail = Parameter(default=200, min=0, doc="number of past predictions (target 0) forming the predicted path")
+
+    frames_written = State(doc="frames written so far")
+    _trail = State(doc="ring of target 0's last `trail` predictions (the predicted path)")
+    _trail_pos = State(doc="the trail's row written next")
+    _trail_n = State(doc="predictions in the trail")
+    _writer = Transient(doc="the open video file: after a load it is opened anew (a video file cannot be "
+                            "appended to), so it holds the frames from the loaded tick on")
+    written_path = Transient(doc="the file written")
+    _work = Transient(doc="scratch: the BGR frame drawn on")
 
     def init(self):
         self._writer = None
