@@ -5,7 +5,9 @@ For every Module subclass a file or module defines: the static checks of
 distinct), then a smoke run: the class is built with its default parameters, its required
 inputs fed with zeros of their declared shapes (open dimensions small), and ticked a few times through the ordinary
 builder and scheduler, so rebinding an output, a crash in ``init`` or ``tick`` and
-allocation mistakes show up before the class is used in a graph.
+allocation mistakes show up before the class is used in a graph.  Then its state
+declaration (:func:`check_state`): undeclared memory, and save -> load -> tick against an
+uninterrupted tick.
 """
 from __future__ import annotations
 
@@ -86,7 +88,85 @@ def check_class(cls, ticks: int = 3) -> ClassReport:
             harness.close()
         except RunError as exc:                 # names the module and says "raised in close()"
             report.problems.append(str(exc))
+    if report.ticked == ticks and not report.problems:
+        check_state(cls, inputs, max(ticks, 2), report)
     return report
+
+
+def _varied(inputs: dict, tick: int) -> dict:
+    """Inputs that change from tick to tick (seeded: the same for both runs), so that state
+    has something to remember: floats in [0, 1), integers 0..3, booleans."""
+    rng = np.random.default_rng(tick)
+    out = {}
+    for name, a in inputs.items():
+        if a.dtype.kind == "f":
+            out[name] = rng.random(a.shape).astype(a.dtype)
+        elif a.dtype.kind in "iu":
+            out[name] = rng.integers(0, 4, a.shape).astype(a.dtype)
+        elif a.dtype.kind == "b":
+            out[name] = rng.random(a.shape) < 0.5
+        else:
+            out[name] = a
+    return out
+
+
+def check_state(cls, inputs: dict, ticks: int, report: ClassReport) -> None:
+    """The class's state declaration (ikaros_py/module.py: State, Transient): run it on
+    varied inputs; an attribute a tick changed that is declared neither is a problem (a save
+    would lose it); then save after ``ticks`` ticks, load into a fresh instance and tick both
+    ``ticks`` more: any output or attribute (Transient ones aside) that differs is a problem."""
+    import tempfile
+
+    from . import state
+    from .testing import ModuleHarness
+
+    def harness():
+        return ModuleHarness(cls, inputs=inputs)
+
+    feeds = [_varied(inputs, t) for t in range(2 * ticks)]
+    a = harness()
+    try:
+        before = state.snapshot(a.module)
+        try:
+            for t in range(ticks):
+                a.step(**feeds[t])
+        except (RunError, GraphError):           # varied inputs are not what it takes: zeros then
+            a.close()
+            a, feeds = harness(), [inputs] * (2 * ticks)
+            before = state.snapshot(a.module)
+            for t in range(ticks):
+                a.step(**feeds[t])
+            report.notes.append("state checked with zero inputs (varied ones stop it)")
+        for path in state.undeclared(a.module, before):
+            report.problems.append(f"attribute '{path}' changed during the run but is declared neither State "
+                                   "(saved) nor Transient (scratch): a saved state would lose it")
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                a.runtime.save_state(f"{tmp}/s.npz")
+            except RunError as exc:
+                report.problems.append(str(exc))
+                return
+            b = harness()
+            try:
+                b.runtime.load_state(f"{tmp}/s.npz")
+                for t in range(ticks, 2 * ticks):
+                    a.step(**feeds[t])
+                    b.step(**feeds[t])
+                    for out in cls.outputs:
+                        if a[out].tobytes() != b[out].tobytes():
+                            report.problems.append(f"after save -> load, output '{out}' differs from an "
+                                                   f"uninterrupted run at tick {t}: undeclared state?")
+                            return
+                for path in state.differences(a.module, b.module):
+                    report.problems.append(f"after save -> load -> {ticks} ticks, attribute '{path}' differs "
+                                           "from an uninterrupted run: declare it State, or Transient if it is "
+                                           "scratch")
+            finally:
+                b.close()
+    except (RunError, GraphError) as exc:
+        report.notes.append(f"state not checked: {exc}")
+    finally:
+        a.close()
 
 
 def check_plugin(spec, ticks: int = 3) -> list[ClassReport]:

@@ -273,6 +273,12 @@ def describe_class(cls) -> str:
             default = "(required)" if p.required else f"= {p.default!r}" if not hasattr(p.default, "tolist") \
                 else f"= {p.default.tolist()!r}"
             lines.append(f"  {name:18s} {p.describe_type():12s} {default}  {p.doc}")
+    from .module import declared_state
+    held = declared_state(cls)
+    if held:
+        lines.append("state (saved with --save-state and checkpoints, besides outputs and rng):")
+        for name, p in held.items():
+            lines.append(f"  {name:18s} {p.doc}")
     return "\n".join(lines)
 
 

@@ -585,9 +585,12 @@ def _copy(value, depth=0, seen=None):
 
 
 def _attrs(obj, depth, seen) -> dict:
-    names = list(getattr(obj, "__dict__", {}))
+    """A helper object's attributes, its class's Transient ones left out."""
+    from .module import declared_transient
+    skip = declared_transient(type(obj))
+    names = [n for n in getattr(obj, "__dict__", {}) if n not in skip]
     for klass in type(obj).__mro__:
-        names += [n for n in getattr(klass, "__slots__", ()) if hasattr(obj, n)]
+        names += [n for n in getattr(klass, "__slots__", ()) if hasattr(obj, n) and n not in skip]
     return {n: _copy(getattr(obj, n), depth, seen) for n in dict.fromkeys(names) if hasattr(obj, n)}
 
 
@@ -610,11 +613,13 @@ def _paths(a, b, prefix) -> list[str]:
     """The attribute paths where two snapshots differ."""
     if _same(a, b):
         return []
-    if a is not None and b is not None and a[0] == b[0] == "object":
+    if a is not None and b is not None and a[0] == b[0] and a[0] in ("object", "map"):
         out = []
         for k in dict.fromkeys(list(a[1]) + list(b[1])):
-            out += _paths(a[1].get(k), b[1].get(k), f"{prefix}.{k}")
+            out += _paths(a[1].get(k), b[1].get(k), f"{prefix}.{k}" if a[0] == "object" else f"{prefix}[{k!r}]")
         return out or [prefix]
+    if a is not None and b is not None and a[0] == b[0] == "seq" and len(a[1]) == len(b[1]):
+        return [p for i, (x, y) in enumerate(zip(a[1], b[1])) for p in _paths(x, y, f"{prefix}[{i}]")] or [prefix]
     return [prefix]
 
 
@@ -647,10 +652,14 @@ def undeclared(mod, before: dict) -> list[str]:
 
 
 def differences(a, b) -> list[str]:
-    """Attribute paths where two instances of one class differ (``Transient`` ones aside)."""
+    """Attribute paths where two instances of one class differ (``Transient`` ones aside;
+    a ``State(save=...)`` one compared by what its save method gives)."""
     from .module import declared_transient
     skip = set(declared_transient(type(a)))
     sa, sb = snapshot(a), snapshot(b)
+    for attr, decl in declared_state(type(a)).items():
+        if decl.save is not None:
+            sa[attr], sb[attr] = _copy(_method(a, decl.save)()), _copy(_method(b, decl.save)())
     out = []
     for k in dict.fromkeys(list(sa) + list(sb)):
         if k not in skip:
