@@ -451,7 +451,7 @@ def cmd_sweep(args) -> int:
     out = args.out or str(Path("runs") / Path(args.spec).stem)
     index = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
                       overwrite=args.overwrite, resume=args.resume, record=not args.no_recordings,
-                      executor=args.executor, address=args.address)
+                      executor=args.executor, address=args.address, checkpoint_every=args.checkpoint_every)
     runs = index["runs"]
     failed = {n: r.get("error", r["status"]) for n, r in runs.items() if r["status"] != "complete"}
     for name, error in failed.items():
@@ -604,6 +604,9 @@ def make_parser() -> argparse.ArgumentParser:
                          "(needs the 'dask' extra)")
     sw.add_argument("--address", metavar="tcp://HOST:PORT",
                     help="the scheduler of an existing Dask cluster (default: a LocalCluster of --workers)")
+    sw.add_argument("--checkpoint-every", type=int, metavar="N",
+                    help="each run writes a checkpoint into its recording every N ticks, so that --resume "
+                         "continues an interrupted run from there instead of from its start")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     sw.set_defaults(func=cmd_sweep)
 

@@ -302,7 +302,16 @@ def run_one(job: dict) -> dict:
             scratch = record = tempfile.mkdtemp(prefix="ikaros-run-")
         rt = Runtime(graph, seed=job["seed"])
         try:
-            ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=scratch is not None)
+            ticks, more = job["ticks"], {}
+            if job.get("checkpoint_every") and scratch is None:
+                more["checkpoint_every"] = job["checkpoint_every"]
+            at = _resume_from_checkpoint(rt, record) if job.get("resume") else None
+            if at is not None:               # sweep --resume: an interrupted run from its checkpoint
+                total = ticks if ticks is not None else graph.ticks
+                ticks = None if total is None else total - at
+                more["append_at"] = at
+            ran = 0 if ticks is not None and ticks <= 0 else \
+                rt.run(ticks, record=record, signals=job["signals"], overwrite=scratch is not None, **more)
         finally:
             rt.close()
         used, rows = results_rows(load_recording(record), job["results"])
@@ -318,6 +327,24 @@ def run_one(job: dict) -> dict:
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _resume_from_checkpoint(rt, record) -> int | None:
+    """Load the newest checkpoint in ``record`` that loads; its tick, or None (none there)."""
+    from .runtime import checkpoints
+    for tick, path in reversed(checkpoints(record)):
+        try:
+            rt.load_state(path)
+        except GraphError:
+            continue
+        return tick
+    return None
+
+
+def _resumable(path: Path) -> bool:
+    """An interrupted run's recording with a checkpoint to continue from (sweep --resume)."""
+    from .runtime import checkpoints
+    return is_recording(path) and bool(checkpoints(path))
 
 
 # -- executors -------------------------------------------------------------------------------
@@ -572,10 +599,12 @@ def _raise_sigterm(signum, frame):
 # -- the sweep ----------------------------------------------------------------------------------
 def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progress: bool = False,
               overwrite: bool = False, resume: bool = False, record: bool = True, executor: str = "local",
-              address: str | None = None) -> dict:
+              address: str | None = None, checkpoint_every: int | None = None) -> dict:
     """Run every (variant, seed) of ``spec`` (from load_spec); returns the sweep index.
 
-    ``resume`` skips runs already complete in ``out`` (the spec must be the same one);
+    ``resume`` skips runs already complete in ``out`` (the spec must be the same one) and
+    continues an interrupted one from its last checkpoint (``checkpoint_every`` N: each run
+    writes one into its recording every N ticks), appending to its recording;
     ``record=False`` keeps no recordings (results.csv still gets every row).  Raises Stopped
     on SIGINT/SIGTERM after stopping the running runs; what finished is in the index and in
     results.csv.
@@ -610,8 +639,9 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
         for stale in [p for p in out.iterdir() if p.is_dir() and p.name not in spec["variants"]
                       and previous is not None and p.name in previous.get("variants", {})]:
             shutil.rmtree(stale, ignore_errors=True)   # variants of the sweep this one replaces
+    resumable = {r.id for r in todo if record and resume and _resumable(out / r.id)}   # from its checkpoint
     for run in todo:               # an older recording of a run about to be redone (made when it starts)
-        if is_recording(out / run.id):
+        if is_recording(out / run.id) and run.id not in resumable:
             shutil.rmtree(out / run.id, ignore_errors=True)
     table.write()
     _write_index(out, index)
@@ -625,9 +655,11 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
         while pending or pool.running:
             while pending and len(pool.running) < pool.capacity:
                 run = pending.pop(0)
-                if record:
+                if record and run.id not in resumable:
                     prepare_directory(out / run.variant / f"seed{run.seed}", overwrite=True)
-                where = pool.submit(run.id, _job(spec, run, ticks, out if record else None))
+                job = _job(spec, run, ticks, out if record else None)
+                job.update(checkpoint_every=checkpoint_every, resume=run.id in resumable)
+                where = pool.submit(run.id, job)
                 index["runs"][run.id] = where
                 _write_index(out, index)
             stopped_by = None

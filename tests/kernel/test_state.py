@@ -268,3 +268,26 @@ def test_a_run_killed_with_sigkill_resumes_to_the_uninterrupted_recording(graph_
         assert np.asarray(a[sig]).tobytes() == np.asarray(b[sig]).tobytes(), sig
     assert len(list(killed.glob("checkpoint-*.npz"))) == 2                      # the last two kept
     assert main(["run", "--resume", str(killed), "-q"]) == 0                      # complete: nothing to do
+
+
+def test_sweep_resume_continues_an_interrupted_run_from_its_checkpoint(graph_file, tmp_path):
+    from ikaros_py.sweep import load_spec, run_sweep
+    spec_file = tmp_path / "sweep.yaml"
+    spec_file.write_text(f"graph: {graph_file.name}\nticks: 60\nvariants:\n  a: {{walk.size: 2}}\nseeds: [0, 1]\n")
+    out = tmp_path / "out"
+    spec = load_spec(spec_file)
+    run_sweep(spec, out, workers=1, checkpoint_every=25)
+    run = out / "a" / "seed1"
+    whole = {s: np.asarray(v).tobytes() for s, v in load_recording(run).items()}
+    # interrupt it after its checkpoint at 50: the index says stopped, the recording was running
+    index = json.loads((out / "sweep.json").read_text())
+    index["runs"]["a/seed1"] = {"status": "stopped"}
+    (out / "sweep.json").write_text(json.dumps(index))
+    meta = json.loads((run / "meta.json").read_text())
+    meta.update(status="running", ticks_recorded=55)
+    (run / "meta.json").write_text(json.dumps(meta))
+    again = run_sweep(spec, out, workers=1, resume=True, checkpoint_every=25)
+    assert again["runs"]["a/seed1"]["status"] == "complete" and again["runs"]["a/seed0"] == index["runs"]["a/seed0"]
+    rec = load_recording(run)
+    assert rec.meta["resumed"][0]["tick"] == 50 and rec.ticks == 60
+    assert {s: np.asarray(v).tobytes() for s, v in rec.items()} == whole
