@@ -173,8 +173,12 @@ class Runtime:
             recorder.remove_file(old[1].name)
 
     def _versions(self) -> dict:
-        classes = {type(m) for m in self.built.modules.values()}
-        return distribution_versions({__name__.partition(".")[0]} | {c.__module__.partition(".")[0] for c in classes})
+        """The distribution versions of meta.json (computed once: reading metadata takes ~0.5 s)."""
+        if getattr(self, "_versions_seen", None) is None:
+            classes = {type(m) for m in self.built.modules.values()}
+            self._versions_seen = distribution_versions({__name__.partition(".")[0]} |
+                                                        {c.__module__.partition(".")[0] for c in classes})
+        return dict(self._versions_seen)
 
     def set_params(self, changes: dict) -> dict:
         """Change live parameters (``{"INSTANCE.PARAM": value}``) between ticks; all or nothing.

@@ -175,17 +175,19 @@ class _Reader:
     """Decodes nodes against the freshly built values, first only checking (``apply``
     False), then changing them in place (``apply`` True)."""
 
-    def __init__(self, npz, apply: bool):
-        self.npz, self.apply = npz, apply
+    def __init__(self, npz, apply: bool, cache: dict):
+        self.npz, self.apply, self.cache = npz, apply, cache
 
     def array(self, node, what) -> np.ndarray:
         key = node.get("array")
         if not isinstance(key, str) or key not in self.npz.files:
             raise _Bad(f"{what}: names array {shown(key)}, which the file does not hold")
-        try:
-            arr = self.npz[key]
-        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-            raise _Bad(f"{what}: array {key} cannot be read ({exc})") from None
+        arr = self.cache.get(key)
+        if arr is None:
+            try:
+                arr = self.cache[key] = self.npz[key]      # read once, for both passes
+            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+                raise _Bad(f"{what}: array {key} cannot be read ({exc})") from None
         if arr.dtype.str != node.get("dtype") or list(arr.shape) != node.get("shape"):
             raise _Bad(f"{what}: array {key} is {arr.dtype.str} {list(arr.shape)} but the file's index says "
                        f"{shown(node.get('dtype'))} {shown(node.get('shape'))}")
@@ -377,9 +379,7 @@ def write(path, index: dict, arrays: dict) -> Path:
                     with zf.open(f"{key}.npy", "w", force_zip64=True) as member:
                         np.lib.format.write_array(member, arr, allow_pickle=False)
                 zf.writestr(JSON_MEMBER, json.dumps(index, indent=1, allow_nan=False))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, path)      # atomic: a crash or a kill leaves the old file or the new one, never half
     except BaseException:
         try:
             os.unlink(tmp)
@@ -485,8 +485,9 @@ def load(runtime, path, only=None) -> dict:
                                   graph.instances[name].where)
             if ix.get("graph_digest") != graph_digest(graph):
                 raise f.error("the state was saved from another graph (its connections or tick_duration differ)")
+        cache: dict = {}
         for apply in (False, True):
-            reader = _Reader(f.npz, apply)
+            reader = _Reader(f.npz, apply, cache)
             for name in names:
                 _restore_instance(reader, f, name, built.modules[name], saved[name], built)
             if chosen is None:
