@@ -26,18 +26,19 @@ class ClassReport:
     problems: list = field(default_factory=list)     # things to fix
     notes: list = field(default_factory=list)        # what the checker could not try, and why
     ticked: int = 0
+    state_checked: bool = False                      # save -> load -> tick compared with an uninterrupted run
 
 
 SMALL = 8          # the size the checker gives a dimension an input leaves open (None)
 UNDECLARED = (2,)  # and the shape it feeds an input that declares none
 
 
-def _feed(cls) -> dict:
-    """Zeros for every required input: its declared shape, open dimensions made SMALL,
-    parameter-sized ones from the parameter's default."""
+def _feed(cls, optional: bool = False) -> dict:
+    """Zeros for every required input (``optional``: every input): its declared shape, open
+    dimensions made SMALL, parameter-sized ones from the parameter's default."""
     inputs = {}
     for name, decl in cls.inputs.items():
-        if decl.optional:
+        if decl.optional and not optional:
             continue
         shape = decl.shape
         if isinstance(shape, int):
@@ -89,7 +90,12 @@ def check_class(cls, ticks: int = 3) -> ClassReport:
         except RunError as exc:                 # names the module and says "raised in close()"
             report.problems.append(str(exc))
     if report.ticked == ticks and not report.problems:
-        check_state(cls, inputs, max(ticks, 2), report)
+        every = _feed(cls, optional=True)      # optional inputs too, so that more of the class runs
+        try:
+            ModuleHarness(cls, inputs=every).close()
+        except (GraphError, RunError):
+            every = inputs                     # they do not go together (either-or inputs): the required ones
+        check_state(cls, every, max(ticks, 2), report)
     return report
 
 
@@ -161,6 +167,7 @@ def check_state(cls, inputs: dict, ticks: int, report: ClassReport) -> None:
                     report.problems.append(f"after save -> load -> {ticks} ticks, attribute '{path}' differs "
                                            "from an uninterrupted run: declare it State, or Transient if it is "
                                            "scratch")
+                report.state_checked = True
             finally:
                 b.close()
     except (RunError, GraphError) as exc:

@@ -118,8 +118,12 @@ def _cmd_resume(args) -> int:
     from .runtime import Runtime, checkpoints
     from .state import StateFileError
     run_dir = Path(args.resume)
-    if args.graph is not None:
-        raise GraphError("--resume takes the graph and its settings from the run's meta.json: give no GRAPH",
+    given = [flag for flag, value in (("GRAPH", args.graph), ("--set", args.set), ("--plugin", args.plugin),
+                                      ("--replay", args.replay), ("--record", args.record),
+                                      ("--load-state", args.load_state), ("--save-state", args.save_state),
+                                      ("--ticks", args.ticks), ("--serve", args.serve)) if value]
+    if given:
+        raise GraphError(f"--resume takes the graph and its settings from the run's meta.json: drop {given[0]}",
                          "--resume")
     if not is_recording(run_dir):
         raise GraphError("--resume: not a recording", str(run_dir))
@@ -334,6 +338,8 @@ def cmd_check(args) -> int:
             print(f"{report.name}: {len(report.problems)} problem(s)")
         else:
             ran = f"built and ticked {report.ticked} times with its defaults" if report.ticked else "static checks pass"
+            if report.state_checked:
+                ran += "; save -> load -> tick as uninterrupted"
             print(f"{report.name}: ok ({ran})")
         for p in report.problems:
             print(f"  problem: {p}")

@@ -97,3 +97,14 @@ def test_any_save_point_continues_bit_for_bit(tmp_path_factory, k, m):
     for out, arr in a.outputs.items():
         assert arr.tobytes() == b.outputs[out].tobytes(), out
     _compare(a, b)
+
+
+@pytest.mark.parametrize("cls_name", ["Delay", "Noise", "RobotHead", "EpuckSim", "VisualFilter", "ColorTracker",
+                                      "MotionTracker", "TrackScene"])
+def test_check_passes_the_state_declaration_of_built_in_classes(cls_name):
+    """`ikaros-py check`'s state check on the built-ins that run with their defaults, on varied
+    inputs: no undeclared memory, save -> load -> tick as an uninterrupted tick."""
+    from ikaros_py.checker import check_class
+    from ikaros_py.plugins import Registry
+    report = check_class(Registry().get(cls_name))
+    assert report.problems == [] and report.state_checked, report
