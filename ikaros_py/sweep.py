@@ -336,9 +336,18 @@ def run_one(job: dict) -> dict:
             scratch = record = _scratch_dir(job.get("scratch"))
         rt = Runtime(graph, seed=job["seed"])
         try:
+            ticks, more = job["ticks"], {}
+            if job.get("checkpoint_every") and scratch is None:
+                more["checkpoint_every"] = job["checkpoint_every"]
+            at = _resume_from_checkpoint(rt, record) if job.get("resume") else None
+            if at is not None:               # sweep --resume: an interrupted run from its checkpoint
+                total = ticks if ticks is not None else graph.ticks
+                ticks = None if total is None else total - at
+                more["append_at"] = at
             # overwrite: a run folder is the sweep's, and may hold a user's files beside the recording
             # (overwrite never deletes what the recorder did not make)
-            ran = rt.run(job["ticks"], record=record, signals=job["signals"], overwrite=True)
+            ran = 0 if ticks is not None and ticks <= 0 else \
+                rt.run(ticks, record=record, signals=job["signals"], overwrite=True, **more)
         finally:
             rt.close()
         used, rows = results_rows(load_recording(record), job["results"])
@@ -382,6 +391,22 @@ def clean_scratch(out: Path) -> None:
         root.rmdir()
     except OSError:
         pass
+def _resume_from_checkpoint(rt, record) -> int | None:
+    """Load the newest checkpoint in ``record`` that loads; its tick, or None (none there)."""
+    from .runtime import checkpoints
+    for tick, path in reversed(checkpoints(record)):
+        try:
+            rt.load_state(path)
+        except GraphError:
+            continue
+        return tick
+    return None
+
+
+def _resumable(path: Path) -> bool:
+    """An interrupted run's recording with a checkpoint to continue from (sweep --resume)."""
+    from .runtime import checkpoints
+    return is_recording(path) and bool(checkpoints(path))
 
 
 # -- executors -------------------------------------------------------------------------------
@@ -690,11 +715,13 @@ def _raise_sigterm(signum, frame):
 # -- the sweep ----------------------------------------------------------------------------------
 def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progress: bool = False,
               overwrite: bool = False, resume: bool = False, record: bool = True, executor: str = "local",
-              address: str | None = None) -> dict:
+              address: str | None = None, checkpoint_every: int | None = None) -> dict:
     """Run every (variant, seed) of ``spec`` (from load_spec); returns the sweep index.
 
     ``resume`` skips runs already complete in ``out`` (the spec must be the same one; rows
-    missing from a results.csv deleted or cut short are made again from the recordings);
+    missing from a results.csv deleted or cut short are made again from the recordings) and
+    continues an interrupted one from its last checkpoint (``checkpoint_every`` N: each run
+    writes one into its recording every N ticks), appending to its recording;
     ``record=False`` keeps no recordings (results.csv still gets every row; the runs record
     into ``OUT/.ikaros-scratch``, removed as they end).  Raises Stopped on SIGINT/SIGTERM
     after stopping the running runs; what finished is in the index and in results.csv.
@@ -725,7 +752,7 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     try:
         previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None   # as it is now we hold it
         return _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp,
-                           previous)
+                           previous, checkpoint_every)
     finally:
         release_lock(lock)
 
@@ -774,7 +801,8 @@ def _wait_unlocked(path: Path, seconds: float | None = None) -> bool:
     return True
 
 
-def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp, previous):
+def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp, previous,
+                checkpoint_every):
     runs = runs_of(spec)
     by_id = {r.id: r for r in runs}
     done_before = _done_before(spec, out, previous) if resume and previous is not None else {}
@@ -790,8 +818,10 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
         for stale in [p for p in out.iterdir() if p.is_dir() and not p.is_symlink()
                       and p.name not in spec["variants"] and p.name in previous.get("variants", {})]:
             _remove_variant(stale)                   # variants of the sweep this one replaces
+    resumable = {r.id for r in todo if record and resume and _resumable(out / r.id)}   # from its checkpoint
     for run in todo:               # an older recording of a run about to be redone (made when it starts)
-        remove_recording(out / run.id)
+        if run.id not in resumable:
+            remove_recording(out / run.id)
     _write_tables(out, table, index)
     bar = _bar(len(runs), len(done_before)) if progress else None
     failures = 0
@@ -810,7 +840,8 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
                     if record:
                         folder = out / run.variant / f"seed{run.seed}"
                         _wait_unlocked(folder)
-                        prepare_directory(folder, overwrite=True)
+                        if run.id not in resumable:
+                            prepare_directory(folder, overwrite=True)
                 except GraphError as exc:        # a live writer holds it, a file is in the way: that run's
                     failures += 1
                     index["runs"][run.id] = {"status": "failed", "error": str(exc)}
@@ -818,7 +849,9 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
                     if bar is not None:
                         bar.update(1)
                     continue
-                where = pool.submit(run.id, _job(spec, run, ticks, out if record else None, scratch))
+                job = _job(spec, run, ticks, out if record else None, scratch)
+                job.update(checkpoint_every=checkpoint_every, resume=run.id in resumable)
+                where = pool.submit(run.id, job)
                 index["runs"][run.id] = where
                 _write_tables(out, None, index)
             stopped_by = None
