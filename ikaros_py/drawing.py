@@ -94,6 +94,9 @@ def write_drawing(graph: Graph, out) -> None:
         out.write_text(to_dot(graph))
     elif suffix in (".mmd", ".mermaid"):
         out.write_text(to_mermaid(graph))
+    elif suffix == ".svg":                  # the live page's diagram (ikaros_py/diagram.py)
+        from .diagram import to_svg
+        out.write_text(to_svg(graph), encoding="utf-8")
     elif suffix in (".png", ".svg", ".pdf"):
         dot = shutil.which("dot")
         if dot:

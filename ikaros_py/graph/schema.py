@@ -61,9 +61,14 @@ def views_schema() -> dict:
                                 {"type": "boolean"} if k == "closed" else color if k == "color" else
                                 {"type": "array", "items": {"type": "string"}} if k == "labels" else
                                 {"type": "string"} for k in LAYER_KEYS}}}}
+    known.update({k: {"type": "number"} for k in ("ymin", "ymax", "vmin", "vmax", "threshold")})
+    known.update({k: {"type": "number", "minimum": 0, "description": "place on the page, CSS px"}
+                  for k in ("x", "y", "width", "height")})
+    known["labels"] = {"type": "array", "items": {"type": "string"}, "description": "names of the rows"}
+    known["signal"] = {"type": "string", "description": "one output (heatmap/grid)"}
     widget = {"type": "object", "required": ["type"], "properties": known, "additionalProperties": False}
     return {"type": "array", "items": widget,
-            "description": "the live page's default widgets: plot, image, arena, table"}
+            "description": "the live page's default widgets: " + ", ".join(WIDGETS)}
 
 
 def _top_properties(module=None, connection=None) -> dict:

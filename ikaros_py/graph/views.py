@@ -28,6 +28,23 @@ Optional everywhere: ``title``, ``color`` (a CSS colour or a list, one per row o
 ``closed`` for polylines; ``window`` (seconds shown) and ``component`` (plot only this index
 of each signal's last axis, e.g. 0 for the x of [x, y] points) for plots.
 
+Five more widget types, after Ikaros's WebUI set::
+
+      - {type: bar, signals: [scout1.attentive_tracker.attention], labels: [guard 0, guard 1], ymin: 0, ymax: 1}
+      - {type: heatmap, signal: camera.grid, vmin: 0, vmax: 1}   # a 1-D or 2-D output, rows top down
+      - {type: raster, signals: ["scout*.attentive_tracker.visible"], window: 60}   # events over time
+      - {type: polar, signals: ["scout*.head.direction"]}        # angles, rad (0 = +x, counter-clockwise)
+      - {type: text, signals: [fusion.method_index], title: pooling}
+
+``bar``: one bar per element of each signal; ``heatmap`` (``grid`` is the same widget): one
+cell per element, coloured from ``vmin`` to ``vmax`` (default the values' range);
+``raster``: a mark at each sample where an element exceeds ``threshold`` (default 0.5),
+one row per element; ``polar``: a ray per element on the unit circle; ``text``: the
+values as text.  ``labels`` (plot, bar, raster, polar, table) name the rows of each
+signal's last axis (e.g. ``[guard 0, guard 1]`` for per-target outputs).  Plots and bars
+take a fixed ``ymin``/``ymax``.  Every widget may carry its place on the page, ``x``, ``y``,
+``width``, ``height`` (CSS pixels): the page's Save layout writes them.
+
 The loader checks the structure and that every name exists (``file:line: ...``); the
 page resolves patterns against the built outputs (:func:`resolve_views`).
 """
@@ -40,12 +57,18 @@ from ..errors import GraphError, did_you_mean
 from .yaml_lines import line_of
 
 WIDGETS = {
-    "plot": {"signals": True, "window": False, "component": False},
-    "table": {"signals": True},
+    "plot": {"signals": True, "window": False, "component": False, "labels": False, "ymin": False, "ymax": False},
+    "table": {"signals": True, "labels": False},
     "image": {"image": True, "overlays": False},
     "arena": {"bounds": False, "layers": True},
+    "bar": {"signals": True, "labels": False, "ymin": False, "ymax": False},
+    "heatmap": {"signal": True, "vmin": False, "vmax": False},
+    "grid": {"signal": True, "vmin": False, "vmax": False},
+    "raster": {"signals": True, "window": False, "labels": False, "threshold": False},
+    "polar": {"signals": True, "labels": False},
+    "text": {"signals": True, "labels": False},
 }
-COMMON_KEYS = ("type", "title")
+COMMON_KEYS = ("type", "title", "x", "y", "width", "height")
 LAYER_KINDS = ("rects", "polylines", "polygons", "bodies", "points")
 LAYER_KEYS = ("kind", "output", "param", "color", "label", "labels", "radius", "marker", "closed")
 OVERLAY_KEYS = ("output", "color", "label", "marker", "size")
@@ -62,7 +85,7 @@ def check_views(views, file, doc_line, prefix, outputs, params) -> list[dict]:
     if views is None:
         return []
     if not isinstance(views, list):
-        raise GraphError("'views' must be a list of widgets ({type: plot|image|arena|table, ...})",
+        raise GraphError(f"'views' must be a list of widgets ({{type: {'|'.join(WIDGETS)}, ...}})",
                          file, doc_line)
     checked = []
     for i, view in enumerate(views):
@@ -116,6 +139,27 @@ class _Checker:
                 self.fail(f"'component' must be an index >= 0 along the signals' last axis, got {c!r}",
                           view, "component")
             out["component"] = c
+        if "signal" in view:
+            out["signal"] = self.output(view, "signal", pattern=False)
+        for key in ("ymin", "ymax", "vmin", "vmax", "threshold"):
+            if key in view:
+                out[key] = self.number(view, key)
+        for lo, hi in (("ymin", "ymax"), ("vmin", "vmax")):
+            if lo in out and hi in out and not out[lo] < out[hi]:
+                self.fail(f"'{lo}' must be below '{hi}', got {out[lo]} and {out[hi]}", view, lo)
+        for key in ("x", "y", "width", "height"):
+            if key in view:
+                value = view[key]
+                if not _number(value) or value < 0 or value > 100000 or (key in ("width", "height") and value < 40):
+                    self.fail(f"'{key}' is a place on the page in CSS pixels (0..100000, a size >= 40), "
+                              f"got {value!r}", view, key)
+                out[key] = int(round(value))
+        if "labels" in view:
+            labels = view["labels"]
+            if not (isinstance(labels, list) and all(isinstance(v, str) for v in labels)):
+                self.fail("'labels' must be a list of strings (one per row of the signals' last axis)",
+                          view, "labels")
+            out["labels"] = list(labels)
         if "image" in view:
             out["image"] = self.output(view, "image", pattern=False)
         if "overlays" in view:
@@ -246,6 +290,8 @@ def resolve_views(views, output_names, param_value) -> list[dict]:
             v["signals"] = [n for p in v["signals"] for n in expand(p)]
         if "image" in v:
             v["available"] = v["image"] in names
+        if "signal" in v:
+            v["available"] = v["signal"] in names
         if "overlays" in v:
             v["overlays"] = [dict(o, outputs=expand(o["output"])) for o in v["overlays"]]
         if "layers" in v:

@@ -8,7 +8,9 @@ Routes (``source`` is a :class:`~.bridge.LiveBridge` or a :class:`~.replay.Repla
 ``GET /api/graph``         modules, groups, connections (with delays), outputs, views
 ``GET /api/outputs``       ``?names=a.b,c.d`` → ``{"a.b": {"shape", "dtype", "value"}, ...}``
 ``GET /api/image/N.png``   an image output (``.jpg`` too), encoded here, off the tick path
-``GET /api/history``       view only: ``?names=...&seconds=S``, the last S seconds up to the cursor
+``GET /api/history``       ``?names=...&seconds=S``: the last S s (simulated) up to the cursor, or
+                           in a live run up to now (the bridge keeps 60 s of every viewed output)
+``GET /api/diagram.svg``   the graph drawn (ikaros_py/diagram.py); ``?expand=all`` or ``=G1,G2``
 ``POST /api/control``      ``{"action": play|pause|step|stop}`` (+ ``realtime``; in view
                            ``seek`` with ``tick``, ``open`` with ``variant``, ``speed``)
 ``GET /api/params``        every run-time (live) parameter with its value
@@ -107,7 +109,7 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
     def history(request):
         names = [n for n in request.query_params.get("names", "").split(",") if n]
         if not hasattr(source, "history"):
-            return _error("history is served for recordings (ikaros-py view); a live page keeps its own", 404)
+            return _error("this source keeps no history", 404)
         try:
             seconds = float(request.query_params.get("seconds", "20"))
         except ValueError:
@@ -134,7 +136,19 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
             return _error(exc.message)
         return _Json({"applied": applied, "tick": source.state_dict()["tick"]})
 
+    # -- the diagram (issue 21): the same SVG as `ikaros-py graph -o x.svg` ---------------
+    def diagram(request):
+        graph = source.diagram_graph()
+        if graph is None:
+            return _error("the recorded graph file is gone or has changed since: no diagram", 404)
+        expand = request.query_params.get("expand", "")
+        opened = "all" if expand == "all" else {g for g in expand.split(",") if g in graph.groups}
+        from ..diagram import to_svg
+        svg = to_svg(graph, opened, colors=source.graph().get("colors"))
+        return Response(svg, media_type="image/svg+xml", headers={"Cache-Control": "no-store"})
+
     routes = [
+        Route("/api/diagram.svg", diagram),
         Route("/", page),
         Route("/index.html", page),
         Route("/static/{name:str}", _checked_static(page)),

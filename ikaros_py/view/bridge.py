@@ -13,9 +13,18 @@ thread, the bridge
 
 The server side (:meth:`control`, :meth:`outputs`, :meth:`set_params`) only reads the
 latest snapshot or queues a request and waits for the loop to acknowledge it.
+
+History (``GET /api/history``): every snapshot's small outputs (at most
+``HISTORY_ELEMENTS`` elements each: not images) are kept, by reference (the snapshot's
+copies: nothing more is copied), for the last ``HISTORY_SECONDS`` of simulated time and
+at most ``HISTORY_SNAPSHOTS`` snapshots, with at most ``HISTORY_BYTES`` in all (the
+largest outputs are left out of a snapshot's history first).  So a page opened mid-run
+draws what a page polling from the start would have drawn.  The outputs the graph's
+``views:`` show are copied from the first tick; an output a client opens, from then on.
 """
 from __future__ import annotations
 
+import collections
 import threading
 import time
 
@@ -28,6 +37,11 @@ SNAPSHOT_HZ = 10.0
 BATCH_SECONDS = 0.02       # a control or a snapshot is never more than this late
 WATCH_SECONDS = 3.0        # an output nobody asked for in this long is no longer copied
 REQUEST_TIMEOUT = 5.0
+HISTORY_SECONDS = 60.0     # simulated time kept for the plots of a page opened mid-run
+HISTORY_SNAPSHOTS = 600    # 60 s at SNAPSHOT_HZ in real time
+HISTORY_ELEMENTS = 4096    # an output larger than this (an image) has no history
+HISTORY_BYTES = 64 * 2**20  # in all: 600 snapshots of at most ~110 KB each
+HISTORY_POINTS = 400       # rows per answer at most (evenly strided), as a replay's
 
 
 class Snapshot:
@@ -62,6 +76,9 @@ class LiveBridge:
         self.ticks_per_s = 0.0
         self._pace = None               # (Pacer, tick it started at) while running in real time
         self._graph_json = None
+        self._history: collections.deque = collections.deque(maxlen=HISTORY_SNAPSHOTS)  # (time s, {name: array})
+        for name in self._view_outputs():
+            self._watch.setdefault(name, float("inf"))
 
     # -- the loop's side ---------------------------------------------------------------
     def next_batch(self, rt, n: int) -> int:
@@ -118,7 +135,37 @@ class LiveBridge:
         values = {n: outputs[n].copy() for n in self._watch}
         self.snapshot = Snapshot(rt.clock.tick, values, now)
         self._new_names = False
+        self._keep_history(rt, values)
         self._cond.notify_all()
+
+    def _keep_history(self, rt, values):
+        """Append this snapshot's small outputs to the history (references, no copy)."""
+        t = (rt.clock.tick - 1) * rt.clock.dt
+        small = sorted((v.nbytes, n) for n, v in values.items() if v.size <= HISTORY_ELEMENTS)
+        budget, kept = HISTORY_BYTES // HISTORY_SNAPSHOTS, {}
+        for nbytes, n in small:                 # the smallest first: the largest are left out
+            if nbytes > budget:
+                break
+            budget -= nbytes
+            kept[n] = values[n]
+        h = self._history
+        while h and h[-1][0] >= t:              # the same tick again (a pause), or an older one
+            h.pop()
+        h.append((t, kept))
+        while h and h[0][0] < t - HISTORY_SECONDS:
+            h.popleft()
+
+    def _view_outputs(self) -> list:
+        """The small outputs the graph's views show (copied and kept from the first tick)."""
+        names = set()
+        for view in self.graph()["views"]:
+            names.update(view.get("signals", []))
+            if view.get("signal"):
+                names.add(view["signal"])
+            for part in view.get("layers", []) + view.get("overlays", []):
+                names.update(part.get("outputs", []))
+        outputs = self.rt.built.outputs
+        return sorted(n for n in names if n in outputs and outputs[n].size <= HISTORY_ELEMENTS)
 
     def _apply_edits(self, rt):
         for edit in self._edits:
@@ -216,6 +263,34 @@ class LiveBridge:
             snap = self.snapshot
         return snap.tick, {n: snap.values[n] for n in names}, (snap.tick - 1) * self.rt.clock.dt
 
+    def history(self, names, seconds: float, points: int = HISTORY_POINTS) -> dict:
+        """The kept values of ``names`` over the last ``seconds`` (simulated) up to now:
+        ``{"time": [s, ...], "values": {name: (rows, elements) array}}``, NaN where an
+        output was not yet kept; an output not kept so far is kept from now on."""
+        unknown = [n for n in names if n not in self.rt.built.outputs]
+        if unknown:
+            raise KeyError(unknown[0])
+        now = time.perf_counter()
+        with self._cond:
+            for n in names:
+                if self._watch.get(n) != float("inf"):
+                    self._watch[n] = now
+            rows = list(self._history)
+        if rows:
+            rows = [r for r in rows if r[0] >= rows[-1][0] - seconds]
+            stride = max(1, -(-len(rows) // max(1, points)))
+            rows = rows[::-1][::stride][::-1]          # always the latest
+        outputs = self.rt.built.outputs
+        values = {}
+        for n in names:
+            width = outputs[n].size
+            table = np.full((len(rows), width), np.nan)
+            for i, (_, kept) in enumerate(rows):
+                if n in kept:
+                    table[i] = kept[n].reshape(-1)
+            values[n] = table
+        return {"time": [t for t, _ in rows], "values": values}
+
     def set_params(self, changes) -> dict:
         """Queue an edit for the loop; wait until it is applied or refused (GraphError)."""
         with self._cond:
@@ -240,10 +315,15 @@ class LiveBridge:
                                         {n: i.params for n, i in g.instances.items()})
         return self._graph_json
 
+    def diagram_graph(self):
+        """The running graph's description (for ``/api/diagram.svg``)."""
+        return self.rt.graph
+
     def params(self) -> dict:
-        from ..live import live_values
+        from ..live import live_parameters, live_values
         with self._cond:                 # values change only between ticks, under this lock
-            return live_values(self.rt.built)
+            return with_bounds(live_values(self.rt.built),
+                               {k: d for k, (_, _, d) in live_parameters(self.rt.built).items()})
 
     def _wait(self, predicate) -> bool:
         """Wait (holding the condition) until predicate() or the loop ends; True if it holds."""
@@ -254,6 +334,15 @@ class LiveBridge:
                 return predicate()
             self._cond.wait(min(left, 0.1))
         return True
+
+
+def with_bounds(values: dict, decls: dict) -> dict:
+    """Each live parameter's entry with its declared ``min``/``max`` (for the page's sliders)."""
+    for key, entry in values.items():
+        decl = decls.get(key)
+        if decl is not None:
+            entry["min"], entry["max"] = decl.min, decl.max
+    return values
 
 
 def array_json(arr: np.ndarray) -> dict:

@@ -28,7 +28,10 @@ def describe_graph(graph, shapes: dict, views=None) -> dict:
                    for n, outs in by_inst.items()]
         names = sorted({m["group"] for m in modules if m["group"]})
         groups = [{"name": g, "file": ""} for g in names]
+    from ..diagram import unit_colors, unit_of
+    colors = unit_colors(graph, views or [], units=[unit_of(m["name"]) for m in modules])
     return {"path": None if graph is None else graph.path,
+            "colors": colors,
             "tick_duration": None if graph is None else graph.tick_duration,
             "modules": modules, "groups": groups, "connections": connections,
             "outputs": {n: {"shape": list(s), "dtype": d} for n, (s, d) in shapes.items()},

@@ -183,12 +183,16 @@ class ReplaySource:
                         if decl.live:
                             value = meta.get("params", {}).get(name, {}).get(p)
                             out[f"{name}.{p}"] = {"value": value, "type": decl.describe_type(), "doc": decl.doc,
-                                                  "choices": decl.choices}
+                                                  "choices": decl.choices, "min": decl.min, "max": decl.max}
             for change in meta.get("param_changes", []):
                 if change["tick"] <= self.start + self.cursor:
                     for key, value in change["values"].items():
                         out.setdefault(key, {})["value"] = value
             return out
+
+    def diagram_graph(self):
+        """The recorded graph (for ``/api/diagram.svg``), or None if its file is gone or changed."""
+        return self.graph_spec
 
     def set_params(self, changes) -> dict:
         raise GraphError("this is a recording: its parameters cannot change (run the graph with --serve)")

@@ -93,7 +93,8 @@ def test_bad_requests(served):
     assert call(base, "/api/image/picture.image.gif")[0] == 404
     assert call(base, "/api/control", {"action": "jump"})[0] == 400
     assert call(base, "/api/control", {"action": "seek", "tick": 3})[0] == 400   # only in view
-    assert call(base, "/api/history?names=ramp.y")[0] == 404                     # only in view
+    assert call(base, "/api/history?names=ramp.nope")[0] == 404                  # live runs keep history too
+    assert call(base, "/api/history?names=ramp.y&seconds=-1")[0] == 400
     assert call(base, "/etc/passwd")[0] == 404 and call(base, "/static/../../pyproject.toml")[0] == 404
     status, body, _ = call(base, "/static/app.js")
     assert status == 200 and len(body) > 0
