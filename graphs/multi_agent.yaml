@@ -85,18 +85,26 @@ record:
   - fusion_error.error
 # The live page (ikaros-py run graphs/multi_agent.yaml --serve): Fig. 5 live and the errors of Fig. 6.
 views:
+  # colours: one per scout group (and per top-level module), the same in every widget and the
+  # page's diagram; fusion takes the green its pooled prediction is drawn in
   - type: arena
-    title: "Fig. 5: guards (red), scouts (blue) and their visual fields, predictions (x), pooled (o)"
+    title: "Fig. 5: guards (red), each scout in its colour with its visual field and predictions (x), pooled (o)"
     bounds: [-1, -1, 1, 1]
     layers:
       - {kind: rects, param: obstacles, color: "#555"}
       - {kind: polylines, param: sim.paths, closed: true, color: "#e8a0a0"}
-      - {kind: polygons, output: "scout*.visual_filter.field", color: "#4f8fd6"}
+      - {kind: polygons, output: "scout*.visual_filter.field", label: visual field}
       - {kind: bodies, output: sim.poses, radius: 0.037,
          color: ["#d62728", "#d62728", "#1f77b4", "#1f77b4", "#1f77b4", "#1f77b4"],
          labels: [guard 0, guard 1, scout1, scout2, scout3, scout4]}
-      - {kind: points, output: "scout*.attentive_tracker.prediction", marker: cross, color: "#1f77b4"}
-      - {kind: points, output: fusion.prediction, marker: circle, color: "#2ca02c"}
-  - {type: plot, title: "prediction error, m (Fig. 6)", window: 60, signals: ["scout*.error.error", fusion_error.error]}
-  - {type: plot, title: "certainty", window: 60, signals: ["scout*.attentive_tracker.certainty", fusion.certainty]}
+      - {kind: points, output: "scout*.attentive_tracker.prediction", marker: cross, label: "scout's prediction"}
+      - {kind: points, output: fusion.prediction, marker: circle, color: "#2ca02c", label: pooled prediction}
+  - {type: plot, title: "prediction error, m (Fig. 6)", window: 60, labels: [guard 0, guard 1],
+     signals: ["scout*.error.error", fusion_error.error]}
+  - {type: plot, title: "certainty", window: 60, labels: [guard 0, guard 1],
+     signals: ["scout*.attentive_tracker.certainty", fusion.certainty]}
+  - {type: raster, title: "guard in sight", window: 60, labels: [guard 0, guard 1],
+     signals: ["scout*.attentive_tracker.visible"]}
+  - {type: polar, title: "head directions, rad", signals: ["scout*.head.direction"]}
+  - {type: heatmap, title: "fusion weights (rows: scouts, columns: guards)", signal: fusion.weights, vmin: 0, vmax: 1}
   - {type: table, title: scouts, signals: ["scout*.epistemic_action.mode", "scout*.head.direction", sim.laps]}

@@ -182,7 +182,7 @@ def _port_y(block: _Block, names: list, name: str) -> float:
 
 def to_svg(graph: Graph, expand="all", colors: dict | None = None, margin: float = 16) -> str:
     """The diagram as an SVG document (``expand``: "all" or the set of open groups)."""
-    colors = unit_colors(graph) if colors is None else colors
+    colors = unit_colors(graph, graph.views) if colors is None else colors
     top, where = layout(graph, expand)
     width, height = top.w + 2 * margin, top.h + 2 * margin + 14
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" id="graph-diagram" width="{width:.0f}" '

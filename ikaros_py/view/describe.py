@@ -10,12 +10,13 @@ def describe_graph(graph, shapes: dict, views=None) -> dict:
     ``shapes``: the outputs that can be shown, name -> (shape, dtype name): a run's every
     output, or a recording's signals.  ``views``: the widgets (default: the graph's).
     """
+    from ..recording import jsonable
     modules, connections, groups, params = [], [], [], {}
     if graph is not None:
         for name, inst in graph.instances.items():
             modules.append({"name": name, "class": inst.class_name, "group": inst.group,
                             "outputs": [f"{name}.{o}" for o in inst.cls.outputs if f"{name}.{o}" in shapes],
-                            "inputs": list(inst.cls.inputs)})
+                            "inputs": list(inst.cls.inputs), "params": jsonable(inst.params)})
             params[name] = inst.params
         connections = [{"from": c.source_port, "to": c.target_port, "delay": c.delay} for c in graph.connections]
         groups = [{"name": g.name, "file": g.file} for g in graph.groups.values()]
