@@ -80,7 +80,8 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     assert all(name in tree for name in ("ramp", "picture", "noise", "Ramp", "Picture"))
     assert page.locator(".widget").count() == 3                    # the graph's views, without clicking
 
-    # pick an output: a plot of it appears and fills while the graph ticks
+    # pick an output (in the diagram, a module, then its output): a plot of it appears and fills
+    page.click("svg#graph-diagram [data-module='noise']")
     page.click("[data-output='noise.y']")
     plot = page.locator(".widget.plot[data-signals='noise.y']")
     assert plot.count() == 1

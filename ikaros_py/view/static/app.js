@@ -17,7 +17,7 @@ const SIZES = { plot: [560, 290], arena: [540, 610], image: [560, 480], table: [
 
 const S = { graph: null, state: null, widgets: [], lastTick: null, dirty: true, seeking: false, params: {},
             expand: QUERY.get("expand") === "all" ? "all" : new Set((QUERY.get("expand") || "").split(",").filter(Boolean)),
-            timers: [], failures: 0, ended: false, marks: "" };
+            timers: [], failures: 0, ended: false, marks: "", z: 1 };
 
 async function api(path, body) {
   const headers = {};
@@ -103,11 +103,14 @@ class Widget {
     this.body = el("div", { class: "wbody" });
     this.readout = el("div", { class: "readout", "data-readout": "" });
     this.legend = el("div", { class: "legend" });
-    this.root.append(close, this.head, this.controls, this.body, this.legend, this.readout);
+    this.grip = el("div", { class: "grip", "data-action": "resize", title: "drag to resize" });
+    this.root.append(close, this.head, this.controls, this.body, this.legend, this.readout, this.grip);
     const [w, h] = SIZES[spec.type] || [420, 260];
     this.root.style.width = (spec.width || w) + "px";
     this.root.style.height = (spec.height || h) + "px";
     dragToMove(this);
+    dragToResize(this);
+    this.root.addEventListener("pointerdown", () => { this.root.style.zIndex = String(++S.z); }, true);
   }
   names() { return []; }
   update() {}
@@ -699,6 +702,23 @@ function dragToMove(w) {
     };
     const up = () => {
       r.classList.remove("dragging"); fitContainer();
+      window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+    };
+    window.addEventListener("pointermove", move);
+    window.addEventListener("pointerup", up);
+  });
+}
+
+function dragToResize(w) {
+  w.grip.addEventListener("pointerdown", (e) => {
+    e.preventDefault(); e.stopPropagation();
+    const r = w.root, x0 = e.clientX, y0 = e.clientY, w0 = r.offsetWidth, h0 = r.offsetHeight;
+    const move = (ev) => {
+      r.style.width = Math.max(160, w0 + ev.clientX - x0) + "px";
+      r.style.height = Math.max(120, h0 + ev.clientY - y0) + "px";
+    };
+    const up = () => {
+      fitContainer();
       window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
     };
     window.addEventListener("pointermove", move);
