@@ -211,6 +211,8 @@ class LiveBridge:
                 self.stop_reason = "stopped from the page"
                 self.end_reason = self.end_reason or self.stop_reason
                 self.state = "stopped"
+                self._cond.notify_all()
+                self._wait(lambda: self.finished)     # answer with the final tick (the loop ends within a batch)
             elif self.finished:
                 if action in ("play", "pause", "step", "realtime"):
                     raise ValueError("the run has ended; nothing more to run")

@@ -789,7 +789,12 @@ async function loadDiagram() {
   const expand = S.expand === "all" ? "all" : [...S.expand].join(",");
   const r = await api("/api/diagram.svg?expand=" + encodeURIComponent(expand));
   const box = $("tree");
-  if (!r.ok) { box.replaceChildren(el("p", { class: "hint" }, r.data.error || "no diagram")); return; }
+  if (!r.ok) {                       // a recording whose graph file is gone: its modules as a list
+    box.replaceChildren(el("p", { class: "hint" }, (r.data && r.data.error) || "no diagram"),
+      ...S.graph.modules.map((m) => el("div", { class: "module", "data-module": m.name, onclick: () => showNode(m.name) },
+        el("b", {}, m.name), " ", el("span", { class: "cls" }, m.class))));
+    return;
+  }
   box.innerHTML = r.data;            // the server's own drawing; every name in it is escaped there
   const svg = box.querySelector("svg");
   svg.addEventListener("click", (e) => {
@@ -994,6 +999,7 @@ async function poll(final) {
     S.failures = 0;
     if (S.ended && !final) { polling = false; return poll(true); }   // the final values, once
   } catch (e) {
+    if (S.ended) return;              // the server closed after the run ended: nothing more to ask
     S.failures += 1;
     message("lost the connection to the server" + (S.failures >= 3 ? "; the page no longer polls" : ""));
     if (S.failures >= 3) { S.ended = true; stopPolling(); }
