@@ -295,6 +295,10 @@ class PlotWidget extends Widget {
 }
 
 class RasterWidget extends PlotWidget {    // events over time: a mark where an element exceeds the threshold
+  constructor(spec) {
+    super(spec);
+    for (const k of ["ymin", "ymax"]) this.controls.querySelector(`[data-control=${k}]`).parentElement.remove();
+  }
   draw(now) {
     if (now !== undefined) this.now = now;
     const g = this.cv.getContext("2d"), W = this.cv.width, H = this.cv.height, L = 130, R = 8, T = 6, B = 20;
