@@ -1,9 +1,12 @@
 """What ``GET /api/graph`` returns: modules, groups, connections, outputs and views, as JSON."""
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 from ..errors import GraphError, shown
 from ..graph.views import resolve_views
-from ..parameters import is_integer
+from ..parameters import is_integer, is_number
 
 
 def describe_graph(graph, shapes: dict, views=None) -> dict:
@@ -12,12 +15,13 @@ def describe_graph(graph, shapes: dict, views=None) -> dict:
     ``shapes``: the outputs that can be shown, name -> (shape, dtype name): a run's every
     output, or a recording's signals.  ``views``: the widgets (default: the graph's).
     """
+    from ..recording import jsonable
     modules, connections, groups, params = [], [], [], {}
     if graph is not None:
         for name, inst in graph.instances.items():
             modules.append({"name": name, "class": inst.class_name, "group": inst.group,
                             "outputs": [f"{name}.{o}" for o in inst.cls.outputs if f"{name}.{o}" in shapes],
-                            "inputs": list(inst.cls.inputs)})
+                            "inputs": list(inst.cls.inputs), "params": jsonable(inst.params)})
             params[name] = inst.params
         connections = [{"from": c.source_port, "to": c.target_port, "delay": c.delay} for c in graph.connections]
         groups = [{"name": g.name, "file": g.file} for g in graph.groups.values()]
@@ -30,7 +34,10 @@ def describe_graph(graph, shapes: dict, views=None) -> dict:
                    for n, outs in by_inst.items()]
         names = sorted({m["group"] for m in modules if m["group"]})
         groups = [{"name": g, "file": ""} for g in names]
+    from ..diagram import unit_colors, unit_of
+    colors = unit_colors(graph, views or [], units=[unit_of(m["name"]) for m in modules])
     return {"path": None if graph is None else graph.path,
+            "colors": colors,
             "tick_duration": None if graph is None else graph.tick_duration,
             "modules": modules, "groups": groups, "connections": connections,
             "outputs": {n: {"shape": list(s), "dtype": d} for n, (s, d) in shapes.items()},
@@ -69,7 +76,7 @@ def recorded_description(graph) -> dict:
         for p, decl in inst.cls.parameters.items():
             if decl.live:
                 live[f"{name}.{p}"] = {"type": decl.describe_type(), "doc": decl.doc or "",
-                                       "choices": decl.choices}
+                                       "choices": decl.choices, "min": decl.min, "max": decl.max}
     return strict_json({"path": graph.path, "modules": modules,
                         "groups": [{"name": g.name, "file": g.file} for g in graph.groups.values()],
                         "connections": [{"from": c.source_port, "to": c.target_port, "delay": c.delay}
@@ -127,8 +134,14 @@ def check_description(desc, where: str) -> dict:
         choices = decl.get("choices")
         if choices is not None and not isinstance(choices, list):
             bad(f"live.{key}.choices", f"must be a list or null, got {shown(choices)}")
+        bounds = {}
+        for end in ("min", "max"):
+            v = decl.get(end)
+            if v is not None and not (is_number(v) and math.isfinite(v)):
+                bad(f"live.{key}.{end}", f"must be a finite number or null, got {shown(v)}")
+            bounds[end] = v
         checked_live[key] = {"type": text(decl.get("type", ""), f"live.{key}.type"),
-                             "doc": text(decl.get("doc", ""), f"live.{key}.doc"), "choices": choices}
+                             "doc": text(decl.get("doc", ""), f"live.{key}.doc"), "choices": choices, **bounds}
     return {"path": desc.get("path"), "modules": modules, "groups": groups, "connections": connections,
             "live": checked_live}
 
@@ -139,6 +152,63 @@ def describe_recorded(desc: dict | None, shapes: dict, tick_duration: float, vie
     base = describe_graph(None, shapes, views=views)
     if desc is None:
         return dict(base, tick_duration=tick_duration)
+    from ..diagram import unit_colors, unit_of
     modules = [dict(m, outputs=[o for o in m["outputs"] if o in shapes]) for m in desc["modules"]]
+    colors = unit_colors(RecordedGraph(desc, views), views or [], units=[unit_of(m["name"]) for m in modules])
     return dict(base, path=desc["path"], tick_duration=tick_duration, modules=modules, groups=desc["groups"],
-                connections=desc["connections"])
+                connections=desc["connections"], colors=colors)
+
+
+# -- the recorded description as the diagram reads a graph -------------------------------------
+class _Ports:
+    """A module class as far as the diagram needs one: its port names, in declaration order."""
+
+    def __init__(self, outputs, inputs):
+        self.outputs = dict.fromkeys(outputs)
+        self.inputs = dict.fromkeys(inputs)
+
+
+@dataclass
+class _RecordedInstance:
+    name: str
+    class_name: str
+    group: str
+    cls: _Ports
+
+
+@dataclass
+class _RecordedConnection:
+    source: str
+    output: str
+    target: str
+    input: str
+    delay: int
+
+    @property
+    def source_port(self) -> str:
+        return f"{self.source}.{self.output}"
+
+    @property
+    def target_port(self) -> str:
+        return f"{self.target}.{self.input}"
+
+
+class RecordedGraph:
+    """What ``diagram.py`` reads of a Graph (instances, groups, connections, views, path),
+    made from a recording's checked ``description``: ``view`` draws the diagram without
+    loading the graph file or importing a plugin."""
+
+    def __init__(self, desc: dict, views=None):
+        self.path = desc.get("path")
+        self.views = list(views or [])
+        self.instances = {}
+        for m in desc["modules"]:
+            prefix = m["name"] + "."
+            outs = [o[len(prefix):] if o.startswith(prefix) else o for o in m["outputs"]]
+            self.instances[m["name"]] = _RecordedInstance(m["name"], m["class"], m["group"], _Ports(outs, m["inputs"]))
+        self.groups = {g["name"]: g for g in desc["groups"]}
+        self.connections = []
+        for c in desc["connections"]:
+            (src, _, out), (dst, _, inp) = c["from"].rpartition("."), c["to"].rpartition(".")
+            if src in self.instances and dst in self.instances:
+                self.connections.append(_RecordedConnection(src, out, dst, inp, c["delay"]))

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import GraphError
 from ..recording import is_recording, load_recording
-from .describe import check_description, describe_recorded, resolved
+from .describe import RecordedGraph, check_description, describe_recorded, resolved
 
 RELOAD_SECONDS = 1.0
 
@@ -215,6 +215,13 @@ class ReplaySource:
                     for key, value in change["values"].items():
                         out.setdefault(key, {})["value"] = value
             return out
+
+    def diagram_graph(self):
+        """The recorded description as the diagram reads a graph (for ``/api/diagram.svg``), or
+        None for a recording that has none (made before descriptions were recorded)."""
+        if self.description is None:
+            return None
+        return RecordedGraph(self.description, self.rec.meta.get("views"))
 
     def set_params(self, changes) -> dict:
         raise GraphError("this is a recording: its parameters cannot change (run the graph with --serve)")

@@ -102,7 +102,8 @@ def test_view_executes_no_code_and_shows_the_recorded_description(tmp_path):
     assert not marker.exists() and imported == []
     assert [(m["name"], m["class"]) for m in graph["modules"]] == [("g", "GatedTick")]
     assert set(graph["outputs"]) == {"g.y", "g.other"}
-    assert params == {"g.gain": {"type": "float, live", "doc": "slope per tick", "choices": None, "value": 1.0}}
+    assert params == {"g.gain": {"type": "float, live", "doc": "slope per tick", "choices": None, "min": None,
+                                 "max": None, "value": 1.0}}
 
 
 def test_1100_clients_that_never_finish_their_headers_do_not_silence_the_server(tmp_path):
