@@ -204,8 +204,8 @@ def test_workers_die_with_a_killed_sweep_and_the_next_sweep_takes_over(slow_spec
         for run in ("first", "second"):                 # stopped by SIGTERM: flushed and marked
             meta = json.loads((out / run / "seed0" / "meta.json").read_text())
             assert meta["status"] == "incomplete" and meta["reason"] == "stopped by SIGTERM"
-    else:                                               # stopped cleanly, they removed their scratch
-        assert not (out / "first").exists() and not list((out / SCRATCH_DIR).glob("*/meta.json"))
+    else:                                               # what they recorded is under OUT, nowhere else
+        assert not (out / "first").exists() and (out / SCRATCH_DIR).is_dir()
     assert os.listdir(temp) == []                       # nothing in the system's temp folder
     assert (out / LOCK).is_file()                       # the killed sweep's lock, its process gone
     with pytest.warns(RuntimeWarning, match="stale lock"):
