@@ -83,10 +83,10 @@ def cap(message: str, limit: int = MESSAGE_LIMIT) -> str:
 
 
 def is_foreign_failure(exc: BaseException) -> bool:
-    """Whether ``exc``, raised by someone else's code (a plugin's import, tick or close), is
-    that code's failure to report: anything but KeyboardInterrupt (Ctrl-C keeps its meaning)
-    and the kernel's own errors, including ``sys.exit()`` and BaseException subclasses that
-    are not Exceptions."""
+    """Whether ``exc``, raised inside a module's tick, is that module's failure to report (a
+    RunError naming it): anything but KeyboardInterrupt (Ctrl-C keeps its meaning) and the
+    kernel's own errors, so ``sys.exit()`` and BaseException subclasses that are not
+    Exceptions too."""
     return not isinstance(exc, (KeyboardInterrupt, IkarosError))
 
 

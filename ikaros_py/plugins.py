@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GraphError, describe_exception, did_you_mean, is_foreign_failure
+from .errors import GraphError, describe_exception, did_you_mean
 from .module import BINDING_ATTRIBUTE, Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
@@ -197,7 +197,7 @@ class Registry:
         except GraphError:
             raise
         except BaseException as exc:    # sys.exit() in a plugin must not decide our exit code
-            if not is_foreign_failure(exc):
+            if isinstance(exc, KeyboardInterrupt):    # Ctrl-C keeps its meaning; the rest is theirs
                 raise
             raise GraphError(f"module class '{name}' ({self.origin(name)}) failed to load: "
                              f"{_exc_summary(exc)}", file, line) from None
@@ -253,14 +253,14 @@ def import_plugin(spec, base_dir=None, file=None, line=None):
             module_spec.loader.exec_module(module)
         except BaseException as exc:  # any import failure is the plugin's, reported with its place
             sys.modules.pop(mod_name, None)
-            if not is_foreign_failure(exc):
+            if isinstance(exc, KeyboardInterrupt):    # Ctrl-C keeps its meaning; the rest is theirs
                 raise
             raise GraphError(f"plugin {path} failed to import: {_exc_summary(exc, path)}", file, line) from None
         return module, str(path)
     try:
         module = importlib.import_module(spec)
     except BaseException as exc:
-        if not is_foreign_failure(exc):
+        if isinstance(exc, KeyboardInterrupt):    # Ctrl-C keeps its meaning; the rest is theirs
             raise
         raise GraphError(f"plugin module '{spec}' failed to import: {_exc_summary(exc)}",
                          file, line) from None

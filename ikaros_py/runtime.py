@@ -23,7 +23,7 @@ from importlib import metadata
 import numpy as np
 
 from .build import BuiltGraph, build, init_modules
-from .errors import GraphError, RunError, Stopped, describe_exception, is_foreign_failure, shown
+from .errors import GraphError, RunError, Stopped, describe_exception, shown
 from .executor import SerialExecutor
 from .graph.model import Graph
 from .pacing import Pacer
@@ -295,7 +295,7 @@ class Runtime:
             try:
                 mod.close()
             except BaseException as exc:
-                if not is_foreign_failure(exc):
+                if isinstance(exc, KeyboardInterrupt):    # Ctrl-C keeps its meaning; the rest is theirs
                     raise
                 failures.append(f"module '{mod.name}' ({type(mod).__name__}) raised in close(): "
                                 f"{describe_exception(exc)}")

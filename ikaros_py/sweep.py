@@ -801,7 +801,8 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
     pool = make_executor(executor, workers, address)
     old_term = signal.signal(signal.SIGTERM, _raise_sigterm) if _main_thread() else None
     pending = list(todo)
-    scratch = None if record else str((out / SCRATCH_DIR).resolve())
+    # a remote Dask cluster's workers see another file system: their scratch stays in their temp folder
+    scratch = None if record or address else str((out / SCRATCH_DIR).resolve())
     try:
         while pending or pool.running:
             while pending and len(pool.running) < pool.capacity:
