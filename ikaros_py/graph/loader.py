@@ -318,7 +318,7 @@ class _Loader:
                     if k == 1 and before + n * (len(self.instances) - before) > MAX_INSTANCES:
                         # the first copy tells what every copy costs: refuse the estimate, not at the end
                         self._too_many(at, f"'count' of group '{prefix + name}' ({n} copies of "
-                                       f"{len(self.instances) - before} modules)")
+                                       f"{len(self.instances) - before} modules, estimated from the first)")
             else:
                 self._add_entry(prefix, name, entry, file, line, scope, stack)
 

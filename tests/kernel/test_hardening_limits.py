@@ -29,7 +29,7 @@ def test_a_counted_group_over_the_budget_is_refused_after_its_first_copy(write, 
                         lambda self, full, *a: (made.append(full), real(self, full, *a))[1])
     assert main(["validate", str(g)]) == 2
     line = one_line(capsys)
-    assert line.startswith(f"{g}:3: ") and "'count' of group 'g' (1000 copies of 1900 modules)" in line
+    assert line.startswith(f"{g}:3: ") and "'count' of group 'g' (1000 copies of 1900 modules, estimated" in line
     assert f"more than {loader_module.MAX_INSTANCES} module instances" in line
     assert len(made) == 1900                  # refused after the first copy, not after 100,000 modules
 
