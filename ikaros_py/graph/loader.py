@@ -150,6 +150,16 @@ def _marked(value):
     return convert(value, 1)[0]
 
 
+def _marked_override(key, value):
+    """An override value given in code, held to the same limits as a mapping's (depth, cycles)."""
+    if not isinstance(value, (dict, list, tuple)) or isinstance(value, (MarkedDict, MarkedList)):
+        return value                      # a value from YAML (a sweep spec) is bounded already
+    try:
+        return _marked(value)
+    except GraphError as exc:
+        raise GraphError(f"--set {key}: {exc.message}", OVERRIDE_WHERE) from None
+
+
 def _entry_line(value, index, line):
     """The line of the list entry at ``index`` (list indices) inside ``value``, as deep
     as the YAML recorded lines (a flow list ``[1, 2]`` has the line of its start)."""
@@ -186,8 +196,8 @@ def _add_plugin(registry: Registry, spec, base_dir, file, line):
 class _Loader:
     def __init__(self, registry: Registry, overrides: dict):
         self.registry = registry
-        self.overrides = {k: (RawText(v) if isinstance(v, str) and not isinstance(v, RawText) else v)
-                          for k, v in overrides.items()}
+        self.overrides = {k: (RawText(v) if isinstance(v, str) and not isinstance(v, RawText) else
+                              _marked_override(k, v)) for k, v in overrides.items()}
         # `--set ticks=N` / `--set tick_duration=S` set the graph's own keys, not parameters.
         self.key_overrides = {k: self.overrides.pop(k) for k in GRAPH_KEYS if k in self.overrides}
         for key in self.overrides:

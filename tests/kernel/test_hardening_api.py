@@ -46,6 +46,19 @@ def test_deep_values_are_graph_errors_not_recursion_errors(depth):
         load_graph(constant(deep))
 
 
+def test_override_values_given_in_code_are_held_to_the_same_limits():
+    deep = [1.0]
+    for _ in range(5000):
+        deep = [deep]
+    loop = {}
+    loop["a"] = loop
+    for value, words in ((deep, "nested more than"), (loop, "contains itself")):
+        with pytest.raises(GraphError, match=f"--set c.value: .*{words}"):
+            load_graph(constant([0.0]), overrides={"c.value": value})
+    graph = load_graph(constant([0.0]), overrides={"c.value": (1.0, 2.0)})
+    assert graph.instances["c"].params["value"].tolist() == [1.0, 2.0]
+
+
 def test_a_shared_value_is_converted_once_and_its_expansion_bounded():
     leaf = [1.0, 2.0]
     table = [leaf] * 3
