@@ -50,7 +50,7 @@ MAX_BODY = 1 << 20          # bytes of a POST body (a control or a parameter edi
 BODY_SECONDS = 10.0         # for each part of a body to arrive
 MAX_DEPTH = 64              # nesting of a JSON body
 MAX_DIGITS = 400            # of a number in a JSON body (a float has ~17 significant)
-OUTPUT_WAIT = 1.0           # seconds an output request waits for the loop to copy a new output
+OUTPUT_WAIT = 5.0           # seconds an output request waits (on the event loop, no thread) for a new copy
 
 
 class BadBody(ValueError):

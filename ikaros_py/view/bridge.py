@@ -93,6 +93,7 @@ class LiveBridge:
                     self._take_snapshot(rt, time.perf_counter())
             if self._stop:
                 self._refuse_edits("the run is stopping; the edit was not applied")
+                self._unlog_unrun_edits(rt)
                 return 0
             if self.state == "paused":           # a step: exactly one tick, then pause again
                 self._steps -= 1
@@ -144,6 +145,19 @@ class LiveBridge:
         if self._edits:
             self._edits = []
             self._cond.notify_all()
+
+    @staticmethod
+    def _unlog_unrun_edits(rt):
+        """Edits applied while paused at the tick where the run now stops never ran: the
+        recording's ``param_changes`` (the first tick that ran with each) drops them."""
+        meta = getattr(rt.recorder, "meta", None)
+        changes = meta.get("param_changes") if isinstance(meta, dict) else None
+        if changes:
+            kept = [c for c in changes if c["tick"] < rt.clock.tick]
+            if kept:
+                meta["param_changes"] = kept
+            else:
+                del meta["param_changes"]
 
     def _refuse_edits(self, message):
         for edit in self._edits:

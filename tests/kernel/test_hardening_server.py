@@ -307,3 +307,20 @@ def test_a_pacer_is_made_with_a_bounded_period_or_refused(tick_duration, speed):
         assert exc.file == "--speed" and "cannot pace" in exc.message or "speed must be" in exc.message
     else:
         assert 0 <= pacer.period <= MAX_PERIOD
+
+
+def test_an_edit_made_while_paused_at_the_tick_where_the_run_stops_is_not_logged(tmp_path):
+    require_view_extra()
+    from view_helpers import ServedRun
+    run = ServedRun(gated_graph(tmp_path), ticks=10, record=tmp_path / "rec", paused=True)
+    try:
+        call(run.base, "/api/control", {"action": "step"})
+        assert call(run.base, "/api/params", {"g.gain": 2.0})[0] == 200       # ran from tick 1
+        call(run.base, "/api/control", {"action": "step"})
+        assert call(run.base, "/api/params", {"g.gain": 4.0})[0] == 200       # tick 2 never runs
+        call(run.base, "/api/control", {"action": "stop"})
+    finally:
+        run.close()
+    rec = load_recording(tmp_path / "rec")
+    assert rec.meta["param_changes"] == [{"tick": 1, "values": {"g.gain": 2.0}}]
+    assert rec["g.y"].tolist() == [0.0, 2.0]

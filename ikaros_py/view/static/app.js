@@ -501,6 +501,8 @@ async function poll() {
           values = r.data;
           time = Number(r.headers.get("X-Ikaros-Time"));
           tick = Number(r.headers.get("X-Ikaros-Tick"));
+        } else if (r.status === 503 || r.status === 409) {
+          S.dirty = true;       // not copied yet (a slow tick) or being re-read: ask again next poll
         }
       }
       for (const w of S.widgets) w.update(values, time, tick);
