@@ -30,8 +30,9 @@ def _overrides(items) -> dict:
 
 
 def _load(args):
+    from .builtins import resolve
     from .graph import load_graph
-    graph = load_graph(args.graph, overrides=_overrides(getattr(args, "set", None)),
+    graph = load_graph(resolve(args.graph, "graphs"), overrides=_overrides(getattr(args, "set", None)),
                        plugins=getattr(args, "plugin", None) or [])
     if getattr(args, "replay", None):
         from .graph.replay import parse_replay, replay
@@ -335,12 +336,14 @@ def _draw(draw, figure, rec, out, where, **options) -> int:
 
 def cmd_sweep(args) -> int:
     from .figures import figure_catalog, known_figure, load_figure
+    from .builtins import resolve
     from .sweep import load_spec, load_sweep, run_sweep
-    spec = load_spec(args.spec)
+    spec_file = resolve(args.spec, "experiments")          # a path wins; else a built-in spec by name
+    spec = load_spec(spec_file, overrides=_overrides(args.set))
     figures = figure_catalog()
     if args.plot and not (spec["figure"] and known_figure(spec["figure"], figures)):
         raise GraphError(f"the spec names no known 'figure' to draw (known: {', '.join(sorted(figures))})",
-                         args.spec)
+                         spec_file)
     out = args.out or str(Path("runs") / Path(args.spec).stem)
     index = run_sweep(spec, out, workers=args.workers, ticks=args.ticks, progress=not args.quiet,
                       overwrite=args.overwrite, resume=args.resume, record=not args.no_recordings,
@@ -353,9 +356,33 @@ def cmd_sweep(args) -> int:
         print(f"ran {len(runs) - len(failed)} of {len(runs)} runs ({len(spec['variants'])} variants x "
               f"{len(spec['seeds'])} seeds) into {out}; table {Path(out) / 'results.csv'}", file=sys.stderr)
     if args.plot and len(failed) < len(runs):
-        code = _draw(load_figure(spec["figure"], args.spec), spec["figure"], load_sweep(out), args.plot, out)
+        code = _draw(load_figure(spec["figure"], spec_file), spec["figure"], load_sweep(out), args.plot, out)
         return EXIT_RUN if failed else code
     return EXIT_RUN if failed else EXIT_OK
+
+
+def cmd_graphs(args) -> int:
+    from .builtins import listing
+    print(listing(), end="")
+    return EXIT_OK
+
+
+def cmd_copy(args) -> int:
+    from .builtins import copy
+    written = copy(args.name, args.dir)
+    for path in written:
+        print(path)
+    print(f"copied {args.name} with {len(written) - 1} file(s) it uses into {args.dir}; "
+          f"run it from anywhere: ikaros-py {'sweep' if 'graph' in _spec_keys(written[0]) else 'run'} "
+          f"{written[0]}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _spec_keys(path) -> set:
+    """Top-level keys of a copied file that says whether it is a sweep spec (``graph:``) or a graph."""
+    import yaml
+    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    return set(doc) if isinstance(doc, dict) else set()
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -365,7 +392,8 @@ def make_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     def graph_args(sp, with_set=True):
-        sp.add_argument("graph", help="the YAML graph file")
+        sp.add_argument("graph", help="the YAML graph file, or the name of a built-in graph "
+                                      "(`ikaros-py graphs` lists them; a path wins over a name)")
         if with_set:
             sp.add_argument("--set", action="append", metavar="NAME.PARAM=VALUE",
                             help="override a module or group parameter, a graph parameter, or the "
@@ -468,7 +496,11 @@ def make_parser() -> argparse.ArgumentParser:
                                     "parallel), write OUT/results.csv as runs finish and OUT/sweep.json (the "
                                     "index), then optionally draw the spec's figure. Exit 1 if a run failed, "
                                     "130/143 on SIGINT/SIGTERM (finished runs are kept: --resume goes on).")
-    sw.add_argument("spec", help="the sweep spec (YAML), e.g. experiments/fig7.yaml")
+    sw.add_argument("spec", help="the sweep spec (YAML), e.g. experiments/fig7.yaml, or the name of a built-in "
+                                 "one (fig7; `ikaros-py graphs` lists them; a path wins over a name)")
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a key of the spec (seeds=2, ticks=920, figure=fig6), checked as in the "
+                         "file (repeatable)")
     sw.add_argument("--out", help="sweep directory (default runs/<spec name>)")
     sw.add_argument("--workers", type=int, default=2, help="runs at once (default 2): worker processes")
     sw.add_argument("--ticks", type=int, help="override the spec's ticks (e.g. a quick look)")
@@ -485,6 +517,19 @@ def make_parser() -> argparse.ArgumentParser:
                     help="the scheduler of an existing Dask cluster (default: a LocalCluster of --workers)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     sw.set_defaults(func=cmd_sweep)
+
+    gs = sub.add_parser("graphs", help="list the built-in graphs and experiment specs, one line each",
+                        description="The graphs and sweep specs installed with the package: run, validate, "
+                                    "sweep or copy them by name.")
+    gs.set_defaults(func=cmd_graphs)
+
+    cp = sub.add_parser("copy", help="copy a built-in graph or spec, with the files it uses, into a folder",
+                        description="Write an editable, self-contained copy of a built-in graph or sweep spec "
+                                    "(or of any graph file): the file, its group files and plugins, references "
+                                    "rewritten, so that it runs from any folder. Nothing is overwritten.")
+    cp.add_argument("name", metavar="NAME", help="a built-in graph or experiment (`ikaros-py graphs`), or a file")
+    cp.add_argument("dir", metavar="DIR", help="the folder to write into (created if needed)")
+    cp.set_defaults(func=cmd_copy)
 
     s = sub.add_parser("schema", help="print the JSON Schema of graph files")
     s.set_defaults(func=cmd_schema)

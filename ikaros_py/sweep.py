@@ -57,7 +57,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from .errors import GraphError, IkarosError, Stopped, did_you_mean
 from .graph.model import Where
-from .graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file
+from .graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 from .parameters import is_integer
 from .recording import is_recording, jsonable, load_recording, prepare_directory
 
@@ -129,16 +129,40 @@ def _overrides(mapping, what, file, line) -> tuple[dict, dict]:
     return values, lines
 
 
-def load_spec(path) -> dict:
+def load_spec(path, overrides: dict | None = None) -> dict:
     """Read and check a sweep spec; returns a plain dict with 'variants' expanded.
 
-    Every problem is a GraphError naming the spec file and line (exit 2 on the command line).
+    ``overrides`` (``sweep --set KEY=VALUE``: key -> YAML text) replace top-level keys of the
+    spec before it is checked, with the same checks as in the file; a bad one is reported as
+    ``--set KEY: ...``.  Every other problem is a GraphError naming the spec file and line
+    (exit 2 on the command line).
     """
-    path = Path(path)
+    keys = list(overrides or {})
+    try:
+        return _load_spec(Path(path), overrides or {})
+    except GraphError as exc:
+        if exc.line is not None and exc.line < 0 and -exc.line <= len(keys):   # a line _set_spec_keys marked
+            key = keys[-exc.line - 1]
+            raise GraphError(f"--set {key}={overrides[key]}: {exc.message}", "--set") from None
+        raise
+
+
+def _set_spec_keys(doc, overrides: dict) -> None:
+    """Put ``--set`` values into the spec, each at line -(k + 1) so errors name the override."""
+    for k, (key, text) in enumerate(overrides.items()):
+        if key not in SPEC_KEYS:
+            raise GraphError(f"--set {key}: a sweep spec has no key '{key}'{did_you_mean(key, SPEC_KEYS)} "
+                             f"(keys: {', '.join(SPEC_KEYS)})", "--set")
+        doc[key] = load_yaml_text(text, "--set") if text.strip() else None
+        doc.lines[key] = -(k + 1)
+
+
+def _load_spec(path: Path, overrides: dict) -> dict:
     doc, _ = load_yaml_file(path)
     file = str(path)
     if not isinstance(doc, MarkedDict):
         raise GraphError("a sweep spec must be a mapping with 'graph:' and 'variants:' or 'grid:'", file, 1)
+    _set_spec_keys(doc, overrides)
     for key in doc:
         if key not in SPEC_KEYS:
             raise GraphError(f"unknown key '{key}'{did_you_mean(key, SPEC_KEYS)}", file, line_of(doc, key))
@@ -147,8 +171,13 @@ def load_spec(path) -> dict:
     if not isinstance(doc["graph"], str):
         raise GraphError("'graph' must be a file name", file, line_of(doc, "graph"))
     graph = (path.parent / doc["graph"]).resolve()
-    if not graph.is_file():
-        raise GraphError(f"graph file not found: {graph}", file, line_of(doc, "graph"))
+    if not graph.is_file():         # a spec copied away from its graphs: look among IKAROS_PY_PATH and built-ins
+        from .builtins import find_beside_or_builtin
+        ref = Path(doc["graph"])
+        found, looked = find_beside_or_builtin(ref.name, path.parent / ref.parent)
+        if found is None:
+            raise GraphError(f"graph file not found: {graph} ({looked})", file, line_of(doc, "graph"))
+        graph = found.resolve()
     common, common_lines = _overrides(doc.get("set") or {}, "'set'", file, line_of(doc, "set"))
     variants: dict[str, dict] = {}
     lines: dict[str, dict] = {}

@@ -129,11 +129,33 @@ def _fingerprint(doc) -> str:
                       f"{getattr(v, '__qualname__', repr(v))}")
 
 
+def _port_hint(port, ports, word) -> str:
+    """A did-you-mean for a port name, as for modules and parameters; with no close name,
+    the class's ports of that kind (a class has a handful)."""
+    hint = did_you_mean(port, ports)
+    if hint or not ports:
+        return hint or f"; the class has no {word}s"
+    near = [p for p in ports if str(port).lower() in p.lower() or p.lower() in str(port).lower()]
+    if len(ports) == 1:                       # the class's only input (or output) is the one meant
+        near = list(ports)
+    if len(near) == 1:
+        return f"; did you mean '{near[0]}'?"
+    return f"; its {word}s: {', '.join(ports)}"
+
+
 def _add_plugin(registry: Registry, spec, base_dir, file, line):
-    """A plugin file or import path (a string), or a Module class given in code."""
+    """A plugin file or import path (a string), or a Module class given in code.  A plugin
+    file not found beside the graph is looked for in IKAROS_PY_PATH and the built-in graphs."""
     if isinstance(spec, type):
         registry.add_class(spec, file=file, line=line)
     elif isinstance(spec, (str, Path)):
+        from ..plugins import _is_file
+        if file != "--plugin" and _is_file(str(spec)) and base_dir is not None and not (Path(base_dir) / spec).is_file():
+            from ..builtins import find_beside_or_builtin
+            found, looked = find_beside_or_builtin(str(spec), Path(base_dir))
+            if found is None:
+                raise GraphError(f"plugin file not found: {Path(base_dir) / spec} ({looked})", file, line)
+            spec = found
         registry.add_plugin(str(spec), base_dir=base_dir, file=file, line=line)
     else:
         raise GraphError(f"plugin entries are file paths, module names or Module classes, got {shown(spec)}",
@@ -403,8 +425,13 @@ class _Loader:
         if any(str(Path(s).resolve()) == child_key for s in stack):
             chain = " -> ".join(Path(s).name for s in stack + (str(child),))
             raise GraphError(f"group file includes itself: {chain}", file, gline)
-        if not child.is_file():
-            raise GraphError(f"group file not found: {child}", file, gline)
+        if not child.is_file():         # not beside the graph: IKAROS_PY_PATH, then the built-in graphs
+            from ..builtins import find_beside_or_builtin
+            found, looked = find_beside_or_builtin(self._substitute(ref, scope, Where(file, gline)),
+                                                   self._dir_of(file))
+            if found is None:
+                raise GraphError(f"group file not found: {child} ({looked})", file, gline)
+            child = found
         doc, child_file = self._read(child, stack)
         sub = _Scope(full, scope)
         self.groups[full] = GroupSpec(full, child_file, {}, Where(file, line))
@@ -435,7 +462,7 @@ class _Loader:
         if port not in ports:
             word = "output" if kind == "from" else "input"
             raise GraphError(f"unknown {word} '{port}' of module '{full}' ({inst.class_name})"
-                             f"{did_you_mean(port, ports)}", file, line)
+                             f"{_port_hint(port, ports, word)}", file, line)
         return full, port
 
     def _add_connection(self, conn, file, line, prefix, scope):

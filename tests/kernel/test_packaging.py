@@ -13,6 +13,11 @@ def test_every_package_folder_is_a_listed_package():
     listed = set(setuptools["packages"])
     on_disk = set()
     for package, folder in setuptools["package-dir"].items():
+        if not (ROOT / folder / "__init__.py").is_file():
+            # a data-only package (graphs/, experiments/): its files are package-data, and the
+            # code folders under it (experiments/paper) are packages of their own
+            assert setuptools["package-data"].get(package), f"{package}: no __init__.py and no package-data"
+            continue
         for init in (ROOT / folder).rglob("__init__.py"):
             on_disk.add(".".join((package, *init.parent.relative_to(ROOT / folder).parts)))
     assert {"ikaros_py.graph", "ikaros_py.modules.robots", "ikaros_paper"} <= on_disk
