@@ -18,12 +18,11 @@ from .signals import find, single
 
 def _annotated(rgb, out, tick, lap, dt) -> None:
     """The annotated frame with pixel axes and a legend of VideoWriter's marks."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure          # the object API: no pyplot, no backend switched
     from matplotlib.lines import Line2D
     h, w = rgb.shape[:2]
-    fig, ax = plt.subplots(figsize=(w / 80 + 0.6, h / 80 + 1.1))
+    fig = Figure(figsize=(w / 80 + 0.6, h / 80 + 1.1))
+    ax = fig.subplots()
     ax.imshow(rgb, extent=(0, w, h, 0))
     ax.set_xlabel("x (px, image frame)")
     ax.set_ylabel("y (px, down)")
@@ -39,7 +38,6 @@ def _annotated(rgb, out, tick, lap, dt) -> None:
                  "attention waits at its exit", fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=100)
-    plt.close(fig)
 
 
 def plot(rec, out, tracker: str = "attentive_tracker") -> dict:

@@ -63,9 +63,7 @@ def numbers(rec, radius: float = 30.0, tracker: str = "attentive_tracker") -> di
 
 def plot(rec, out, radius: float = 30.0) -> dict:
     """The four panels of Fig. 3 (certainties, predicted and attended x) and per-passage numbers."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure          # the object API: no pyplot, no backend switched
 
     rec = single(rec)
     loc = localiser(rec)
@@ -80,7 +78,8 @@ def plot(rec, out, radius: float = 30.0) -> dict:
         ("(c) predicted x (px)", find(rec, "attentive_tracker.prediction").reshape(n, -1)[:, 0], truth[:, 0], None),
         ("(d) attended x (px)", find(rec, "attentive_tracker.attention")[:, 0], None, None),
     ]
-    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    fig = Figure(figsize=(9, 8))
+    axes = fig.subplots(4, 1, sharex=True)
     for ax, (title, y, ref, ylim) in zip(axes, panels):
         ax.fill_between(t, 0, 1, where=occluded > 0.5, transform=ax.get_xaxis_transform(),
                         color="0.85", label="car in tunnel")
@@ -96,7 +95,6 @@ def plot(rec, out, radius: float = 30.0) -> dict:
     fig.suptitle(f"Fig. 3 reproduced ({loc.replace('_', ' ')})", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     result = numbers(rec, radius)
     result["table"] = {"columns": ["passage", "lap", "hidden ticks", "certainty min", "error while hidden (px)",
                                    "prediction travel (px)", "attention latency (ticks)"],

@@ -97,11 +97,11 @@ def _seed_caption(curves: dict) -> str:
     return _band_caption(max(counts), min(counts))
 
 
-def _setup():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+def _figure(**kw):
+    """A figure of matplotlib's object API: drawing it switches no backend and leaves pyplot's
+    state alone (a notebook's inline plots go on working); ``savefig`` renders with Agg."""
+    from matplotlib.figure import Figure
+    return Figure(**kw)
 
 
 def _draw_curve(ax, curve, label, **style):
@@ -121,15 +121,14 @@ def _lap_axes(ax, title):
 
 
 def _lap_figure(curves: dict, styles: dict, out, title: str, legend_title: str | None = None) -> None:
-    plt = _setup()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig = _figure(figsize=(6.4, 4.2))
+    ax = fig.subplots()
     for label, curve in curves.items():
         _draw_curve(ax, curve, label, **styles.get(label, {}))
     _lap_axes(ax, f"{title}\n({_seed_caption(curves)})")
     ax.legend(fontsize=8, title=legend_title, title_fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
 
 
 def _table(curves: dict, key: str) -> dict:
@@ -187,8 +186,8 @@ def variant_curves(rec, observers) -> dict:
 
 
 def _distinct(n: int) -> list:
-    plt = _setup()
-    cmap = plt.get_cmap("viridis")
+    import matplotlib
+    cmap = matplotlib.colormaps["viridis"]
     return [cmap(x) for x in np.linspace(0.0, 0.9, max(n, 1))]
 
 
@@ -260,9 +259,8 @@ def fig9(rec, out, guard: int = 0) -> dict:
 
     runs = {v: r for v, r in rec.items()} if sweep else {"": rec}
     traces = [(v, runs[v]) for v in variants if v in runs]
-    plt = _setup()
     panels = (len(scouts) + len(traces)) if traces else 0
-    fig = plt.figure(figsize=(13, max(4.5, 1.35 * panels)))
+    fig = _figure(figsize=(13, max(4.5, 1.35 * panels)))
     grid = fig.add_gridspec(max(panels, 1), 2, width_ratios=(1.6, 1))
     if traces:
         one = traces[0][1]
@@ -287,7 +285,6 @@ def fig9(rec, out, guard: int = 0) -> dict:
     fig.suptitle(f"Fig. 9: predictions of guard {guard} by each scout and pooled", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     numbers = _numbers(curves, "observer")
     later = {k: float(np.mean([x for x in c["mean"][1:] if x is not None] or [np.nan])) for k, c in curves.items()}
     numbers["mean_error_from_lap_2_m"] = {k: round(v, 4) for k, v in later.items()}
@@ -305,7 +302,6 @@ def fig5(rec, out, tick: int | None = None) -> dict:
     guards and their paths, each scout in its own colour with its visual field and head
     direction; world frame, metres."""
     rec = single(rec)
-    plt = _setup()
     from matplotlib.patches import Polygon, Rectangle
     positions = np.asarray(rec["sim.positions"])
     last = len(positions) - 1
@@ -318,7 +314,8 @@ def fig5(rec, out, tick: int | None = None) -> dict:
     scouts = scouts_in(rec)
     moving = [r for r in range(positions.shape[1]) if np.ptp(positions[:, r, 0]) + np.ptp(positions[:, r, 1]) > 1e-6]
     still = [r for r in range(positions.shape[1]) if r not in moving]
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    fig = _figure(figsize=(6.4, 6.4))
+    ax = fig.subplots()
     for x0, y0, x1, y1 in obstacles:
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="0.35", zorder=3))
     for i, r in enumerate(moving):
@@ -350,5 +347,4 @@ def fig5(rec, out, tick: int | None = None) -> dict:
                  "scout's visual field; arrow: its head direction", fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     return {"tick": int(tick), "obstacles": obstacles, "guards": moving, "scouts": still}

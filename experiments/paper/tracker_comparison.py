@@ -40,9 +40,7 @@ def numbers(rec, from_lap: int = 1) -> dict:
 
 def plot(rec, out, from_lap: int = 1) -> dict:
     """Trackers compared while the target is hidden: their paths and mean errors (px)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure          # the object API: no pyplot, no backend switched
 
     rec = single(rec)
     result = numbers(rec, from_lap)
@@ -51,7 +49,8 @@ def plot(rec, out, from_lap: int = 1) -> dict:
            if e.lap >= from_lap]
     ep = eps[0]
     lo, hi = max(0, ep.start - 15), min(len(truth), ep.end + 15)
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
+    ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(truth[lo:hi, 0], truth[lo:hi, 1], color="0.6", lw=3, label="true path")
     ax1.plot(*np.asarray(truth[ep.ticks]).T, color="0.3", lw=3, ls=":", label="true, hidden")
     for name in trackers_in(rec):
@@ -74,7 +73,6 @@ def plot(rec, out, from_lap: int = 1) -> dict:
                  "each tracker's predictions while hidden", fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
-    plt.close(fig)
     result["table"] = {"columns": ["tracker", f"mean error while hidden, laps {from_lap + 1}+ (px)"],
                        "rows": [[k, f"{v:.1f}"] for k, v in result["mean_hidden_error_px"].items()]}
     return result
