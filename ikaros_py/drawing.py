@@ -105,34 +105,103 @@ def write_drawing(graph: Graph, out) -> None:
 
 
 def _draw_matplotlib(graph: Graph, out: Path) -> None:
-    """Fallback without Graphviz: a layered layout, groups tinted by colour."""
+    """Fallback without Graphviz: modules as labelled boxes in columns of their delay-0 depth,
+    each top-level group a tinted band of its own; one arrow per connected pair of modules
+    (with the number of wires when several), arrowheads at the box edges, delayed ones dashed."""
     import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import FancyBboxPatch
+
+    pos, bands = _png_layout(graph)
+    columns = max((c for c, _ in pos.values()), default=0) + 1
+    rows = max((r for _, r in pos.values()), default=0) + 1
+    width, height = 1.0 + 2.3 * columns, 0.8 + 0.75 * rows
+    scale = min(1.0, 60.0 / max(width, height))           # the swarm's 200 modules stay a drawable image
+    fig = Figure(figsize=(width * scale, height * scale))
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(-0.6, columns - 0.4)
+    ax.set_ylim(rows - 0.4, -0.7)
+    ax.set_axis_off()
+    cmap = matplotlib.colormaps["tab20"]
+    for k, (group, top, bottom) in enumerate(bands):
+        if group:
+            ax.add_patch(FancyBboxPatch((-0.5, top - 0.42), columns - 0.0, bottom - top + 0.84,
+                                        boxstyle="round,pad=0,rounding_size=0.1", fc=cmap(2 * k % 20 + 1),
+                                        ec="none", alpha=0.35, zorder=0))
+            ax.text(-0.48, top - 0.38, group, fontsize=8 * scale, va="top", ha="left", color="0.25", zorder=1)
+    boxes = {}
+    for name, (c, r) in pos.items():
+        inst = graph.instances[name]
+        label = f"{_short(name)}\n{inst.class_name}"
+        boxes[name] = ax.text(c, r, label, ha="center", va="center", fontsize=8 * scale, zorder=3,
+                              bbox={"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.3", "lw": 0.8})
+    wires = {}
+    for conn in graph.connections:
+        key = (conn.source, conn.target, conn.delay > 0)
+        wires.setdefault(key, []).append(conn)
+    fig.canvas.draw()                   # the boxes' sizes are known now: arrows end at their edges
+    to_data = ax.transData.inverted()
+    extent = {n: to_data.transform(t.get_bbox_patch().get_window_extent()) for n, t in boxes.items()}
+    for (src, dst, delayed), conns in wires.items():
+        same_column = pos[src][0] == pos[dst][0]
+        bend = 0.35 if delayed or same_column or pos[src][0] > pos[dst][0] else 0.06
+        start = _edge(pos[src], pos[dst], extent[src])
+        end = _edge(pos[dst], pos[src], extent[dst])
+        ax.annotate("", xy=end, xytext=start, zorder=2,
+                    arrowprops={"arrowstyle": "-|>", "mutation_scale": 11 * scale, "lw": 0.9,
+                                "color": "0.45" if delayed else "0.15", "ls": "--" if delayed else "-",
+                                "shrinkA": 1, "shrinkB": 1, "connectionstyle": f"arc3,rad={bend}"})
+        if len(conns) > 1:
+            (x0, y0), (x1, y1) = pos[src], pos[dst]
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2 - 0.1, f"×{len(conns)}", fontsize=6 * scale, color="0.35",
+                    ha="center", zorder=2)
+    ax.text(columns - 0.45, rows - 0.45, "solid: delay 0; dashed: delayed; ×n: n wires", fontsize=7 * scale,
+            ha="right", va="bottom", color="0.35")
+    fig.savefig(out, dpi=110)
+
+
+def _edge(centre, toward, box):
+    """Where the segment from ``centre`` toward ``toward`` leaves the axis-aligned ``box``
+    ([[x0, y0], [x1, y1]] in data units).  (Matplotlib's own clipping at a patch drops the
+    arrowhead of a curved arrow, so the ends are computed here.)"""
+    (x0, y0), (x1, y1) = box
+    cx, cy = centre
+    dx, dy = toward[0] - cx, toward[1] - cy
+    half_w, half_h = abs(x1 - x0) / 2, abs(y1 - y0) / 2
+    t = min(half_w / abs(dx) if dx else float("inf"), half_h / abs(dy) if dy else float("inf"), 1.0)
+    return cx + t * dx, cy + t * dy
+
+
+def _png_layout(graph: Graph):
+    """(column, row) of every instance, and the bands: (top-level group, first row, last row).
+
+    Columns are the delay-0 depth (longest path from a source); each top-level group (and
+    the ungrouped modules) gets rows of its own, its modules of one column stacked."""
     import networkx as nx
 
-    g = nx.DiGraph()
-    g.add_nodes_from(graph.instances)
-    for c in graph.connections:
-        g.add_edge(c.source, c.target, delay=c.delay)
-    dag = nx.DiGraph([(u, v) for u, v, d in g.edges(data=True) if d["delay"] == 0])
-    dag.add_nodes_from(g)
-    for layer, nodes in enumerate(nx.topological_generations(dag)):
-        for n in nodes:
-            g.nodes[n]["layer"] = layer
-    pos = nx.multipartite_layout(g, subset_key="layer")
-    groups = sorted({i.group for i in graph.instances.values()})
-    cmap = plt.get_cmap("tab20")
-    colours = [cmap(groups.index(graph.instances[n].group) % 20) for n in g]
-    fig, ax = plt.subplots(figsize=(max(6, len(g) * 0.9), max(4, len(g) * 0.5)))
-    nx.draw_networkx_nodes(g, pos, node_color=colours, node_shape="s", node_size=1200, ax=ax)
-    nx.draw_networkx_labels(g, pos, {n: f"{n}\n{graph.instances[n].class_name}" for n in g}, font_size=7, ax=ax)
-    solid = [(u, v) for u, v, d in g.edges(data=True) if d["delay"] == 0]
-    dashed = [(u, v) for u, v, d in g.edges(data=True) if d["delay"] > 0]
-    nx.draw_networkx_edges(g, pos, edgelist=solid, ax=ax, arrows=True)
-    nx.draw_networkx_edges(g, pos, edgelist=dashed, style="dashed", ax=ax, arrows=True,
-                           connectionstyle="arc3,rad=0.3")
-    ax.set_axis_off()
-    fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+    dag = nx.DiGraph()
+    dag.add_nodes_from(graph.instances)
+    dag.add_edges_from((c.source, c.target) for c in graph.connections if c.delay == 0)
+    depth = {}
+    for n in nx.topological_sort(dag):
+        depth[n] = max((depth[p] + 1 for p in dag.predecessors(n)), default=0)
+    order = []
+    for name in graph.instances:                         # top-level groups in graph order
+        top = name.partition(".")[0] if "." in name else ""
+        if top not in order:
+            order.append(top)
+    pos, bands, row = {}, [], 0
+    for top in order:
+        members = [n for n in graph.instances if (n.partition(".")[0] if "." in n else "") == top]
+        stacked = {}
+        for n in members:
+            stacked.setdefault(depth[n], []).append(n)
+        height = max(len(v) for v in stacked.values())
+        for col, names in stacked.items():
+            for k, n in enumerate(names):
+                pos[n] = (col, row + k)
+        bands.append((top, row, row + height - 1))
+        row += height
+    return pos, bands
