@@ -40,6 +40,7 @@ def this_interpreters_kernel(root: Path, monkeypatch):
 
 def test_the_quickstart_notebook_runs_in_a_fresh_kernel(tmp_path, monkeypatch):
     this_interpreters_kernel(tmp_path / "jupyter", monkeypatch)
+    monkeypatch.delenv("MPLBACKEND", raising=False)       # the kernel's own inline backend, as in Jupyter
     work_root = tmp_path / "tmp"
     work_root.mkdir()
     monkeypatch.setenv("TMPDIR", str(work_root))         # the notebook's temporary directory lands here
@@ -49,6 +50,13 @@ def test_the_quickstart_notebook_runs_in_a_fresh_kernel(tmp_path, monkeypatch):
     client = nbclient.NotebookClient(nb, timeout=180, kernel_name="python3",
                                      resources={"metadata": {"path": str(NOTEBOOK.parent)}})
     client.execute()                                      # raises CellExecutionError on any failing cell
+    # every cell that draws shows its image: a figure of the paper layer drawn earlier must not
+    # have switched the kernel's inline backend off (later plots came out blank)
+    drawing = [c for c in nb.cells if c.cell_type == "code" and any(
+        call in c.source for call in (".plot(", "display(Image", "plt.", "imshow("))]
+    assert len(drawing) >= 2 and ".plot(" in drawing[-1].source       # a plain plot after the paper figure
+    for cell in drawing:
+        assert "image/png" in outputs(cell)[1], f"no image from the cell:\n{cell.source[:200]}"
     (work,) = [p for p in work_root.iterdir() if p.name.startswith("ikaros-quickstart-")]
     assert (work / "car" / "meta.json").is_file() and (work / "fig3.png").stat().st_size > 10_000
     text, kinds = outputs(tagged(nb, "fig3"))
