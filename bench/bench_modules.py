@@ -3,7 +3,7 @@
     python bench/bench_modules.py [--repeats 5] [--baseline COMMIT]
 
 For every instance in tests/modules/reference_recordings/*.npz, the module class as it is
-now and as it was at the baseline commit (default: the last one before issue 10's speed
+now and as it was at the baseline commit (default: the last one before the speed
 work; its source read with ``git show``, imported as a throw-away package) are each fed
 the recorded inputs tick by tick; only the ``tick`` calls are timed.  Parameters and inputs the
 baseline does not know (added since, e.g. VisualFilter's robots_occlude) are left out

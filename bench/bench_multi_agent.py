@@ -1,4 +1,4 @@
-"""Speed of the multi-robot system (issue 10): graphs/multi_agent.yaml, whole and per module.
+"""Speed of the multi-robot system (the goal: 500x real time): graphs/multi_agent.yaml, whole and per module.
 
     python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--executor serial|batched]
 

@@ -2,7 +2,7 @@
 
     python bench/bench_scheduler.py [--ticks 20000] [--modules 100]
 
-Target (issue 2): a graph of 100 trivial modules ticks at no less than half the rate
+Target (the runtime must cost little over a bare loop): a graph of 100 trivial modules ticks at no less than half the rate
 of a bare loop calling the same 100 bound tick methods.  Both are measured in the same
 run, best of several repetitions, so the ratio is meaningful on a noisy shared machine.
 Also reports what one delayed connection costs per tick (a chain of Scale modules

@@ -2,7 +2,7 @@
 
     python bench/bench_sweep.py [--ticks 1500] [--runs 8] [--workers 2] [--no-dask]
 
-Targets (issue 8):
+Targets (the sweep machinery must cost little over the runs themselves):
 - the process pool: 8 runs of graphs/multi_agent.yaml with 2 workers take at most 1.1 × (the
   sum of the runs' own times / 2) — "own time" is what each run reports in sweep.json (load,
   build, run, record, results rows), so the ratio is what the pool, the forks, the index and

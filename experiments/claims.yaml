@@ -1,4 +1,4 @@
-# The paper's claims across seeds (issue 9): every condition below runs once per seed, and
+# The paper's claims across seeds: every condition below runs once per seed, and
 # claims.md reports each claim of Figs 3, 6, 7, 8 and 9 as mean +- sd over the seeds and
 # whether it holds.  The seed moves what an experiment does not control (the guards' start
 # phase and wheel noise; the car's start and sensor noise).  The graphs run as shipped: robots'

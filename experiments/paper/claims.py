@@ -1,4 +1,4 @@
-"""The paper's claims across seeds (issue 9): run the conditions, measure, write claims.md.
+"""The paper's claims across seeds: run the conditions, measure, write claims.md.
 
     python -m ikaros_paper.claims experiments/claims.yaml            # -> claims.md
     python -m ikaros_paper.claims experiments/claims.yaml --seeds 3 --out runs/claims -o claims.md

@@ -57,7 +57,7 @@ class TargetTracker(Module):
                         doc="(n,) detection certainty per target: 1 present, 0 not visible")
     position = Input(shape=(2,), optional=True,
                      doc="(2,) detected position of a single target (instead of positions)")
-    # An input and an output are both called 'certainty' (the public names);
+    # An input and an output are both called 'certainty' (the public names the paper's systems use);
     # the input lives in the attribute certainty_in.
     certainty_in = Input(name="certainty", optional=True,
                          doc="(1,) detection certainty of the single target (goes with position)")

@@ -298,7 +298,7 @@ class EpuckSim(Module):
         self.positions[...] = pose[:, :2]
         self.laps[...] = 0.0
         self.wheel_speeds[...] = 0.0
-        # Per-tick access from plain Python (issue 10: a few robots are ~10x cheaper in
+        # Per-tick access from plain Python (for speed: a few robots are ~10x cheaper in
         # float arithmetic than in numpy calls); stationary robots' rows never change.
         self._out_poses, self._out_laps = flat_view(self.poses), flat_view(self.laps)
         self._out_positions, self._out_wheels = flat_view(self.positions), flat_view(self.wheel_speeds)

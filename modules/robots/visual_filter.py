@@ -138,7 +138,7 @@ class VisualFilter(Module):
         # per target: the rows whose bodies may block its sight line (all but scout and target)
         self._blockers = [[j for j in range(n) if j not in (self.self_index, row)] if self.robots_occlude else []
                           for row in rows]
-        # Plain-Python tick on flat views (issue 10: two targets and six rectangles are
+        # Plain-Python tick on flat views (for speed: two targets and six rectangles are
         # ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
         self._in_poses = flat_view(self.poses)
         self._in_heading = None if self.heading is None else flat_view(self.heading)

@@ -1,4 +1,4 @@
-"""Hostile input, fixed at the root (issue 11): resource bombs, non-finite values, YAML corners.
+"""Hostile input, fixed at the root: resource bombs, non-finite values, YAML corners.
 
 The one-line `file:line` reports of bad files are in tests/bad_graphs/; these tests cover
 what that harness cannot: that values are shared, not copied; that work stays linear;

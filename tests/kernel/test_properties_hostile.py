@@ -1,4 +1,4 @@
-"""Property tests of hostile input (issue 11), one generator per family: whatever is generated
+"""Property tests of hostile input (graphs, parameters, recordings from anyone), one generator per family: whatever is generated
 either works as documented or is our own error with a place — never a traceback of another
 kind, a hang, a huge allocation or silently wrong data.  Example counts stay modest (the whole
 file runs in a few seconds); `--hypothesis-seed` / HYPOTHESIS_PROFILE widen a search locally."""

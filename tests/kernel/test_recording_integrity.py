@@ -1,4 +1,4 @@
-"""Recordings (issue 11, family 3): what is stored can be read back, damage is a clear error,
+"""Recordings, hostile input family 3: what is stored can be read back, damage is a clear error,
 one writer per directory, and re-recording deletes only what the recorder made."""
 import json
 import os

@@ -1,4 +1,4 @@
-"""The live page's HTTP/JSON API against a real server on a free port (issue 7)."""
+"""The live page's HTTP/JSON API against a real server on a free port."""
 from __future__ import annotations
 
 import json

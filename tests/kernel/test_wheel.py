@@ -9,6 +9,7 @@ run, so the editable install's finder stays out.
 """
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -29,9 +30,16 @@ def _run(cmd, cwd, env=None, timeout=300):
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     base = tmp_path_factory.mktemp("wheel")
-    isolation = [] if importlib.util.find_spec("wheel") else ["--use-pep517"]
-    flags = ["--no-build-isolation"] if not isolation else []
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", *flags, "-q", "-w", str(base / "dist"), str(ROOT)],
+    # built from a copy of what the wheel is made of: an in-tree build leaves build/ and
+    # *.egg-info in the checkout
+    source = base / "source"
+    for name in ("pyproject.toml", "README.md"):
+        (source / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / name, source / name)
+    for folder in ("ikaros_py", "modules", "experiments", "graphs"):
+        shutil.copytree(ROOT / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    flags = ["--no-build-isolation"] if importlib.util.find_spec("wheel") else []   # offline when it can
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", *flags, "-q", "-w", str(base / "dist"), str(source)],
          cwd=base)
     wheel, = (base / "dist").glob("ikaros_py-*.whl")
     env_dir = base / "venv"

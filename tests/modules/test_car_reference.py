@@ -1,4 +1,4 @@
-"""The car graphs' trackers give what they gave before they were made faster (issue 10).
+"""The car graphs' trackers give what they gave before they were made faster.
 
 `reference_recordings/graphs/car_trackers.npz` (whole-graph outputs; the folder above it holds
 the per-module references) holds every output of `attentive_tracker`, `kalman_tracker` and

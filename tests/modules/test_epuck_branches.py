@@ -1,4 +1,4 @@
-"""EpuckSim's branching routes (issue 9, beyond the paper): a path follower that, each lap,
+"""EpuckSim's branching routes (beyond the paper: a route that forks behind an occluder): a path follower that, each lap,
 takes its branch instead of its path with branch_probability, drawn from its rng.
 World frame, metres; dt = 0.1 s."""
 import numpy as np

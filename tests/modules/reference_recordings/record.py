@@ -29,7 +29,7 @@ HERE = Path(__file__).parent
 ROOT = HERE.parent.parent.parent
 
 # graph file -> (ticks, seed, classes recorded); the classes are the ones whose speed is
-# being worked on (issue 10), so a faster version must give the same results.  CooperativeFusion
+# being made faster, so a faster version must give the same results.  CooperativeFusion
 # is not among them: its multiple input (predictions from every scout) cannot be fed through
 # ModuleHarness, which sees one stacked array of the wrong shape.
 REFERENCES = {
