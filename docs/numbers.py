@@ -98,7 +98,8 @@ def trackers(tmp: Path, ticks: int) -> None:
 def sweeps(tmp: Path, seeds: int, ticks: int | None, workers: int, figures) -> None:
     import ikaros_py
     from ikaros_py.sweep import load_spec, run_sweep
-    print(f"\n## Reproducing the paper: {seeds} seeds, {ticks or 'the graph''s'} ticks, {workers} workers; "
+    length = ticks or "the graph's own"
+    print(f"\n## Reproducing the paper: {seeds} seeds, {length} ticks, {workers} workers; "
           "per-lap mean_error (m), mean ± sd over seeds")
     print("| figure | observer / condition | lap 1 | lap 2 | lap 10 | laps 2–10 |")
     print("|---|---|---|---|---|---|")
