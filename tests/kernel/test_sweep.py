@@ -106,7 +106,10 @@ def test_every_shipped_experiment_loads_and_names_a_known_figure():
     from ikaros_paper.claims import CLAIMS_SPECS, load_spec as load_claims_spec
     for path in [p for p in specs if p.name in CLAIMS_SPECS]:
         load_claims_spec(path)
-    specs = [p for p in specs if p.name not in CLAIMS_SPECS]
+    from ikaros_paper.relearn import SPECS as RELEARN_SPECS, load_spec as load_relearn_spec
+    for path in [p for p in specs if p.name in RELEARN_SPECS]:      # issue 19's experiment
+        load_relearn_spec(path)
+    specs = [p for p in specs if p.name not in set(CLAIMS_SPECS) | RELEARN_SPECS]
     for path in specs:
         spec = load_spec(path)
         assert spec["figure"] in figure_catalog(), path

@@ -1,0 +1,24 @@
+"""The measures of the 'learn, then change the world' experiment (experiments/paper/relearn.py)."""
+import numpy as np
+
+from ikaros_paper.relearn import _laps_to_plateau, _stale
+
+
+def _mem(used, created, trials, successes):
+    trials, successes = np.array(trials), np.array(successes)
+    return {"used": np.array(used), "created": np.array(created), "trials": trials, "successes": successes,
+            "p": np.where(trials > 0, successes / np.maximum(trials, 1), 0.0)}
+
+
+def test_stale_counts_the_associations_that_only_failed():
+    before = [_mem([True, True, True, False], [0, 1, 2, 0], [10, 10, 4, 0], [10, 5, 4, 0])]
+    after = [_mem([True, True, True, True], [0, 1, 9, 3], [14, 12, 1, 1], [10, 7, 1, 1])]
+    # entry 0 only failed (4 trials); entry 1 also succeeded; entry 2 was evicted and reused; 3 is new
+    out = _stale(before, after)
+    assert out["n"] == 1 and out["failed"] == 4
+    assert out["p_before"] == 1.0 and np.isclose(out["p_after"], 10 / 14)
+
+
+def test_laps_to_plateau_is_the_first_lap_within_the_margin():
+    assert _laps_to_plateau([0.5, 0.3, 0.105, 0.09], 0.1, 0.1) == 3
+    assert _laps_to_plateau([0.5, 0.3], 0.1, 0.1) is None
