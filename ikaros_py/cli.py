@@ -338,9 +338,8 @@ def cmd_check(args) -> int:
             print(f"{report.name}: {len(report.problems)} problem(s)")
         else:
             ran = f"built and ticked {report.ticked} times with its defaults" if report.ticked else "static checks pass"
-            if report.state_checked:
-                ran += "; save -> load -> tick as uninterrupted"
-            print(f"{report.name}: ok ({ran})")
+            state = "; state: save -> load -> tick as uninterrupted" if report.state_checked else ""
+            print(f"{report.name}: ok ({ran}){state}")
         for p in report.problems:
             print(f"  problem: {p}")
         for n in report.notes:
