@@ -91,6 +91,9 @@ def test_live_page_shows_the_graph_plots_steps_and_edits(page, served):
     assert page.text_content("#state") == "running"
     page.click("#realtime")                                         # as fast as possible
     page.wait_for_function("document.querySelector('#realtime').checked === false")
+    deadline = time.monotonic() + 10          # the box changes at once, the POST that tells the run may lag
+    while run.bridge.realtime and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert run.bridge.realtime is False
 
     # pause, then step: exactly one tick each
