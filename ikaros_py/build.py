@@ -32,6 +32,7 @@ import numpy as np
 
 from .errors import GraphError, describe_exception
 from .graph.model import ConnectionSpec, Graph
+from .graph.selectors import Dim, SelectorError, flat_indices, resolve, text_of
 from .module import BINDING_ATTRIBUTE, Binding, Module, Unresolved, _Clock
 from .parameters import is_integer
 
@@ -133,6 +134,73 @@ def _incoming_shape(conns, decl, shapes, dtypes):
     return (len(conns),) + shape, dtype
 
 
+def _located(conn, message) -> GraphError:
+    return GraphError(f"connection '{conn.source_port}' -> '{conn.target_port}': {message}",
+                      conn.where.file, conn.where.line)
+
+
+def ranged_plan(conns, decl, source_shape) -> tuple[tuple, list]:
+    """An input fed by Ikaros-resolved connections (selectors, delay ranges, several
+    connections, an .ikg file): its shape, and per connection the copies that fill it,
+    ``(conn, delay, source flat indices, input flat indices)``, in file order.
+
+    As Ikaros's kernel (kernel_setup.cc): an input declared ``flatten`` concatenates its
+    connections flattened; one declared ``stack`` (or ``multiple``) gives each its slice
+    along a new first dimension; otherwise each writes its resolved target range and the
+    input spans them all.  ``decl.fixed_shape`` (a group input's ``size=``) fixes the
+    shape; a target outside it is an error."""
+    flatten = getattr(decl, "flatten", False)
+    stack = not flatten and (getattr(decl, "stack", False) or decl.multiple)
+    fixed = getattr(decl, "fixed_shape", None)
+    placed = []                                 # (conn, resolved, target dims, delay axis)
+    offset = 0
+    for i, c in enumerate(conns):
+        shape = source_shape(c)
+        delays = c.delay_values
+        try:
+            r = resolve(c.source_sel, c.target_sel, shape, len(delays))
+        except SelectorError as exc:
+            raise _located(c, str(exc)) from None
+        if flatten:
+            n = len(delays) * int(np.prod([d.size for d in r.source])) if r.source else len(delays)
+            placed.append((c, r, (Dim(offset, offset + n, 1),), None))
+            offset += n
+        elif stack:
+            placed.append((c, r, (Dim(i, i + 1, 1),) + r.target, 1))
+        else:
+            placed.append((c, r, r.target, 0))
+    rank = max(len(t) for _, _, t, _ in placed)
+    if stack:
+        placed = [(c, r, t + (Dim(0, 1, 1),) * (rank - len(t)), a) for c, r, t, a in placed]
+    for c, _, t, _ in placed:
+        if len(t) != rank:
+            raise _located(c, f"rank mismatch: it writes {text_of(t)} ({len(t)} dimensions) into an input that "
+                              f"other connections give {rank}")
+    if fixed is not None:
+        shape = tuple(fixed)
+        for c, _, t, _ in placed:
+            if len(t) != len(shape) or any(d.stop > n for d, n in zip(t, shape)):
+                raise _located(c, f"it writes {text_of(t)}, outside the input's fixed size {shape}")
+    else:
+        shape = tuple(max(t[k].stop for _, _, t, _ in placed) for k in range(rank))
+    copies = []
+    for c, r, t, axis in placed:
+        src_shape = source_shape(c)
+        src = flat_indices(r.source, src_shape) if src_shape else np.zeros(1, np.intp)
+        delays = c.delay_values
+        if flatten:
+            start, n = t[0].start, src.size
+            for k, d in enumerate(delays):
+                copies.append((c, d, src, np.arange(start + k * n, start + (k + 1) * n, dtype=np.intp)))
+        elif len(delays) == 1:
+            copies.append((c, delays[0], src, flat_indices(t, shape)))
+        else:
+            for k, d in enumerate(delays):
+                tk = t[:axis] + (Dim(k, k + 1, 1),) + t[axis + 1:]
+                copies.append((c, d, src, flat_indices(tk, shape)))
+    return shape, copies
+
+
 def _resolve(dtype_rule, module):
     if isinstance(dtype_rule, str) and dtype_rule in type(module).inputs:
         return module.input_dtype(dtype_rule)
@@ -179,20 +247,21 @@ def _check_memory(graph, modules, order, shapes, dtypes) -> None:
             biggest = max(biggest, (size, where, f"output '{name}.{oname}'"), key=lambda b: b[0])
     deepest: dict[str, ConnectionSpec] = {}
     for c in graph.connections:
-        if c.delay:
+        if c.max_delay:
             size = _nbytes(shapes[c.source_port], dtypes[c.source_port])
-            total += size                    # the connection's own buffer
-            if c.source_port not in deepest or c.delay > deepest[c.source_port].delay:
+            total += size * sum(1 for d in c.delay_values if d)      # the connection's own buffers
+            if c.source_port not in deepest or c.max_delay > deepest[c.source_port].max_delay:
                 deepest[c.source_port] = c
     for port, c in deepest.items():
         size = _nbytes(shapes[port], dtypes[port])
-        ring = (c.delay - 1) * size          # past values kept for delays >= 2
+        depth = c.max_delay
+        ring = (depth - 1) * size          # past values kept for delays >= 2
         if ring > budget:
-            raise GraphError(f"delay {c.delay} on '{port}' needs {_gib(ring)} of past values ({c.delay - 1} "
+            raise GraphError(f"delay {depth} on '{port}' needs {_gib(ring)} of past values ({depth - 1} "
                              f"x {size} bytes), more than this machine's memory ({_gib(budget)})",
                              c.where.file, c.where.line)
         total += ring
-        biggest = max(biggest, (ring, c.where, f"the delay {c.delay} on '{port}'"), key=lambda b: b[0])
+        biggest = max(biggest, (ring, c.where, f"the delay {depth} on '{port}'"), key=lambda b: b[0])
     if total > budget:
         size, where, what = biggest
         raise GraphError(f"the graph's outputs and delay buffers need {_gib(total)}, more than this machine's "
@@ -207,7 +276,11 @@ def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
         conns = incoming.get((name, iname))
         bound = mod._binding
         if conns and iname not in bound.input_shapes and all(c.source_port in shapes for c in conns):
-            bound.input_shapes[iname], bound.input_dtypes[iname] = _incoming_shape(conns, decl, shapes, dtypes)
+            if any(c.ranged for c in conns):
+                bound.input_shapes[iname] = ranged_plan(conns, decl, lambda c: shapes[c.source_port])[0]
+                bound.input_dtypes[iname] = dtypes[conns[0].source_port]
+            else:
+                bound.input_shapes[iname], bound.input_dtypes[iname] = _incoming_shape(conns, decl, shapes, dtypes)
     resolved = []
     for oname, out in type(mod).outputs.items():
         key = f"{name}.{oname}"
@@ -402,16 +475,17 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
     lines: dict[str, DelayLine] = {}
     gathers: dict[str, list] = {}
 
-    def delivered(conn):
+    def delivered(conn, delay=None):
         """What a connection delivers: the source array itself (delay 0) or a buffer the
         executor fills with the delayed value."""
+        delay = conn.delay if delay is None else delay
         src = outputs[conn.source_port]
-        if conn.delay == 0:
+        if delay == 0:
             return src
         buf = np.zeros_like(src)
         line = lines.setdefault(conn.source_port, DelayLine(src, 0, None))
-        line.targets.append((buf, conn.delay))
-        line.depth = max(line.depth, conn.delay)
+        line.targets.append((buf, delay))
+        line.depth = max(line.depth, delay)
         return buf
 
     for name, mod in modules.items():
@@ -421,7 +495,12 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
             if conns is None:
                 mod.__dict__[decl.attr] = None
                 continue
-            if decl.multiple:
+            if any(c.ranged for c in conns):
+                view = _bind_ranged(conns, decl, bound.input_shapes[iname], bound.input_dtypes[iname],
+                                    outputs, delivered, gathers.setdefault(name, []))
+                if not gathers[name]:
+                    del gathers[name]
+            elif decl.multiple:
                 stack = np.zeros(bound.input_shapes[iname], dtype=bound.input_dtypes[iname])
                 gathers.setdefault(name, []).extend((stack[i, ...], delivered(c)) for i, c in enumerate(conns))
                 view = stack.view()
@@ -433,6 +512,55 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
         if line.depth >= 2:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
     return list(lines.values()), gathers
+
+
+class IndexCopy:
+    """One Ikaros-ranged copy that no pair of views can do: ``dst[dst_idx] = src[src_idx]``
+    over flat views (an executor's gather calls it before the module ticks)."""
+
+    __slots__ = ("dst", "dst_idx", "src", "src_idx")
+
+    def __init__(self, dst, dst_idx, src, src_idx):
+        self.dst, self.dst_idx, self.src, self.src_idx = dst, dst_idx, src, src_idx
+
+    def __call__(self):
+        self.dst[self.dst_idx] = self.src[self.src_idx]
+
+
+def _as_slice(idx: np.ndarray):
+    """``idx`` as a slice when it is an arithmetic run (a view can then do the copy)."""
+    n = idx.size
+    if n == 0:
+        return slice(0, 0)
+    if n == 1:
+        return slice(int(idx[0]), int(idx[0]) + 1)
+    step = int(idx[1] - idx[0])
+    if step <= 0 or not np.array_equal(np.diff(idx), np.full(n - 1, step)):
+        return None
+    return slice(int(idx[0]), int(idx[0]) + step * (n - 1) + 1, step)
+
+
+def _bind_ranged(conns, decl, shape, dtype, outputs, delivered, gather):
+    """The read-only view of an Ikaros-ranged input; its copies go into ``gather``.  A lone
+    connection delivering its source whole (no selector, one delay) stays a view of the
+    source (zero copy at delay 0), reshaped to the input's shape."""
+    _, copies = ranged_plan(conns, decl, lambda c: outputs[c.source_port].shape)
+    size = int(np.prod(shape)) if shape else 1
+    if len(copies) == 1:
+        c, d, src_idx, dst_idx = copies[0]
+        src = outputs[c.source_port]
+        if src.size == size and np.array_equal(src_idx, np.arange(size)) and np.array_equal(dst_idx, np.arange(size)):
+            return delivered(c, d).reshape(shape).view()
+    target = np.zeros(shape, dtype=dtype)
+    flat = target.reshape(-1)
+    for c, d, src_idx, dst_idx in copies:
+        sample = delivered(c, d).reshape(-1)
+        s_sl, d_sl = _as_slice(src_idx), _as_slice(dst_idx)
+        if s_sl is not None and d_sl is not None:
+            gather.append((flat[d_sl], sample[s_sl]))
+        else:
+            gather.append(IndexCopy(flat, dst_idx, sample, src_idx))
+    return target.view()
 
 
 def init_modules(net: BuiltGraph) -> None:

@@ -175,15 +175,20 @@ class SerialExecutor:
 
 
 class _Gather:
-    """Copies the sources of a multiple input into its stack (one copy per connection)."""
+    """Copies the sources of a multiple input into its stack (one copy per connection),
+    and an Ikaros-ranged input's parts: (dst, src) view pairs, or callables (build.IndexCopy)
+    for index patterns no view expresses."""
 
     def __init__(self, pairs):
-        self.pairs = pairs
+        self.pairs = [p for p in pairs if isinstance(p, tuple)]
+        self.calls = [p for p in pairs if not isinstance(p, tuple)]
 
     def tick(self):
         copyto = np.copyto
         for dst, src in self.pairs:
             copyto(dst, src)
+        for call in self.calls:
+            call()
 
 
 def _module_in_traceback(tb, modules):

@@ -20,6 +20,7 @@ from ..plugins import Registry
 from .arithmetic import ExpressionError, evaluate
 from .model import CODE_LABEL, OVERRIDE_WHERE, ConnectionSpec, Graph, GroupSpec, InstanceSpec, Where
 from .schema import CONNECTION_KEYS, MODULE_KEYS, TOP_KEYS
+from .selectors import SelectorError, parse_delay, parse_range, split_port
 from .views import check_views
 from .yaml_lines import MAX_VALUES, MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 
@@ -156,11 +157,13 @@ class _Loader:
         self.groups: dict[str, GroupSpec] = {}
         self.connections: list[ConnectionSpec] = []
         self.targets: dict[str, Where] = {}
+        self.ranged_targets: dict[str, bool] = {}   # input -> every connection into it so far is Ikaros-ranged
         self.record: list = []
         self.views: list = []          # (views node, file, line, prefix), checked once every module is known
         self.sources: dict[str, str] = {}
         self._parsed: dict[str, tuple] = {}          # resolved path -> (document, text)
         self.code_dir = Path.cwd()        # the base of relative files named by a graph given in code
+        self.ikaros_files: set = set()    # .ikg files read: Ikaros meanings (see _ikaros_* below)
 
     # -- entry ----------------------------------------------------------------------
     def load(self, path: Path, doc=None, text=None) -> Graph:
@@ -178,7 +181,9 @@ class _Loader:
         views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
-                     tick_duration=float(dt), sources=self.sources, views=views)
+                     tick_duration=float(dt), sources=self.sources, views=views,
+                     ikaros=bool(getattr(doc, "ikaros", False)),
+                     ikaros_start=bool(getattr(doc, "ikaros_start", False)))
 
     def _check_views(self, top) -> list[dict]:
         outputs = [f"{name}.{o}" for name, inst in self.instances.items() for o in inst.cls.outputs]
@@ -217,7 +222,12 @@ class _Loader:
         # only reads the parsed document, never changes it.
         key = str(Path(path).resolve())
         if key not in self._parsed:
-            self._parsed[key] = load_yaml_file(path)
+            if Path(path).suffix.lower() == ".ikg":
+                from .ikg import read_ikg          # Ikaros's XML: the same document, Ikaros meanings
+                self._parsed[key] = read_ikg(path)
+                self.ikaros_files.add(str(path))
+            else:
+                self._parsed[key] = load_yaml_file(path)
         doc, text = self._parsed[key]
         return self._check_top(doc, str(path), text)
 
@@ -355,7 +365,11 @@ class _Loader:
         cls_name = entry["class"]
         if not isinstance(cls_name, str):
             raise GraphError(f"'class' of '{full}' must be a class name", file, line_of(entry, "class", line))
-        cls = self.registry.get(cls_name, file, line_of(entry, "class", line))
+        ikaros = file in self.ikaros_files
+        if ikaros:
+            cls_name, cls, params = self._ikaros_class(full, entry, params, file, line, scope)
+        else:
+            cls = self.registry.get(cls_name, file, line_of(entry, "class", line))
         label = f"module '{full}' ({cls_name})"
         for key in params:
             if key not in cls.parameters:
@@ -377,6 +391,9 @@ class _Loader:
                         raise GraphError(f"{label}: parameter '{pname}' is required", file, line)
                     values[pname] = decl.default
                     continue
+            if ikaros and where.file in self.ikaros_files:
+                from .ikg import ikaros_value
+                raw = ikaros_value(decl, raw)
             try:
                 values[pname] = decl.convert(raw)
             except ConversionError as exc:
@@ -393,9 +410,39 @@ class _Loader:
         self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
                                             group=scope.name)
 
+    def _ikaros_class(self, full, entry, params, file, line, scope):
+        """An .ikg module's class (``class="Add"`` is ``ikaros.Add`` when that exists, ``@x``
+        indirection allowed) and its parameters, without the attributes the class does not
+        declare (Ikaros ignores those: editor positions, notes)."""
+        from .group_port import GroupPort
+        from .ikg import PORT_CLASS
+        cline = line_of(entry, "class", line)
+        name = self._substitute(entry["class"], scope, Where(file, cline))
+        if not isinstance(name, str) or not name.strip():
+            raise GraphError(f"'class' of '{full}' must be a class name, got {shown(name)}", file, cline)
+        name = name.strip()
+        if name == PORT_CLASS:
+            cls = GroupPort
+        else:
+            try:
+                cls = self.registry.get("ikaros." + name, file, cline)
+            except GraphError:
+                cls = self.registry.get(name, file, cline)
+        kept = MarkedDict((k, v) for k, v in params.items() if k in cls.parameters)
+        kept.line, kept.lines = getattr(params, "line", line), getattr(params, "lines", {})
+        return name, cls, kept
+
     def _add_group(self, full, entry, params, file, line, scope, stack):
         ref = entry["graph"]
         gline = line_of(entry, "graph", line)
+        if isinstance(ref, dict) and getattr(ref, "ikaros", False):
+            # an inline <group> of an .ikg file: its document is already parsed
+            sub = _Scope(full, scope)
+            self.groups[full] = GroupSpec(full, file, {}, Where(file, line))
+            self._expand(ref, file, full + ".", sub, params, file, stack)
+            self.groups[full].params = dict(sub.values)
+            self._check_group_overrides(full, sub)
+            return
         if not isinstance(ref, str):
             raise GraphError(f"'graph' of '{full}' must be a file path", file, gline)
         child = self._dir_of(file) / self._substitute(ref, scope, Where(file, gline))
@@ -448,16 +495,45 @@ class _Loader:
         for key in ("from", "to"):
             if key not in conn:
                 raise GraphError(f"connection without '{key}'", file, line)
-        delay = self._substitute(conn.get("delay", 0), scope, Where(file, line))
+        ikaros = file in self.ikaros_files
+        dline = line_of(conn, "delay", line)
+        delay = self._substitute(conn.get("delay", 1 if ikaros else 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if not (is_integer(delay) and 0 <= delay < INT_LIMIT):
+        if isinstance(delay, str) and not isinstance(delay, RawText):
+            try:
+                delays = parse_delay(delay)           # "3", "10:20", "[0:5:-1]" (Ikaros delay ranges)
+            except SelectorError as exc:
+                raise GraphError(str(exc), file, dline) from None
+            if len(delays) == 1 and delays[0] < INT_LIMIT:
+                delay, delays = delays[0], ()
+        else:
+            delays = ()
+        if delays:
+            delay = min(delays)
+        elif not (is_integer(delay) and 0 <= delay < INT_LIMIT):
             raise GraphError(f"delay must be a non-negative integer number of ticks, got {shown(delay)}",
-                             file, line_of(conn, "delay", line))
-        ends = {}
+                             file, dline)
+        label = conn.get("label", "")
+        if not isinstance(label, str):
+            raise GraphError(f"a connection's label is text, got {shown(label)}", file, line_of(conn, "label", line))
+        ends, sels = {}, {}
         for kind in ("from", "to"):
             text = self._substitute(conn[kind], scope, Where(file, line))
-            ends[kind] = self._endpoints(text, kind, file, line_of(conn, kind, line), prefix)
+            kline = line_of(conn, kind, line)
+            if isinstance(text, str) and text.rstrip().endswith("]") and "." not in text[text.find("["):]:
+                text, sel_text = split_port(text)
+                try:
+                    sels[kind] = parse_range(sel_text.strip(), f"{'source' if kind == 'from' else 'target'} "
+                                                               "selector")
+                except SelectorError as exc:
+                    raise GraphError(f"connection {kind} '{conn[kind]}': {exc}", file, kline) from None
+            else:
+                sels[kind] = ()
+            if ikaros and isinstance(text, str):
+                text = self._ikaros_port(text, kind, prefix)
+            ends[kind] = self._endpoints(text, kind, file, kline, prefix)
+        ranged = ikaros or bool(sels["from"] or sels["to"] or delays)
         if len(ends["from"]) > 1 and len(ends["to"]) > 1:
             raise GraphError("a connection may use a pattern on one side only (many outputs to one multiple "
                              "input, or one output to many inputs)", file, line)
@@ -470,11 +546,26 @@ class _Loader:
         for src, out in ends["from"]:
             for dst, inp in ends["to"]:
                 target = f"{dst}.{inp}"
-                if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple:
+                # Ikaros: several connections into one input each write their part (selectors,
+                # flatten, stack); a YAML whole-array connection may feed a plain input once.
+                if target in self.targets and not self.instances[dst].cls.inputs[inp].multiple and \
+                        not (ranged and self.ranged_targets.get(target, True)):
                     raise GraphError(f"input '{target}' is connected twice (first at {self.targets[target]})",
                                      file, line)
                 self.targets[target] = Where(file, line)
-                self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line)))
+                self.ranged_targets[target] = self.ranged_targets.get(target, True) and ranged
+                self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line),
+                                                       source_sel=sels["from"], target_sel=sels["to"],
+                                                       delays=delays, label=label, ikaros=ikaros))
+
+    def _ikaros_port(self, text, kind, prefix):
+        """An .ikg endpoint naming a group's <input>/<output> (``INPUT`` inside the group,
+        ``Group.INPUT`` outside) -> that port module's OUTPUT (as a source) or INPUT (as a target)."""
+        from .group_port import GroupPort
+        inst = self.instances.get(prefix + text)
+        if inst is not None and issubclass(inst.cls, GroupPort):
+            return f"{text}.{'OUTPUT' if kind == 'from' else 'INPUT'}"
+        return text
 
     def _endpoints(self, text, kind, file, line, prefix):
         """[(instance, port)] named by ``text``: one INSTANCE.PORT, or a glob pattern over

@@ -49,8 +49,27 @@ class ConnectionSpec:
     output: str
     target: str
     input: str
-    delay: int
+    delay: int                    # the smallest delay (0: a same-tick edge, it orders the modules)
     where: Where
+    source_sel: tuple = ()        # Ikaros selector on the output (graph/selectors.py Dims; () = whole)
+    target_sel: tuple = ()        # ... on the input
+    delays: tuple = ()            # a delay range's delays in order (() = just `delay`)
+    label: str = ""               # Ikaros connection label
+    ikaros: bool = False          # resolved by Ikaros's rules (from an .ikg, or a selector / delay range)
+
+    @property
+    def delay_values(self) -> tuple:
+        """Every delay this connection delivers, in order (one, or a delay range's)."""
+        return self.delays or (self.delay,)
+
+    @property
+    def max_delay(self) -> int:
+        return max(self.delay_values)
+
+    @property
+    def ranged(self) -> bool:
+        """Resolved through Ikaros's selector rules (graph/selectors.py), not as a whole array."""
+        return bool(self.ikaros or self.source_sel or self.target_sel or len(self.delay_values) > 1)
 
     @property
     def source_port(self) -> str:
@@ -83,6 +102,8 @@ class Graph:
     tick_duration: float
     sources: dict[str, str]       # every file read -> sha256 of its text
     views: list = field(default_factory=list)   # the checked `views:` widgets (graph/views.py)
+    ikaros: bool = False          # read from an Ikaros .ikg file (graph/ikg.py)
+    ikaros_start: bool = False    # the .ikg root's start="true": run on start when served
 
     def describe_params(self) -> dict:
         """All resolved parameters, JSON-ready (for meta.json)."""

@@ -6,7 +6,8 @@ plugin at it.  Module class names are listed from the registry when given.
 from __future__ import annotations
 
 NAME = "^[A-Za-z_][A-Za-z0-9_]*$"
-PORT = r"^[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*(\.[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*)+$"   # glob patterns too
+PORT = (r"^[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*(\.[A-Za-z_*?\[][A-Za-z0-9_*?\[\]!]*)+"   # glob patterns too
+        r"(\[[-0-9: ]*\])*$")                          # an Ikaros selector: OUTPUT[2][1:3], INPUT[]
 
 
 def _params() -> dict:
@@ -34,7 +35,9 @@ def _connection_properties() -> dict:
         "to": {"type": "string", "pattern": PORT, "description": "INSTANCE.INPUT, or a glob pattern over inputs "
                "(scout*.visual_filter.poses) that one output feeds"},
         "delay": {"anyOf": [{"type": "integer", "minimum": 0}, {"type": "string"}],
-                  "description": "ticks; 0 = same tick (default)"},
+                  "description": "ticks; 0 = same tick (default); a range 'a:b' (Ikaros) makes the input "
+                                 "the stack of the delays a..b-1"},
+        "label": {"type": "string", "description": "a name for the connection (Ikaros's label; Print shows it)"},
     }
 
 

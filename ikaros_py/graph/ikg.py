@@ -1,0 +1,392 @@
+"""Ikaros ``.ikg`` files -> the same document the YAML loader reads.
+
+An ``.ikg`` file is Ikaros's XML: a root ``<group>`` whose attributes are parameters
+inherited by everything inside, ``<module name= class= ...attributes>``,
+``<connection source= target= delay= label=>``, nested (inline) ``<group>``s or
+``external=`` group files, group ``<input>``/``<output>`` ports, and ``<view>``s of
+``<widget>``s.  :func:`read_ikg` parses one safely and returns a document with the
+keys of a YAML graph file (``params``, ``modules``, ``connections``, ``ticks``,
+``tick_duration``, ``views``), every key and item carrying its line, marked
+``ikaros = True`` so that the loader gives it Ikaros's meanings (default delay 1,
+``class="Add"`` is ``ikaros.Add``, attributes a class does not declare are ignored,
+values are Ikaros text: matrix strings, ``yes``/``no``; see loader.py).
+
+Safety: expat with every DTD, entity and external reference refused (``<!DOCTYPE``
+and ``<!ENTITY`` are errors, not expanded), and bounds on size, depth and element
+count; errors are :class:`GraphError` at the file and line.
+"""
+from __future__ import annotations
+
+import re
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.parsers import expat
+
+from ..errors import GraphError
+from .yaml_lines import MAX_DEPTH, MAX_VALUES, MarkedDict, MarkedList
+
+MAX_BYTES = 64 * 2**20          # an .ikg file larger than this is refused before parsing
+MAX_ELEMENTS = MAX_VALUES       # elements and attributes in one file
+PORT_CLASS = "ikaros-group-port"    # the class name the loader gives a group's <input>/<output>
+
+# Root and group attributes that are Ikaros settings, not parameters (kept out of params).
+GROUP_SETTINGS = {"name", "stop", "tick_duration", "start", "real_time", "external", "description"}
+MODULE_SETTINGS = {"name", "class", "description"}
+IKAROS_TRUE = {"true", "yes", "on", "1"}
+IKAROS_FALSE = {"false", "no", "off", "0", ""}
+
+# The page's widgets an Ikaros widget class maps onto (the rest are reported once, ignored).
+WIDGET_MAP = {"plot": "plot", "table": "table", "image": "image"}
+
+_INDIRECT = re.compile(r"@([A-Za-z_][A-Za-z0-9_]*)")
+_ARITH = re.compile(r"[0-9A-Za-z_@.\s+\-*/()%]+\Z")
+
+
+@dataclass
+class Element:
+    """One XML element: tag, attributes, the line of the tag and of each attribute."""
+
+    tag: str
+    attrs: dict
+    line: int
+    attr_lines: dict
+    children: list = field(default_factory=list)
+
+
+def parse_xml(text: str, file: str) -> Element:
+    """The element tree of ``text``, parsed by expat with DTDs, entities and external
+    references refused; depth and element count bounded."""
+    if len(text) > MAX_BYTES:
+        raise GraphError(f"the file is larger than {MAX_BYTES // 2**20} MiB", file, 1)
+    data = text.encode("utf-8")
+    parser = expat.ParserCreate()
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    stack: list[Element] = []
+    roots: list[Element] = []
+    count = [0]
+    line_starts = [0] + [m.end() for m in re.finditer(rb"\n", data)]
+
+    def line_at(offset):
+        import bisect
+        return bisect.bisect_right(line_starts, offset)
+
+    def refuse(what):
+        def handler(*_args):
+            raise GraphError(f"{what} are not allowed in a graph file (no DTD, no entities, no external "
+                             "references)", file, parser.CurrentLineNumber)
+        return handler
+
+    def start(tag, attrs):
+        count[0] += 1 + len(attrs)
+        line = parser.CurrentLineNumber
+        if count[0] > MAX_ELEMENTS:
+            raise GraphError(f"more than {MAX_ELEMENTS} elements and attributes", file, line)
+        if len(stack) >= MAX_DEPTH:
+            raise GraphError(f"XML nested more than {MAX_DEPTH} levels deep", file, line)
+        attr_lines = {}
+        begin = parser.CurrentByteIndex
+        end = data.find(b">", begin)
+        tag_text = data[begin:end if end >= 0 else len(data)]
+        for name in attrs:
+            m = re.search(rb"[\s]" + re.escape(name.encode()) + rb"\s*=", tag_text)
+            attr_lines[name] = line_at(begin + m.start() + 1) if m else line
+        el = Element(tag, dict(attrs), line, attr_lines)
+        (stack[-1].children if stack else roots).append(el)
+        stack.append(el)
+
+    def end(_tag):
+        stack.pop()
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.StartDoctypeDeclHandler = refuse("DOCTYPE declarations")
+    parser.EntityDeclHandler = refuse("entity declarations")
+    parser.UnparsedEntityDeclHandler = refuse("entity declarations")
+    parser.ExternalEntityRefHandler = refuse("external entity references")
+    parser.SkippedEntityHandler = refuse("entity references")
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        raise GraphError(f"not well-formed XML: {expat.errors.messages[exc.code]}", file, exc.lineno) from None
+    if not roots:
+        raise GraphError("an .ikg file must hold one <group> element", file, 1)
+    return roots[0]
+
+
+def read_ikg(path) -> tuple[MarkedDict, str]:
+    """An .ikg file as (document, text): the document has the keys of a YAML graph file."""
+    path = Path(path)
+    file = str(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise GraphError(f"the file is larger than {MAX_BYTES // 2**20} MiB", file, 1)
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GraphError(f"not UTF-8 text ({exc.reason})", file, 1) from None
+    except OSError as exc:
+        raise GraphError(f"cannot read the graph file: {exc.strerror}", file) from None
+    root = parse_xml(text, file)
+    if root.tag != "group":
+        raise GraphError(f"the main element is <{root.tag}> but must be <group> in an .ikg file", file, root.line)
+    return Translator(file, path.parent).group(root, top=True), text
+
+
+def _md(items=(), line=0) -> MarkedDict:
+    d = MarkedDict()
+    d.line, d.lines = line, {}
+    for k, v, ln in items:
+        d[k] = v
+        d.lines[k] = ln
+    return d
+
+
+def _ml(line=0) -> MarkedList:
+    out = MarkedList()
+    out.line, out.lines = line, []
+    return out
+
+
+def ikaros_text(value: str) -> str:
+    """An attribute's text with Ikaros's ``@name`` indirection as the loader's ``${name}``:
+    ``"@gain"`` is the parameter ``gain`` of an enclosing group, ``"@cc+1000"`` arithmetic on it.
+    Dotted paths (``.Group.@name``, ``@a.@b``) stay as they are (not supported: the text is
+    then the value, and a typed parameter reports it)."""
+    if "@" not in value:
+        return value
+    if re.fullmatch(r"\s*@[A-Za-z_][A-Za-z0-9_]*\s*", value):
+        return "${" + value.strip()[1:] + "}"
+    if "." not in value and _ARITH.fullmatch(value):
+        return "${" + _INDIRECT.sub(r"\1", value) + "}"
+    return value
+
+
+class Translator:
+    """Ikaros elements -> the YAML loader's document (one per group)."""
+
+    def __init__(self, file: str, base: Path):
+        self.file, self.base = file, base
+        self.ignored_widgets: set = set()
+
+    def group(self, el: Element, top=False) -> MarkedDict:
+        f = self.file
+        doc = _md(line=el.line)
+        doc.ikaros = True
+        doc.ikaros_file = f
+        params = _md(line=el.line)
+        for k, v in el.attrs.items():
+            if k in GROUP_SETTINGS or k.startswith("_"):
+                continue
+            params[k] = ikaros_text(v)
+            params.lines[k] = el.attr_lines[k]
+        doc["params"], doc.lines["params"] = params, el.line
+        if top:
+            if "stop" in el.attrs:
+                doc["ticks"], doc.lines["ticks"] = _stop_ticks(el.attrs["stop"], f, el.attr_lines["stop"]), \
+                    el.attr_lines["stop"]
+            if "tick_duration" in el.attrs:
+                try:
+                    dt = float(el.attrs["tick_duration"])
+                except ValueError:
+                    dt = el.attrs["tick_duration"]
+                doc["tick_duration"], doc.lines["tick_duration"] = dt, el.attr_lines["tick_duration"]
+            doc.ikaros_start = el.attrs.get("start", "").strip().lower() in IKAROS_TRUE
+        modules = _md(line=el.line)
+        connections = _ml(el.line)
+        views = _ml(el.line)
+        for child in el.children:
+            tag = child.tag
+            if tag.startswith("_"):
+                continue                  # Ikaros: an element whose tag starts with _ is a comment
+            if tag == "module":
+                name = self._name(child, "module")
+                self._unique(modules, name, child)
+                entry = _md(line=child.line)
+                cls = child.attrs.get("class")
+                if cls is None:
+                    raise GraphError(f"module '{name}' has no class", f, child.line)
+                entry["class"], entry.lines["class"] = ikaros_text(cls), child.attr_lines["class"]
+                mparams = _md(line=child.line)
+                for k, v in child.attrs.items():
+                    if k in MODULE_SETTINGS or k.startswith("_"):
+                        continue
+                    mparams[k] = ikaros_text(v)
+                    mparams.lines[k] = child.attr_lines[k]
+                entry["params"], entry.lines["params"] = mparams, child.line
+                modules[name], modules.lines[name] = entry, child.line
+            elif tag == "group":
+                name = self._name(child, "group")
+                self._unique(modules, name, child)
+                if "external" in child.attrs:
+                    ext = child.attrs["external"]
+                    entry = _md([("graph", ext, child.attr_lines["external"])], child.line)
+                    gparams = _md(line=child.line)
+                    for k, v in child.attrs.items():
+                        if k in GROUP_SETTINGS or k.startswith("_"):
+                            continue
+                        gparams[k] = ikaros_text(v)
+                        gparams.lines[k] = child.attr_lines[k]
+                    entry["params"], entry.lines["params"] = gparams, child.line
+                else:
+                    entry = _md([("graph", self.group(child), child.line)], child.line)
+                modules[name], modules.lines[name] = entry, child.line
+            elif tag in ("input", "output"):
+                name = self._name(child, tag)
+                self._unique(modules, name, child)
+                entry = _md([("class", PORT_CLASS, child.line)], child.line)
+                pparams = _md([("kind", tag, child.line)], child.line)
+                for k in ("stack", "flatten", "size"):
+                    if k in child.attrs:
+                        pparams[k] = child.attrs[k]
+                        pparams.lines[k] = child.attr_lines[k]
+                entry["params"], entry.lines["params"] = pparams, child.line
+                modules[name], modules.lines[name] = entry, child.line
+            elif tag == "connection":
+                conn = _md(line=child.line)
+                for key, attr in (("from", "source"), ("to", "target")):
+                    if attr not in child.attrs:
+                        raise GraphError(f"connection without '{attr}'", f, child.line)
+                    conn[key], conn.lines[key] = child.attrs[attr], child.attr_lines[attr]
+                for attr in ("delay", "label"):
+                    if attr in child.attrs:
+                        conn[attr], conn.lines[attr] = child.attrs[attr], child.attr_lines[attr]
+                connections.append(conn)
+                connections.lines.append(child.line)
+            elif tag in ("view", "widget"):
+                self._views(child, views)
+            elif tag in ("parameter", "description", "author", "files", "link", "limitation", "bug"):
+                continue                  # documentation elements of class files
+            else:
+                raise GraphError(f"unknown element <{tag}> in an .ikg group (expected module, group, "
+                                 "connection, input, output, view; an element whose tag starts with _ "
+                                 "is a comment)", f, child.line)
+        doc["modules"], doc.lines["modules"] = modules, el.line
+        doc["connections"], doc.lines["connections"] = connections, el.line
+        if views:
+            doc["views"], doc.lines["views"] = views, el.line
+        if top and self.ignored_widgets:
+            warnings.warn(f"{f}: Ikaros widgets ignored (no widget of the page matches): "
+                          f"{', '.join(sorted(self.ignored_widgets))}", stacklevel=2)
+        return doc
+
+    def _views(self, el, views):
+        for w in ([el] if el.tag == "widget" else el.children):
+            if w.tag.startswith("_") or w.tag != "widget":
+                continue
+            kind = w.attrs.get("class", "")
+            mapped = WIDGET_MAP.get(kind)
+            source = w.attrs.get("source", "")
+            if mapped is None or not source or "@" in source or "[" in source:
+                self.ignored_widgets.add(kind or "(no class)")
+                continue
+            view = _md([("type", mapped, w.line)], w.line)
+            if "title" in w.attrs and w.attrs["title"]:
+                view["title"], view.lines["title"] = w.attrs["title"], w.attr_lines["title"]
+            names = [s.strip() for s in source.split(",") if s.strip()]
+            if mapped == "image":
+                view["image"], view.lines["image"] = names[0], w.attr_lines["source"]
+            else:
+                sig = _ml(w.line)
+                for s in names:
+                    sig.append(s)
+                    sig.lines.append(w.attr_lines["source"])
+                view["signals"], view.lines["signals"] = sig, w.attr_lines["source"]
+            views.append(view)
+            views.lines.append(w.line)
+
+    def _name(self, el, what):
+        name = el.attrs.get("name")
+        if not name:
+            raise GraphError(f"a <{what}> must have a name", self.file, el.line)
+        return name
+
+    def _unique(self, modules, name, el):
+        if name in modules:
+            raise GraphError(f"duplicate name '{name}' in this group (first at line {modules.lines[name]})",
+                             self.file, el.line)
+
+
+def _stop_ticks(text, file, line):
+    """Ikaros's ``stop``: the tick count; -1 (or empty) means no limit."""
+    t = text.strip()
+    try:
+        n = int(t)
+    except ValueError:
+        raise GraphError(f"'stop' must be an integer number of ticks, got '{text}'", file, line) from None
+    if n < 0:
+        return None
+    return n
+
+
+def ikaros_bool(text: str):
+    t = text.strip().lower()
+    if t in IKAROS_TRUE:
+        return True
+    if t in IKAROS_FALSE:
+        return False
+    return text
+
+
+def parse_matrix(text: str):
+    """An Ikaros matrix string as nested lists of floats: ``"1, 2; 3, 4"`` -> [[1, 2], [3, 4]],
+    ``"1, 2, 3"`` -> [1, 2, 3] (one row: a vector); rows are separated by ``;`` (or new
+    lines), ragged rows padded with 0 to the longest, as Ikaros pads them.  Raises
+    ValueError on an entry that is not a number."""
+    t = text.strip()
+    if t == "":
+        return []
+    rows = [r for r in re.split(r"[;\n]", t)]
+    if rows and rows[-1].strip() == "":
+        rows = rows[:-1]
+    parsed = []
+    for r in rows:
+        items = [x for x in re.split(r"[,\s]+", r.strip()) if x != ""]
+        parsed.append([float(x) for x in items])
+    if len(parsed) == 1 and ";" not in t:
+        return parsed[0]
+    width = max((len(r) for r in parsed), default=0)
+    return [r + [0.0] * (width - len(r)) for r in parsed]
+
+
+def ikaros_value(decl, value):
+    """An attribute's text as what parameter ``decl`` takes, read as Ikaros reads it:
+    numbers (and arithmetic), ``yes``/``no`` booleans, matrix strings for lists/arrays.
+    Anything else (already typed, or text that does not read) is returned unchanged, for
+    the parameter's own check to report."""
+    if not isinstance(value, str):
+        return value
+    kind = decl.type
+    if kind == "str":
+        return value
+    if kind == "bool":
+        return ikaros_bool(value)
+    if kind in ("float", "int"):
+        t = value.strip()
+        try:
+            number = float(t)
+        except ValueError:
+            return _arithmetic(t, value)
+        if kind == "int" and number.is_integer():
+            return int(number)
+        return number
+    if kind in ("list", "array"):
+        try:
+            m = parse_matrix(value)
+        except ValueError:
+            return value
+        if kind == "list" and decl.items == "str":
+            return [s.strip() for s in value.split(",")]
+        return m
+    return value
+
+
+def _arithmetic(t, value):
+    """``5*10+1`` as Ikaros evaluates it (through the loader's safe arithmetic)."""
+    from .arithmetic import ExpressionError, evaluate
+    if not _ARITH.fullmatch(t) or not re.search(r"\d", t):
+        return value
+    try:
+        return evaluate(t, lambda name: (_ for _ in ()).throw(ExpressionError(f"unknown name '{name}'")))
+    except Exception:
+        return value
