@@ -45,7 +45,7 @@ def test_every_module_class_in_the_folder_is_in_the_catalog():
         module = importlib.import_module(info.name)
         for cls in classes_defined_in(module):
             if cls not in bases:                     # a shared base class (TargetTracker) is not a module
-                found[cls.__name__] = f"{info.name}:{cls.__name__}"
+                found[cls.__name__] = f"{info.name}:{cls.__qualname__}"   # the attribute (ikaros.Add is Add)
     assert len(found) >= 20
     assert found == catalog
 

@@ -1,0 +1,126 @@
+"""What the Ikaros family shares: its registry names and Ikaros's number formats."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ikaros_py import Module
+
+from . import PREFIX
+
+
+class IkarosModule(Module):
+    """Base of the Ikaros family: a subclass's ``__name__`` becomes ``ikaros.<Name>``.
+
+    The name is what graphs, ``describe`` and error messages show, so a YAML graph's
+    ``class: ikaros.Sum`` and a message about it say the same thing; ``__qualname__``
+    (what pickling and the module's attribute use) stays the plain Ikaros name.
+    """
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.__name__ = PREFIX + cls.__qualname__
+
+    def ikaros_tick(self) -> int:
+        """Ikaros's tick counter during this tick: it counts from 1 (ours from 0)."""
+        return self.tick_index + 1
+
+    def ikaros_time(self) -> float:
+        """Ikaros's ``GetTime()`` during this tick (s): tick * tick_duration, tick counted from 1."""
+        return (self.tick_index + 1) * self.dt
+
+    def input_label_list(self, name: str) -> list:
+        """The connections into input ``name`` as (label, source port, elements), when the kernel says."""
+        getter = getattr(self, "input_labels", None)
+        return list(getter(name)) if getter is not None else []
+
+
+def format_float(value) -> str:
+    """A number as C++ ``std::cout << float`` prints it (``%g``, six significant digits).
+
+    Ikaros holds float32: the value is rounded to float32 first, so that a float64 result
+    prints as Ikaros's float32 one does (0.1 + 0.2 prints ``0.3`` in both).
+    """
+    v = float(np.float32(value))
+    if math.isnan(v):
+        return "-nan" if math.copysign(1.0, v) < 0 else "nan"
+    return f"{v:g}"
+
+
+def format_matrix(a: np.ndarray, name: str) -> str:
+    """The text Ikaros's ``matrix::print()`` writes for ``a`` named ``name`` (ends with a newline).
+
+    Rank 1: ``NAME = {1, 2, 3}``. Higher ranks (Ikaros's ``print_matrix_recursive``): each
+    level opens on a new line indented three spaces per level, rows separated by ``", "``,
+    e.g. ``NAME = \\n{\\n   {1, 2}, \\n   {3, 4}\\n}``. A rank-0 value prints bare; an empty one ``{}``.
+    """
+    head = f"{name} = " if name else ""
+    if a is None:
+        return head + "{}\n"
+    a = np.asarray(a)
+    if a.ndim == 0:
+        return head + format_float(a) + "\n"
+    if a.ndim == 1:
+        return head + "{" + ", ".join(format_float(v) for v in a) + "}\n"
+    parts: list[str] = []
+
+    def rec(sub, depth):
+        parts.append("\n" + "   " * depth + "{")
+        for i in range(sub.shape[0]):
+            if i > 0:
+                parts.append(", ")
+            if sub.ndim == 1:
+                parts.append(format_float(sub[i]))
+            else:
+                rec(sub[i], depth + 1)
+        if sub.ndim == 1 and sub.shape[0] > 0:
+            parts.append("}")
+        else:
+            parts.append("\n" + "   " * depth + "}")
+
+    rec(a, 0)
+    return head + "".join(parts) + "\n"
+
+
+def format_shortest(value: float) -> str:
+    """A double as C++17 ``std::to_chars`` writes it by default: the shortest text that reads back.
+
+    Python's ``repr`` gives the same digits; only the integral ``1.0`` is written ``1``.
+    """
+    v = float(value)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    text = repr(v)
+    if text.endswith(".0"):
+        text = text[:-2]
+    mantissa, e, exponent = text.partition("e")
+    if e:
+        exp = int(exponent)
+        text = f"{mantissa}e{'-' if exp < 0 else '+'}{abs(exp):02d}"
+    return text
+
+
+def format_shortest32(value: float) -> str:
+    """A float32 as ``std::to_chars(float)`` writes it: the shortest text that reads back as that float32."""
+    v = np.float32(value)
+    if not np.isfinite(v):
+        return format_shortest(float(v))
+    text = np.format_float_positional(v, unique=True, trim="-")
+    sci = np.format_float_scientific(v, unique=True, trim="-", exp_digits=2)
+    return sci if len(sci) < len(text) else text
+
+
+def parse_choice(value, options: tuple, what: str) -> int:
+    """Ikaros's ``options=`` parameters: an option name or its index -> the index (ValueError if neither)."""
+    if isinstance(value, str):
+        text = value.strip()
+        if text in options:
+            return options.index(text)
+        try:
+            value = float(text)
+        except ValueError:
+            raise ValueError(f"{what} must be one of {', '.join(options)} (or 0..{len(options) - 1})") from None
+    return int(value)

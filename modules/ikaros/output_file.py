@@ -1,0 +1,139 @@
+"""Ikaros's ``IOModules/FileOutput/OutputFile``: its input as rows of a delimited text file (or JSON Lines)."""
+import json
+import math
+import time
+
+import numpy as np
+
+from ikaros_py import Input, Parameter
+
+from .base import IkarosModule, format_shortest, format_shortest32
+
+TIMESTAMPS = ("none", "line", "tick", "time", "real_time")
+
+
+def _quote(label: str, delimiter: str) -> str:
+    if not any(c in label for c in (delimiter, '"', "\r", "\n")):
+        return label
+    return '"' + label.replace('"', '""') + '"'
+
+
+class OutputFile(IkarosModule):
+    """Writes INPUT, flattened, as one row per tick (Ikaros ``IOModules/FileOutput/OutputFile``).
+
+    Ikaros's text formats: ``csv`` (``,``) or ``tsv`` (tab), or ``delimiter``; a header row
+    (``header``) of the timestamp column (``time/1``, ``tick/1``, ``line/1``...) and each
+    connection's label (its source port when unlabelled), ``NAME:0``, ``NAME:1``... for a
+    connection of several elements; numbers ``fixed`` with ``decimals`` digits or ``full``
+    (the shortest text that reads back as the float32). ``time`` is Ikaros's nominal time
+    (tick * tick duration, the tick counted from 1), ``tick`` that tick, ``line`` the row
+    number from 0. ``jsonl`` writes one JSON object a row: the timestamp and the input
+    as ``{"INPUT": [...]}`` keyed by the connection label. WRITE connected: a row only
+    while WRITE[0] > 0 (``single_trigger``: on its rising edge).
+
+    The file is ``filename`` inside the run's record directory (``-u DIR`` on the Ikaros
+    command line, ``--record`` otherwise), as Ikaros writes inside UserData.
+    Not supported here: ``json`` arrays, ``#`` file sequences and NEWFILE, ``directory``.
+    """
+
+    filename = Parameter(default="output.csv", type="str", doc="file to write, inside the record directory")
+    format = Parameter(default="csv", type="str", choices=("csv", "tsv", "jsonl"), doc="csv, tsv or jsonl")
+    delimiter = Parameter(default="", type="str", doc="one character overriding the csv/tsv delimiter")
+    number_format = Parameter(default="fixed", type="str", choices=("fixed", "full"),
+                              doc="fixed: `decimals` digits after the point; full: shortest exact float32 text")
+    decimals = Parameter(default=4, min=0, max=20, doc="digits after the decimal point in fixed format")
+    timestamp = Parameter(default="time", type="str", choices=TIMESTAMPS,
+                          doc="first column: none, line (row number), tick, time (nominal s) or real_time (s)")
+    existing_file = Parameter(default="error", type="str", choices=("error", "overwrite", "append"),
+                              doc="when the file exists: error, overwrite or append")
+    header = Parameter(default=True, doc="write the column header (csv and tsv)")
+    single_trigger = Parameter(default=False, doc="with WRITE connected, write only on its rising edge")
+    flush_interval = Parameter(default=1, min=0, doc="flush after this many rows (0: only at the end)")
+    INPUT = Input(doc="values written as one flattened row")
+    INPUT.use_label = True
+    INPUT.flatten = True
+    WRITE = Input(optional=True, doc="write while its first element is > 0 (disconnected: every tick)")
+
+    def init(self):
+        if len(self.delimiter) > 1 or self.delimiter in ('"', "\n", "\r", "\0"):
+            raise self.parameter_error("delimiter", f"must be one character other than a quote or line break, "
+                                       f"got {self.delimiter!r}")
+        self._sep = self.delimiter or ("\t" if self.format == "tsv" else ",")
+        self._file = None
+        self._line = 0
+        self._rows = 0
+        self._previous = False
+        self._t0 = None
+        labels = self.input_label_list("INPUT") or [("", "INPUT", self.INPUT.size)]
+        self._labels = []
+        for label, source, n in labels:
+            name = label or source
+            self._labels += [name] if n == 1 else [f"{name}:{i}" for i in range(n)]
+        self._key = (labels[0][0] or "INPUT") if len(labels) == 1 else "INPUT"
+        self._flat = self.INPUT.reshape(-1)
+        if self.number_format == "full":
+            self._fmt = format_shortest32
+        else:
+            spec = f".{int(self.decimals)}f"
+            self._fmt = lambda v: format(float(np.float32(v)), spec)
+
+    def _open(self):
+        path = self.output_path("filename")
+        mode = {"error": "x", "overwrite": "w", "append": "a"}[self.existing_file]
+        try:
+            existed = path.exists() and path.stat().st_size > 0
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(path, mode, encoding="utf-8", newline="")
+        except FileExistsError:
+            raise self.parameter_error("filename", f"'{path}' exists (existing_file=\"error\"; "
+                                       "give existing_file=\"overwrite\" or \"append\")") from None
+        if self.format != "jsonl" and self.header and not (mode == "a" and existed):
+            head = ([f"{self.timestamp}/1"] if self.timestamp != "none" else []) + \
+                   [_quote(x, self._sep) for x in self._labels]
+            if head:
+                self._file.write(self._sep.join(head) + "\n")
+        self._t0 = time.perf_counter()
+
+    def _stamp(self):
+        kind = self.timestamp
+        if kind == "line":
+            return self._line
+        if kind == "tick":
+            return self.ikaros_tick()
+        if kind == "time":
+            return format_shortest(self.ikaros_time())
+        return format_shortest(time.perf_counter() - self._t0)
+
+    def _should_write(self) -> bool:
+        if self.WRITE is None:
+            return True
+        active = bool(self.WRITE.flat[0] > 0)
+        result = active and not self._previous if self.single_trigger else active
+        self._previous = active
+        return result
+
+    def tick(self):
+        if self._file is None:
+            self._open()
+        if not self._should_write():
+            return
+        if self.format == "jsonl":
+            parts = [] if self.timestamp == "none" else [f'"{self.timestamp}":{self._stamp()}']
+            values = [None if not math.isfinite(v) else float(np.float32(v)) for v in self._flat.tolist()]
+            parts.append(json.dumps(self._key) + ":" + json.dumps(values, separators=(",", ":")))
+            row = "{" + ",".join(parts) + "}"
+        else:
+            fields = [] if self.timestamp == "none" else [str(self._stamp())]
+            fields += [self._fmt(v) for v in self._flat.tolist()]
+            row = self._sep.join(fields)
+        self._file.write(row + "\n")
+        self._line += 1
+        self._rows += 1
+        if self.flush_interval and self._rows >= self.flush_interval:
+            self._file.flush()
+            self._rows = 0
+
+    def close(self):
+        if self._file is not None:
+            self._file.close()
+            self._file = None

@@ -1,0 +1,32 @@
+import numpy as np
+
+from ikaros_py import Input, Output, Parameter
+from ikaros_py.flat import flat_view
+
+from .base import IkarosModule
+
+
+class Scale(IkarosModule):
+    """OUTPUT = factor * INPUT, times SCALE[0] when SCALE is connected (Ikaros ``UtilityModules/Scale``)."""
+
+    factor = Parameter(default=1.0, doc="the scale factor")
+    INPUT = Input(doc="the input")
+    SCALE = Input(optional=True, doc="a scaling value (its first element), used in addition to factor if connected")
+    OUTPUT = Output(shape="INPUT", doc="the scaled input, shape of INPUT")
+
+    def init(self):
+        self._one = self.INPUT.size == 1      # one element: plain floats are ~10x faster than a numpy call
+        if self._one:
+            self._x, self._y = flat_view(self.INPUT), flat_view(self.OUTPUT)
+            self._s = None if self.SCALE is None else flat_view(self.SCALE)
+
+    def tick(self):
+        if self._one:
+            v = self._x[0] * self.factor
+            if self._s is not None:
+                v *= self._s[0]
+            self._y[0] = v
+            return
+        np.multiply(self.INPUT, self.factor, out=self.OUTPUT)
+        if self.SCALE is not None:
+            self.OUTPUT *= self.SCALE.flat[0]
