@@ -496,6 +496,10 @@ def _warn(message, category, filename, lineno, file=None, line=None):
 
 
 def main(argv=None) -> int:
+    from .ikaros_cli import looks_like_ikaros
+    if looks_like_ikaros(sys.argv[1:] if argv is None else argv):   # Ikaros's own command line (ikaros_cli.py)
+        from .ikaros_cli import main as ikaros_main
+        return ikaros_main(sys.argv[1:] if argv is None else argv)
     parser = make_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

@@ -54,8 +54,11 @@ class _Json(JSONResponse):
         return json.dumps(content, allow_nan=False, separators=(",", ":")).encode()
 
 
-def make_app(source, token: str | None = None, hosts=None) -> Starlette:
-    """The app; ``hosts``: the Host header values accepted (against DNS rebinding), None = any."""
+def make_app(source, token: str | None = None, hosts=None, extra_routes=()) -> Starlette:
+    """The app; ``hosts``: the Host header values accepted (against DNS rebinding), None = any.
+
+    ``extra_routes``: more starlette Routes mounted beside these, behind the same host check
+    and token (the Ikaros command line's routes, ``view/ikaros_routes.py``)."""
     files = {name: _static(name) for name in STATIC}    # read once: requests never reach the disk
 
     def page(request):
@@ -146,6 +149,7 @@ def make_app(source, token: str | None = None, hosts=None) -> Starlette:
         Route("/api/control", control, methods=["POST"]),
         Route("/api/params", params, methods=["GET"]),
         Route("/api/params", set_params, methods=["POST"]),
+        *extra_routes,
     ]
     app = Starlette(routes=routes)
     if hosts:

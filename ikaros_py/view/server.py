@@ -33,7 +33,8 @@ class PageServer:
     loopback a token is required: ``token`` or a generated one (``self.token``).
     """
 
-    def __init__(self, source, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, token: str | None = None):
+    def __init__(self, source, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, token: str | None = None,
+                 extra_routes=()):
         try:
             import uvicorn
             from .app import make_app
@@ -55,7 +56,7 @@ class PageServer:
         self.host, self.port = host, self._sock.getsockname()[1]
         # Loopback without a token: accept only loopback Host headers (a DNS-rebinding page cannot pass)
         hosts = None if token else ["127.0.0.1", "localhost", "[::1]", host]
-        config = uvicorn.Config(make_app(source, token, hosts), log_level="warning", access_log=False,
+        config = uvicorn.Config(make_app(source, token, hosts, extra_routes), log_level="warning", access_log=False,
                                 lifespan="off", timeout_graceful_shutdown=1)
         self._server = uvicorn.Server(config)
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._sock]},

@@ -1,0 +1,213 @@
+"""Ikaros's own command line for a model file: ``ikaros-py [options] [name=value...] FILE.ikg``.
+
+So that a script which starts the Ikaros binary can start ikaros-py instead
+(``Source/Kernel/main.cc`` and ``options.h`` in Ikaros 3 define these options):
+
+- ``-b`` batch: run without waiting and exit when the run ends (no server unless ``-w``);
+- ``-sN`` stop after tick N (``-s0``: set up, run nothing); default the root's ``stop``;
+- ``-wPORT`` serve Ikaros's HTTP routes (``view/ikaros_routes.py``) on PORT (default 8000),
+  paused until ``/play``, ``/step`` or ``/realtime`` unless ``-S``, ``-r`` or ``start="true"``;
+- ``-r`` real time (implies ``-S``); ``-S`` start at once; ``-dSECONDS`` tick duration;
+- ``-BADDR`` the address to listen on (default 127.0.0.1; off loopback a token is required,
+  ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` the directory files
+  are written in (OutputFile; our record directory, Ikaros's UserData);
+- ``name=value`` sets a root attribute (a graph parameter, as ``--set`` does);
+- ``-t`` threads, ``-p`` python, ``-A`` agent, ``-H``, ``-i`` are accepted and ignored.
+
+Option values may be attached (``-s10``) or follow (``-s 10``), as Ikaros takes them.
+Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad input
+(Ikaros exits 1 for bad input as well).
+"""
+from __future__ import annotations
+
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import GraphError, RunError, Stopped
+
+EXIT_OK, EXIT_RUN, EXIT_INPUT = 0, 1, 2
+DEFAULT_PORT = 8000                 # Ikaros's -w default
+
+# short name -> (long name, takes a value, help) as Ikaros's ConfigureOptions declares them
+OPTIONS = {
+    "b": ("batch_mode", False, "start automatically and quit when execution terminates; no server unless -w"),
+    "d": ("tick_duration", True, "duration of each tick (s)"),
+    "i": ("info", False, "print model info (ignored)"),
+    "r": ("real_time", False, "run in real-time mode; implies -S"),
+    "S": ("start", False, "start up automatically without waiting for commands over HTTP"),
+    "s": ("stop", True, "stop after this tick (0: set up only)"),
+    "p": ("python_executable", True, "ignored (Ikaros's Python-backed classes)"),
+    "t": ("threads", True, "ignored (one thread runs the ticks here)"),
+    "u": ("user_data", True, "directory files are written in (OutputFile): the run's record directory"),
+    "w": ("webui_port", True, "port for the HTTP routes (default 8000)"),
+    "B": ("bind_address", True, "address to listen on (default 127.0.0.1; elsewhere a token is required)"),
+    "a": ("auth_password", True, "the token HTTP clients must give (required off loopback)"),
+    "A": ("agent", True, "ignored"),
+    "H": ("hide_toolbar", False, "ignored"),
+    "L": ("load_state", False, "not supported: persistent state"),
+    "W": ("save_state", False, "not supported: persistent state"),
+    "h": ("help", False, "list command line options"),
+}
+
+
+def looks_like_ikaros(argv) -> bool:
+    """Whether ``argv`` is Ikaros's command line: a ``*.ikg`` positional, no subcommand, no ``--`` option."""
+    argv = list(argv)
+    if not argv or any(a.startswith("--") for a in argv):
+        return False
+    has_model = any(a.endswith(".ikg") and not a.startswith("-") for a in argv)
+    first = argv[0]
+    return has_model and (first.startswith("-") or first.endswith(".ikg") or "=" in first)
+
+
+@dataclass
+class IkarosArgs:
+    file: str | None = None
+    options: dict = field(default_factory=dict)
+    assignments: dict = field(default_factory=dict)
+
+
+def parse(argv) -> IkarosArgs:
+    """Ikaros's options.h rules: ``-Xvalue`` or ``-X value``, ``name=value``, one model file."""
+    out = IkarosArgs()
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        s = args[i]
+        if "=" in s and not s.startswith("-"):
+            name, _, value = s.partition("=")
+            if not name:
+                raise GraphError(f"'{s}': an assignment needs a name (name=value)", "command line")
+            out.assignments[name] = value.strip('"')
+        elif s.startswith("-") and len(s) > 1:
+            key = s[1]
+            if key not in OPTIONS:
+                raise GraphError(f"unknown option '{s}' (Ikaros's options: "
+                                 f"{' '.join('-' + k for k in OPTIONS)}; see -h)", "command line")
+            _, takes, _ = OPTIONS[key]
+            if len(s) > 2:
+                if not takes:
+                    raise GraphError(f"option -{key} takes no value, got '{s}'", "command line")
+                out.options[key] = s[2:]
+            elif takes:
+                if i + 1 >= len(args) or (args[i + 1].startswith("-") and len(args[i + 1]) > 1):
+                    raise GraphError(f"option -{key} needs a value (-{key}VALUE)", "command line")
+                i += 1
+                out.options[key] = args[i]
+            else:
+                out.options[key] = True
+        else:
+            if out.file is not None:
+                raise GraphError(f"two model files given: '{out.file}' and '{s}'", "command line")
+            out.file = s
+        i += 1
+    return out
+
+
+def _int_option(args, key, lo, hi) -> int | None:
+    if key not in args.options:
+        return None
+    text = str(args.options[key]).strip()
+    try:
+        value = int(text)
+    except ValueError:
+        raise GraphError(f"-{key}{text}: expected an integer", "command line") from None
+    if not lo <= value <= hi:
+        raise GraphError(f"-{key}{text}: expected an integer from {lo} to {hi}", "command line")
+    return value
+
+
+def usage() -> str:
+    lines = ["usage: ikaros-py [options] [variable=value] FILE.ikg   (Ikaros's command line)", ""]
+    lines += [f"  -{k:<3} {name:<18} {text}" for k, (name, _, text) in OPTIONS.items()]
+    lines += ["", "The project's own command line: ikaros-py --help"]
+    return "\n".join(lines)
+
+
+def main(argv) -> int:
+    """Run a model as the Ikaros binary would; returns the exit code."""
+    warnings.simplefilter("default")
+    try:
+        args = parse(argv)
+        if args.options.get("h"):
+            print(usage())
+            return EXIT_OK
+        return _run(args)
+    except GraphError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_INPUT
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_RUN
+    except Stopped as exc:
+        print(f"{exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("stopped by SIGINT", file=sys.stderr)
+        return 130
+
+
+def _run(args: IkarosArgs) -> int:
+    from .graph.loader import load_graph
+    from .runtime import Runtime
+    for key in ("L", "W"):
+        if key in args.options:
+            raise GraphError(f"-{key} ({OPTIONS[key][0]}): persistent state files are not supported by ikaros-py",
+                             "command line")
+    if args.file is None:
+        raise GraphError("no model file given (ikaros-py [options] FILE.ikg; -h lists the options)", "command line")
+    if not Path(args.file).is_file():
+        raise GraphError(f"model file '{args.file}' not found", args.file)
+    stop = _int_option(args, "s", -1, 2**62)
+    port = _int_option(args, "w", 0, 65535)
+    overrides = dict(args.assignments)
+    if "d" in args.options:
+        try:
+            overrides["tick_duration"] = float(args.options["d"])
+        except ValueError:
+            raise GraphError(f"-d{args.options['d']}: expected a number of seconds", "command line") from None
+    graph = load_graph(args.file, overrides=overrides)
+    ticks = graph.ticks if stop is None or stop < 0 else stop
+    batch = bool(args.options.get("b"))
+    realtime = bool(args.options.get("r"))
+    start = batch or realtime or bool(args.options.get("S")) or bool(getattr(graph, "ikaros_start", False))
+    record = args.options.get("u")
+    rt = Runtime(graph, seed=0)
+    run = dict(record=record, signals=[], overwrite=True) if record else {}
+    try:
+        if ticks == 0:
+            code = EXIT_OK                      # -s0: set up (init), run nothing
+        elif batch and port is None:
+            rt.run(ticks, realtime=realtime, **run)
+            code = EXIT_OK
+        else:
+            code = _serve(rt, args, ticks, run, port if port is not None else DEFAULT_PORT, start, realtime)
+    except BaseException:
+        rt.close(on_error="warn")
+        raise
+    rt.close()
+    return code
+
+
+def _serve(rt, args, ticks, run, port, start, realtime) -> int:
+    """Serve Ikaros's routes while the run goes on; after the run, stay up until /quit (batch: exit)."""
+    from .view.ikaros_routes import IkarosBridge, ikaros_routes
+    from .view.server import PageServer
+    bridge = IkarosBridge(rt, paused=not start, realtime=realtime)
+    host = args.options.get("B", "127.0.0.1")
+    server = PageServer(bridge, host, port, args.options.get("a"), extra_routes=ikaros_routes(bridge))
+    server.start()
+    print(f"Ikaros routes: http://{host}:{server.port}/network", file=sys.stderr, flush=True)
+    try:
+        rt.run(ticks, controller=bridge, **run)
+        bridge.finish(rt.clock.stop_reason or bridge.stop_reason or "all ticks run")
+        if not args.options.get("b"):
+            while not bridge.quit_requested.wait(0.5):
+                pass
+        return EXIT_OK
+    finally:
+        if not bridge.finished:
+            bridge.finish("failed")
+        server.close()
