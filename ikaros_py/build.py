@@ -172,10 +172,12 @@ def ranged_plan(conns, decl, source_shape) -> tuple[tuple, list]:
     rank = max(len(t) for _, _, t, _ in placed)
     if stack:
         placed = [(c, r, t + (Dim(0, 1, 1),) * (rank - len(t)), a) for c, r, t, a in placed]
-    for c, _, t, _ in placed:
+    for k, (c, _, t, _) in enumerate(placed):
         if len(t) != rank:
+            before = len(placed[k - 1][2]) if k else rank
             raise _located(c, f"rank mismatch: it writes {text_of(t)} ({len(t)} dimensions) into an input that "
-                              f"other connections give {rank}")
+                              f"other connections give {rank}: Cannot extend a rank-{before} range with a "
+                              f"rank-{len(t)} range")
     if fixed is not None:
         shape = tuple(fixed)
         for c, _, t, _ in placed:
@@ -370,8 +372,9 @@ def order_modules(graph: Graph, modules: dict[str, Module]) -> list[str]:
     cycle = nx.find_cycle(dag)
     names = [u for u, _ in cycle] + [cycle[0][0]]
     where = dag.edges[cycle[-1][0], cycle[-1][1]]["where"]
+    also = " (Ikaros: Network has zero-delay loops)" if getattr(graph, "ikaros", False) else ""
     raise GraphError("zero-delay cycle: " + " -> ".join(names) +
-                     "; give one of these connections 'delay: 1'", where.file, where.line)
+                     "; give one of these connections 'delay: 1'" + also, where.file, where.line)
 
 
 def incoming_connections(graph: Graph, modules: dict[str, Module]) -> dict[tuple[str, str], list[ConnectionSpec]]:

@@ -26,7 +26,8 @@ class GroupPort(Module):
     size = Parameter("", type="str", doc="Ikaros size=: a fixed shape, e.g. '2,2,2'")
 
     INPUT = Input(optional=True, doc="what the group receives (or what inside feeds the group's output)")
-    OUTPUT = Output(shape="INPUT", doc="the same values")
+    OUTPUT = Output(shape=lambda m: m.input_shape("INPUT") if "INPUT" in m._binding.connected else (0,),
+                    doc="the same values (empty when nothing is connected: Ikaros leaves it unsized)")
 
     @classmethod
     def specialize(cls, params: dict, locate) -> type:
@@ -47,4 +48,5 @@ class GroupPort(Module):
                                            "__doc__": cls.__doc__})
 
     def tick(self):
-        self.OUTPUT[...] = self.INPUT
+        if self.INPUT is not None:
+            self.OUTPUT[...] = self.INPUT

@@ -17,6 +17,7 @@ count; errors are :class:`GraphError` at the file and line.
 """
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -89,8 +90,13 @@ def parse_xml(text: str, file: str) -> Element:
         end = data.find(b">", begin)
         tag_text = data[begin:end if end >= 0 else len(data)]
         for name in attrs:
-            m = re.search(rb"[\s]" + re.escape(name.encode()) + rb"\s*=", tag_text)
+            m = re.search(rb"[\s]" + re.escape(name.encode()) + rb"\s*=\s*(\"[^\"]*\"|'[^']*')", tag_text)
             attr_lines[name] = line_at(begin + m.start() + 1) if m else line
+            raw = m.group(1)[1:-1] if m else b""
+            if b"\n" in raw and b"&" not in raw:
+                # XML turns a new line in an attribute into a space; an Ikaros matrix string's
+                # '#' comment runs to the end of the line, so keep the lines as written.
+                attrs[name] = raw.decode("utf-8")
         el = Element(tag, dict(attrs), line, attr_lines)
         (stack[-1].children if stack else roots).append(el)
         stack.append(el)
@@ -168,9 +174,17 @@ class Translator:
     def __init__(self, file: str, base: Path):
         self.file, self.base = file, base
         self.ignored_widgets: set = set()
+        self.path: list[str] = []          # the names of the groups being translated, outermost first
 
     def group(self, el: Element, top=False) -> MarkedDict:
         f = self.file
+        self.path.append(el.attrs.get("name", "?"))
+        try:
+            return self._group(el, top, f)
+        finally:
+            self.path.pop()
+
+    def _group(self, el, top, f) -> MarkedDict:
         doc = _md(line=el.line)
         doc.ikaros = True
         doc.ikaros_file = f
@@ -182,14 +196,21 @@ class Translator:
             params.lines[k] = el.attr_lines[k]
         doc["params"], doc.lines["params"] = params, el.line
         if top:
+            doc.ikaros_stop = -1
             if "stop" in el.attrs:
-                doc["ticks"], doc.lines["ticks"] = _stop_ticks(el.attrs["stop"], f, el.attr_lines["stop"]), \
-                    el.attr_lines["stop"]
+                stop = _stop_ticks(el.attrs["stop"], f, el.attr_lines["stop"])
+                doc.ikaros_stop = stop
+                if stop > 0:          # 0: set up and stop (no tick), -1: no limit
+                    doc["ticks"], doc.lines["ticks"] = stop, el.attr_lines["stop"]
             if "tick_duration" in el.attrs:
+                text = el.attrs["tick_duration"]
                 try:
-                    dt = float(el.attrs["tick_duration"])
+                    dt = float(text)
                 except ValueError:
-                    dt = el.attrs["tick_duration"]
+                    dt = float("nan")
+                if not (math.isfinite(dt) and dt > 0):
+                    raise GraphError(f'Invalid tick duration "{text}". Expected a finite positive number of '
+                                     "seconds.", f, el.attr_lines["tick_duration"])
                 doc["tick_duration"], doc.lines["tick_duration"] = dt, el.attr_lines["tick_duration"]
             doc.ikaros_start = el.attrs.get("start", "").strip().lower() in IKAROS_TRUE
         modules = _md(line=el.line)
@@ -233,12 +254,17 @@ class Translator:
                 modules[name], modules.lines[name] = entry, child.line
             elif tag in ("input", "output"):
                 name = self._name(child, tag)
+                for bad in ("size", "shape") if tag == "output" else ():
+                    if bad in child.attrs:
+                        raise GraphError(f'Output "{name}" in group "{".".join(self.path)}" can not have a '
+                                         f"{bad} attribute (a group output takes the shape of what feeds it)",
+                                         f, child.attr_lines[bad])
                 self._unique(modules, name, child)
                 entry = _md([("class", PORT_CLASS, child.line)], child.line)
                 pparams = _md([("kind", tag, child.line)], child.line)
                 for k in ("stack", "flatten", "size"):
                     if k in child.attrs:
-                        pparams[k] = child.attrs[k]
+                        pparams[k] = ikaros_text(child.attrs[k])
                         pparams.lines[k] = child.attr_lines[k]
                 entry["params"], entry.lines["params"] = pparams, child.line
                 modules[name], modules.lines[name] = entry, child.line
@@ -307,16 +333,12 @@ class Translator:
                              self.file, el.line)
 
 
-def _stop_ticks(text, file, line):
-    """Ikaros's ``stop``: the tick count; -1 (or empty) means no limit."""
+def _stop_ticks(text, file, line) -> int:
+    """Ikaros's ``stop``: run ticks 0 .. stop-1; 0 sets up and stops, -1 means no limit."""
     t = text.strip()
-    try:
-        n = int(t)
-    except ValueError:
-        raise GraphError(f"'stop' must be an integer number of ticks, got '{text}'", file, line) from None
-    if n < 0:
-        return None
-    return n
+    if not re.fullmatch(r"\+?\d+|-1", t):
+        raise GraphError(f'Invalid stop tick "{text}". Expected -1 or a non-negative integer.', file, line)
+    return int(t)
 
 
 def ikaros_bool(text: str):
@@ -336,9 +358,14 @@ def parse_matrix(text: str):
     t = text.strip()
     if t == "":
         return []
-    rows = [r for r in re.split(r"[;\n]", t)]
-    if rows and rows[-1].strip() == "":
-        rows = rows[:-1]
+    if t.startswith("["):              # a bracketed literal: [[[1, 2], [3, 4]], [[5, 6], [7, 8]]]
+        import json
+        if not re.fullmatch(r"[\[\]0-9eE+\-.,\s]*", t):
+            raise ValueError(f"not a matrix literal: {text!r}")
+        value = json.loads(t)
+        return value
+    t = "\n".join(line.split("#", 1)[0] for line in t.split("\n")).strip()   # '#': comment to end of line
+    rows = [r for r in re.split(r"[;\n]", t) if r.strip()]
     parsed = []
     for r in rows:
         items = [x for x in re.split(r"[,\s]+", r.strip()) if x != ""]

@@ -31,6 +31,7 @@ GLOB_CHARS = re.compile(r"[*?\[]")
 COUNT_KEYS = {"count", "item"}         # a list item {count: N, item: X} becomes N items (see _substitute)
 MAX_COUNT = 100_000
 GRAPH_KEYS = ("tick_duration", "ticks")   # top-level keys that --set reaches too
+IKAROS_MAX_DELAY = 100                     # Ikaros's maximum_connection_delay (an .ikg's delays)
 
 
 class _Scope:
@@ -183,7 +184,8 @@ class _Loader:
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
                      tick_duration=float(dt), sources=self.sources, views=views,
                      ikaros=bool(getattr(doc, "ikaros", False)),
-                     ikaros_start=bool(getattr(doc, "ikaros_start", False)))
+                     ikaros_start=bool(getattr(doc, "ikaros_start", False)),
+                     ikaros_stop=int(getattr(doc, "ikaros_stop", -1)))
 
     def _check_views(self, top) -> list[dict]:
         outputs = [f"{name}.{o}" for name, inst in self.instances.items() for o in inst.cls.outputs]
@@ -351,9 +353,16 @@ class _Loader:
                 where = Where(vfile, line_of(values, key))
                 if not isinstance(key, str) or not NAME_RE.match(key):
                     raise GraphError(f"invalid parameter name {shown(key)}", where.file, where.line)
-                scope.values[key] = self._substitute(value, lookup_scope, where)
+                try:
+                    scope.values[key] = self._substitute(value, lookup_scope, where)
+                except GraphError:
+                    if vfile not in self.ikaros_files:
+                        raise
+                    scope.values[key] = value     # Ikaros: may name a sibling attribute (_ikaros_own_refs)
                 scope.where[key] = where
                 scope.declared.add(key)
+        if file in self.ikaros_files:
+            self._ikaros_own_refs(defaults, scope)
         for key, value in self.overrides.items():
             head, _, param = key.rpartition(".")
             if head + ("." if head else "") == prefix and "." not in param:
@@ -409,6 +418,20 @@ class _Loader:
         cls = specialize(cls, full, values, param_where, Where(file, line))
         self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
                                             group=scope.name)
+
+    def _ikaros_own_refs(self, defaults, scope):
+        """Ikaros looks ``@name`` up from the element itself: ``zz="@z" z="123"`` on one group.
+        The group's attributes that named another were left as text; resolve them in this
+        scope now (a few passes: chains, in any order)."""
+        for _ in range(8):
+            pending = [k for k in defaults if isinstance(scope.values.get(k), str) and "${" in scope.values[k]]
+            if not pending:
+                return
+            for key in pending:
+                try:
+                    scope.values[key] = self._substitute(scope.values[key], scope, scope.where[key])
+                except GraphError:
+                    pass                  # still unresolved: reported where it is used
 
     def _ikaros_class(self, full, entry, params, file, line, scope):
         """An .ikg module's class (``class="Add"`` is ``ikaros.Add`` when that exists, ``@x``
@@ -500,9 +523,9 @@ class _Loader:
         delay = self._substitute(conn.get("delay", 1 if ikaros else 0), scope, Where(file, line))
         if isinstance(delay, RawText):
             delay = int(delay) if delay.isdigit() else delay
-        if isinstance(delay, str) and not isinstance(delay, RawText):
+        if isinstance(delay, str) and not isinstance(delay, RawText) and (ikaros or ":" in delay or "[" in delay):
             try:
-                delays = parse_delay(delay)           # "3", "10:20", "[0:5:-1]" (Ikaros delay ranges)
+                delays = parse_delay(delay, IKAROS_MAX_DELAY if ikaros else None)   # "3", "10:20" (Ikaros)
             except SelectorError as exc:
                 raise GraphError(str(exc), file, dline) from None
             if len(delays) == 1 and delays[0] < INT_LIMIT:

@@ -104,6 +104,7 @@ class Graph:
     views: list = field(default_factory=list)   # the checked `views:` widgets (graph/views.py)
     ikaros: bool = False          # read from an Ikaros .ikg file (graph/ikg.py)
     ikaros_start: bool = False    # the .ikg root's start="true": run on start when served
+    ikaros_stop: int = -1         # the .ikg root's stop= (ticks when batch; 0: set up only; -1: no limit)
 
     def describe_params(self) -> dict:
         """All resolved parameters, JSON-ready (for meta.json)."""

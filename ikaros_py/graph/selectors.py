@@ -105,28 +105,35 @@ def split_port(text: str) -> tuple[str, str]:
     return (text, "") if i < 0 else (text[:i], text[i:])
 
 
-def parse_delay(value) -> tuple[int, ...]:
-    """A connection's delay (an int, ``"3"``, ``"10:20"``, ``"[0:5:-1]"``) as the delays in order."""
+def parse_delay(value, limit: int | None = None) -> tuple[int, ...]:
+    """A connection's delay (an int, ``"3"``, ``"10:20"``, ``"[0:5:2]"``) as the delays in
+    order, checked in Ikaros's order with its wording (kernel_setup.cc); ``limit``: the
+    largest delay allowed (Ikaros: 100)."""
     if isinstance(value, int) and not isinstance(value, bool):
-        if value < 0:
-            raise SelectorError(f"delay must be a non-negative number of ticks, got {value}")
-        return (value,)
-    text = str(value).strip()
-    if not text.startswith("["):
-        text = f"[{text}]"
-    try:
-        dims = parse_range(text, "delay range")
-    except SelectorError as exc:
-        raise SelectorError(str(exc).replace("delay range", "delay", 1)) from None
-    if len(dims) != 1 or dims[0].placeholder:
-        raise SelectorError(f"delay '{value}' must be one number of ticks or one range a:b")
+        dims = (Dim(value, value + 1, 1),)
+    else:
+        text = str(value).strip()
+        if not text.startswith("["):
+            text = f"[{text}]"
+        try:
+            dims = parse_range(text, "delay range")
+        except SelectorError as exc:
+            raise SelectorError(f"malformed delay range '{value}' ({exc})") from None
+    if len(dims) != 1:
+        raise SelectorError(f"delay '{value}': delay range must be one-dimensional")
     d = dims[0]
-    if d.start < 0 or d.step == 0:
-        raise SelectorError(f"delay '{value}': delays are non-negative with a non-zero step")
+    if d.start == d.stop:
+        raise SelectorError(f"delay '{value}': delay range must not be empty")
+    if d.step <= 0:
+        raise SelectorError(f"delay '{value}': delay range must have a positive increment")
+    if d.start < 0:
+        raise SelectorError(f"delay '{value}': delay range must be non-negative")
     if d.stop <= d.start:
-        raise SelectorError(f"delay range '{value}' is empty or descending (write low:high, "
-                            "a negative step to reverse)")
-    return tuple(d.indices())
+        raise SelectorError(f"delay '{value}': delay range must be an ascending, non-empty range (low:high)")
+    delays = tuple(d.indices())
+    if limit is not None and delays[-1] > limit:
+        raise SelectorError(f"delay '{value}': delay range must not exceed {limit} ticks (Ikaros's limit)")
+    return delays
 
 
 def text_of(dims) -> str:
@@ -147,9 +154,9 @@ def _validate(dims, side):
         if d.placeholder:
             continue
         if d.step == 0:
-            raise SelectorError(f"the {side} selector must not have a zero step")
+            raise SelectorError(f"Connection {side} selector must not have a zero increment")
         if d.start < 0 or d.stop < d.start:
-            raise SelectorError(f"the {side} selector must have non-negative, ordered bounds (low:high; "
+            raise SelectorError(f"Connection {side} selector must have non-negative, ordered bounds (low:high; "
                                 "a negative step reverses)")
 
 
@@ -159,14 +166,15 @@ def resolve(source_sel, target_sel, shape, ndelays: int) -> Resolved:
     _validate(target_sel, "target")
     rank = len(shape)
     if len(source_sel) > rank:
-        raise SelectorError(f"the source selector {text_of(source_sel)} has {len(source_sel)} dimensions but the "
-                            f"output has {rank} (shape {tuple(shape)})")
+        raise SelectorError(f"rank mismatch: the source selector {text_of(source_sel)} has {len(source_sel)} "
+                            f"dimensions but the output has {rank} (shape {tuple(shape)}): Cannot fill a "
+                            f"rank-{len(source_sel)} range from a rank-{rank} range")
     src = list(source_sel) + [PLACEHOLDER] * (rank - len(source_sel))
     src = [Dim(0, n, 1) if d.placeholder else d for d, n in zip(src, shape)]
     for d, n in zip(src, shape):
         if d.start < 0 or d.stop > n:
-            raise SelectorError(f"the source selector {text_of(source_sel)} is outside the output's bounds "
-                                f"(shape {tuple(shape)})")
+            raise SelectorError(f"Connection source selector is outside its output bounds: "
+                                f"{text_of(source_sel)} on shape {tuple(shape)}")
     reduced = [Dim(0, d.stop - d.start, d.step) for d in src if d.size != 1]
     if not reduced and src:
         reduced = [Dim(0, 1, 1)]
@@ -192,7 +200,7 @@ def resolve(source_sel, target_sel, shape, ndelays: int) -> Resolved:
     src_size = int(np.prod([d.size for d in src])) if src else 1
     tgt_size = int(np.prod([d.size for d in target])) if target else 1
     if ndelays * src_size != tgt_size:
-        raise SelectorError(f"the connection could not be resolved: {ndelays * src_size} values from "
+        raise SelectorError(f"Connection could not be resolved: {ndelays * src_size} values from "
                             f"{text_of(src)} do not fit the target {text_of(target)} ({tgt_size} values)")
     return Resolved(tuple(src), tuple(target))
 

@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Run a folder of Ikaros kernel-test files (``test*.ikg``) through ikaros-py.
+
+    python tools/ikaros_conformance.py DIR [--json OUT] [--timeout S] [--only NAME ...]
+
+Each file is judged as Ikaros's own ``Source/Kernel/UnitTesting/KernelTests/kernel_test.py``
+judges it, from the root group's attributes: the exit code must be ``expected_exit``
+(default 0; our 2 for bad input counts as agreeing with Ikaros's 1), every text of
+``expected_output_contains`` (``||``-separated) must be in stdout+stderr, none of
+``expected_output_not_contains``, ``expected_output_once``/``_twice`` exactly 1/2 times.
+The run is ``stop`` ticks (kernel_test.py passes ``-s0`` when there is no ``stop``: set up,
+no tick).
+
+A file is *unsupported* (not run, the reason given) when it needs what ikaros-py does not
+provide: a module class it lacks (Ikaros's test modules), the web UI (``http_requests``,
+``webui_port``), command-line options (``cli_args``), checks on written files
+(``expected_file_*``, ``initial_file``), or a run without end (``stop="-1"``).
+
+Per file: ``PASS`` / ``FAIL`` (and why) / ``UNSUPPORTED`` (and why); then the counts.
+Exit status 0 when no file fails.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+UNSUPPORTED_ATTRS = {
+    "http_requests": "needs the Ikaros web UI (http_requests)",
+    "webui_port": "needs the Ikaros web UI (webui_port)",
+    "cli_args": "needs Ikaros command-line options (cli_args)",
+    "expected_file_exists": "checks files the run writes (expected_file_exists)",
+    "expected_file_not_exists": "checks files the run writes (expected_file_not_exists)",
+    "expected_files_identical": "checks files the run writes (expected_files_identical)",
+    "expected_file_contains": "checks files the run writes (expected_file_contains)",
+    "initial_file": "needs a file prepared before the run (initial_file)",
+}
+
+
+def split_expected(value):
+    """kernel_test.py's split_expected_text: ``||``-separated, empty items dropped."""
+    if not value:
+        return []
+    return [item for item in value.split("||") if item]
+
+
+def _classes(el, base: Path, seen: set) -> set:
+    """Every class name a group uses (through inline and external groups)."""
+    from ikaros_py.graph.ikg import parse_xml
+    names = set()
+    for child in el.children:
+        if child.tag.startswith("_"):
+            continue
+        if child.tag == "module" and "class" in child.attrs:
+            names.add(child.attrs["class"].strip())
+        if child.tag == "group":
+            ext = child.attrs.get("external")
+            if ext:
+                path = (base / ext).resolve()
+                if path.is_file() and path not in seen:
+                    seen.add(path)
+                    try:
+                        names |= _classes(parse_xml(path.read_text(), str(path)), path.parent, seen)
+                    except Exception:
+                        pass                 # the run reports a bad external file
+            names |= _classes(child, base, seen)
+    return names
+
+
+def _known(registry, name) -> bool:
+    from ikaros_py.errors import GraphError
+    try:
+        registry.get(name)
+        return True
+    except GraphError:
+        return False
+
+
+def unsupported_reason(path: Path, root, registry) -> str | None:
+    for attr, why in UNSUPPORTED_ATTRS.items():
+        if attr in root.attrs:
+            return why
+    if root.attrs.get("stop", "").strip() == "-1":
+        return "runs until stopped (stop=-1)"
+    missing = []
+    for name in sorted(_classes(root, path.parent, set())):
+        if name.startswith("@") or "@" in name:
+            continue                     # indirection: resolved (or reported) by the run
+        if not (_known(registry, "ikaros." + name) or _known(registry, name)):
+            missing.append(name)
+    if missing:
+        return "module classes ikaros-py lacks: " + ", ".join(missing)
+    return None
+
+
+def judge(root, code: int, output: str) -> tuple[bool, str]:
+    """kernel_test.py's verdict (exit 2 for bad input agrees with Ikaros's 1)."""
+    expected_exit = int(root.attrs.get("expected_exit", "0"))
+    if not (code == expected_exit or (expected_exit == 1 and code == 2)):
+        last = output.strip().split("\n")[-1] if output.strip() else ""
+        return False, f"exit={code}, expected={expected_exit}" + (f": {last}" if last else "")
+    for text in split_expected(root.attrs.get("expected_output_contains")):
+        if text not in output:
+            return False, f"missing output: {text}"
+    for text in split_expected(root.attrs.get("expected_output_not_contains")):
+        if text in output:
+            return False, f"unexpected output: {text}"
+    for key, n in (("expected_output_once", 1), ("expected_output_twice", 2)):
+        for text in split_expected(root.attrs.get(key)):
+            if output.count(text) != n:
+                return False, f"output count for {text!r} is {output.count(text)}; expected {n}"
+    return True, ""
+
+
+def run_one(path: str, ticks: int) -> int:
+    """The batch run of one file, as ``ikaros -b -sN`` would do it: exit 2 with one
+    located line for bad input, 1 for a failing module."""
+    from ikaros_py.errors import GraphError, RunError
+    from ikaros_py.graph import load_graph
+    from ikaros_py.runtime import Runtime
+    try:
+        graph = load_graph(path)
+        rt = Runtime(graph)
+        if ticks > 0:
+            rt.run(ticks=ticks)
+    except GraphError as exc:
+        sys.stdout.flush()
+        print(str(exc), file=sys.stderr)
+        return 2
+    except RunError as exc:
+        sys.stdout.flush()
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    sys.stdout.flush()
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dir", nargs="?", help="a folder of Ikaros kernel-test files (test*.ikg)")
+    ap.add_argument("--json", help="also write the per-file results to this JSON file")
+    ap.add_argument("--timeout", type=float, default=60.0, help="seconds a file may run (default 60)")
+    ap.add_argument("--only", nargs="*", default=None, help="run only these file names")
+    ap.add_argument("--verbose", action="store_true", help="print the output of failing files")
+    ap.add_argument("--run-one", nargs=2, metavar=("FILE", "TICKS"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.run_one:
+        return run_one(args.run_one[0], int(args.run_one[1]))
+    if not args.dir:
+        ap.error("give DIR")
+
+    from ikaros_py.errors import GraphError
+    from ikaros_py.graph.ikg import parse_xml
+    from ikaros_py.plugins import Registry
+    registry = Registry()
+    folder = Path(args.dir)
+    files = sorted(p for p in folder.iterdir() if p.name.startswith("test") and p.suffix.lower() == ".ikg")
+    if args.only:
+        files = [p for p in files if p.name in set(args.only)]
+    results = []
+    for path in files:
+        try:
+            root = parse_xml(path.read_text(encoding="utf-8"), str(path))
+        except (GraphError, UnicodeDecodeError) as exc:
+            root = None
+            parse_error = str(exc)
+        if root is None:
+            results.append({"file": path.name, "result": "UNSUPPORTED",
+                            "why": f"the root attributes cannot be read: {parse_error}"})
+            print(f"UNSUPPORTED  {path.name}  ({results[-1]['why']})", flush=True)
+            continue
+        why = unsupported_reason(path, root, registry)
+        if why:
+            results.append({"file": path.name, "result": "UNSUPPORTED", "why": why})
+            print(f"UNSUPPORTED  {path.name}  ({why})", flush=True)
+            continue
+        stop = root.attrs.get("stop", "").strip()
+        ticks = int(stop) if stop.lstrip("+").isdigit() else 0
+        try:
+            proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--run-one", str(path),
+                                   str(ticks)], capture_output=True, text=True, timeout=args.timeout,
+                                  cwd=str(path.parent))
+            code, output = proc.returncode, proc.stdout + proc.stderr
+        except subprocess.TimeoutExpired:
+            code, output = None, ""
+        if code is None:
+            ok, why = False, f"timed out after {args.timeout:g} s"
+        else:
+            ok, why = judge(root, code, output)
+        results.append({"file": path.name, "result": "PASS" if ok else "FAIL", "why": why})
+        print(f"{'PASS' if ok else 'FAIL'}  {path.name}" + (f"  ({why})" if why else ""), flush=True)
+        if args.verbose and not ok:
+            print("    " + output.replace("\n", "\n    ")[-2000:])
+    counts = {k: sum(r["result"] == k for r in results) for k in ("PASS", "FAIL", "UNSUPPORTED")}
+    print(f"\n{len(results)} files: {counts['PASS']} pass, {counts['FAIL']} fail, "
+          f"{counts['UNSUPPORTED']} unsupported")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"counts": counts, "files": results}, indent=1) + "\n")
+    return 1 if counts["FAIL"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
