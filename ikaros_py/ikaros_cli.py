@@ -199,7 +199,7 @@ def _serve(rt, args, ticks, run, port, start, realtime) -> int:
     host = args.options.get("B", "127.0.0.1")
     server = PageServer(bridge, host, port, args.options.get("a"), extra_routes=ikaros_routes(bridge))
     server.start()
-    print(f"Ikaros routes: http://{host}:{server.port}/network", file=sys.stderr, flush=True)
+    print(f"Ikaros routes at {server.url}", file=sys.stderr, flush=True)     # with the token, if one is needed
     try:
         rt.run(ticks, controller=bridge, **run)
         bridge.finish(rt.clock.stop_reason or bridge.stop_reason or "all ticks run")

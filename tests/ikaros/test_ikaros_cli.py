@@ -1,0 +1,95 @@
+"""Ikaros's command line (``ikaros-py -b -sN FILE.ikg``...): what a script starting the Ikaros binary sees."""
+import subprocess
+import sys
+
+import pytest
+
+from ikaros_py.errors import GraphError
+from ikaros_py.ikaros_cli import looks_like_ikaros, parse
+
+MODEL = """<group name="Test" stop="3">
+    <module class="Constant" name="C" data="1, 2; 3, 4" />
+    <module class="Scale" name="S" factor="@gain" />
+    <module class="Print" name="P" />
+    <connection source="C.OUTPUT" target="S.INPUT" />
+    <connection source="S.OUTPUT[1]" target="P.INPUT" />
+</group>
+"""
+
+
+def ikaros_py(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ikaros_py.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=60)
+
+
+@pytest.fixture
+def model(tmp_path):
+    path = tmp_path / "model.ikg"
+    path.write_text(MODEL.replace('factor="@gain"', 'factor="2"'))
+    return path
+
+
+def test_ikaros_command_lines_are_told_apart_from_ours():
+    assert looks_like_ikaros(["-b", "-s10", "m.ikg"]) and looks_like_ikaros(["m.ikg"])
+    assert looks_like_ikaros(["-w8001", "m.ikg"]) and looks_like_ikaros(["x=1", "m.ikg"])
+    assert not looks_like_ikaros(["run", "m.ikg"]) and not looks_like_ikaros(["validate", "m.ikg", "--ticks", "3"])
+    assert not looks_like_ikaros(["-b", "m.yaml"]) and not looks_like_ikaros([])
+
+
+def test_options_attached_or_separate_and_assignments():
+    a = parse(["-b", "-s", "12", "-w8001", "gain=3", "m.ikg"])
+    assert a.options == {"b": True, "s": "12", "w": "8001"} and a.assignments == {"gain": "3"} and a.file == "m.ikg"
+    with pytest.raises(GraphError, match="unknown option '-q'"):
+        parse(["-q", "m.ikg"])
+    with pytest.raises(GraphError, match="two model files"):
+        parse(["a.ikg", "b.ikg"])
+
+
+def test_batch_runs_the_root_stop_ticks_and_prints_as_ikaros(model):
+    proc = ikaros_py("-b", str(model))
+    assert proc.returncode == 0, proc.stderr
+    # delay 1 (Ikaros's default) on both connections: two ticks of zeros, then 2 * row 1
+    assert proc.stdout == "INPUT = {0, 0}\n" * 2 + "INPUT = {6, 8}\n"
+
+
+def test_s_sets_the_number_of_ticks_and_s0_runs_none(model):
+    assert ikaros_py("-b", "-s5", str(model)).stdout.count("INPUT = {6, 8}") == 3
+    assert ikaros_py("-b", "-s", "1", str(model)).stdout == "INPUT = {0, 0}\n"
+    zero = ikaros_py("-s0", "-b", str(model))
+    assert zero.returncode == 0 and zero.stdout == ""
+
+
+def test_an_assignment_sets_a_root_attribute(tmp_path):
+    path = tmp_path / "model.ikg"
+    path.write_text(MODEL.replace('stop="3"', 'stop="3" gain="1"'))
+    proc = ikaros_py("-b", "gain=0.5", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "INPUT = {1.5, 2}"
+
+
+def test_bad_command_lines_are_exit_2_with_one_line(model, tmp_path):
+    for args in (["-b", "-z", str(model)], ["-b", "-sx", str(model)], ["-b", str(tmp_path / "missing.ikg")],
+                 ["-b", "-L", str(model)]):
+        proc = ikaros_py(*args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    bad = tmp_path / "bad.ikg"
+    bad.write_text(model.read_text().replace('target="S.INPUT"', 'target="S.NOPE"'))
+    proc = ikaros_py("-b", str(bad))
+    assert proc.returncode == 2 and proc.stderr.startswith(f"{bad}:5:"), proc.stderr
+
+
+def test_input_file_ends_a_batch_run_as_ikaros_s_end_of_file(tmp_path):
+    data = tmp_path / "d.txt"
+    data.write_text("A\n1\n2\n")
+    path = tmp_path / "eof.ikg"
+    path.write_text(f'<group name="F" stop="10"><module class="InputFile" name="I" filename="{data}"/>'
+                    '<module class="Print" name="P"/><connection source="I.A" target="P.INPUT" delay="0"/></group>')
+    proc = ikaros_py("-b", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "INPUT = {1}\nINPUT = {2}\nINPUT = {0}\n"        # two records, zeros, the end
+
+
+def test_help_lists_ikaros_options(model):
+    proc = ikaros_py("-h", str(model))
+    assert proc.returncode == 0 and "-w" in proc.stdout and "batch_mode" in proc.stdout
