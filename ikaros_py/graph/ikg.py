@@ -53,6 +53,22 @@ class Element:
     line: int
     attr_lines: dict
     children: list = field(default_factory=list)
+    parent: "Element | None" = field(default=None, repr=False)
+
+    def lookup(self, name):
+        """An attribute here or on an enclosing element (Ikaros's inheritance), else None."""
+        el = self
+        while el is not None:
+            if name in el.attrs:
+                return el.attrs[name]
+            el = el.parent
+        return None
+
+    def child_group(self, name):
+        for c in self.children:
+            if c.tag == "group" and c.attrs.get("name") == name:
+                return c
+        return None
 
 
 def parse_xml(text: str, file: str) -> Element:
@@ -97,7 +113,7 @@ def parse_xml(text: str, file: str) -> Element:
                 # XML turns a new line in an attribute into a space; an Ikaros matrix string's
                 # '#' comment runs to the end of the line, so keep the lines as written.
                 attrs[name] = raw.decode("utf-8")
-        el = Element(tag, dict(attrs), line, attr_lines)
+        el = Element(tag, dict(attrs), line, attr_lines, parent=stack[-1] if stack else None)
         (stack[-1].children if stack else roots).append(el)
         stack.append(el)
 
@@ -168,6 +184,67 @@ def ikaros_text(value: str) -> str:
     return value
 
 
+_PATH = re.compile(r"\s*(\.?)(@?[A-Za-z_][A-Za-z0-9_]*(?:\.@?[A-Za-z_][A-Za-z0-9_]*)*)\.@([A-Za-z_][A-Za-z0-9_]*)\s*")
+
+
+def resolve_path(value: str, where: Element, depth: int = 0):
+    """Ikaros's dotted indirection: ``.Epi.@EpiName.@robotType`` (from the root),
+    ``Settings.@type.@data`` (from the nearest enclosing group so named, or holding a group
+    so named): each ``@name`` on the way is the attribute ``name`` looked up from there
+    outwards, naming the next group; the last ``@name`` is the value (itself resolved again
+    if it is a path).  None when ``value`` is not such a path or does not resolve."""
+    braced = re.fullmatch(r"\s*\{(.*)\}\s*", value)
+    if braced:                 # {.Group.@name.attr}: the same path, its last part a plain attribute name
+        inner = braced.group(1)
+        head, _, tail = inner.rpartition(".")
+        if head and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", tail):
+            value = f"{head}.@{tail}"
+    m = _PATH.fullmatch(value)
+    if not m or depth > 16:
+        return None
+    absolute, parts, last = m.group(1), m.group(2).split("."), m.group(3)
+
+    def name_of(part, at):
+        if part.startswith("@"):
+            v = at.lookup(part[1:])
+            if v is None:
+                return None
+            r = resolve_path(v, at, depth + 1)
+            return (r if r is not None else v).strip()
+        return part
+
+    root = where
+    while root.parent is not None:
+        root = root.parent
+    first = name_of(parts[0], where)
+    if first is None:
+        return None
+    if absolute:
+        at = root if root.attrs.get("name") == first else root.child_group(first)
+    else:
+        at, el = None, where
+        while el is not None and at is None:
+            if el.tag == "group" and el.attrs.get("name") == first:
+                at = el
+            else:
+                at = el.child_group(first)
+            el = el.parent
+    for part in parts[1:]:
+        if at is None:
+            return None
+        name = name_of(part, at)
+        at = at.child_group(name) if name is not None else None
+    if at is None:
+        return None
+    v = at.lookup(last)
+    while v is not None and re.fullmatch(r"\s*@[A-Za-z_][A-Za-z0-9_]*\s*", v) and depth < 16:
+        v, depth = at.lookup(v.strip()[1:]), depth + 1      # "@y" there: y as seen from there
+    if v is None:
+        return None
+    again = resolve_path(v, at, depth + 1)
+    return again if again is not None else v
+
+
 class Translator:
     """Ikaros elements -> the YAML loader's document (one per group)."""
 
@@ -192,7 +269,8 @@ class Translator:
         for k, v in el.attrs.items():
             if k in GROUP_SETTINGS or k.startswith("_"):
                 continue
-            params[k] = ikaros_text(v)
+            path = resolve_path(v, el) if ".@" in v or v.lstrip().startswith("{") else None
+            params[k] = ikaros_text(path if path is not None else v)
             params.lines[k] = el.attr_lines[k]
         doc["params"], doc.lines["params"] = params, el.line
         if top:
@@ -232,7 +310,8 @@ class Translator:
                 for k, v in child.attrs.items():
                     if k in MODULE_SETTINGS or k.startswith("_"):
                         continue
-                    mparams[k] = ikaros_text(v)
+                    path = resolve_path(v, child) if ".@" in v or v.lstrip().startswith("{") else None
+                    mparams[k] = ikaros_text(path if path is not None else v)
                     mparams.lines[k] = child.attr_lines[k]
                 entry["params"], entry.lines["params"] = mparams, child.line
                 modules[name], modules.lines[name] = entry, child.line

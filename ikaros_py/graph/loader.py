@@ -670,6 +670,12 @@ class _Loader:
                     value = parse_text(value)
                 except GraphError:
                     pass
+            elif isinstance(value, str) and where.file in self.ikaros_files:
+                try:
+                    value = float(value)             # an .ikg attribute is text: "3" in @base*10
+                    value = int(value) if value.is_integer() else value
+                except ValueError:
+                    pass
             return value
         try:
             return evaluate(text, number)
