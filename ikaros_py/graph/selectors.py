@@ -63,7 +63,7 @@ PLACEHOLDER = Dim(0, 0, 0, True)
 
 def _int(text: str, what: str) -> int:
     if not _INT.match(text):
-        raise SelectorError(f"{what}: '{text}' is not an integer")
+        raise SelectorError(f"malformed {what}: '{text}' is not an integer")
     v = int(text)
     if abs(v) > MAX_INDEX:
         raise SelectorError(f"{what}: {v} is too large")
