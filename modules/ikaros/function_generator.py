@@ -32,6 +32,9 @@ class FunctionGenerator(IkarosModule):
     def init(self):
         self._kind = parse_choice(self.type, TYPES, "type")
 
+    def parameters_changed(self, names):      # /control may set type between ticks
+        self.init()
+
     def tick(self):
         t = self.ikaros_time()
         p = self.frequency * (t + self.shift)

@@ -23,6 +23,9 @@ class Threshold(IkarosModule):
     def init(self):
         self._linear = parse_choice(self.type, TYPES, "type") == 1
 
+    def parameters_changed(self, names):      # /control may set type between ticks
+        self.init()
+
     def tick(self):
         x, y, t = self.INPUT, self.OUTPUT, self.threshold
         if self.bypass:
