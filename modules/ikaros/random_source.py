@@ -33,9 +33,40 @@ class IkarosUniform:
         return r * (np.float32(hi) - np.float32(lo)) + np.float32(lo)
 
     def normal(self, mean: float, stddev: float, n: int) -> np.ndarray:
-        """Gaussian draws (float32; the same distribution as Ikaros's, not its exact numbers)."""
-        z = self._rng.standard_normal(n) if self._legacy is None else self._legacy.standard_normal(n)
-        return (z * stddev + mean).astype(np.float32)
+        """Gaussian draws as libstdc++'s ``normal_distribution<float>`` makes them (seeded), else numpy's.
+
+        libstdc++: Marsaglia's polar method in float, x, y = 2u - 1 from two canonical draws
+        until 0 < x*x + y*y <= 1, both x*m and y*m with m = sqrt(-2 log(r2) / r2) used (y*m
+        first, x*m kept for the next draw, also across ticks), then value * stddev + mean.
+        """
+        f32 = np.float32
+        if self._legacy is None:
+            return (self._rng.standard_normal(n) * stddev + mean).astype(f32)
+        if stddev == 0:
+            return np.full(n, mean, f32)
+        out = np.empty(n, f32)
+        for i in range(n):
+            if self._saved is not None:
+                z, self._saved = self._saved, None
+            else:
+                while True:
+                    x = f32(float(f32(2) * self._canonical()) - 1.0)    # float * float, then - 1.0 in double
+                    y = f32(float(f32(2) * self._canonical()) - 1.0)
+                    r2 = f32(x * x) + f32(y * y)
+                    if 0.0 < r2 <= 1.0:
+                        break
+                m = f32(np.sqrt(f32(f32(-2) * f32(np.log(float(r2)))) / r2))
+                self._saved = f32(x * m)
+                z = f32(y * m)
+            out[i] = f32(z * f32(stddev)) + f32(mean)
+        return out
+
+    _saved = None
+
+    def _canonical(self) -> np.float32:
+        """One libstdc++ generate_canonical<float>: float(x) / 2**32 of one 32-bit draw, below 1."""
+        r = np.float32(self._legacy.randint(0, 2**32, dtype=np.uint32)) / np.float32(4294967296.0)
+        return _F32_BELOW_ONE if r >= 1 else r
 
 
 def _bounds(a: float, b: float):
@@ -80,7 +111,8 @@ class Noise(IkarosModule):
     """OUTPUT = INPUT + random noise, element by element (Ikaros ``UtilityModules/Noise``).
 
     ``type`` uniform: noise in [min, max) (seed >= 0: Ikaros's very numbers, as Randomizer);
-    gaussian: mean and stddev (Ikaros's distribution; the numbers are numpy's).
+    gaussian: mean and stddev (seed >= 0: libstdc++'s polar method on the same generator, as Ikaros;
+    -1: numpy's normal draws from the run's generator).
     """
 
     type = Parameter(default="uniform", type="str", choices=("uniform", "gaussian"), doc="noise distribution")
