@@ -13,8 +13,9 @@ def _data_shape(module):
 class Constant(IkarosModule):
     """Outputs the matrix ``data`` every tick (Ikaros ``UtilityModules/Constant``).
 
-    As Ikaros's: ``OUTPUT`` has the shape of ``data`` and is copied from it each tick, so a
-    changed ``data`` (``/control``) shows on the next tick.  A single number is a 1-element vector.
+    As Ikaros's: ``OUTPUT`` has the shape of ``data`` (a single number: a 1-element vector) and
+    follows it, so a changed ``data`` (``/control``) shows on the next tick. Ikaros copies it
+    every tick; here it is copied when it changes (``parameters_changed``), the same outputs.
     """
 
     data = Parameter(default=[1, 2, 3, 4, 5, 6], type="array", doc="output from module (an Ikaros matrix: '1, 2; 3, 4')")
@@ -22,7 +23,10 @@ class Constant(IkarosModule):
 
     def init(self):
         self._flat = self.OUTPUT.reshape(-1)
-        self.tick()
+        np.copyto(self._flat, np.ravel(self.data))
+
+    def parameters_changed(self, names):
+        np.copyto(self._flat, np.ravel(self.data))
 
     def tick(self):
-        np.copyto(self._flat, np.ravel(self.data))
+        pass
