@@ -288,3 +288,27 @@ modules:
     bad.write_text("a,b\n1,x\n")
     with pytest.raises(GraphError, match="not numeric"):
         load_graph(f"modules:\n  i: {{class: ikaros.InputFile, params: {{filename: \"{bad}\"}}}}\n")
+
+
+# What libstdc++ (g++ 12, Debian 12: the compiler Ikaros is built with) prints for this program:
+#   std::cout << x for x in {1.f, 1e6f, 0.1f + 0.2f, 123456789.f, 0.f / 0.f}
+#   std::mt19937 g(7); std::uniform_real_distribution<float>{-0.1f, 0.1f}(g) four times
+#   std::mt19937 g(7); std::normal_distribution<float>{0.5f, 2.0f}(g) six times (printf %.9g)
+LIBSTDCXX_PRINTS = "1|1e+06|0.3|1.23457e+08|-nan"
+LIBSTDCXX_UNIFORM_7 = [-0.084738344, -0.0545321852, 0.0559837595, -0.0362055525]
+LIBSTDCXX_NORMAL_7 = [-0.88305676, 2.63858676, 1.25591803, 0.402644634, -0.191310883, 3.97818589]
+
+
+def test_numbers_and_random_draws_match_libstdcxx():
+    f32 = np.float32
+    nan = -float("nan")                                # x86 makes 0.f / 0.f with the sign bit set
+    assert "|".join(format_float(v) for v in (1, 1e6, f32(0.1) + f32(0.2), 123456789, nan)) \
+        == LIBSTDCXX_PRINTS
+    noise = ModuleHarness(Noise, params={"seed": 7}, inputs={"INPUT": np.zeros(4)})
+    noise.step()
+    assert noise["OUTPUT"].astype(f32).tolist() == [float(f32(v)) for v in LIBSTDCXX_UNIFORM_7]
+    gauss = ModuleHarness(Noise, params={"type": "gaussian", "seed": 7, "mean": 0.5, "stddev": 2.0},
+                          inputs={"INPUT": np.zeros(3)})
+    gauss.step()
+    gauss.step()                                       # the polar method's saved value carries across ticks
+    assert gauss["OUTPUT"].astype(f32).tolist() == [float(f32(v)) for v in LIBSTDCXX_NORMAL_7[3:]]
