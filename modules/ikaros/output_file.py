@@ -1,6 +1,7 @@
 """Ikaros's ``IOModules/FileOutput/OutputFile``: its input as rows of a delimited text file (or JSON Lines)."""
 import json
 import math
+import re
 import time
 
 import numpy as np
@@ -10,6 +11,17 @@ from ikaros_py import Input, Parameter
 from .base import IkarosModule, format_shortest, format_shortest32
 
 TIMESTAMPS = ("none", "line", "tick", "time", "real_time")
+
+
+_HASHES = re.compile(r"(?<!\\)#+")
+
+
+def sequence_name(pattern: str, index: int) -> str:
+    """Ikaros's file-name sequences: the first run of ``#`` becomes ``index`` (``#``: unpadded,
+    ``###``: zero-padded to three digits); ``\\#`` is a literal ``#``."""
+    name = _HASHES.sub(lambda m: str(index) if len(m.group()) == 1 else str(index).zfill(len(m.group())),
+                       pattern, count=1)
+    return name.replace("\\#", "#")
 
 
 def _quote(label: str, delimiter: str) -> str:
@@ -33,7 +45,8 @@ class OutputFile(IkarosModule):
 
     The file is ``filename`` inside the run's record directory (``-u DIR`` on the Ikaros
     command line, ``--record`` otherwise), as Ikaros writes inside UserData.
-    Not supported here: ``json`` arrays, ``#`` file sequences and NEWFILE, ``directory``.
+    ``#`` in the file name is ``start_index`` (``data_##.csv``: ``data_00.csv``). Not supported
+    here: ``json`` arrays, NEWFILE (the next file of a sequence), ``directory``.
     """
 
     filename = Parameter(default="output.csv", type="str", doc="file to write, inside the record directory")
@@ -49,6 +62,7 @@ class OutputFile(IkarosModule):
     header = Parameter(default=True, doc="write the column header (csv and tsv)")
     single_trigger = Parameter(default=False, doc="with WRITE connected, write only on its rising edge")
     flush_interval = Parameter(default=1, min=0, doc="flush after this many rows (0: only at the end)")
+    start_index = Parameter(default=0, min=0, doc="the number put in place of the filename's # (## zero-pads to 2)")
     INPUT = Input(doc="values written as one flattened row")
     INPUT.use_label = True
     INPUT.flatten = True
@@ -79,6 +93,7 @@ class OutputFile(IkarosModule):
 
     def _open(self):
         path = self.output_path("filename")
+        path = path.with_name(sequence_name(path.name, int(self.start_index)))
         mode = {"error": "x", "overwrite": "w", "append": "a"}[self.existing_file]
         try:
             existed = path.exists() and path.stat().st_size > 0

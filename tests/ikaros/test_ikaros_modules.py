@@ -312,3 +312,9 @@ def test_numbers_and_random_draws_match_libstdcxx():
     gauss.step()
     gauss.step()                                       # the polar method's saved value carries across ticks
     assert gauss["OUTPUT"].astype(f32).tolist() == [float(f32(v)) for v in LIBSTDCXX_NORMAL_7[3:]]
+
+
+def test_output_file_names_number_a_sequence_as_ikaros():
+    from ikaros_py.modules.ikaros.output_file import sequence_name
+    assert sequence_name("data_##.csv", 0) == "data_00.csv" and sequence_name("a#.csv", 12) == "a12.csv"
+    assert sequence_name(r"x\#y_###.csv", 3) == "x#y_003.csv" and sequence_name("plain.csv", 5) == "plain.csv"
