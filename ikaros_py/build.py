@@ -498,6 +498,7 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
             if conns is None:
                 mod.__dict__[decl.attr] = None
                 continue
+            bound.labels[iname] = [(c.label, c.source_port, _elements(c, outputs)) for c in conns]
             if any(c.ranged for c in conns):
                 view = _bind_ranged(conns, decl, bound.input_shapes[iname], bound.input_dtypes[iname],
                                     outputs, delivered, gathers.setdefault(name, []))
@@ -515,6 +516,19 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
         if line.depth >= 2:
             line.ring = np.zeros((line.depth - 1,) + line.source.shape, dtype=line.source.dtype)
     return list(lines.values()), gathers
+
+
+def _elements(conn, outputs) -> int:
+    """How many values a connection delivers (its selection, times its delays)."""
+    shape = outputs[conn.source_port].shape
+    if not conn.ranged:
+        return int(np.prod(shape))
+    try:
+        r = resolve(conn.source_sel, conn.target_sel, shape, len(conn.delay_values))
+    except SelectorError:
+        return 0
+    n = int(np.prod([d.size for d in r.source])) if r.source else 1
+    return n * len(conn.delay_values)
 
 
 class IndexCopy:

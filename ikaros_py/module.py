@@ -132,7 +132,7 @@ class Binding:
     object: the shared clock, the resolved input shapes and dtypes, the connected
     inputs, and where the instance and each of its parameters were set (for errors)."""
 
-    __slots__ = ("clock", "input_shapes", "input_dtypes", "connected", "where", "param_where")
+    __slots__ = ("clock", "input_shapes", "input_dtypes", "connected", "where", "param_where", "labels")
 
     def __init__(self, clock: _Clock, where, param_where: dict):
         self.clock = clock
@@ -141,6 +141,7 @@ class Binding:
         self.connected: set[str] = set()
         self.where = where
         self.param_where = param_where
+        self.labels: dict[str, list] = {}      # input -> [(label, source port, elements)] (build.py)
 
 
 class Module:
@@ -181,6 +182,12 @@ class Module:
     @property
     def dt(self) -> float:
         return self._binding.clock.dt
+
+    def input_labels(self, name: str) -> list:
+        """The connections into input ``name``, in file order, as ``(label, source port,
+        elements)`` (``label`` is a connection's Ikaros ``label``, "" if none; ``elements``
+        how many values it delivers): what Ikaros's Print and OutputFile name their data by."""
+        return list(self._binding.labels.get(name, ()))
 
     def request_stop(self, reason: str = "") -> None:
         """End the run cleanly once the current tick is complete."""

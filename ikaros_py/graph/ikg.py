@@ -32,7 +32,7 @@ MAX_ELEMENTS = MAX_VALUES       # elements and attributes in one file
 PORT_CLASS = "ikaros-group-port"    # the class name the loader gives a group's <input>/<output>
 
 # Root and group attributes that are Ikaros settings, not parameters (kept out of params).
-GROUP_SETTINGS = {"name", "stop", "tick_duration", "start", "real_time", "external", "description"}
+GROUP_SETTINGS = {"name", "stop", "tick_duration", "start", "real_time", "external", "description", "threads"}
 MODULE_SETTINGS = {"name", "class", "description"}
 IKAROS_TRUE = {"true", "yes", "on", "1"}
 IKAROS_FALSE = {"false", "no", "off", "0", ""}
@@ -291,6 +291,11 @@ class Translator:
                                      "seconds.", f, el.attr_lines["tick_duration"])
                 doc["tick_duration"], doc.lines["tick_duration"] = dt, el.attr_lines["tick_duration"]
             doc.ikaros_start = el.attrs.get("start", "").strip().lower() in IKAROS_TRUE
+            threads = el.attrs.get("threads")
+            if threads is not None and not re.fullmatch(r"\s*\+?[1-9]\d*\s*", threads):
+                # Ikaros's worker threads: one executor thread here, but a bad value is still bad
+                raise GraphError(f'Invalid thread pool size "{threads}". Expected a positive integer.',
+                                 f, el.attr_lines["threads"])
         modules = _md(line=el.line)
         connections = _ml(el.line)
         views = _ml(el.line)
