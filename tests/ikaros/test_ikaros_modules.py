@@ -51,11 +51,15 @@ modules:
   c: {class: ikaros.Constant, params: {data: [[1, 2], [3, 4.5]]}}
   p: {class: ikaros.Print}
   q: {class: ikaros.Print}
+  r: {class: ikaros.Print}
 connections:
   - {from: c.OUTPUT, to: p.INPUT}
+  - {from: c.OUTPUT, to: r.INPUT, label: scaled}
 """, 2)
     out = capsys.readouterr().out
-    assert out == ("INPUT = \n{\n   {1, 2}, \n   {3, 4.5}\n}\nINPUT = {}\n") * 2
+    # unconnected: INPUT = {}; one labelled connection: its label names the value
+    assert out == ("INPUT = \n{\n   {1, 2}, \n   {3, 4.5}\n}\nINPUT = {}\n"
+                   "scaled = \n{\n   {1, 2}, \n   {3, 4.5}\n}\n") * 2
 
 
 # -- arithmetic ----------------------------------------------------------------------------------
@@ -250,7 +254,7 @@ modules:
                                            number_format: full}}}}
 connections:
   - {{from: c.OUTPUT, to: o.INPUT}}
-  - {{from: f.OUTPUT, to: t.INPUT}}
+  - {{from: f.OUTPUT, to: t.INPUT, label: ramp}}
 """))
     rt.run(3)
     rt.close()
@@ -258,7 +262,9 @@ connections:
     assert lines[0].startswith("time/1,")
     assert lines[1:] == ["0.5,1.2500,-2.0000", "1,1.2500,-2.0000", "1.5,1.2500,-2.0000"]
     ramp = [(k * 0.5) / (2 * math.pi) % 1 for k in (1, 2, 3)]
-    rows = [line.split("\t") for line in (tmp_path / "out.tsv").read_text().splitlines()[1:]]
+    tsv = (tmp_path / "out.tsv").read_text().splitlines()
+    assert tsv[0] == "tick/1\tramp"                              # a labelled one-element connection
+    rows = [line.split("\t") for line in tsv[1:]]
     assert [r[0] for r in rows] == ["1", "2", "3"]
     assert [np.float32(r[1]) for r in rows] == [np.float32(v) for v in ramp]   # the shortest text of each float32
 
@@ -266,10 +272,10 @@ connections:
 modules:
   i: {{class: ikaros.InputFile, params: {{filename: "{tmp_path / 'out.csv'}", send_end_of_file: false}}}}
 """))
-    assert lines[0] == "time/1,INPUT:0,INPUT:1"                 # INPUT:0, INPUT:1 read back as one vector
-    assert sorted(back.built.outputs) == ["i.INPUT", "i.time"]
+    assert lines[0] == "time/1,c.OUTPUT:0,c.OUTPUT:1"           # unlabelled: the source, as Ikaros names it
+    assert sorted(back.built.outputs) == ["i.c_OUTPUT", "i.time"]  # c.OUTPUT:0, :1 read back as one vector
     back.step()
-    assert back["i.time"].tolist() == [0.5] and back["i.INPUT"].tolist() == [1.25, -2.0]
+    assert back["i.time"].tolist() == [0.5] and back["i.c_OUTPUT"].tolist() == [1.25, -2.0]
     back.close()
 
 
