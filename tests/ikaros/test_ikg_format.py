@@ -201,3 +201,12 @@ def test_delay_0_whole_input_is_a_view_of_its_source(ikg):
         <module class="Probe" name="P" /><connection source="A.OUTPUT" target="P.INPUT" delay="0" /></group>'''),
         ticks=0)
     assert np.shares_memory(rt.built.modules["P"].INPUT, rt.outputs["A.OUTPUT"])
+
+
+def test_input_labels_name_each_connection(ikg):
+    g, rt, _ = run(ikg('''<group name="T"><module class="Src" name="A" data="1, 2, 3" />
+        <module class="Src" name="B" data="4" /><module class="FlatProbe" name="P" />
+        <connection source="A.OUTPUT[0:2]" target="P.INPUT" label="first" delay="0:2" />
+        <connection source="B.OUTPUT" target="P.INPUT" /></group>'''), ticks=0)
+    assert rt.built.modules["P"].input_labels("INPUT") == [("first", "A.OUTPUT", 4), ("", "B.OUTPUT", 1)]
+    assert rt.built.modules["A"].input_labels("nothing") == []
