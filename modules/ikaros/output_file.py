@@ -39,23 +39,26 @@ class OutputFile(IkarosModule):
     connection of several elements; numbers ``fixed`` with ``decimals`` digits or ``full``
     (the shortest text that reads back as the float32). ``time`` is Ikaros's nominal time
     (tick * tick duration, the tick counted from 1), ``tick`` that tick, ``line`` the row
-    number from 0. ``jsonl`` writes one JSON object a row: the timestamp and the input
-    as ``{"INPUT": [...]}`` keyed by the connection label. WRITE connected: a row only
-    while WRITE[0] > 0 (``single_trigger``: on its rising edge).
+    number from 0. ``jsonl`` writes one JSON object a line, ``json`` a JSON array of them:
+    the timestamp and each connection's values under its label (labels are required,
+    unique, and not line/tick/time/real_time; NaN and infinities are null). WRITE
+    connected: a row only while WRITE[0] > 0 (``single_trigger``: on its rising edge).
+    Bad settings are refused at start with Ikaros's messages.
 
     The file is ``filename`` inside the run's record directory (``-u DIR`` on the Ikaros
     command line, ``--record`` otherwise), as Ikaros writes inside UserData.
     ``#`` in the file name is ``start_index`` (``data_##.csv``: ``data_00.csv``). Not supported
-    here: ``json`` arrays, NEWFILE (the next file of a sequence), ``directory``.
+    here: NEWFILE (the next file of a sequence), ``directory``, multi-dimensional JSON fields
+    (each connection's values are written as a flat list).
     """
 
     filename = Parameter(default="output.csv", type="str", doc="file to write, inside the record directory")
-    format = Parameter(default="csv", type="str", choices=("csv", "tsv", "jsonl"), doc="csv, tsv or jsonl")
+    format = Parameter(default="csv", type="str", doc="csv, tsv, json or jsonl")
     delimiter = Parameter(default="", type="str", doc="one character overriding the csv/tsv delimiter")
-    number_format = Parameter(default="fixed", type="str", choices=("fixed", "full"),
+    number_format = Parameter(default="fixed", type="str",
                               doc="fixed: `decimals` digits after the point; full: shortest exact float32 text")
     decimals = Parameter(default=4, min=0, max=20, doc="digits after the decimal point in fixed format")
-    timestamp = Parameter(default="time", type="str", choices=TIMESTAMPS,
+    timestamp = Parameter(default="time", type="str",
                           doc="first column: none, line (row number), tick, time (nominal s) or real_time (s)")
     existing_file = Parameter(default="error", type="str", choices=("error", "overwrite", "append"),
                               doc="when the file exists: error, overwrite or append")
@@ -69,13 +72,26 @@ class OutputFile(IkarosModule):
     WRITE = Input(optional=True, doc="write while its first element is > 0 (disconnected: every tick)")
 
     def init(self):
-        if len(self.delimiter) > 1 or self.delimiter in ('"', "\n", "\r", "\0"):
-            raise self.parameter_error("delimiter", f"must be one character other than a quote or line break, "
-                                       f"got {self.delimiter!r}")
+        def bad(param, message):
+            return self.parameter_error(param, message)
+        for param, options in (("format", ("csv", "tsv", "json", "jsonl")), ("number_format", ("fixed", "full")),
+                               ("existing_file", ("error", "overwrite", "append"))):
+            if getattr(self, param) not in options:
+                raise bad(param, f'Invalid parameter value "{getattr(self, param)}" (one of {", ".join(options)})')
+        if self.timestamp not in TIMESTAMPS:
+            raise bad("timestamp", 'OutputFile timestamp must be "none", "line", "tick", "time", or "real_time"')
+        if len(self.delimiter) > 1:
+            raise bad("delimiter", "OutputFile delimiter must be exactly one character")
+        if self.delimiter in ('"', "\n", "\r", "\0"):
+            raise bad("delimiter", "OutputFile delimiter cannot be a line break, NUL, or quotation mark")
+        if re.search(r"%[-+ #0]*\d*(\.\d+)?[dioux]", self.filename):
+            raise bad("filename", "Image sequences do not support printf-style formats here; use # or ####")
+        self._json = self.format in ("json", "jsonl")
         self._sep = self.delimiter or ("\t" if self.format == "tsv" else ",")
         self._file = None
         self._line = 0
         self._rows = 0
+        self._records = 0
         self._previous = False
         self._t0 = None
         labels = self.input_label_list("INPUT") or [("", "INPUT", self.INPUT.size)]
@@ -83,7 +99,20 @@ class OutputFile(IkarosModule):
         for label, source, n in labels:
             name = label or source
             self._labels += [name] if n == 1 else [f"{name}:{i}" for i in range(n)]
-        self._key = (labels[0][0] or "INPUT") if len(labels) == 1 else "INPUT"
+        if self._json:
+            kind = "JSONL" if self.format == "jsonl" else "JSON"
+            names = [label for label, _, _ in labels]
+            if not all(names):
+                raise bad("INPUT", f"OutputFile {kind} connections require explicit labels")
+            for name in names:
+                if name in TIMESTAMPS[1:]:
+                    raise bad("INPUT", f'OutputFile {kind} connection label "{name}" is reserved')
+                if names.count(name) > 1:
+                    raise bad("INPUT", f'OutputFile {kind} connection label "{name}" is duplicated')
+            self._fields, off = [], 0
+            for label, _, n in labels:
+                self._fields.append((json.dumps(label), off, n))
+                off += n
         self._flat = self.INPUT.reshape(-1)
         if self.number_format == "full":
             self._fmt = format_shortest32
@@ -102,7 +131,9 @@ class OutputFile(IkarosModule):
         except FileExistsError:
             raise self.parameter_error("filename", f"'{path}' exists (existing_file=\"error\"; "
                                        "give existing_file=\"overwrite\" or \"append\")") from None
-        if self.format != "jsonl" and self.header and not (mode == "a" and existed):
+        if self.format == "json":
+            self._file.write("[\n")
+        elif not self._json and self.header and not (mode == "a" and existed):
             head = ([f"{self.timestamp}/1"] if self.timestamp != "none" else []) + \
                    [_quote(x, self._sep) for x in self._labels]
             if head:
@@ -132,16 +163,20 @@ class OutputFile(IkarosModule):
             self._open()
         if not self._should_write():
             return
-        if self.format == "jsonl":
+        if self._json:
             parts = [] if self.timestamp == "none" else [f'"{self.timestamp}":{self._stamp()}']
             values = [None if not math.isfinite(v) else float(np.float32(v)) for v in self._flat.tolist()]
-            parts.append(json.dumps(self._key) + ":" + json.dumps(values, separators=(",", ":")))
+            for key, off, n in self._fields:
+                parts.append(key + ":" + json.dumps(values[off:off + n], separators=(",", ":")))
             row = "{" + ",".join(parts) + "}"
+            if self.format == "json" and self._records:
+                row = ",\n" + row
+            self._records += 1
         else:
             fields = [] if self.timestamp == "none" else [str(self._stamp())]
             fields += [self._fmt(v) for v in self._flat.tolist()]
             row = self._sep.join(fields)
-        self._file.write(row + "\n")
+        self._file.write(row if self.format == "json" else row + "\n")
         self._line += 1
         self._rows += 1
         if self.flush_interval and self._rows >= self.flush_interval:
@@ -150,5 +185,7 @@ class OutputFile(IkarosModule):
 
     def close(self):
         if self._file is not None:
+            if self.format == "json":
+                self._file.write("\n]\n" if self._records else "]\n")
             self._file.close()
             self._file = None

@@ -98,7 +98,7 @@ class Randomizer(IkarosModule):
     def init(self):
         self._bounds = _bounds(self.min, self.max)
         if self._bounds is None:
-            raise self.parameter_error("min", "and max must form a finite representable range")
+            raise self.parameter_error("min", "and max: Randomizer: bounds must form a finite representable range.")
         self._gen = IkarosUniform(self.seed if self.seed >= 0 else None, self.rng)
         self._flat = self.OUTPUT.reshape(-1)
 
@@ -127,7 +127,7 @@ class Noise(IkarosModule):
     def init(self):
         self._bounds = _bounds(self.min, self.max)
         if self._bounds is None and self.type == "uniform":
-            raise self.parameter_error("min", "and max must form a finite representable range")
+            raise self.parameter_error("min", "and max: Noise: uniform bounds must form a finite representable range.")
         self._gen = IkarosUniform(self.seed if self.seed >= 0 else None, self.rng)
         self._x = self.INPUT.reshape(-1)
         self._y = self.OUTPUT.reshape(-1)

@@ -324,3 +324,30 @@ def test_output_file_names_number_a_sequence_as_ikaros():
     from ikaros_py.modules.ikaros.output_file import sequence_name
     assert sequence_name("data_##.csv", 0) == "data_00.csv" and sequence_name("a#.csv", 12) == "a12.csv"
     assert sequence_name(r"x\#y_###.csv", 3) == "x#y_003.csv" and sequence_name("plain.csv", 5) == "plain.csv"
+
+
+def test_output_file_json_lines_and_arrays_by_label(tmp_path):
+    import json
+    model = tmp_path / "json.ikg"                     # an .ikg: two connections into one flattened input
+    model.write_text("""<group name="J">
+  <module class="Constant" name="A" data="1, 2" /><module class="Constant" name="B" data="0.5" />
+  <module class="OutputFile" name="J" filename="o.jsonl" format="jsonl" timestamp="tick" />
+  <module class="OutputFile" name="K" filename="o.json" format="json" />
+  <connection source="A.OUTPUT" target="J.INPUT" label="pair" delay="0" />
+  <connection source="B.OUTPUT" target="J.INPUT" label="half" delay="0" />
+  <connection source="B.OUTPUT" target="K.INPUT" label="half" delay="0" />
+</group>""")
+    rt = Runtime(load_graph(model))
+    rt.run(2, record=tmp_path, signals=[], overwrite=True)    # a graph file's files go in the record directory
+    rt.close()
+    lines = (tmp_path / "o.jsonl").read_text().splitlines()
+    assert lines == ['{"tick":1,"pair":[1.0,2.0],"half":[0.5]}', '{"tick":2,"pair":[1.0,2.0],"half":[0.5]}']
+    assert json.loads((tmp_path / "o.json").read_text()) == [{"time": 1, "half": [0.5]}, {"time": 2, "half": [0.5]}]
+    with pytest.raises(GraphError, match='OutputFile JSONL connection label "tick" is reserved'):
+        Runtime(load_graph(f"""
+modules:
+  b: {{class: ikaros.Constant}}
+  j: {{class: ikaros.OutputFile, params: {{filename: "{tmp_path / 'x.jsonl'}", format: jsonl}}}}
+connections:
+  - {{from: b.OUTPUT, to: j.INPUT, label: tick}}
+"""))
