@@ -12,7 +12,9 @@ So that a script which starts the Ikaros binary can start ikaros-py instead
   ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` the directory files
   are written in (OutputFile; our record directory, Ikaros's UserData);
 - ``name=value`` sets a root attribute (a graph parameter, as ``--set`` does);
-- ``-t`` threads, ``-p`` python, ``-A`` agent, ``-H``, ``-i`` are accepted and ignored.
+- ``-i`` (or the root's ``info="true"``) lists every module parameter after set-up, as Ikaros's
+  ``ListParameters`` does (``\tRoot.Module.param: value``);
+- ``-t`` threads, ``-p`` python, ``-A`` agent, ``-H`` are accepted and ignored.
 
 Option values may be attached (``-s10``) or follow (``-s 10``), as Ikaros takes them.
 Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad input
@@ -34,7 +36,7 @@ DEFAULT_PORT = 8000                 # Ikaros's -w default
 OPTIONS = {
     "b": ("batch_mode", False, "start automatically and quit when execution terminates; no server unless -w"),
     "d": ("tick_duration", True, "duration of each tick (s)"),
-    "i": ("info", False, "print model info (ignored)"),
+    "i": ("info", False, "list the parameters after set-up"),
     "r": ("real_time", False, "run in real-time mode; implies -S"),
     "S": ("start", False, "start up automatically without waiting for commands over HTTP"),
     "s": ("stop", True, "stop after this tick (0: set up only)"),
@@ -147,6 +149,10 @@ def main(argv) -> int:
     except KeyboardInterrupt:
         print("stopped by SIGINT", file=sys.stderr)
         return 130
+    except BrokenPipeError:                    # the reader went away (| head): not our error
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def _run(args: IkarosArgs) -> int:
@@ -169,12 +175,17 @@ def _run(args: IkarosArgs) -> int:
         except ValueError:
             raise GraphError(f"-d{args.options['d']}: expected a number of seconds", "command line") from None
     graph = load_graph(args.file, overrides=overrides)
-    ticks = graph.ticks if stop is None or stop < 0 else stop
+    if stop is None or stop < 0:            # the root's stop: 0 sets up only, -1 (or none) runs on
+        root_stop = getattr(graph, "ikaros_stop", -1)
+        stop = root_stop if root_stop >= 0 else None
+    ticks = graph.ticks if stop is None else stop
     batch = bool(args.options.get("b"))
     realtime = bool(args.options.get("r"))
     start = batch or realtime or bool(args.options.get("S")) or bool(getattr(graph, "ikaros_start", False))
     record = args.options.get("u")
     rt = Runtime(graph, seed=0)
+    if args.options.get("i") or str(graph.params.get("info", "")).lower() in ("true", "yes", "1"):
+        print(parameter_listing(rt, root_name(args.file)), flush=True)
     run = dict(record=record, signals=[], overwrite=True) if record else {}
     try:
         if ticks == 0:
@@ -189,6 +200,41 @@ def _run(args: IkarosArgs) -> int:
         raise
     rt.close()
     return code
+
+
+def root_name(path) -> str:
+    """The name of the .ikg's root group (Ikaros's paths start with it), "" if it has none."""
+    from .graph.ikg import parse_xml
+    try:
+        return parse_xml(Path(path).read_text(encoding="utf-8"), str(path)).attrs.get("name", "")
+    except (OSError, GraphError):
+        return ""
+
+
+def _ikaros_text(value) -> str:
+    """A parameter value as Ikaros's ``operator<<`` writes it: ``[[1, 2], [3, 0]]``, ``0.5``, ``true``."""
+    import numpy as np
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, np.ndarray) or isinstance(value, (list, tuple)):
+        arr = np.asarray(value, dtype=object)
+        if arr.ndim == 0:
+            return _ikaros_text(arr.item())
+        return "[" + ", ".join(_ikaros_text(v) for v in (list(value) if not isinstance(value, np.ndarray)
+                                                          else list(value))) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def parameter_listing(rt, root: str) -> str:
+    """Ikaros's ``ListParameters``: every module parameter by full path, in name order."""
+    prefix = f"{root}." if root else ""
+    rows = []
+    for name, mod in rt.built.modules.items():
+        for pname in type(mod).parameters:
+            rows.append(f"\t{prefix}{name}.{pname}: {_ikaros_text(mod.__dict__.get(pname))}")
+    return "\nParameters:\n" + "\n".join(sorted(rows))
 
 
 def _serve(rt, args, ticks, run, port, start, realtime) -> int:

@@ -93,3 +93,15 @@ def test_input_file_ends_a_batch_run_as_ikaros_s_end_of_file(tmp_path):
 def test_help_lists_ikaros_options(model):
     proc = ikaros_py("-h", str(model))
     assert proc.returncode == 0 and "-w" in proc.stdout and "batch_mode" in proc.stdout
+
+
+def test_info_lists_parameters_as_ikaros_and_stop_0_sets_up_only(tmp_path):
+    path = tmp_path / "info.ikg"
+    path.write_text('<group name="Top" stop="0" info="true"><module class="Constant" name="C" data="1, 2; 3" />'
+                    '<module class="Scale" name="S" factor="0.5" /><module class="Print" name="P" />'
+                    '<connection source="C.OUTPUT" target="S.INPUT" /><connection source="S.OUTPUT" target="P.INPUT" />'
+                    '</group>')
+    proc = ikaros_py("-b", str(path))
+    assert proc.returncode == 0, proc.stderr
+    # ragged rows padded with 0, as Ikaros's ListParameters prints them; no tick runs (no Print output)
+    assert proc.stdout == "\nParameters:\n\tTop.C.data: [[1, 2], [3, 0]]\n\tTop.S.factor: 0.5\n"
