@@ -41,7 +41,7 @@ class OutputFile(IkarosModule):
     (tick * tick duration, the tick counted from 1), ``tick`` that tick, ``line`` the row
     number from 0. ``jsonl`` writes one JSON object a line, ``json`` a JSON array of them:
     the timestamp and each connection's values under its label (labels are required,
-    unique, and not line/tick/time/real_time; NaN and infinities are null). WRITE
+    unique, and not line/tick/time/real_time; numbers as in csv, NaN and infinities null). WRITE
     connected: a row only while WRITE[0] > 0 (``single_trigger``: on its rising edge).
     Bad settings are refused at start with Ikaros's messages.
 
@@ -165,9 +165,9 @@ class OutputFile(IkarosModule):
             return
         if self._json:
             parts = [] if self.timestamp == "none" else [f'"{self.timestamp}":{self._stamp()}']
-            values = [None if not math.isfinite(v) else float(np.float32(v)) for v in self._flat.tolist()]
-            for key, off, n in self._fields:
-                parts.append(key + ":" + json.dumps(values[off:off + n], separators=(",", ":")))
+            values = ["null" if not math.isfinite(v) else self._fmt(v) for v in self._flat.tolist()]
+            for key, off, n in self._fields:              # numbers in the data format, as Ikaros writes them
+                parts.append(key + ":[" + ",".join(values[off:off + n]) + "]")
             row = "{" + ",".join(parts) + "}"
             if self.format == "json" and self._records:
                 row = ",\n" + row

@@ -341,7 +341,9 @@ def test_output_file_json_lines_and_arrays_by_label(tmp_path):
     rt.run(2, record=tmp_path, signals=[], overwrite=True)    # a graph file's files go in the record directory
     rt.close()
     lines = (tmp_path / "o.jsonl").read_text().splitlines()
-    assert lines == ['{"tick":1,"pair":[1.0,2.0],"half":[0.5]}', '{"tick":2,"pair":[1.0,2.0],"half":[0.5]}']
+    # as the Ikaros binary writes them: numbers in the data format (fixed, 4 decimals)
+    assert lines == ['{"tick":1,"pair":[1.0000,2.0000],"half":[0.5000]}',
+                     '{"tick":2,"pair":[1.0000,2.0000],"half":[0.5000]}']
     assert json.loads((tmp_path / "o.json").read_text()) == [{"time": 1, "half": [0.5]}, {"time": 2, "half": [0.5]}]
     with pytest.raises(GraphError, match='OutputFile JSONL connection label "tick" is reserved'):
         Runtime(load_graph(f"""
