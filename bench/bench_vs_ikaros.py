@@ -10,7 +10,8 @@ n modules in all (10, 100, 1000), of 1 or 100x100 elements, every connection of 
 ikaros-py is timed in-process around ``Runtime.run(T)`` (load and build excluded); Ikaros
 by its batch command line ``ikaros -b -sT model.ikg``, as it starts by default and pinned
 to one core (``taskset -c 0``: its worker thread otherwise hands each tick to another core),
-with the start-up taken out by subtracting a run of few ticks. The best of ``--repeats``
+with the start-up taken out by subtracting a run of 10 ticks; T is sized by a probe run to
+about 2 s of ticking (0.3 s with ``--quick``). The full run takes ~10 minutes. The best of ``--repeats``
 runs is kept, so that other load on a shared machine shows less.
 """
 from __future__ import annotations
@@ -65,7 +66,8 @@ def time_ikaros_py(path: Path, ticks: int, repeats: int) -> float:
     return best / ticks
 
 
-def time_ikaros(binary: Path, path: Path, ticks: int, repeats: int, pinned: bool) -> float:
+def time_ikaros(binary: Path, path: Path, repeats: int, pinned: bool, seconds: float) -> tuple[float, int]:
+    """(s per tick, ticks timed): a probe run sizes the timed run to about ``seconds`` of ticking."""
     prefix = ["taskset", "-c", "0"] if pinned else []
 
     def run(t):
@@ -76,10 +78,12 @@ def time_ikaros(binary: Path, path: Path, ticks: int, repeats: int, pinned: bool
             raise RuntimeError(f"ikaros failed on {path.name}: {proc.stderr.strip()[-300:]}")
         return time.perf_counter() - t0
 
-    few = 10
-    base = min(run(few) for _ in range(repeats))
+    few, probe = 10, 2000
+    base = min(run(few) for _ in range(repeats))            # start-up and set-up
+    per_tick = max(run(probe) - base, 1e-3) / (probe - few)
+    ticks = int(min(max(seconds / per_tick, probe), 5_000_000))
     full = min(run(ticks) for _ in range(repeats))
-    return max(full - base, 0.0) / (ticks - few)
+    return max(full - base, 0.0) / (ticks - few), ticks
 
 
 def main(argv=None):
@@ -108,10 +112,10 @@ def main(argv=None):
                     ours = time_ikaros_py(path, ticks, args.repeats) / n * 1e6
                     ik = pinned = float("nan")
                     if binary is not None:
-                        iticks = ticks * 4
-                        ik = time_ikaros(binary, path, iticks, args.repeats, pinned=False) / n * 1e6
+                        seconds = 0.3 if args.quick else 2.0
+                        ik = time_ikaros(binary, path, args.repeats, False, seconds)[0] / n * 1e6
                         if pin:
-                            pinned = time_ikaros(binary, path, iticks, args.repeats, pinned=True) / n * 1e6
+                            pinned = time_ikaros(binary, path, args.repeats, True, seconds)[0] / n * 1e6
                     print(f"{n:>7} {size:>8} {delay:>5} {ticks:>6} | {ours:>9.3f} {ik:>8.3f} {pinned:>8.3f} | "
                           f"{ours / ik if ik else float('nan'):>8.1f} {ours / pinned if pinned else float('nan'):>8.1f}",
                           flush=True)
