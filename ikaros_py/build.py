@@ -200,6 +200,10 @@ def ranged_plan(conns, decl, source_shape) -> tuple[tuple, list]:
             for k, d in enumerate(delays):
                 tk = t[:axis] + (Dim(k, k + 1, 1),) + t[axis + 1:]
                 copies.append((c, d, src, flat_indices(tk, shape)))
+    if not (flatten or stack):
+        # Where parts overlap, the connection written first in the file wins: Ikaros runs
+        # them in reverse file order (measured against Ikaros 3, tests/ikaros/conformance).
+        copies.reverse()
     return shape, copies
 
 

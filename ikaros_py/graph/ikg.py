@@ -436,9 +436,10 @@ def ikaros_bool(text: str):
 
 def parse_matrix(text: str):
     """An Ikaros matrix string as nested lists of floats: ``"1, 2; 3, 4"`` -> [[1, 2], [3, 4]],
-    ``"1, 2, 3"`` -> [1, 2, 3] (one row: a vector); rows are separated by ``;`` (or new
-    lines), ragged rows padded with 0 to the longest, as Ikaros pads them.  Raises
-    ValueError on an entry that is not a number."""
+    ``"1, 2, 3"`` -> [1, 2, 3] (one row: a vector); rows are separated by ``;`` (a new line
+    is white space), ``#`` starts a comment to the end of the line, ragged rows are padded
+    with 0 to the longest, as Ikaros pads them.  Raises ValueError on an entry that is not
+    a number, or values not separated by ``,`` or ``;``."""
     t = text.strip()
     if t == "":
         return []
@@ -449,11 +450,16 @@ def parse_matrix(text: str):
         value = json.loads(t)
         return value
     t = "\n".join(line.split("#", 1)[0] for line in t.split("\n")).strip()   # '#': comment to end of line
-    rows = [r for r in re.split(r"[;\n]", t) if r.strip()]
+    rows = [r for r in t.split(";") if r.strip()]      # rows by ';' only: a new line is white space
     parsed = []
     for r in rows:
-        items = [x for x in re.split(r"[,\s]+", r.strip()) if x != ""]
-        parsed.append([float(x) for x in items])
+        items = [x.strip() for x in r.split(",")]
+        if any(x == "" for x in items) and len(items) > 1:
+            items = [x for x in items if x != ""]
+        for x in items:
+            if re.search(r"\s", x):
+                raise ValueError(f"'{x}': values must be separated by ',' or ';' (as Ikaros requires)")
+        parsed.append([float(x) for x in items if x != ""])
     if len(parsed) == 1 and ";" not in t:
         return parsed[0]
     width = max((len(r) for r in parsed), default=0)

@@ -1,0 +1,116 @@
+"""The project's conformance .ikg files against what Ikaros printed for them, and the
+conformance tool (tools/ikaros_conformance.py) judging kernel-test files as kernel_test.py.
+
+``conformance/NAME.ikg`` with ``NAME.expected``: the text Ikaros 3's Print wrote, recorded
+with ``ikaros -b NAME.ikg`` (stdout, Ikaros's own start/stop and log lines left out) from a
+build of Ikaros at commit 660266b (see README, "Coming from Ikaros").  Compared tick by
+tick: each tick's printed blocks as a set, since Ikaros ticks independent modules in
+another order than ours (reverse file order).  Files without one declare ``expected_exit``
+/ ``expected_output_contains`` as Ikaros's kernel tests do.
+"""
+import contextlib
+import importlib.util
+import io
+import re
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).parent
+FILES = sorted((HERE / "conformance").glob("*.ikg"))
+TOOL = HERE.parents[1] / "tools" / "ikaros_conformance.py"
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("ikaros_conformance", TOOL)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(tool, path):
+    from ikaros_py.graph.ikg import parse_xml
+    root = parse_xml(path.read_text(), str(path))
+    stop = root.attrs.get("stop", "0")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = tool.run_one(str(path), int(stop))
+    return root, code, out.getvalue(), err.getvalue()
+
+
+def _ticks(text, prints):
+    """Printed text -> per tick, the sorted blocks (``NAME = ...`` up to the next one)."""
+    blocks, cur = [], []
+    for line in text.split("\n"):
+        if re.match(r"\S.* =( |$)", line):
+            if cur:
+                blocks.append("\n".join(cur).strip())
+            cur = [line]
+        elif cur:
+            cur.append(line)
+    if cur:
+        blocks.append("\n".join(cur).strip())
+    assert len(blocks) % prints == 0, f"{len(blocks)} printed blocks for {prints} Print modules"
+    return [sorted(blocks[i:i + prints]) for i in range(0, len(blocks), prints)]
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_conformance_file_matches_ikaros(path):
+    tool = _tool()
+    root, code, out, err = _run(tool, path)
+    expected = path.with_suffix(".expected")
+    if expected.exists():
+        assert code == 0, err
+        prints = len(re.findall(r'<module[^>]*class="Print"', path.read_text()))
+        want = _ticks(expected.read_text(), prints)
+        got = _ticks(out, prints)
+        assert len(want) == int(root.attrs["stop"]) and got == want
+    else:
+        assert "expected_exit" in root.attrs, f"{path.name} has neither a .expected file nor expected_exit"
+        ok, why = tool.judge(root, code, out + err)
+        assert ok, why
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and lines[0].startswith(f"{path}:")      # one located line
+
+
+def test_tool_reports_pass_fail_unsupported(tmp_path, capsys):
+    (tmp_path / "test_a_ok.ikg").write_text(
+        '<group name="A" stop="2" expected_output_contains="{3, 4}">\n'
+        '<module class="Constant" name="C" data="3, 4" /><module class="Print" name="P" />\n'
+        '<connection source="C.OUTPUT" target="P.INPUT" /></group>')
+    (tmp_path / "test_b_wrong.ikg").write_text(
+        '<group name="B" stop="1" expected_output_contains="{9, 9}">\n'
+        '<module class="Constant" name="C" data="3, 4" /><module class="Print" name="P" />\n'
+        '<connection source="C.OUTPUT" target="P.INPUT" /></group>')
+    (tmp_path / "test_c_bad_input.ikg").write_text(
+        '<group name="C" expected_exit="1" expected_output_contains="outside its output bounds">\n'
+        '<module class="Constant" name="C" data="3, 4" /><module class="Print" name="P" />\n'
+        '<connection source="C.OUTPUT[5]" target="P.INPUT" /></group>')
+    (tmp_path / "test_d_http.ikg").write_text('<group name="D" http_requests="step" />')
+    (tmp_path / "test_e_class.ikg").write_text('<group name="E"><module class="KernelOnlyThing" name="X" />'
+                                               '</group>')
+    (tmp_path / "helper.ikg").write_text('<group name="H" />')           # not test*: not run
+    code = _tool().main([str(tmp_path), "--json", str(tmp_path / "r.json")])
+    out = capsys.readouterr().out
+    assert code == 1                                                     # one file fails
+    assert "PASS  test_a_ok.ikg" in out and "PASS  test_c_bad_input.ikg" in out
+    assert "FAIL  test_b_wrong.ikg  (missing output: {9, 9})" in out
+    assert "UNSUPPORTED  test_d_http.ikg  (needs the Ikaros web UI (http_requests))" in out
+    assert "UNSUPPORTED  test_e_class.ikg  (module classes ikaros-py lacks: KernelOnlyThing)" in out
+    assert "5 files: 2 pass, 1 fail, 2 unsupported" in out
+
+
+def test_judge_follows_kernel_test():
+    tool = _tool()
+
+    class Root:
+        def __init__(self, **attrs):
+            self.attrs = attrs
+    assert tool.judge(Root(), 0, "")[0]
+    assert not tool.judge(Root(), 1, "")[0]
+    assert tool.judge(Root(expected_exit="1"), 2, "")[0]                 # our 2 for bad input is Ikaros's 1
+    assert not tool.judge(Root(expected_exit="1"), 0, "")[0]
+    assert tool.judge(Root(expected_output_contains="a||b"), 0, "b a")[0]
+    assert not tool.judge(Root(expected_output_not_contains="x"), 0, "x")[0]
+    assert tool.judge(Root(expected_output_once="x"), 0, "x y")[0]
+    assert not tool.judge(Root(expected_output_twice="x"), 0, "x")[0]
