@@ -566,6 +566,8 @@ class _Loader:
                     raise GraphError(f"connection from '{conn['from']}': the pattern matches {len(ends['from'])} "
                                      f"outputs, but input '{dst}.{inp}' ({self.instances[dst].class_name}) takes "
                                      "one connection (it is not a multiple input)", file, line_of(conn, "from", line))
+        if ikaros and delay == 1 and not delays:
+            delay = self._ikaros_port_delay(ends["from"])
         for src, out in ends["from"]:
             for dst, inp in ends["to"]:
                 target = f"{dst}.{inp}"
@@ -580,6 +582,20 @@ class _Loader:
                 self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line),
                                                        source_sel=sels["from"], target_sel=sels["to"],
                                                        delays=delays, label=label, ikaros=ikaros))
+
+    def _ikaros_port_delay(self, sources) -> int:
+        """Ikaros's delay 1 out of a group <output> already fed through a delayed connection
+        acts as delay 0 (its port buffer was filled earlier in the same tick; measured against
+        Ikaros 3: delays 1 then 1 give 1, 2 then 1 give 2, 1 then 2 give 3)."""
+        from .group_port import GroupPort
+        for src, _ in sources:
+            inst = self.instances.get(src)
+            if inst is None or not issubclass(inst.cls, GroupPort) or inst.params.get("kind") != "output":
+                return 1
+            feeding = [c for c in self.connections if c.target == src]
+            if not feeding or min(c.delay for c in feeding) < 1:
+                return 1
+        return 0
 
     def _ikaros_port(self, text, kind, prefix):
         """An .ikg endpoint naming a group's <input>/<output> (``INPUT`` inside the group,
