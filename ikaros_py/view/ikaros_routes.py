@@ -23,6 +23,7 @@ state routes are Ikaros's status object: ``state`` (1 stopped, 2 paused, 3 playi
 from __future__ import annotations
 
 import threading
+from pathlib import Path
 
 import numpy as np
 from starlette.responses import JSONResponse
@@ -133,7 +134,7 @@ def status(bridge: LiveBridge, data: dict | None = None) -> dict:
     else:
         state = REALTIME if bridge.realtime else PLAYING
     tick = rt.clock.tick
-    return {"file": str(rt.graph.path).rpartition("/")[2], "debug": False, "state": state, "tick": tick,
+    return {"file": Path(str(rt.graph.path)).stem, "debug": False, "state": state, "tick": tick,
             "time": tick * rt.clock.dt, "tick_duration": rt.clock.dt, "data": data or {}, "log": [],
             "has_data": 1}
 
