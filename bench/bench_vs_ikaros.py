@@ -80,7 +80,12 @@ def time_ikaros(binary: Path, path: Path, repeats: int, pinned: bool, seconds: f
 
     few, probe = 10, 2000
     base = min(run(few) for _ in range(repeats))            # start-up and set-up
-    per_tick = max(run(probe) - base, 1e-3) / (probe - few)
+    while True:                                              # a probe long enough to stand out of start-up noise
+        spent = run(probe) - base
+        if spent > 0.1 or probe >= 1_000_000:
+            break
+        probe *= 10
+    per_tick = max(spent, 1e-3) / (probe - few)
     ticks = int(min(max(seconds / per_tick, probe), 5_000_000))
     full = min(run(ticks) for _ in range(repeats))
     return max(full - base, 0.0) / (ticks - few), ticks
