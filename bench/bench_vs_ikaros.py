@@ -96,6 +96,8 @@ def main(argv=None):
     ap.add_argument("binary", nargs="?", help="the Ikaros binary (else $IKAROS_BIN, else /work/ikaros_ref)")
     ap.add_argument("--repeats", type=int, default=3, help="runs per measurement; the best is kept")
     ap.add_argument("--quick", action="store_true", help="a tenth of the ticks (a rough look)")
+    ap.add_argument("--modules", type=int, nargs="+", default=[10, 100, 1000], help="chain lengths to time")
+    ap.add_argument("--elements", nargs="+", choices=list(SIZES), default=list(SIZES), help="element counts")
     args = ap.parse_args(argv)
     binary = find_binary(args.binary)
     if binary is None:
@@ -108,8 +110,8 @@ def main(argv=None):
     print(head)
     print("-" * len(head))
     with tempfile.TemporaryDirectory() as tmp:
-        for size in SIZES:
-            for n in (10, 100, 1000):
+        for size in args.elements:
+            for n in args.modules:
                 for delay in (0, 1):
                     path = Path(tmp) / f"chain_{n}_{size}_{delay}.ikg"
                     path.write_text(chain_ikg(n, size, delay))
