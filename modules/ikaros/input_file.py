@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ikaros_py import Output, Parameter
+from ikaros_py import Output, Parameter, State
 
 from .base import IkarosModule
 
@@ -171,6 +171,8 @@ class InputFile(IkarosModule):
         attrs["fields"] = tuple(zip(names, [tuple(s) for _, s in fields]))
         attrs["_records"] = records
         return type(cls.__qualname__, (cls,), attrs)
+
+    _next = State(doc="index of the next record to emit")
 
     def init(self):
         outs = type(self).outputs

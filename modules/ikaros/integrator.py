@@ -1,6 +1,6 @@
 import numpy as np
 
-from ikaros_py import Input, Output, Parameter
+from ikaros_py import Input, Output, Parameter, Transient
 
 from .base import IkarosModule
 
@@ -18,6 +18,7 @@ class Integrator(IkarosModule):
     max = Parameter(default=np.inf, doc="maximum output value (default unbounded)")
     INPUT = Input(doc="input to integrate")
     OUTPUT = Output(shape="INPUT", doc="integrated output, shape of INPUT")
+    _tmp = Transient(doc="beta * INPUT, written before it is read each tick")
 
     def init(self):
         self.OUTPUT[...] = 0.0

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from ikaros_py import Input, Parameter
+from ikaros_py import Input, Parameter, State, Transient
 
 from .base import IkarosModule, format_shortest, format_shortest32
 
@@ -70,6 +70,13 @@ class OutputFile(IkarosModule):
     INPUT.use_label = True
     INPUT.flatten = True
     WRITE = Input(optional=True, doc="write while its first element is > 0 (disconnected: every tick)")
+    # A resumed run writes its file anew from the loaded tick (a text file is not rewound), as VideoWriter does.
+    _file = Transient(doc="the open output file")
+    _line = State(doc="rows written (the 'tick' timestamp when it counts rows)")
+    _rows = State(doc="rows since the last flush")
+    _records = State(doc="JSON records written")
+    _previous = State(doc="WRITE's state on the last tick (single_trigger)")
+    _t0 = Transient(doc="wall-clock start of the file's timestamps")
 
     def init(self):
         def bad(param, message):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ikaros_py import Input, Output, Parameter
+from ikaros_py import Input, Output, Parameter, State, Transient
 
 from .base import IkarosModule
 
@@ -19,9 +19,32 @@ class IkarosUniform:
     Ikaros Randomizer's numbers are reproduced exactly. ``seed`` None: our run's generator.
     """
 
+    _legacy = State(doc="the seeded Mersenne Twister (None: the run's generator is used)",
+                    save="_save_legacy", load="_load_legacy")
+    _saved = State(doc="the second value of the last polar-method pair, kept for the next draw, or None")
+    _rng = Transient(doc="the module's own rng, whose state the kernel saves")
+
+    def _save_legacy(self):
+        if self._legacy is None:
+            return None
+        name, keys, pos, has_gauss, gauss = self._legacy.get_state()
+        return {"keys": np.asarray(keys, np.uint32), "pos": int(pos), "has_gauss": int(has_gauss),
+                "gauss": float(gauss)}
+
+    def _load_legacy(self, data):
+        if data is None or self._legacy is None:
+            if (data is None) != (self._legacy is None):
+                raise ValueError("the saved generator and this module's seed disagree (seeded or not)")
+            return
+        keys = np.asarray(data["keys"], np.uint32)
+        if keys.shape != (624,):
+            raise ValueError(f"the Mersenne Twister's state has 624 words, got shape {keys.shape}")
+        self._legacy.set_state(("MT19937", keys, int(data["pos"]), int(data["has_gauss"]), float(data["gauss"])))
+
     def __init__(self, seed: int | None, rng: np.random.Generator):
         self._legacy = np.random.RandomState(seed) if seed is not None else None
         self._rng = rng
+        self._saved = None
 
     def uniform(self, lo: float, hi: float, n: int) -> np.ndarray:
         if self._legacy is None:
@@ -61,8 +84,6 @@ class IkarosUniform:
             out[i] = f32(z * f32(stddev)) + f32(mean)
         return out
 
-    _saved = None
-
     def _canonical(self) -> np.float32:
         """One libstdc++ generate_canonical<float>: float(x) / 2**32 of one 32-bit draw, below 1."""
         r = np.float32(self._legacy.randint(0, 2**32, dtype=np.uint32)) / np.float32(4294967296.0)
@@ -94,6 +115,7 @@ class Randomizer(IkarosModule):
     max = Parameter(default=1.0, doc="upper bound of the output")
     seed = Parameter(default=-1, min=-1, doc="random seed; -1 draws from the run's seeded generator")
     OUTPUT = Output(shape=_size_shape, doc="the random values")
+    _gen = State(doc="the number generator (Ikaros's own when seeded)")
 
     def init(self):
         self._bounds = _bounds(self.min, self.max)
@@ -122,6 +144,7 @@ class Noise(IkarosModule):
     stddev = Parameter(default=0.1, min=0.0, doc="standard deviation for gaussian noise")
     seed = Parameter(default=-1, min=-1, doc="random seed; -1 draws from the run's seeded generator")
     INPUT = Input(doc="input values")
+    _gen = State(doc="the number generator (Ikaros's own when seeded)")
     OUTPUT = Output(shape="INPUT", doc="input with random noise added element-wise")
 
     def init(self):

@@ -1,6 +1,6 @@
 import numpy as np
 
-from ikaros_py import Output, Parameter
+from ikaros_py import Output, Parameter, State
 
 from .base import IkarosModule
 
@@ -29,6 +29,8 @@ class TimeSeries(IkarosModule):
     first_column_duration = Parameter(default=False, doc="interpret the first column as the step duration multiplier")
     OUTPUT = Output(shape=_output_shape, doc="current sample from the time series")
     TRIG = Output(shape=(1,), doc="1 for one tick when the active sample advances, else 0")
+    _position = State(doc="time spent on the active sample, s")
+    _index = State(doc="row of the active sample")
 
     def init(self):
         self._position = 0.0

@@ -353,3 +353,36 @@ modules:
 connections:
   - {{from: b.OUTPUT, to: j.INPUT, label: tick}}
 """))
+
+
+@pytest.mark.parametrize("cls_name", ["ikaros.Integrator", "ikaros.TimeSeries", "ikaros.Randomizer", "ikaros.Noise",
+                                      "ikaros.FunctionGenerator"])
+def test_the_ikaros_modules_with_memory_declare_it(cls_name):
+    """`ikaros-py check`'s state check: no undeclared memory, save -> load -> tick as uninterrupted."""
+    from ikaros_py.checker import check_class
+    from ikaros_py.plugins import Registry
+    report = check_class(Registry().get(cls_name))
+    assert report.problems == [] and report.state_checked, report
+
+
+@pytest.mark.parametrize("kind", ["uniform", "gaussian"])
+def test_a_seeded_ikaros_noise_continues_bit_for_bit_after_save_and_load(kind, tmp_path):
+    """Ikaros's own Mersenne Twister (seed >= 0) and the polar method's kept value are state."""
+    text = f"""
+ticks: 20
+modules:
+  c: {{class: Constant, params: {{value: [0.0, 0.0, 0.0]}}}}
+  n: {{class: ikaros.Noise, params: {{seed: 7, type: {kind}}}}}
+connections:
+  - {{from: c.y, to: n.INPUT}}
+"""
+    graph = load_graph(text)
+    a = Runtime(graph)
+    a.run(7)                       # odd counts of gaussian draws: a kept polar value crosses the save
+    a.save_state(tmp_path / "s.npz")
+    b = Runtime(graph)
+    b.load_state(tmp_path / "s.npz")
+    a.run(9)
+    b.run(9)
+    assert a.outputs["n.OUTPUT"].tobytes() == b.outputs["n.OUTPUT"].tobytes()
+    assert np.any(a.outputs["n.OUTPUT"] != 0)
