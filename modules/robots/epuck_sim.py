@@ -6,7 +6,6 @@ tick.
 """
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
@@ -15,77 +14,15 @@ from ikaros_py import Module, Output, Parameter, State, Transient
 from ikaros_py.flat import flat_view
 
 from ..geometry import ClosedPolyline, wrap_angle, wrap_angle_scalar
+# the motion model and the route follower, in files of their own; re-exported here (the
+# tick looks them up in this module's namespace, so a test may patch them here)
+from .kinematics import (AXLE, MAX_WHEEL_SPEED, WHEEL_RADIUS, diff_drive_step, diff_drive_step_scalar,
+                         saturate_wheels, twist_to_wheels, wheels_to_twist)
+from .track import Track as _Track
 
 __all__ = ["EpuckSim", "diff_drive_step", "diff_drive_step_scalar", "wheels_to_twist", "twist_to_wheels", "saturate_wheels"]
 
-# e-puck constants (shared/notes/anchors.md, "e-puck (for EpuckSim)")
-WHEEL_RADIUS = 0.0205      # m
-AXLE = 0.052               # m, wheel separation
-MAX_WHEEL_SPEED = 6.28     # rad/s (1000 steps/s)
-
-
-# -- differential drive: pure functions ----------------------------------------------------
-# Each takes arrays (elementwise) or two Python floats; floats take a plain-float path
-# (EpuckSim's per-tick use: a numpy call costs ~1 us whatever its size).
-def wheels_to_twist(left, right, wheel_radius=WHEEL_RADIUS, axle=AXLE):
-    """Wheel speeds (rad/s) -> (v m/s, omega rad/s): v = r (wR + wL) / 2, omega = r (wR - wL) / L."""
-    if type(left) is float and type(right) is float:
-        return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
-    left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
-    return wheel_radius * (right + left) / 2.0, wheel_radius * (right - left) / axle
-
-
-def twist_to_wheels(v, omega, wheel_radius=WHEEL_RADIUS, axle=AXLE):
-    """(v m/s, omega rad/s) -> (left, right) wheel speeds, rad/s (the inverse of wheels_to_twist)."""
-    if not (type(v) is float and type(omega) is float):
-        v, omega = np.asarray(v, dtype=np.float64), np.asarray(omega, dtype=np.float64)
-    half = 0.5 * omega * axle
-    return (v - half) / wheel_radius, (v + half) / wheel_radius
-
-
-def saturate_wheels(left, right, max_wheel_speed=MAX_WHEEL_SPEED):
-    """Scale each (left, right) pair by one factor <= 1 so that neither exceeds
-    ``max_wheel_speed`` in magnitude: the speed drops, the curvature (their ratio) is kept."""
-    if type(left) is float and type(right) is float:
-        peak = max(abs(left), abs(right))
-        scale = max_wheel_speed / peak if peak > max_wheel_speed else 1.0
-        return left * scale, right * scale
-    left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
-    peak = np.maximum(np.abs(left), np.abs(right))
-    scale = np.where(peak > max_wheel_speed, max_wheel_speed / np.where(peak > 0, peak, 1.0), 1.0)
-    return left * scale, right * scale
-
-
-def diff_drive_step(pose, v, omega, dt, out=None):
-    """Exact differential-drive motion over ``dt`` s at constant v (m/s) and omega (rad/s).
-
-    pose: (..., 3) [x, y, theta]; v, omega broadcast against pose[..., 0].  For
-    omega != 0 the robot moves on a circular arc of radius v/omega::
-
-        x += (v/omega) [sin(theta + omega dt) - sin theta]
-        y -= (v/omega) [cos(theta + omega dt) - cos theta]
-        theta += omega dt
-
-    evaluated in the algebraically identical, cancellation-free form
-    x += v dt cos(theta + omega dt/2) sinc(omega dt/2) (y likewise with sin), which is
-    the straight line x += v dt cos(theta) for omega = 0 and accurate for tiny omega.
-    theta is wrapped to (-pi, pi].  Returns ``out`` (a new array if None; may be ``pose``).
-    """
-    pose = np.asarray(pose, dtype=np.float64)
-    half = np.multiply(omega, 0.5 * dt)
-    chord = np.sinc(half / math.pi)                   # np.sinc(x) = sin(pi x) / (pi x), 1 at 0
-    chord *= v
-    chord *= dt
-    mid = pose[..., 2] + half
-    if out is None:
-        out = np.empty(np.broadcast_shapes(pose.shape, np.shape(v) + (3,), np.shape(omega) + (3,)))
-    if out is not pose:
-        out[...] = pose
-    out[..., 0] += chord * np.cos(mid)
-    out[..., 1] += chord * np.sin(mid)
-    mid += half                                       # theta + omega dt
-    wrap_angle(mid, out=out[..., 2])
-    return out
+HALF_PI = 0.5 * math.pi
 
 
 def _robot_poses(module) -> np.ndarray:
@@ -191,38 +128,38 @@ class EpuckSim(Module):
     (0, 2) array).
     """
 
-    robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list", items="float", shape=(None, 3),
+    robots = Parameter(default=[[0.0, 0.0, 0.0]], type="list", items="float", shape=(None, 3), unit="m, m, rad",
                        doc="initial poses, one [x, y, theta] per robot (world frame: metres, metres, radians)")
     paths = Parameter(default=[], type="list", items="float", shape=(None, None, 2), unit="m",
                       doc="one entry per robot: a closed polyline [[x, y], ...] (metres, world frame, >= 2 "
                           "points, last joined to first) the robot follows forever, or [] for a robot that "
                           "stays where it is; a shorter list leaves the remaining robots stationary")
-    speed = Parameter(default=0.1, doc="cruise speed of the path followers, m/s (at most wheel_radius x "
+    speed = Parameter(default=0.1, unit="m/s", doc="cruise speed of the path followers, m/s (at most wheel_radius x "
                                        "max_wheel_speed, 0.1287 m/s for an e-puck)")
-    wheel_radius = Parameter(default=WHEEL_RADIUS, doc="wheel radius, m (e-puck: 0.0205)")
-    axle = Parameter(default=AXLE, doc="wheel separation, m (e-puck: 0.052)")
-    max_wheel_speed = Parameter(default=MAX_WHEEL_SPEED, doc="wheel speed limit, rad/s (e-puck: 6.28)")
-    lookahead = Parameter(default=0.06, doc="pure-pursuit lookahead, m of arc length along the path")
-    start = Parameter(default=[], type="list", items="float?", shape=(None,), min=0.0, max=1.0,
+    wheel_radius = Parameter(default=WHEEL_RADIUS, unit="m", doc="wheel radius, m (e-puck: 0.0205)")
+    axle = Parameter(default=AXLE, unit="m", doc="wheel separation, m (e-puck: 0.052)")
+    max_wheel_speed = Parameter(default=MAX_WHEEL_SPEED, unit="rad/s", doc="wheel speed limit, rad/s (e-puck: 6.28)")
+    lookahead = Parameter(default=0.06, unit="m", doc="pure-pursuit lookahead, m of arc length along the path")
+    start = Parameter(default=[], type="list", items="float?", shape=(None,), min=0.0, max=1.0, unit="laps",
                       doc="lap fraction 0..1 (by arc length from the first vertex) where each path follower "
                           "starts, one entry per robot; the robot is placed on its path there, heading along "
                           "it; null keeps the pose from robots; missing entries are 0; exact unless "
                           "start_shift or start_jitter is set")
-    start_shift = Parameter(default=0.0,
+    start_shift = Parameter(default=0.0, unit="laps",
                             doc="width of a random shift of the start, lap fraction 0..1, drawn once from "
                                 "rng, the same for every path follower: U[0, start_shift) (1 = anywhere on "
                                 "the lap; 0 = none)")
-    start_jitter = Parameter(default=0.0,
+    start_jitter = Parameter(default=0.0, unit="laps",
                              doc="width of each path follower's own random start offset, lap fraction 0..1, "
                                  "drawn from rng: U[-start_jitter/2, start_jitter/2) (changes the followers' "
                                  "relative phase; 0 = none)")
     obstacles = Parameter(default=[], type="list", items="float", shape=(None, 4), unit="m",
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that no "
                               "robot's body may overlap (a robot about to waits); [] = an open floor")
-    body_radius = Parameter(default=0.037, min=0.0, doc="radius of every robot's body, metres (e-puck: 0.037); robots "
+    body_radius = Parameter(default=0.037, min=0.0, unit="m", doc="radius of every robot's body, metres (e-puck: 0.037); robots "
                                                "keep their centres >= 2 body_radius apart, >= body_radius "
                                                "from obstacles (0: points, nothing collides)")
-    wheel_noise = Parameter(default=0.0,
+    wheel_noise = Parameter(default=0.0, unit="rad/s",
                             doc="standard deviation of per-tick Gaussian noise on each wheel speed of a path "
                                 "follower, rad/s, drawn from rng (0 = none; the e-puck cruises at ~4.9 rad/s)")
 
@@ -523,89 +460,3 @@ class EpuckSim(Module):
             if dx * dx + dy * dy < r2:
                 return True
         return False
-
-HALF_PI = 0.5 * math.pi
-
-
-def diff_drive_step_scalar(x: float, y: float, theta: float, v: float, omega: float, dt: float):
-    """:func:`diff_drive_step` for one robot in plain floats: the new (x, y, theta)."""
-    half = omega * (0.5 * dt)
-    chord = (math.sin(half) / half if half != 0.0 else 1.0) * v * dt
-    mid = theta + half
-    return x + chord * math.cos(mid), y + chord * math.sin(mid), wrap_angle_scalar(mid + half)
-
-
-class _Track:
-    """One path follower's closed path (a :class:`ClosedPolyline`, its segments also cached
-    as plain-float tuples for the per-tick search) and its arc-length state s (unwrapped,
-    monotonic) and pose (x, y, theta)."""
-
-    __slots__ = ("robot", "line", "segs", "cum", "L", "s", "s0", "back", "ahead", "x", "y", "theta", "rels")
-
-    def __init__(self, robot: int, line: ClosedPolyline):
-        self.robot, self.line = robot, line
-        # (ax, ay, dx, dy, length, length^2, arc length at the start); every length > 0
-        self.segs = [(float(a[0]), float(a[1]), float(d[0]), float(d[1]), float(ln), float(ln * ln), float(c))
-                     for a, d, ln, c in zip(line.points, line.segments, line.lengths, line.starts)]
-        self.cum = [sg[6] for sg in self.segs]
-        self.L = line.length
-        self.rels = [0.0] * len(self.segs)        # scratch of project()
-
-    def point_at(self, s: float):
-        """((x, y), heading rad) of the path at arc length s (m)."""
-        return self.line.point_at(s), self.line.heading_at(s)
-
-    def point_at_arc(self, s: float):
-        """(x, y) of the path at arc length s (m), wrapped onto the loop."""
-        u = s % self.L
-        ax, ay, dx, dy, ln, _, c = self.segs[self._segment(u)]
-        frac = (u - c) / ln
-        return ax + frac * dx, ay + frac * dy
-
-    def _segment(self, u: float) -> int:
-        return max(bisect.bisect_right(self.cum, u) - 1, 0)
-
-    def nearest_arc(self, p) -> float:
-        """Arc length of the path point nearest to p (a global search, used once at set-up)."""
-        return float(self.line.project(p)[0][0])
-
-    def project(self, px: float, py: float) -> None:
-        """Advance s to the nearest path point to (px, py) within the window [s - back,
-        s + ahead] of arc length (never backwards).
-
-        Each segment is considered at its arc length relative to s, in [-back, L - back),
-        and once more one lap earlier (covering the wrap); on each, the part inside the
-        window; the closest point of that part is the projection clipped to it.  Ties go to
-        the first candidate (segments in path order, then the copies a lap earlier).
-        """
-        s, L, back, ahead = self.s, self.L, self.back, self.ahead
-        best, delta = math.inf, 0.0
-        rels = self.rels
-        for k, (ax, ay, dx, dy, ln, ln2, c) in enumerate(self.segs):
-            rel = rels[k] = (c - s + back) % L - back
-            hi = rel + ln
-            if hi > ahead:
-                hi = ahead
-            if rel > hi:                                  # (lo = rel: rel >= -back here)
-                continue
-            t = ((px - ax) * dx + (py - ay) * dy) / ln2
-            tlo, thi = 0.0 if rel > -back else (-back - rel) / ln, (hi - rel) / ln
-            t = tlo if t < tlo else thi if t > thi else t
-            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
-            if d < best:
-                best, delta = d, rel + t * ln
-        for k, (ax, ay, dx, dy, ln, ln2, _c) in enumerate(self.segs):   # the copies a lap earlier
-            rel = rels[k] - L                             # < -back, so lo = -back
-            hi = rel + ln
-            if hi > ahead:
-                hi = ahead
-            if -back > hi:
-                continue
-            t = ((px - ax) * dx + (py - ay) * dy) / ln2
-            tlo, thi = (-back - rel) / ln, (hi - rel) / ln
-            t = tlo if t < tlo else thi if t > thi else t
-            d = math.hypot(t * dx + ax - px, t * dy + ay - py)
-            if d < best:
-                best, delta = d, rel + t * ln
-        if delta > 0.0:
-            self.s = s + delta

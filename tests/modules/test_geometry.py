@@ -52,7 +52,7 @@ def test_the_track_scene_and_the_simulator_walk_the_same_polyline():
     sim = ModuleHarness(epuck_sim.EpuckSim, params={"robots": [[0, 0, 0]], "paths": [pts]}).module
     for s in (0.0, 123.0, 777.7, 1199.0):
         assert scene.point_at(s / scene.lap_length) == pytest.approx(scene.track_line.point_at(s), abs=1e-9)
-        assert tuple(sim._point_at(0, s)[0]) == scene.track_line.point_at(s)
+        assert tuple(sim._tracks[0].point_at(s)[0]) == scene.track_line.point_at(s)
 
 
 def test_the_simulator_runs_the_wheel_functions_its_tests_check(monkeypatch):
