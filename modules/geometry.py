@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "ClosedPolyline", "sight_blocked",
+__all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "triangle_sweep", "ClosedPolyline", "sight_blocked",
            "sight_blocked_by_bodies", "in_visual_field_scalar"]
 
 TWO_PI = 2.0 * math.pi
@@ -53,6 +53,15 @@ def wrap_angle_scalar(a: float) -> float:
         return a
     w = math.pi - (math.pi - a) % TWO_PI
     return w + TWO_PI if w <= -math.pi else w
+
+
+def triangle_sweep(phase: float, half: float) -> float:
+    """The offset (rad, in [-half, half]) of a back-and-forth sweep over [-half, half]
+    after ``phase`` rad of travel from -half: rising for 2 half, then falling for 2 half
+    (a triangle wave of period 4 half).  ``half`` > 0 (rad); plain floats."""
+    w = 2.0 * half
+    u = phase % (2.0 * w)
+    return (u if u <= w else 2.0 * w - u) - half
 
 
 # -- visual field ------------------------------------------------------------------------

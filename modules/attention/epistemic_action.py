@@ -33,12 +33,17 @@ Both need the width of the visual field; it is read from VisualFilter's ``field`
 output (the angle between its corners), so it is always the filter's own ``fov``.
 
 Frames and units: the WORLD frame, metres, x right, y up; directions in radians,
-counter-clockwise from +x, wrapped to (-pi, pi]; times in ticks (``scan_speed`` in
-rad/s, converted with ``self.dt``; ``scan_width`` in degrees, as visual fields are).
+counter-clockwise from +x, wrapped to (-pi, pi]; times in ticks.  Every angle PARAMETER
+is in degrees, as visual fields are (VisualFilter's ``fov``): ``scan_width``,
+``lean_margin`` and ``home``; init converts them to radians once.  The one rate,
+``scan_speed``, stays in rad/s (as RobotHead's ``max_speed``, which it must not exceed
+to be followed; converted with ``self.dt``): recordings hold their graphs' resolved
+parameters (``scan_speed: 0.8``), and a new unit would change what they replay.
 """
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 
@@ -46,13 +51,65 @@ from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
+from ..geometry import triangle_sweep
 from ..geometry import wrap_angle_scalar as wrap_angle
 
-__all__ = ["EpistemicAction", "field_width", "TRACK", "ANTICIPATE", "LINGER", "EXPLORE",
-           "SEARCH", "RETURN"]
+__all__ = ["EpistemicAction", "Mode", "LeftTarget", "field_width", "TRACK", "ANTICIPATE", "LINGER",
+           "EXPLORE", "SEARCH", "RETURN"]
 
-TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH, RETURN = 0, 1, 2, 3, 4, 5
+
+class Mode(IntEnum):
+    """What the head does this tick: the values of the ``mode`` output."""
+    TRACK = 0         # look at a visible target (leaning with `lean`)
+    ANTICIPATE = 1    # look where a hidden target is due to reappear
+    LINGER = 2        # look where the last visible target vanished
+    EXPLORE = 3       # sweep (all around, or back and forth around home)
+    SEARCH = 4        # sweep around a hidden target's predicted direction
+    RETURN = 5        # look for a target left for another's due reappearance
+
+
+# the module-level names of the modes (kept: graphs' readers and tests use them)
+TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH, RETURN = (Mode.TRACK, Mode.ANTICIPATE, Mode.LINGER, Mode.EXPLORE,
+                                                      Mode.SEARCH, Mode.RETURN)
 _TWO_PI = 2.0 * math.pi
+
+
+class LeftTarget:
+    """Rule ``leave``: the tracked target the head left for another target's due
+    reappearance, and where to look for it again -- its place then plus its velocity
+    then times the ticks since (world m; velocity m/tick)."""
+
+    target = State(doc="the target left (-1: none)")
+    due = State(doc="the target whose reappearance it was left for (-1: none)")
+    ticks = State(doc="ticks since it was left")
+    x, y = State(doc="where it was then, world m"), State(doc="")
+    vx, vy = State(doc="its velocity then, m/tick"), State(doc="")
+
+    def __init__(self):
+        self.target = self.due = -1
+        self.ticks = 0
+        self.x = self.y = self.vx = self.vy = 0.0
+
+    def leave(self, target: int, due: int, x: float, y: float, vx: float, vy: float) -> None:
+        self.target, self.due, self.ticks = target, due, 0
+        self.x, self.y, self.vx, self.vy = x, y, vx, vy
+
+    def age(self) -> None:
+        """One tick more since it was left (call once per tick)."""
+        if self.target >= 0:
+            self.ticks += 1
+
+    def place(self, visible, return_ticks: int):
+        """(x, y) where the left target would be now (world m), or None: nothing was left,
+        or it is visible again, or more than ``return_ticks`` ticks have passed (then it is
+        forgotten)."""
+        j = self.target
+        if j < 0:
+            return None
+        if visible[j] or self.ticks > return_ticks:
+            self.target = self.due = -1
+            return None
+        return self.x + self.vx * self.ticks, self.y + self.vy * self.ticks
 
 
 def field_width(field) -> float:
@@ -116,8 +173,9 @@ class EpistemicAction(Module):
       `home` defaults to the scout's body heading poses[self_index, 2].
     direction = atan2(dy, dx) from the scout (poses[self_index]) to the point;
     when the point is within min_distance of the scout, or not finite, the
-    previous target_direction is held. World frame, metres; radians in
-    (-pi, pi]; times in ticks.
+    previous target_direction is held. World frame, metres; directions radians in
+    (-pi, pi]; times in ticks; the angle parameters (scan_width, home, lean_margin)
+    in degrees, the rate scan_speed in rad/s.
     """
 
     poses = Input(shape=(None, None), doc="(N, 3) world poses [x, y, heading] of all robots (m, m, rad): "
@@ -149,20 +207,21 @@ class EpistemicAction(Module):
                                         "only `lead` starts anticipation (certainty is high just after a "
                                         "disappearance too, and waiting at the reappearance place from then on "
                                         "hides the other targets); the paper's 'high certainty': e.g. 0.5")
-    lead = Parameter(default=10, min=0,
+    lead = Parameter(default=10, min=0, unit="ticks",
                      doc="ticks before an expected reappearance at which the head turns to its place "
                          "whatever the certainty")
-    linger = Parameter(default=20, min=0,
+    linger = Parameter(default=20, min=0, unit="ticks",
                        doc="ticks to keep looking where the last visible target vanished before exploring "
                            "(0: explore at once)")
-    scan_speed = Parameter(default=0.8,
-                           doc="exploring sweep speed (rad/s; negative turns clockwise)")
-    scan_width = Parameter(default=360.0, min=0.0, max=360.0,
+    scan_speed = Parameter(default=0.8, unit="rad/s",
+                           doc="exploring sweep speed (rad/s, as RobotHead's max_speed; negative turns "
+                               "clockwise)")
+    scan_width = Parameter(default=360.0, min=0.0, max=360.0, unit="deg",
                            doc="exploring arc (degrees): 360 turns all around; less sweeps back and forth "
                                "over home +- scan_width/2")
-    home = Parameter(default=None, type="float",
+    home = Parameter(default=None, type="float", unit="deg",
                      doc="centre of the back-and-forth exploring arc and the initial target_direction "
-                         "(world rad); default: the scout's body heading poses[self_index, 2] at the "
+                         "(world frame, degrees counter-clockwise from +x); default: the scout's body heading poses[self_index, 2] at the "
                          "first tick (0 if poses has only x, y)")
     linger_unassociated = Parameter(default=True,
                                     doc="linger only after a disappearance without an expectation (the "
@@ -172,21 +231,21 @@ class EpistemicAction(Module):
     lean = Parameter(default=True,
                      doc="while tracking, lean toward a hidden target's due reappearance or predicted place as "
                          "far as the tracked target stays in the field (false: the paper, a visible target wins)")
-    lean_margin = Parameter(default=5.0, min=0.0,
+    lean_margin = Parameter(default=5.0, min=0.0, unit="deg",
                             doc="degrees kept between the tracked target and the edge of the field when leaning")
     leave = Parameter(default=True,
                       doc="with lean, while tracking: when a hidden target's reappearance is due within `lead` "
                           "ticks and does not fit in the field beside the tracked target, look at the "
                           "reappearance (a missed reappearance is never learned; the tracked target's course "
                           "is known); false: the tracked target wins")
-    return_ticks = Parameter(default=30, min=0,
+    return_ticks = Parameter(default=30, min=0, unit="ticks",
                              doc="after leaving a tracked target for a due reappearance, look for it where it "
                                  "would be at its last velocity (mode 5; leaned toward while another target is "
                                  "tracked) for at most this many ticks, until it is seen again")
     search = Parameter(default=True,
                        doc="when nothing is visible or due, search around a hidden target's predicted direction "
                            "before sweeping (false: the paper's sweep)")
-    min_distance = Parameter(default=1e-3, min=0.0,
+    min_distance = Parameter(default=1e-3, min=0.0, unit="m",
                              doc="a point closer than this to the scout (m) gives no direction: the previous "
                                  "target_direction is held")
 
@@ -200,7 +259,6 @@ class EpistemicAction(Module):
     _vis = State(doc="(n,) visible at the last tick")
     _was_vis = State(doc="(n,) visible the tick before")
     _hidden = State(doc="(n,) hidden at the last tick")
-    _cand = State(doc="(n,) candidates of the last search")
     _lost_place = State(doc="the focus at the last visible tick")
     _since_visible = State(doc="ticks since a target was last visible")
     _explore_start = State(doc="exploring: where the sweep began (direction or phase, rad)")
@@ -211,14 +269,9 @@ class EpistemicAction(Module):
     _searching = State(doc="mode search is running")
     _vanished = State(doc="the target that was visible last")
     _prev = State(doc="(n, 2) the predictions of the previous tick")
-    _left = State(doc="the target left for a due reappearance (-1: none)")
-    _left_k = State(doc="ticks since it was left")
-    _left_at = State(doc="where it was then")
-    _left_v = State(doc="its velocity then, m/tick")
-    _return = State(doc="where it would be now")
-    _left_for = State(doc="the target whose reappearance it was left for")
+    _left = State(doc="the target left for a due reappearance (a LeftTarget)")
     _home = State(doc="the middle of the exploring sweep, rad")
-    _b, _b2, _key, _c = (Transient(doc="scratch") for _ in range(4))
+    _wanted, _b, _b2, _key, _c = (Transient(doc="scratch") for _ in range(5))
 
     def init(self):
         N, cols = self.poses.shape
@@ -240,7 +293,7 @@ class EpistemicAction(Module):
         self._self = self.poses[self.self_index]     # a view: follows the input
         self._vis = np.zeros(n, bool)
         self._hidden = np.zeros(n, bool)
-        self._cand = np.zeros(n, bool)
+        self._wanted = np.zeros(n, bool)
         self._b = np.zeros(n, bool)
         self._b2 = np.zeros(n, bool)
         self._key = np.zeros(n)
@@ -257,20 +310,16 @@ class EpistemicAction(Module):
         self._vanished = -1                           # the target that was visible last
         self._lean_margin = math.radians(self.lean_margin)
         self._prev = np.full((n, 2), np.nan)          # prediction at the previous tick (velocities)
-        self._left = -1                               # the target left for a due reappearance ...
-        self._left_k = 0                              # ... ticks ago ...
-        self._left_at = np.zeros(2)                   # ... where it was then (world m) ...
-        self._left_v = np.zeros(2)                    # ... and its velocity (m/tick)
-        self._return = np.zeros(2)                    # where it would be now
-        self._left_for = -1                           # the target whose reappearance it was left for
+        self._left = LeftTarget()                     # the target left for a due reappearance
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._n = n
         self._f_visible, self._f_tta = flat_view(self.visible), flat_view(self.time_to_appearance)
         self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
-        self._f_hidden, self._f_cand = flat_view(self._hidden), flat_view(self._cand)
+        self._f_hidden = flat_view(self._hidden)
+        # the angle parameters in radians (the unit of every direction the module computes)
         self._full_turn = self.scan_width >= 360.0
         self._half = math.radians(self.scan_width) / 2.0
-        self._home = 0.0 if self.home is None else wrap_angle(self.home)
+        self._home = 0.0 if self.home is None else wrap_angle(math.radians(self.home))
         self.target_direction[0] = self._home
         self.mode[0] = EXPLORE
 
@@ -293,30 +342,30 @@ class EpistemicAction(Module):
         """Half the visual field's width (rad) from the field input; NaN if unknown."""
         return 0.5 * field_width(self.field) if self.field is not None else math.nan
 
-    def _expected_hidden(self) -> int:
-        """The hidden target with an expectation that is due soonest, or -1 (the candidates are
-        left in ``_cand``)."""
-        tta, hidden, cand = self._f_tta, self._f_hidden, self._f_cand
-        best, best_t, any_cand = 0, math.inf, False       # as numpy's argmin: the first smallest
+    def _expected_hidden(self) -> tuple[int, list[int]]:
+        """(k, candidates): the hidden targets with an expectation (time_to_appearance >= 0),
+        in index order, and k the one due soonest (-1 if there is none)."""
+        tta, hidden = self._f_tta, self._f_hidden
+        best, best_t, cands = 0, math.inf, []             # as numpy's argmin: the first smallest
         for i in range(self._n):
-            c = cand[i] = tta[i] >= 0.0 and hidden[i]
-            if c:
-                any_cand = True
+            if tta[i] >= 0.0 and hidden[i]:
+                cands.append(i)
                 if tta[i] < best_t:
                     best, best_t = i, tta[i]
-        return best if any_cand else -1
+        return (best if cands else -1), cands
 
     def _lean_point(self):
         """What to lean toward while tracking, and the target whose reappearance it is (-1 for
         anything else): a hidden target's reappearance due within `lead`, else another visible
         target (keep both in view), else a hidden target's predicted place."""
-        k = self._expected_hidden()
+        k, _ = self._expected_hidden()
         if k >= 0 and self.time_to_appearance[k] <= self.lead:
             return self.expected_appearance[k], k
         if self.prediction is None:
             return None, -1
-        if self._returning():
-            return self._return, -1
+        back = self._left.place(self._vis, self.return_ticks)
+        if back is not None:
+            return back, -1
         # the tracked target is the visible one at the attention point; another visible one?
         np.subtract(self.prediction[:, 0], self.attention[0], out=self._c)
         np.multiply(self._c, self._c, out=self._c)
@@ -355,7 +404,7 @@ class EpistemicAction(Module):
     def _leave_tracked(self, due: int) -> None:
         """Remember the tracked target (the visible one at the attention point) and its velocity,
         to come back to it once target ``due`` has been seen (`return_ticks`)."""
-        if self.prediction is None or self.return_ticks <= 0 or self._left >= 0:
+        if self.prediction is None or self.return_ticks <= 0 or self._left.target >= 0:
             return
         ax, ay = float(self.attention[0]), float(self.attention[1])
         j, best = -1, math.inf
@@ -366,25 +415,11 @@ class EpistemicAction(Module):
                     j, best = i, d
         if j < 0:
             return
-        self._left, self._left_k, self._left_for = j, 0, due
-        self._left_at[0], self._left_at[1] = self.prediction[j]
-        vx = float(self.prediction[j, 0]) - float(self._prev[j, 0])
-        vy = float(self.prediction[j, 1]) - float(self._prev[j, 1])
-        ok = self._was_vis[j] and math.isfinite(vx + vy)
-        self._left_v[0], self._left_v[1] = (vx, vy) if ok else (0.0, 0.0)
-
-    def _returning(self) -> bool:
-        """Whether a target left for a due reappearance is still to be looked for (its place in
-        ``_return``)."""
-        j = self._left
-        if j < 0:
-            return False
-        if self._vis[j] or self._left_k > self.return_ticks:
-            self._left = self._left_for = -1
-            return False
-        self._return[0] = self._left_at[0] + self._left_v[0] * self._left_k
-        self._return[1] = self._left_at[1] + self._left_v[1] * self._left_k
-        return True
+        x, y = float(self.prediction[j, 0]), float(self.prediction[j, 1])
+        vx, vy = x - float(self._prev[j, 0]), y - float(self._prev[j, 1])
+        if not (self._was_vis[j] and math.isfinite(vx + vy)):
+            vx = vy = 0.0
+        self._left.leave(j, due, x, y, vx, vy)
 
     def _search(self) -> bool:
         """Sweep +-fov/2 around the predicted direction of a hidden target with an expectation,
@@ -392,17 +427,15 @@ class EpistemicAction(Module):
         if self.prediction is None:
             return False
         half = self._half_field()
-        k = self._expected_hidden()
+        k, ks = self._expected_hidden()
         if k < 0 or not math.isfinite(half) or half >= math.pi:
             return False                             # a field all around sees it anyway: nothing to search
         w = 2.0 * half
         if self._searching and self._search_u - half >= 2.0 * w:      # one sweep done: the next target
             self._search_u = half
             self._search_k += 1
-        cand = self._cand                            # _expected_hidden left the candidates there
-        ks = np.flatnonzero(cand)
         if self._searching and len(ks) > 1:
-            k = int(ks[self._search_k % len(ks)])
+            k = ks[self._search_k % len(ks)]
         centre = self._direction(float(self.prediction[k, 0]), float(self.prediction[k, 1]))
         if not math.isfinite(centre):
             return False
@@ -411,9 +444,7 @@ class EpistemicAction(Module):
             self._search_u = half
             self._search_k = 0
         self._search_u += abs(self.scan_speed) * self.dt
-        # triangle wave over [-half, half]
-        u = self._search_u % (2.0 * w)
-        offset = (u if u <= w else 2.0 * w - u) - half
+        offset = triangle_sweep(self._search_u, half)
         if self.scan_speed < 0:
             offset = -offset
         self.target_direction[0] = wrap_angle(centre + offset)
@@ -429,7 +460,7 @@ class EpistemicAction(Module):
     def _anticipated(self) -> int:
         """Index of the hidden target to anticipate, or -1."""
         tta, cert = self.time_to_appearance, self.certainty_in
-        cand, b, b2 = self._cand, self._b, self._b2
+        cand, b, b2 = self._wanted, self._b, self._b2
         np.greater_equal(tta, 0.0, out=cand)              # has an expectation (NaN: none)
         np.logical_and(cand, self._hidden, out=cand)
         np.less_equal(tta, self.lead, out=b)               # due soon ...
@@ -471,10 +502,7 @@ class EpistemicAction(Module):
         elif self._half <= 0.0:
             self.target_direction[0] = self._home
         else:
-            w = 2.0 * self._half
-            u = (self._explore_start + step) % (2.0 * w)
-            offset = (u if u <= w else 2.0 * w - u) - self._half
-            self.target_direction[0] = wrap_angle(self._home + offset)
+            self.target_direction[0] = wrap_angle(self._home + triangle_sweep(self._explore_start + step, self._half))
 
     # -- the tick --------------------------------------------------------------------------
     def tick(self):
@@ -494,13 +522,14 @@ class EpistemicAction(Module):
                 vanished = i                        # the first target that vanished this tick
         if vanished >= 0:
             self._vanished = vanished
-        if self._left >= 0:
-            self._left_k += 1
+        self._left.age()
         if any_visible:
             self._since_visible = 0
             self._lost_place[...] = self.attention
-            if self._left_for >= 0 and vis[self._left_for] and self._returning():
-                self._set(RETURN, self._return)    # the reappearance was seen: back to the one left
+            due = self._left.due
+            back = self._left.place(vis, self.return_ticks) if due >= 0 and vis[due] else None
+            if back is not None:
+                self._set(RETURN, back)            # the reappearance was seen: back to the one left
             else:
                 self._set(TRACK, self.attention)
                 if self.lean:
@@ -509,10 +538,11 @@ class EpistemicAction(Module):
             return
         self._since_visible += 1
         k = self._anticipated()
+        back = None if k >= 0 else self._left.place(vis, self.return_ticks)
         if k >= 0:
             self._set(ANTICIPATE, self.expected_appearance[k])
-        elif self._returning():
-            self._set(RETURN, self._return)
+        elif back is not None:
+            self._set(RETURN, back)
         elif self._since_visible <= self.linger and not self._expects(self._vanished):
             self._set(LINGER, self._lost_place)
         elif not (self.search and self._search()):
@@ -526,7 +556,7 @@ class EpistemicAction(Module):
         if self.leave and self.prediction is not None:
             np.copyto(self._prev, self.prediction)
 
-    def _set(self, mode: int, point) -> None:
+    def _set(self, mode: Mode, point) -> None:
         self._exploring = False
         self._searching = False
         self._look_at(float(point[0]), float(point[1]))

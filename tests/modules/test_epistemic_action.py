@@ -2,7 +2,7 @@
 
 World frame, metres; directions in radians in (-pi, pi]; times in ticks.  The scout
 under test is robot 1 of three, at (1, 1); dt = 0.1 s, so the default scan_speed of
-0.8 rad/s is 0.08 rad per tick.
+0.8 rad/s is 0.08 rad per tick (home, scan_width, lean_margin: degrees).
 """
 import math
 
@@ -119,7 +119,7 @@ def test_never_seen_explores_from_home_which_defaults_to_the_body_heading():
     assert h["target_direction"][0] == 0.0                  # before the first tick the poses are unknown
     h.step()
     assert state(h) == (EXPLORE, pytest.approx(0.3 + 0.08))  # poses[1, 2] = 0.3
-    h = harness(home=-2.0)
+    h = harness(home=math.degrees(-2.0))
     h.step()
     assert state(h) == (EXPLORE, pytest.approx(-2.0 + 0.08))
 
@@ -155,7 +155,7 @@ def test_due_target_overrides_lingering():
 
 
 def test_full_turn_sweeps_at_scan_speed_and_wraps():
-    h = harness(scan_speed=0.8, home=3.0)
+    h = harness(scan_speed=0.8, home=math.degrees(3.0))
     dirs = []
     for _ in range(30):
         h.step()
@@ -196,7 +196,7 @@ def test_explore_starts_from_the_head_direction():
 def test_back_and_forth_sweep_stays_in_the_arc_and_reverses():
     width = 90.0
     half = math.radians(width) / 2
-    h = harness(scan_width=width, home=math.pi, scan_speed=0.8, head=True, linger=0)
+    h = harness(scan_width=width, home=180.0, scan_speed=0.8, head=True, linger=0)
     h.step(visible=[1.0], attention=[2.0, 1.0])              # tick 0 tracks, so exploring reads the head
     dirs = []
     for _ in range(120):
