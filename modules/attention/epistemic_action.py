@@ -430,8 +430,7 @@ class EpistemicAction(Module):
         k, ks = self._expected_hidden()
         if k < 0 or not math.isfinite(half) or half >= math.pi:
             return False                             # a field all around sees it anyway: nothing to search
-        w = 2.0 * half
-        if self._searching and self._search_u - half >= 2.0 * w:      # one sweep done: the next target
+        if self._searching and self._search_u - half >= 4.0 * half:   # one sweep done: the next target
             self._search_u = half
             self._search_k += 1
         if self._searching and len(ks) > 1:
@@ -502,7 +501,8 @@ class EpistemicAction(Module):
         elif self._half <= 0.0:
             self.target_direction[0] = self._home
         else:
-            self.target_direction[0] = wrap_angle(self._home + triangle_sweep(self._explore_start + step, self._half))
+            offset = triangle_sweep(self._explore_start + step, self._half)
+            self.target_direction[0] = wrap_angle(self._home + offset)
 
     # -- the tick --------------------------------------------------------------------------
     def tick(self):

@@ -11,7 +11,8 @@ import pytest
 
 from ikaros_py import Runtime, check_module_class, load_graph
 from ikaros_py.errors import GraphError
-from ikaros_py.modules.attention.epistemic_action import EpistemicAction, field_width
+from ikaros_py.modules.attention import epistemic_action
+from ikaros_py.modules.attention.epistemic_action import EpistemicAction, LeftTarget, Mode, field_width
 from ikaros_py.modules.geometry import wrap_angle_scalar as wrap_angle
 from ikaros_py.testing import ModuleHarness
 
@@ -122,6 +123,43 @@ def test_never_seen_explores_from_home_which_defaults_to_the_body_heading():
     h = harness(home=math.degrees(-2.0))
     h.step()
     assert state(h) == (EXPLORE, pytest.approx(-2.0 + 0.08))
+
+
+def test_modes_are_an_enum_with_the_output_numbers_and_the_old_names():
+    assert [int(m) for m in Mode] == [0, 1, 2, 3, 4, 5]
+    assert [m.name for m in Mode] == ["TRACK", "ANTICIPATE", "LINGER", "EXPLORE", "SEARCH", "RETURN"]
+    for m in Mode:
+        assert getattr(epistemic_action, m.name) is m and m.name in epistemic_action.__all__
+    h = harness()
+    h.step()
+    assert Mode(int(h["mode"][0])) is Mode.EXPLORE
+
+
+def test_home_is_in_degrees():
+    h = harness(home=90.0, scan_speed=0.0)
+    h.step()
+    assert h["target_direction"][0] == pytest.approx(math.pi / 2)
+    assert EpistemicAction.parameters["home"].unit == "deg"
+
+
+def test_the_left_target_returns_along_its_velocity_and_is_forgotten():
+    left = LeftTarget()
+    assert left.place([False], 30) is None                   # nothing left
+    left.leave(0, 1, 1.0, 2.0, 0.1, -0.2)
+    for _ in range(3):
+        left.age()
+    assert left.place([False], 30) == pytest.approx((1.3, 1.4))
+    assert left.place([False], 2) is None and left.target == left.due == -1   # too long ago: forgotten
+    left.leave(0, 1, 1.0, 2.0, 0.1, -0.2)
+    assert left.place([True], 30) is None and left.target == -1             # seen again: forgotten
+
+
+def test_parameters_with_a_unit_declare_it():
+    units = {n: p.unit for n, p in EpistemicAction.parameters.items()}
+    assert units == {"self_index": None, "certainty_threshold": None, "lead": "ticks", "linger": "ticks",
+                     "scan_speed": "rad/s", "scan_width": "deg", "home": "deg", "linger_unassociated": None,
+                     "lean": None, "lean_margin": "deg", "leave": None, "return_ticks": "ticks", "search": None,
+                     "min_distance": "m"}
 
 
 def test_home_is_zero_with_positions_only():

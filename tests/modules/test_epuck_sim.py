@@ -347,3 +347,19 @@ def test_two_point_path_goes_there_and_back():
 def test_bad_parameters_are_graph_errors(params, where):
     with pytest.raises(GraphError, match=f"parameter '{where}'"):
         sim(**params)
+
+
+def test_parameters_with_a_unit_declare_it():
+    units = {n: p.unit for n, p in EpuckSim.parameters.items()}
+    assert units == {"robots": "m, m, rad", "paths": "m", "speed": "m/s", "wheel_radius": "m", "axle": "m",
+                     "max_wheel_speed": "rad/s", "lookahead": "m", "start": "laps", "start_shift": "laps",
+                     "start_jitter": "laps", "obstacles": "m", "body_radius": "m", "wheel_noise": "rad/s",
+                     "branches": "m", "branch_probability": None}
+
+
+def test_the_kinematics_and_the_track_live_in_their_own_files():
+    from ikaros_py.modules.robots import epuck_sim, kinematics, track
+    for name in ("diff_drive_step", "diff_drive_step_scalar", "saturate_wheels", "twist_to_wheels",
+                 "wheels_to_twist"):
+        assert getattr(epuck_sim, name) is getattr(kinematics, name)      # re-exported, one definition
+    assert epuck_sim._Track is track.Track

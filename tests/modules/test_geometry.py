@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from ikaros_py.modules.geometry import (ClosedPolyline, in_visual_field_scalar, sight_blocked, wrap_angle,
-                                        wrap_angle_scalar)
+from ikaros_py.modules.geometry import (ClosedPolyline, in_visual_field_scalar, sight_blocked, triangle_sweep,
+                                        wrap_angle, wrap_angle_scalar)
 from ikaros_py.modules.robots import epuck_sim
 from ikaros_py.testing import ModuleHarness
 
@@ -43,6 +43,31 @@ def test_a_closed_polyline_by_arc_length():
     np.testing.assert_array_equal(np.array(line.between(4.5, 0.5)), [[0.5, 1], [0, 1], [0, 0], [0.5, 0]])
     with pytest.raises(ValueError, match="at least 3 distinct points"):
         ClosedPolyline([[0, 0], [1, 1], [1, 1]], min_points=3)
+
+
+def test_triangle_sweep_rises_falls_and_repeats():
+    half = 0.5
+    # phase 0 at -half, up to +half after 2 half of travel, back to -half after 4 half
+    assert [triangle_sweep(p, half) for p in (0.0, 0.5, 1.0, 1.5, 2.0)] == [-0.5, 0.0, 0.5, 0.0, -0.5]
+    phases = np.linspace(0.0, 10.0, 1001)
+    offsets = np.array([triangle_sweep(p, half) for p in phases])
+    assert np.all(np.abs(offsets) <= half)
+    np.testing.assert_allclose(offsets, [triangle_sweep(p + 4 * half, half) for p in phases], atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.diff(offsets)), 0.01, atol=1e-9)   # constant speed; it only turns
+
+
+def test_explore_sweeps_with_the_shared_helper(monkeypatch):
+    from ikaros_py.modules.attention import epistemic_action
+    calls = []
+    monkeypatch.setattr(epistemic_action, "triangle_sweep",
+                        lambda *a: calls.append(a) or triangle_sweep(*a))
+    poses = np.array([[0.0, 0.0, 0.0]])
+    h = ModuleHarness(epistemic_action.EpistemicAction, params={"self_index": 0, "scan_width": 90.0, "linger": 0},
+                      inputs={"poses": poses, "attention": np.zeros(2), "visible": np.zeros(1),
+                              "certainty": np.zeros(1), "expected_appearance": np.zeros((1, 2)),
+                              "time_to_appearance": np.full(1, -1.0)}, tick_duration=0.1)
+    h.step()
+    assert len(calls) == 1 and calls[0][1] == pytest.approx(math.radians(45.0))   # explore's arc
 
 
 def test_the_track_scene_and_the_simulator_walk_the_same_polyline():
