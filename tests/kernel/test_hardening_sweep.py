@@ -14,6 +14,9 @@ import pytest
 
 from ikaros_py import load_recording
 from ikaros_py import sweep as sweep_module
+from ikaros_py.sweep import pools as sweep_pools
+from ikaros_py.sweep import results as sweep_results
+from ikaros_py.sweep import spec as sweep_spec
 from ikaros_py.cli import main
 from ikaros_py.recording import LOCK
 from ikaros_py.sweep import SCRATCH_DIR, load_spec, run_sweep
@@ -28,9 +31,15 @@ def last_rows(rec):
     return [{"last": float(rec["s.y"][-1][0]), "ticks": rec.ticks}]
 
 
+def use_last_rows(monkeypatch):
+    """The catalog the spec checks (spec.py) and the worker uses (results.py): only last_rows."""
+    for module in (sweep_spec, sweep_results):
+        monkeypatch.setattr(module, "results_catalog", lambda: {"last": f"{__name__}:last_rows"})
+
+
 @pytest.fixture(autouse=True)
 def results_function(monkeypatch):
-    monkeypatch.setattr(sweep_module, "results_catalog", lambda: {"last": f"{__name__}:last_rows"})
+    use_last_rows(monkeypatch)
 
 
 @pytest.fixture
@@ -81,7 +90,7 @@ def test_a_recording_a_live_process_holds_is_never_removed(spec, tmp_path, monke
     live = out / "a" / "seed1"
     before = sorted(os.listdir(live))
     (live / LOCK).write_text(f"{os.getppid()} {socket.gethostname()}\n")     # someone is writing there
-    monkeypatch.setattr(sweep_module, "_STOP_WAIT", 0.2)        # how long it waits for that writer to end
+    monkeypatch.setattr(sweep_pools, "_STOP_WAIT", 0.2)        # how long it waits for that writer to end
     index = run_sweep(load_spec(spec), out)
     assert index["runs"]["a/seed1"]["status"] == "failed"
     assert f"being written by process {os.getppid()}" in index["runs"]["a/seed1"]["error"]
@@ -292,7 +301,7 @@ def test_disk_full_writing_results_csv_is_one_message_and_no_run_left_running(sp
     assert "running" not in statuses and statuses.count("complete") == 1
     assert not list(out.rglob(LOCK)) and not list(out.rglob("*.tmp"))
     monkeypatch.undo()
-    monkeypatch.setattr(sweep_module, "results_catalog", lambda: {"last": f"{__name__}:last_rows"})
+    use_last_rows(monkeypatch)
     index = run_sweep(load_spec(spec), out, resume=True)            # and the table is made whole again
     assert all(r["status"] == "complete" for r in index["runs"].values())
     assert len((out / "results.csv").read_text().splitlines()) == 5
