@@ -37,7 +37,7 @@ def _load(args):
     graph = load_graph(resolve(args.graph, "graphs"), overrides=_overrides(getattr(args, "set", None)),
                        plugins=getattr(args, "plugin", None) or [])
     if getattr(args, "replay", None):
-        from .graph.replay import parse_replay, replay
+        from .graph.instance_replay import parse_replay, replay
         for item in args.replay:
             graph = replay(graph, *parse_replay(item))
     return graph
@@ -52,7 +52,7 @@ def cmd_run(args) -> int:
     _check_state_args(args)
     graph = _load(args)
     if args.record and args.replay:
-        from .graph.replay import parse_replay
+        from .graph.instance_replay import parse_replay
         for item in args.replay:
             if Path(parse_replay(item)[1]).resolve() == Path(args.record).resolve():
                 raise GraphError(f"--record {args.record} is the recording --replay {item} plays: "
@@ -158,7 +158,7 @@ def _cmd_resume(args) -> int:
         return EXIT_OK
     graph = load_graph(info["graph"], overrides=info.get("set") or {}, plugins=info.get("plugin") or [])
     if info.get("replay"):
-        from .graph.replay import parse_replay, replay
+        from .graph.instance_replay import parse_replay, replay
         for item in info["replay"]:
             graph = replay(graph, *parse_replay(item))
     executor = {}
@@ -227,7 +227,7 @@ def _run_served(rt, args, run: dict) -> int:
 
 
 def cmd_view(args) -> int:
-    from .view.replay import ReplaySource
+    from .view.recording_view import ReplaySource
     from .view.server import PageServer
     _check_page_options(args)
     source = ReplaySource(args.run)

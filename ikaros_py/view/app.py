@@ -1,6 +1,6 @@
 """The page's HTTP/JSON API (starlette), over a live run or a recording.
 
-Routes (``source`` is a :class:`~.bridge.LiveBridge` or a :class:`~.replay.ReplaySource`):
+Routes (``source`` is a :class:`~.bridge.LiveBridge` or a :class:`~.recording_view.ReplaySource`):
 
 =========================  ===========================================================
 ``GET /``                  the page (``static/index.html``; its script and style beside it)

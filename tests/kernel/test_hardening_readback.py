@@ -125,7 +125,7 @@ def test_any_json_in_any_meta_field_loads_and_views_or_is_a_graph_error(pristine
     """Property: whatever a field holds, load_recording and the view's API either work (a
     tick >= 0, JSON answers) or raise GraphError: never another exception."""
     rec = damaged(pristine, tmp_path, **{key: value})
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     try:
         source = ReplaySource(rec)
     except GraphError:
@@ -152,7 +152,7 @@ def test_rows_read_from_the_files_equal_the_memory_map(pristine, rows):
 def test_a_data_file_cut_short_under_a_running_view_is_a_message_not_sigbus(pristine, tmp_path):
     require_view_extra()
     from ikaros_py.view.server import PageServer
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     rec = damaged(pristine, tmp_path, status="running")        # still being written: re-read as it changes
     source = ReplaySource(rec)
     page = PageServer(source, "127.0.0.1", 0).start()
@@ -178,7 +178,7 @@ def test_a_data_file_cut_short_under_a_running_view_is_a_message_not_sigbus(pris
 
 
 def test_a_recording_damaged_on_a_re_read_keeps_the_last_good_one_and_says_why(pristine, tmp_path):
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     rec = damaged(pristine, tmp_path, status="running")
     source = ReplaySource(rec)
     meta = json.loads((rec / "meta.json").read_text())
@@ -194,7 +194,7 @@ def test_view_of_a_sweep_finds_the_seed_folders_inside_the_variants(tmp_path):
         for seed in (0, 1):
             record(out / variant / f"seed{seed}", ticks=5, graph_dir=tmp_path, overrides={"ramp.gain": gain})
     (out / "notes").mkdir()
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     source = ReplaySource(out)
     assert source.variants == ["a/seed0", "a/seed1", "b/seed0", "b/seed1"]
     assert source.control({"action": "open", "variant": "b/seed1"})["variant"] == "b/seed1"
@@ -206,14 +206,14 @@ def test_view_of_a_sweep_finds_the_seed_folders_inside_the_variants(tmp_path):
 
 
 def test_an_old_recording_without_a_description_is_shown_from_its_signal_names(pristine, tmp_path):
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     source = ReplaySource(damaged(pristine, tmp_path, description=None))
     graph = source.graph()
     assert {m["name"] for m in graph["modules"]} == {"ramp", "noise", "picture"} and source.params() == {}
 
 
 def test_a_malformed_description_is_a_located_error(pristine, tmp_path):
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     bad = {"modules": [{"name": "x", "class": 3, "group": "", "outputs": [], "inputs": []}]}
     with pytest.raises(GraphError, match=r"'description' modules\[0\]\.class: must be a string"):
         ReplaySource(damaged(pristine, tmp_path, description=bad))

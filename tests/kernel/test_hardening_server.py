@@ -94,7 +94,7 @@ def test_view_executes_no_code_and_shows_the_recorded_description(tmp_path):
     assert meta["description"]["modules"][0]["class"] == "GatedTick"
     gated_graph(tmp_path).write_text(f"plugins: [{GATED}]\nmodules:\n  other: {{class: GatedTick}}\n")
     marker = tmp_path / "imported.flag"
-    script = ("import json, sys; from ikaros_py.view.replay import ReplaySource; s = ReplaySource(sys.argv[1]); "
+    script = ("import json, sys; from ikaros_py.view.recording_view import ReplaySource; s = ReplaySource(sys.argv[1]); "
               "print(json.dumps([s.graph(), s.params(), sorted(m for m in sys.modules if 'gated' in m)]))")
     out = subprocess.run([sys.executable, "-c", script, str(rec)], capture_output=True, text=True, check=True,
                          env=dict(os.environ, IKAROS_TEST_IMPORT_MARKER=str(marker)))
@@ -137,7 +137,7 @@ def test_1100_clients_that_never_finish_their_headers_do_not_silence_the_server(
 def test_headers_not_finished_in_time_close_the_connection(tmp_path, monkeypatch):
     require_view_extra()
     from ikaros_py.view import server as srv
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     monkeypatch.setattr(srv, "HEADER_SECONDS", 0.2)
     page = srv.PageServer(ReplaySource(recorded(tmp_path)), "127.0.0.1", 0).start()
     try:
@@ -154,7 +154,7 @@ def test_headers_not_finished_in_time_close_the_connection(tmp_path, monkeypatch
 def test_bodies_are_bounded_and_refused_early(tmp_path):
     require_view_extra()
     from ikaros_py.view import app
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     from ikaros_py.view.server import PageServer
     page = PageServer(ReplaySource(recorded(tmp_path)), "127.0.0.1", 0).start()
     base = f"http://127.0.0.1:{page.port}"

@@ -142,7 +142,7 @@ def test_replay_timeline_seeks(page, tmp_path):
     from view_helpers import GRAPH
 
     from ikaros_py import Runtime, load_graph
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     from ikaros_py.view.server import PageServer
     graph = tmp_path / "g.yaml"
     graph.write_text(GRAPH)

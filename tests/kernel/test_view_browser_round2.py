@@ -300,7 +300,7 @@ def test_6_bar_heatmap_raster_polar_text(page, served):
 
 # 7 -----------------------------------------------------------------------------------------
 def test_7_replay_marks_param_edits_on_the_timeline(page, served, tmp_path):
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     from ikaros_py.view.server import PageServer
     run = served(GRAPH, paused=True, record=tmp_path / "rec")
     for _ in range(10):

@@ -38,7 +38,7 @@ def test_replay_api_seek_step_play_and_variants(recorded):
     require_view_extra()
     from view_helpers import call
 
-    from ikaros_py.view.replay import ReplaySource
+    from ikaros_py.view.recording_view import ReplaySource
     from ikaros_py.view.server import PageServer
     source = ReplaySource(recorded)
     server = PageServer(source, "127.0.0.1", 0).start()

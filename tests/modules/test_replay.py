@@ -171,7 +171,7 @@ def test_recording_source_errors_point_at_the_graph_file(car_run, write, capsys,
 
 def test_playing_allocates_nothing_per_tick(car_run, peak_allocation):
 
-    from ikaros_py.graph.replay import replay
+    from ikaros_py.graph.instance_replay import replay
     rt = Runtime(replay(load_graph(CAR), "color_tracker", car_run), seed=3)
     for _ in range(5):
         rt.step()                                  # warm up
