@@ -72,7 +72,7 @@ def specialize(cls, full: str, values: dict, param_where: dict, where: Where) ->
 
 
 def load_graph(source, overrides: dict | None = None, plugins=(), registry: Registry | None = None,
-               base_dir=None) -> Graph:
+               base_dir=None, override_where: dict | None = None, prefix: str = "") -> Graph:
     """Load and check a graph: the one way in, for files, code and tests alike.
 
     ``source`` is a graph file (a path), a mapping with the keys of a graph file, or
@@ -84,12 +84,19 @@ def load_graph(source, overrides: dict | None = None, plugins=(), registry: Regi
     command-line text.  ``plugins`` are extra plugin files, import paths or Module
     classes (as ``--plugin`` gives them; a mapping's ``plugins:`` may list classes
     too).  Raises :class:`~ikaros_py.errors.GraphError` with a file and line on bad
-    input.
+    input.  ``override_where`` maps an override's key to the ``(file, line)`` it was
+    written at (a sweep spec's lines): the instances record that place, as for a value
+    in a graph file, for the parameters it sets, instead of ``--set``.  ``prefix``
+    (``"outer.inner."``) loads the graph as a group at that place: every instance,
+    connection and record name under it, override keys too (``ModuleHarness`` gives a
+    module the full name it has in its graph so, which seeds its ``rng``).
     """
     registry = registry or Registry()
     for spec in plugins:
         _add_plugin(registry, spec, Path.cwd(), "--plugin", None)
     loader = _Loader(registry, overrides or {})
+    loader.override_where = dict(override_where or {})     # override key -> (file, line)
+    loader.prefix = prefix
     for spec in plugins:
         loader.add_plugin_source(spec, Path.cwd())
     if base_dir is not None:
@@ -247,8 +254,9 @@ class _Loader:
     def load(self, path: Path, doc=None, text=None) -> Graph:
         top = _Scope("", None)
         doc, file = self._read(path, stack=()) if doc is None else self._check_top(doc, str(path), text)
-        self._expand(doc, file, prefix="", scope=top, entry_params=None, entry_file=None, stack=(file,))
+        self._expand(doc, file, prefix=getattr(self, "prefix", ""), scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
+        self._place_overrides()
         ticks = self._graph_key(doc, file, "ticks", None)
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < INT_LIMIT):
             raise self._key_error("ticks", f"'ticks' must be a positive integer, got {shown(ticks)}", doc, file)
@@ -292,6 +300,26 @@ class _Loader:
         if key in self.key_overrides:
             return GraphError(f"{message} (--set {key}={self.key_overrides[key]})", OVERRIDE_WHERE)
         return GraphError(message, file, line_of(doc, key))
+
+    def _place_overrides(self) -> None:
+        """Each instance's ``--set`` parameters at the place ``override_where`` gives for their
+        override: the exact ``INSTANCE.PARAM`` key, else the innermost group or graph override
+        of that name the instance inherits.  Done once every instance is loaded, so the
+        loader's own errors name ``--set`` as before."""
+        where_of = getattr(self, "override_where", None)
+        if not where_of:
+            return
+        for full, inst in self.instances.items():
+            for pname, where in list(inst.param_where.items()):
+                if where.file != OVERRIDE_WHERE:
+                    continue
+                at = where_of.get(f"{full}.{pname}")
+                if at is None:
+                    inherited = [k for k in where_of if k.rsplit(".", 1)[-1] == pname
+                                 and (k == pname or full.startswith(k.rsplit(".", 1)[0] + "."))]
+                    at = where_of[max(inherited, key=len)] if inherited else None
+                if at is not None:
+                    inst.param_where[pname] = Where(*at)
 
     def _read(self, path: Path, stack):
         # A group file instantiated many times (count: 40) is parsed once: the expansion

@@ -51,8 +51,9 @@ from .runner import (_WriteFailed, _bar, _done_before, _job, _main_thread, _rais
                      _remove_variant, _resumable, _run_locked, _wait_unlocked, _what_changed, _write_index,
                      _write_tables, run_sweep)
 from .spec import (_RESERVED, MAX_VARIANT_NAME, RESULTS_FILE, SCRATCH_DIR, SPEC_KEYS, SWEEP_FILE, Run,
-                   _label, _line_of_error, _load_spec, _locate_overrides, _overrides, _seeds, _set_spec_keys,
-                   _short, check_variant_name, check_variants, fingerprint, load_spec, runs_of)
+                   _label, _line_of_error, _load_spec, _overrides, _seeds, _set_spec_keys,
+                   _short, check_variant_name, check_variants, fingerprint, load_spec,
+                   override_where, runs_of)
 from .table import ID_COLUMNS, ResultsTable, _cell
 from .worker import _resume_from_checkpoint, _scratch_dir, clean_scratch, run_one
 

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from ..errors import GraphError, did_you_mean, shown
-from ..graph.model import Where
 from ..graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, load_yaml_text
 from ..parameters import is_integer
 from ..recording import LOCK, jsonable
@@ -209,8 +208,8 @@ def check_variants(spec: dict) -> dict:
     sources = {}
     for name, overrides in spec["variants"].items():
         try:
-            graph = load_graph(spec["graph"], overrides=overrides)
-            _locate_overrides(graph, spec["spec"], spec["lines"][name])
+            graph = load_graph(spec["graph"], overrides=overrides,
+                               override_where=override_where(spec["spec"], spec["lines"][name]))
             # the builder's checks too (order, shapes, inputs), without allocating a single array:
             # a bad value in the 57th run is exit 2 before the first run, not a failure after 56
             modules = instantiate(graph, 0, _Clock(graph.tick_duration))
@@ -261,20 +260,8 @@ def fingerprint(spec: dict, ticks, sources: dict) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _locate_overrides(graph, spec_file: str, lines: dict) -> None:
-    """Parameters set by the spec are located at the spec's lines, not at ``--set``: a path in a
-    sweep spec is data and is confined by ``Module.output_path`` as a path in a graph file is."""
-    def line_for(instance, pname):
-        exact = lines.get(f"{instance}.{pname}")
-        if exact is not None:
-            return exact
-        # a group or graph parameter this instance inherits: the innermost override of that name
-        inherited = [k for k in lines if k.rsplit(".", 1)[-1] == pname
-                     and (k == pname or instance.startswith(k.rsplit(".", 1)[0] + "."))]
-        return lines[max(inherited, key=len)] if inherited else None
-
-    for inst in graph.instances.values():
-        for pname, where in inst.param_where.items():
-            if where.file == "--set":
-                inst.param_where[pname] = Where(spec_file, line_for(inst.name, pname))
-
+def override_where(spec_file: str, lines: dict) -> dict:
+    """``load_graph(override_where=)`` for a variant: each override at its line of the spec, so
+    a path a sweep spec sets is data and is confined by ``Module.output_path`` as a path in a
+    graph file is (not taken as the user's own ``--set``)."""
+    return {key: (spec_file, line) for key, line in lines.items()}

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..errors import GraphError, IkarosError, Stopped
 from ..recording import jsonable, load_recording, lock_is_held
 from .results import results_rows
-from .spec import SCRATCH_DIR, _locate_overrides
+from .spec import SCRATCH_DIR, override_where
 
 
 def run_one(job: dict) -> dict:
@@ -26,8 +26,8 @@ def run_one(job: dict) -> dict:
     t0 = time.perf_counter()
     scratch = None
     try:
-        graph = load_graph(job["graph"], overrides=job["overrides"])
-        _locate_overrides(graph, job["spec"], job["lines"])
+        graph = load_graph(job["graph"], overrides=job["overrides"],
+                           override_where=override_where(job["spec"], job["lines"]))
         record = job["record"]
         if record is None:         # the rows still come from a recording: a private scratch one
             scratch = record = _scratch_dir(job.get("scratch"))

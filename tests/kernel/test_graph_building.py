@@ -234,6 +234,32 @@ def test_overrides_of_module_group_and_top_level_parameters(write):
     np.testing.assert_array_equal(rt["s.y"], [2.0, 3.0])
 
 
+def test_override_where_locates_the_parameters_an_override_sets(write):
+    """A sweep spec's overrides are data: the loader records the spec's line for each parameter
+    they set (exact key, a group's key, a top-level key), not ``--set``."""
+    from ikaros_py.graph.model import Where
+    write("inner.yaml", "modules:\n  c: {class: Constant}\n")
+    g = write("top.yaml", """
+        modules:
+          grp: {graph: inner.yaml}
+          s:   {class: Scale}
+        connections: [{from: grp.c.y, to: s.x}]
+    """)
+    overrides = {"grp.value": "[2.0]", "s.factor": "3", "offset": "1"}
+    plain = load_graph(g, overrides=overrides)
+    assert plain.instances["s"].param_where["factor"] == Where("--set")
+    graph = load_graph(g, overrides=overrides,
+                       override_where={"grp.value": ("spec.yaml", 4), "s.factor": ("spec.yaml", 5),
+                                       "offset": ("spec.yaml", 6)})
+    assert graph.instances["grp.c"].param_where["value"] == Where("spec.yaml", 4)     # a group's key
+    assert graph.instances["s"].param_where["factor"] == Where("spec.yaml", 5)        # the exact key
+    assert graph.instances["s"].param_where["offset"] == Where("spec.yaml", 6)        # a top-level key
+    rt = Runtime(graph)
+    rt.step()
+    assert float(rt["s.y"][0]) == 7.0          # 3 * 2 + 1: the values are the overrides' all the same
+    rt.close()
+
+
 @pytest.mark.parametrize("key,value,words", [
     ("s.factor", "abc", ["parameter 'factor'", "expects a number", "'abc'"]),
     ("s.nope", "1", ["no parameter 'nope'"]),
