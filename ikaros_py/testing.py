@@ -12,7 +12,6 @@ whole (two-module) graph through the ordinary builder and scheduler.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 
 import numpy as np
 
@@ -72,20 +71,20 @@ class ModuleHarness:
             if not isinstance(iname, str) or iname not in cls.inputs:
                 raise ValueError(f"{cls.__name__} has no input '{iname}'")
         feeds = {iname: _feed_class(iname, example) for iname, example in inputs.items()}
-        local = name.rpartition(".")[2]      # a dotted name (a module inside groups) is given after loading
+        # a dotted name (a module inside groups): the graph is loaded under its groups' prefix,
+        # so the module has its full name, which seeds its rng as in the graph it is from
+        prefix, _, local = name.rpartition(".")
+        prefix += "." if prefix else ""
         modules = {f"feed_{i}": {"class": f.__name__} for i, f in feeds.items()}
         modules[local] = {"class": cls.__name__, "params": dict(params or {})}
         graph = load_graph({"tick_duration": tick_duration, "plugins": [cls, *feeds.values()],
                             "modules": modules,
-                            "connections": [{"from": f"feed_{i}.y", "to": f"{local}.{i}"} for i in feeds]})
-        if local != name:                    # the full name seeds the module's rng, as in the graph it is from
-            graph.instances = {(name if k == local else k): (replace(v, name=name) if k == local else v)
-                               for k, v in graph.instances.items()}
-            graph.connections = [replace(c, target=name) for c in graph.connections]
+                            "connections": [{"from": f"feed_{i}.y", "to": f"{local}.{i}"} for i in feeds]},
+                           prefix=prefix)
         self.runtime = Runtime(graph, seed=seed)
         self.module = self.runtime.built.modules[name]
         self._name = name
-        self._feeds = {i: self.runtime.built.outputs[f"feed_{i}.y"] for i in inputs}
+        self._feeds = {i: self.runtime.built.outputs[f"{prefix}feed_{i}.y"] for i in inputs}
         for iname, example in inputs.items():
             self._feeds[iname][...] = example
 

@@ -214,7 +214,7 @@ class DaskPool:
 
 
 def check_pool(name: str, address: str | None = None) -> None:
-    """Refuse an unknown executor, an address without Dask, or Dask not installed, before anything runs."""
+    """Refuse an unknown pool (`--executor`), an address without Dask, or Dask not installed, before anything runs."""
     if name not in POOLS:
         raise GraphError(f"unknown executor '{name}'{did_you_mean(name, POOLS)} (local or dask)", "--executor")
     if address and name != "dask":

@@ -50,6 +50,9 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
               address: str | None = None, checkpoint_every: int | None = None) -> dict:
     """Run every (variant, seed) of ``spec`` (from load_spec); returns the sweep index.
 
+    ``executor`` names the run pool (``local`` or ``dask``, as ``--executor`` does; see
+    pools.py), ``address`` a Dask scheduler, ``workers`` the runs at once (a Dask LocalCluster: its size).
+
     ``resume`` skips runs already complete in ``out`` (the spec must be the same one; rows
     missing from a results.csv deleted or cut short are made again from the recordings) and
     continues an interrupted one from its last checkpoint (``checkpoint_every`` N: each run

@@ -96,6 +96,10 @@ def test_module_harness_checks_params_inputs_and_name():
             ModuleHarness(Echo, name=name)
     h = ModuleHarness(Echo, name="outer.inner")           # a dotted name is fine
     assert h.step()["y"][0] == 1
+    # loaded under the groups' prefix: the module has its full name everywhere (its rng's seed)
+    assert h.runtime.graph.instances["outer.inner"].name == "outer.inner"
+    assert h.module.rng.random() == ModuleHarness(Echo, name="outer.inner").module.rng.random() != \
+        ModuleHarness(Echo, name="inner").module.rng.random()
 
 
 class Gate(Module):
