@@ -14,10 +14,13 @@ certainties are in [0, 1]; times in ticks.
 """
 from __future__ import annotations
 
+from math import isfinite, nan, sqrt
+
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter, State, Transient
+from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.errors import GraphError
+from ikaros_py.flat import flat_view
 
 __all__ = ["CooperativeFusion"]
 
@@ -105,9 +108,6 @@ class CooperativeFusion(Module):
 
     _m = State(doc="(k, n) each scout's running mean squared error against sightings, m^2")
     _count = State(doc="(k, n) comparisons so far")
-    _usable, _f3, _fb, _c, _w, _p, _wp, _maxc, _sum, _fallback, _none, _b, _best = \
-        (Transient(doc="scratch") for _ in range(13))
-    _sees, _learn, _seen, _nsee, _z, _d, _e2, _rate = (Transient(doc="scratch") for _ in range(8))
 
     def init(self):
         k, n = self.predictions.shape[:2]
@@ -115,20 +115,6 @@ class CooperativeFusion(Module):
             raise GraphError(f"certainties stack {self.certainties.shape[0]} connections of shape "
                              f"{self.certainties.shape[1:]} but predictions stack {k} of shape ({n}, 2): "
                              f"connect one certainty ({n},) per prediction, in the same scout order")
-        self._usable = np.zeros((k, n), bool)
-        self._f3 = np.zeros((k, n, 2), bool)
-        self._fb = np.zeros((k, n), bool)
-        self._c = np.zeros((k, n))            # clipped certainty, 0 where unusable
-        self._w = np.zeros((k, n))            # unnormalised weights
-        self._p = np.zeros((k, n, 2))         # predictions, 0 where unusable
-        self._wp = np.zeros((k, n, 2))
-        self._maxc = np.zeros(n)
-        self._sum = np.zeros(n)
-        self._fallback = np.zeros(n, bool)
-        self._none = np.zeros(n, bool)
-        self._b = np.zeros(n, bool)
-        self._best = np.zeros(n, np.intp)
-        self._cols = np.arange(n)
         if self.method == "reliability" and self.visible is None:
             raise GraphError("method reliability needs the input 'visible': connect each scout's "
                              "AttentiveTracker.visible, in the same scout order as predictions")
@@ -136,102 +122,114 @@ class CooperativeFusion(Module):
             if self.visible.shape != (k, n):
                 raise GraphError(f"visible stacks {self.visible.shape[0]} connections of shape "
                                  f"{self.visible.shape[1:]} but predictions stack {k} of shape ({n}, 2)")
+        self._k, self._n = k, n
         self._m = np.zeros((k, n))            # mean squared error against sightings (m^2)
         self._count = np.zeros((k, n))        # comparisons so far
-        self._sees = np.zeros((k, n), bool)
-        self._learn = np.zeros((k, n), bool)
-        self._seen = np.zeros(n, bool)
-        self._nsee = np.zeros(n)
-        self._z = np.zeros((n, 2))            # the sighting: mean position where scouts see it
-        self._d = np.zeros((k, n, 2))
-        self._e2 = np.zeros((k, n))
-        self._rate = np.zeros((k, n))
         self._floor = 1.0 / self.reliability_time
         self.prediction[...] = np.nan
+        # 2-12 elements: plain floats through flat views (ikaros_py/flat.py) cost a fraction of
+        # numpy calls.  Scout i's entry for target j is item i*n + j (prediction x, y: 2*(i*n + j) + 0, 1).
+        self._in_pred, self._in_cert = flat_view(self.predictions), flat_view(self.certainties)
+        self._in_vis = None if self.visible is None else flat_view(self.visible)
+        self._f_m, self._f_count = flat_view(self._m), flat_view(self._count)
+        self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
+        self._out_w, self._out_err = flat_view(self.weights), flat_view(self.error)
 
     def tick(self):
-        pred, usable, c, w = self.predictions, self._usable, self._c, self._w
-        # usable: finite prediction and certainty
-        np.isfinite(pred, out=self._f3)
-        np.logical_and(self._f3[..., 0], self._f3[..., 1], out=usable)
-        np.isfinite(self.certainties, out=self._fb)
-        np.logical_and(usable, self._fb, out=usable)
-        np.logical_not(usable, out=self._fb)
-        np.clip(self.certainties, 0.0, 1.0, out=c)
-        np.copyto(c, 0.0, where=self._fb)
-        np.copyto(self._p, pred)
-        np.copyto(self._p, 0.0, where=self._fb[..., None])
+        k, n = self._k, self._n
+        pred, given = self._in_pred.tolist(), self._in_cert.tolist()      # one read of each input
+        vis = None if self._in_vis is None else self._in_vis.tolist()
+        method = self.method
+        if method == "reliability" and vis is None:   # reliability switched on live without visible
+            method = "certainty"
+        es2, power, min_c = self.error_scale ** 2, self.certainty_power, self.min_certainty
+        m, out_pred, out_cert, out_w = self._f_m, self._out_pred, self._out_cert, self._out_w
+        # products and sums run over the scouts in order, as numpy's axis-0 reductions do: the
+        # results are bit-identical to the numpy version this replaced
+        for j in range(n):
+            rows = range(j, k * n, n)           # scout i's entry for target j
+            # usable: finite prediction and certainty; c clipped to [0, 1]; 0 where unusable
+            us, cs, xs, ys = [], [], [], []
+            for r in rows:
+                x, y, v = pred[2 * r], pred[2 * r + 1], given[r]
+                if isfinite(x) and isfinite(y) and isfinite(v):
+                    us.append(True)
+                    cs.append(0.0 if v < 0.0 else 1.0 if v > 1.0 else v)   # as np.clip: -0.0 stays
+                    xs.append(x)
+                    ys.append(y)
+                else:
+                    us.append(False)
+                    cs.append(0.0)
+                    xs.append(0.0)
+                    ys.append(0.0)
+            if vis is not None:                 # the track record, whatever the method (it may change live)
+                sees = self._update_reliability(rows, vis, us, xs, ys)
+            # per-method weights and certainty
+            if method == "reliability" or method == "certainty":
+                q = 1.0                         # prod(1 - c_i)
+                for ci in cs:
+                    q *= 1.0 - ci
+                cert = 1.0 - q
+                if method == "certainty":
+                    w = cs
+                else:                           # a sighting is not a guess: no error term
+                    w = [cs[i] ** power / (es2 if sees[i] else m[r] + es2) for i, r in enumerate(rows)]
+            elif method == "best":
+                cert = max(cs)                  # the first of equals, as argmax
+                w = [0.0] * k
+                w[cs.index(cert)] = 1.0
+            else:
+                w = [1.0 if u else 0.0 for u in us]
+                cert = cs[0]
+                for ci in cs[1:]:
+                    cert += ci
+                cert /= k
+            # fallback: nobody certain enough -> plain mean of the usable ones, certainty 0
+            maxc = max(cs)
+            if maxc < min_c or maxc <= 0.0:
+                w = [1.0 if u else 0.0 for u in us]
+                cert = 0.0
+            # normalise and pool
+            total = 0.0                         # w >= 0: the start cannot change a nonzero total
+            for wi in w:
+                total += wi
+            none = total <= 0.0                 # no usable scout for this target
+            if none:
+                total = 1.0
+            x = y = None
+            for i, r in enumerate(rows):
+                wt = out_w[r] = w[i] / total
+                if x is None:
+                    x, y = xs[i] * wt, ys[i] * wt
+                else:
+                    x += xs[i] * wt
+                    y += ys[i] * wt
+            if none:
+                x = y = nan
+                cert = 0.0
+            out_pred[2 * j], out_pred[2 * j + 1], out_cert[j] = x, y, cert
 
-        # per-method weights and certainty
-        if self.visible is not None:           # the track record, whatever the method (it may change live)
-            self._update_reliability(usable)
-        if self.method == "reliability" and self.visible is not None:
-            np.add(self._m, self.error_scale ** 2, out=w)
-            np.copyto(w, self.error_scale ** 2, where=self._sees)   # a sighting is not a guess
-            np.power(c, self.certainty_power, out=self._wp[..., 1])
-            np.divide(self._wp[..., 1], w, out=w)
-            np.subtract(1.0, c, out=self._wp[..., 0])
-            np.prod(self._wp[..., 0], axis=0, out=self.certainty)
-            np.subtract(1.0, self.certainty, out=self.certainty)
-        elif self.method in ("certainty", "reliability"):   # reliability switched on live without visible
-            np.copyto(w, c)
-            np.subtract(1.0, c, out=self._wp[..., 0])
-            np.prod(self._wp[..., 0], axis=0, out=self.certainty)
-            np.subtract(1.0, self.certainty, out=self.certainty)
-        elif self.method == "best":
-            np.argmax(c, axis=0, out=self._best)
-            w.fill(0.0)
-            w[self._best, self._cols] = 1.0
-            np.max(c, axis=0, out=self.certainty)
-        else:
-            np.copyto(w, usable)
-            np.mean(c, axis=0, out=self.certainty)
-
-        # fallback: nobody certain enough -> plain mean of the usable ones, certainty 0
-        np.max(c, axis=0, out=self._maxc)
-        np.less(self._maxc, self.min_certainty, out=self._fallback)
-        np.less_equal(self._maxc, 0.0, out=self._b)
-        np.logical_or(self._fallback, self._b, out=self._fallback)
-        if self._fallback.any():
-            np.copyto(w, usable, where=self._fallback)
-            np.copyto(self.certainty, 0.0, where=self._fallback)
-
-        # normalise and pool
-        np.sum(w, axis=0, out=self._sum)
-        np.less_equal(self._sum, 0.0, out=self._none)      # no usable scout for this target
-        np.copyto(self._sum, 1.0, where=self._none)
-        np.divide(w, self._sum, out=self.weights)
-        np.multiply(self._p, self.weights[..., None], out=self._wp)
-        np.sum(self._wp, axis=0, out=self.prediction)
-        if self._none.any():
-            np.copyto(self.prediction, np.nan, where=self._none[:, None])
-            np.copyto(self.certainty, 0.0, where=self._none)
-
-    def _update_reliability(self, usable) -> None:
-        """Compare each scout that does not see a target with where the others see it now."""
-        sees, learn = self._sees, self._learn
-        np.greater(self.visible, 0.5, out=sees)
-        np.logical_and(sees, usable, out=sees)
-        np.any(sees, axis=0, out=self._seen)
-        np.sqrt(self._m, out=self.error)
-        if not self._seen.any():
-            return
-        np.sum(sees, axis=0, out=self._nsee)
-        np.multiply(self._p, sees[..., None], out=self._d)
-        np.sum(self._d, axis=0, out=self._z)
-        np.maximum(self._nsee, 1.0, out=self._nsee)
-        np.divide(self._z, self._nsee[:, None], out=self._z)
-        np.logical_not(sees, out=learn)                  # scouts guessing ...
-        np.logical_and(learn, usable, out=learn)
-        np.logical_and(learn, self._seen[None, :], out=learn)   # ... where another sees the target
-        np.subtract(self._p, self._z[None, :, :], out=self._d)
-        np.multiply(self._d, self._d, out=self._d)
-        np.add(self._d[..., 0], self._d[..., 1], out=self._e2)
-        np.add(self._count, learn, out=self._count)
-        np.maximum(self._count, 1.0, out=self._rate)
-        np.divide(1.0, self._rate, out=self._rate)
-        np.maximum(self._rate, self._floor, out=self._rate)
-        np.subtract(self._e2, self._m, out=self._e2)
-        np.multiply(self._e2, self._rate, out=self._e2)
-        np.add(self._m, self._e2, out=self._m, where=learn)
-        np.sqrt(self._m, out=self.error)
+    def _update_reliability(self, rows, vis, us, xs, ys) -> list:
+        """For one target (its entries ``rows``): compare each scout that does not see it with
+        where the others see it now; returns which scouts see it."""
+        m, count, floor, err = self._f_m, self._f_count, self._floor, self._out_err
+        sees = [u and vis[r] > 0.5 for u, r in zip(us, rows)]
+        nsee = sees.count(True)
+        if nsee:
+            zx = zy = 0.0                       # the sighting: mean position where scouts see it
+            for i, s in enumerate(sees):        # (a zero's sign in z cannot change |p - z|**2)
+                if s:
+                    zx += xs[i]
+                    zy += ys[i]
+            zx, zy = zx / nsee, zy / nsee
+            for i, r in enumerate(rows):
+                if us[i] and not sees[i]:       # a scout guessing where another sees the target
+                    count[r] += 1.0
+                    rate = 1.0 / count[r]
+                    if rate < floor:
+                        rate = floor
+                    dx, dy = xs[i] - zx, ys[i] - zy
+                    m[r] = m[r] + (dx * dx + dy * dy - m[r]) * rate
+        for r in rows:
+            err[r] = sqrt(m[r])
+        return sees
