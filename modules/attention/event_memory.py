@@ -8,15 +8,16 @@ trials/successes for p, and evict the least used entry when the table is full.
 
 Places are in the same frame as the tracker's input positions (pixels of the
 image for a camera, metres for a world simulation); times are in ticks.  Pure
-numpy, no Module: it can be tested and analysed on its own.  Every method works
-on preallocated scratch arrays, so using the memory allocates nothing per call
-beyond small scalars.
+numpy, no Module: it can be tested and analysed on its own.  It is used only at
+events (about 100 calls in a 5,600-tick run), so its methods are plain numpy
+expressions; the table's arrays are changed in place (the tracker holds flat views
+of some of them).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ikaros_py import State, Transient
+from ikaros_py import State
 
 __all__ = ["EventMemory"]
 
@@ -44,8 +45,6 @@ class EventMemory:
     owner, created, used = State(doc="creating target"), State(doc="creation order"), State(doc="entry in use")
     size = State(doc="entries in use")
     _serial = State(doc="the next creation number")
-    _d, _e, _f, _m, _m2, _m3 = (Transient(doc="scratch") for _ in range(6))
-    _cand, _due, _key = (Transient(doc="scratch") for _ in range(3))
 
     def set_radius(self, radius: float) -> None:
         """Events match when closer than ``radius`` (the frame of the positions)."""
@@ -64,43 +63,30 @@ class EventMemory:
         self.used = np.zeros(c, bool)
         self.size = 0
         self._serial = 0
-        # scratch, reused by every call
-        self._d = np.empty(c)
-        self._e = np.empty(c)
-        self._f = np.empty(c)
-        self._m = np.empty(c, bool)
-        self._m2 = np.empty(c, bool)
-        self._m3 = np.empty(c, bool)
-        self._cand = np.empty(c, bool)                      # soonest() only: best() uses _m2, _m3
-        self._due = np.empty(c, bool)
-        self._key = np.empty(c)
 
     # -- matching --------------------------------------------------------------------
-    def _dist2(self, ax, ay, x, y, out, tmp):
-        """Squared distance from (x, y) to every (ax, ay), into ``out`` (``tmp``: scratch)."""
-        np.subtract(ax, x, out=out)
-        np.multiply(out, out, out=out)
-        np.subtract(ay, y, out=tmp)
-        np.multiply(tmp, tmp, out=tmp)
-        np.add(out, tmp, out=out)
-        return out
+    @staticmethod
+    def _dist2(ax, ay, x, y) -> np.ndarray:
+        """Squared distance from (x, y) to every (ax, ay)."""
+        dx, dy = ax - x, ay - y
+        return dx * dx + dy * dy
 
-    def _restrict(self, mask, owner):
-        np.logical_and(mask, self.used, out=mask)
-        if owner >= 0:
-            np.equal(self.owner, owner, out=self._m3)
-            np.logical_and(mask, self._m3, out=mask)
-        return mask
+    def _mine(self, owner: int) -> np.ndarray:
+        """Entries in use, only ``owner``'s when it is ≥ 0."""
+        return self.used & (self.owner == owner) if owner >= 0 else self.used
 
     def near_disappear(self, x: float, y: float, owner: int = -1, out=None) -> np.ndarray:
         """Mask of the entries whose disappear place is within the radius of (x, y).
 
         ``owner`` ≥ 0 keeps only that target's entries (per-target learning);
-        −1 uses every entry.  ``out``: a bool array of length ``capacity``.
+        −1 uses every entry.  ``out``: a bool array of length ``capacity`` to write
+        the mask into (returned); without it a new array.
         """
-        out = self._m if out is None else out
-        np.less_equal(self._dist2(self.x, self.y, x, y, self._d, self._e), self._r2, out=out)
-        return self._restrict(out, owner)
+        mask = (self._dist2(self.x, self.y, x, y) <= self._r2) & self._mine(owner)
+        if out is None:
+            return mask
+        out[...] = mask
+        return out
 
     def find(self, x, y, x2, y2, dt, tolerance: float, owner: int = -1) -> int:
         """The entry that the event (x, y) → (x2, y2) after dt ticks matches, or −1.
@@ -109,38 +95,26 @@ class EventMemory:
         [entry.dt / tolerance, entry.dt × tolerance].  Among several, the one with
         the smallest summed squared distance of the two places.
         """
-        m = self.near_disappear(x, y, owner, out=self._m)
-        np.copyto(self._f, self._d)                         # disappear-place distances, kept for the score
-        self._dist2(self.x2, self.y2, x2, y2, self._d, self._e)
-        np.less_equal(self._d, self._r2, out=self._m2)
-        np.logical_and(m, self._m2, out=m)
-        np.multiply(self.dt, tolerance, out=self._e)
-        np.greater_equal(self._e, dt, out=self._m2)         # not later than dt × tolerance
-        np.logical_and(m, self._m2, out=m)
-        np.divide(self.dt, tolerance, out=self._e)
-        np.less_equal(self._e, dt, out=self._m2)            # not earlier than dt / tolerance
-        np.logical_and(m, self._m2, out=m)
+        d_from = self._dist2(self.x, self.y, x, y)
+        d_to = self._dist2(self.x2, self.y2, x2, y2)
+        m = ((d_from <= self._r2) & self._mine(owner) & (d_to <= self._r2)
+             & (self.dt * tolerance >= dt)                  # not later than dt × tolerance
+             & (self.dt / tolerance <= dt))                 # not earlier than dt / tolerance
         if not m.any():
             return -1
-        score = self._d                                     # reappear-place distance …
-        np.add(score, self._f, out=score)                   # … plus disappear-place distance
-        np.logical_not(m, out=self._m2)
-        np.copyto(score, np.inf, where=self._m2)
-        return int(np.argmin(score))
+        return int(np.argmin(np.where(m, d_to + d_from, np.inf)))
+
+    def _oldest(self, mask: np.ndarray) -> int:
+        """The entry of ``mask`` created first."""
+        return int(np.argmin(np.where(mask, self.created, np.inf)))
 
     def best(self, mask: np.ndarray) -> int:
         """The most probable entry of ``mask`` (ties: most successes, then oldest), or −1."""
         if not mask.any():
             return -1
-        pmax = np.max(self.p, where=mask, initial=-1.0)
-        np.equal(self.p, pmax, out=self._m2)
-        np.logical_and(self._m2, mask, out=self._m2)
-        smax = np.max(self.successes, where=self._m2, initial=-1)
-        np.equal(self.successes, smax, out=self._m3)
-        np.logical_and(self._m3, self._m2, out=self._m3)
-        np.copyto(self._d, np.inf)
-        np.copyto(self._d, self.created, where=self._m3)
-        return int(np.argmin(self._d))
+        top_p = (self.p == np.max(self.p, where=mask, initial=-1.0)) & mask
+        top_s = (self.successes == np.max(self.successes, where=top_p, initial=-1)) & top_p
+        return self._oldest(top_s)
 
     def soonest(self, mask: np.ndarray, hidden_ticks: float, fraction: float) -> int:
         """The probable entry of ``mask`` due soonest, or −1 (for anticipating outcomes in order).
@@ -152,28 +126,22 @@ class EventMemory:
         """
         if not mask.any():
             return -1
-        pmax = np.max(self.p, where=mask, initial=-1.0)
-        cand, due, key = self._cand, self._due, self._key
-        np.greater_equal(self.p, fraction * pmax, out=cand)
-        np.logical_and(cand, mask, out=cand)
-        np.greater_equal(self.dt, hidden_ticks, out=due)
-        np.logical_and(due, cand, out=due)
+        cand = (self.p >= fraction * np.max(self.p, where=mask, initial=-1.0)) & mask
+        due = (self.dt >= hidden_ticks) & cand
         if due.any():                                       # not yet passed: the soonest
-            np.copyto(cand, due)
-            np.copyto(key, self.dt)
+            cand, key = due, self.dt
         else:                                               # all passed: the latest
-            np.negative(self.dt, out=key)
-        np.logical_not(cand, out=due)
-        np.copyto(key, np.inf, where=due)
-        np.equal(key, key.min(), out=cand)
-        return self.best(cand)
+            key = -self.dt
+        key = np.where(cand, key, np.inf)
+        return self.best(key == key.min())
 
     def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray, out=None) -> np.ndarray:
-        """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
-        out = self._m if out is None else out
-        np.multiply(self.dt, tolerance, out=self._e)
-        np.less(self._e, hidden_ticks, out=out)
-        np.logical_and(out, pending, out=out)
+        """Mask of ``pending`` entries whose time window (dt × tolerance) is over (written
+        into ``out`` when given)."""
+        mask = (self.dt * tolerance < hidden_ticks) & pending
+        if out is None:
+            return mask
+        out[...] = mask
         return out
 
     # -- learning --------------------------------------------------------------------
@@ -192,8 +160,8 @@ class EventMemory:
 
     def fail(self, mask: np.ndarray) -> None:
         """A failed trial for every entry of ``mask`` (no matching reappearance)."""
-        np.add(self.trials, 1, out=self.trials, where=mask)
-        np.divide(self.successes, self.trials, out=self.p, where=self.used)
+        self.trials[mask] += 1                              # in place: the arrays are shared
+        self.p[self.used] = self.successes[self.used] / self.trials[self.used]
 
     def add(self, x, y, x2, y2, dt, owner: int = -1, trials: int = 1,
             protect: np.ndarray | None = None) -> tuple[int, bool]:
@@ -220,19 +188,13 @@ class EventMemory:
         return k, evicted
 
     def _victim(self, protect) -> int:
-        cand = self._m2
-        np.copyto(cand, self.used)
+        cand = self.used
         if protect is not None:
-            np.logical_not(protect, out=self._m3)
-            np.logical_and(cand, self._m3, out=self._m3)
-            if self._m3.any():
-                np.copyto(cand, self._m3)
-        smin = np.min(self.successes, where=cand, initial=np.iinfo(np.int64).max)
-        np.equal(self.successes, smin, out=self._m3)
-        np.logical_and(self._m3, cand, out=self._m3)
-        np.copyto(self._d, np.inf)
-        np.copyto(self._d, self.created, where=self._m3)
-        return int(np.argmin(self._d))
+            unprotected = self.used & ~protect
+            if unprotected.any():
+                cand = unprotected
+        fewest = np.min(self.successes, where=cand, initial=np.iinfo(np.int64).max)
+        return self._oldest((self.successes == fewest) & cand)
 
     # -- inspection ------------------------------------------------------------------
     def associations(self) -> list[dict]:
