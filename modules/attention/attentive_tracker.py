@@ -85,7 +85,8 @@ class AttentiveTracker(TargetTracker):
     """
 
     matching_radius = Parameter(default=40.0, min=0.0, live=True,
-                                doc="two events match when closer than this (same frame as the positions)")
+                                doc="two events match when closer than this (same frame as the positions)",
+                                unit="px or m")
     time_tolerance = Parameter(default=2.0, min=1.0,
                                doc="a reappearance matches within [dt/tol, dt*tol] ticks; after dt*tol a failed trial")
     generalize = Parameter(default="all", choices=["all", "per_target"],
@@ -104,7 +105,7 @@ class AttentiveTracker(TargetTracker):
     overdue = Parameter(default=10, min=0,
                         doc="with anticipate: soonest, ticks an outcome stays the prediction after it is due "
                             "before the next one takes over (a target that is a little late is still looked "
-                            "for there); 0: the next one at once")
+                            "for there); 0: the next one at once", unit="ticks")
     continue_certainty = Parameter(default=True,
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")

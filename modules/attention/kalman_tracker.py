@@ -26,13 +26,16 @@ class KalmanTracker(TargetTracker):
     """
 
     process_noise = Parameter(default=1.0, min=0.0,
-                              doc="variance of the random acceleration per tick, (units/tick^2)^2")
+                              doc="variance of the random acceleration per tick (positions in px for images, m for a world)",
+                              unit="(px/tick^2)^2 or (m/tick^2)^2")
     measurement_noise = Parameter(default=4.0, min=0.0,
-                                  doc="variance of a detected position, units^2 (pixels^2 for images)")
+                                  doc="variance of a detected position",
+                                  unit="px^2 or m^2")
     velocity_variance = Parameter(default=25.0, min=0.0,
-                                  doc="prior variance of the velocity at a (re)start, (units/tick)^2")
+                                  doc="prior variance of the velocity at a (re)start",
+                                  unit="(px/tick)^2 or (m/tick)^2")
     reset_gap = Parameter(default=30, min=0,
-                          doc="a reappearance after more than this many hidden ticks restarts the filter")
+                          doc="a reappearance after more than this many hidden ticks restarts the filter", unit="ticks")
 
     _filters = State(doc="each target's filter: state and covariance, predicted and corrected",
                      save="_save_filters", load="_load_filters")

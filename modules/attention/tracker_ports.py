@@ -72,7 +72,8 @@ class TargetTracker(Module):
     visible = Output(shape=_values, doc="1 while the target counts as visible (after hysteresis), else 0")
 
     center = Parameter(default=[320.0, 240.0], type="list", items="float", shape=(2,),
-                       doc="[x, y] fallback focus and prediction for never-seen targets (image centre of 640x480)")
+                       doc="[x, y] fallback focus and prediction for never-seen targets (image centre of 640x480)",
+                       unit="px or m")
     disappear_threshold = Parameter(default=0.2, min=0.0, max=1.0,
                                     doc="a visible target is hidden when its certainty falls below this")
     appear_threshold = Parameter(default=0.5, min=0.0, max=1.0,

@@ -11,7 +11,7 @@ class Delay(Module):
     """
 
     x = Input(doc="the signal")
-    ticks = Parameter(default=1, min=1, doc="delay in ticks")
+    ticks = Parameter(default=1, min=1, doc="delay in ticks", unit="ticks")
     y = Output(shape="x", dtype="x", doc="x from `ticks` ticks ago, same shape and dtype as x")
     _ring = State(doc="the last `ticks` values of x, one row per tick")
     _pos = State(doc="the ring's row read and written next")

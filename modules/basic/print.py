@@ -9,7 +9,7 @@ class Print(Module):
     """Prints its input to stdout every `every` ticks (a sink, for debugging)."""
 
     x = Input(doc="the signal to print")
-    every = Parameter(default=1, min=1, doc="print once every this many ticks")
+    every = Parameter(default=1, min=1, doc="print once every this many ticks", unit="ticks")
     label = Parameter(default="", doc="text before the value (default: the instance name)")
 
     def tick(self):

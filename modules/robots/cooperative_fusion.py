@@ -87,13 +87,13 @@ class CooperativeFusion(Module):
                            "whenever visible is connected)")
     error_scale = Parameter(default=0.03, min=1e-9,
                             doc="method reliability: m; a scout's squared error counts against it beyond "
-                                "error_scale**2 (about the error of a good hidden prediction)")
+                                "error_scale**2 (about the error of a good hidden prediction)", unit="m")
     certainty_power = Parameter(default=16.0, min=0.0,
                                 doc="method reliability: weights are c**certainty_power / (error_scale**2 + m); "
                                     "a high power lets the freshest sighting win (measured: 16 beats 1 and 8)")
     reliability_time = Parameter(default=500.0, min=1.0,
                                  doc="method reliability: ticks over which past prediction errors are "
-                                     "remembered (exponential memory; about a lap of the guards)")
+                                     "remembered (exponential memory; about a lap of the guards)", unit="ticks")
     min_certainty = Parameter(default=1e-6, min=0.0,
                               doc="where every scout's certainty is below this, use the plain mean with "
                                   "certainty 0")

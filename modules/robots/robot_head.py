@@ -31,8 +31,8 @@ class RobotHead(Module):
     target_direction = Input(shape=(1,), optional=True,
                              doc="(1,) where the head should point, world frame, rad (e.g. from "
                                  "EpistemicAction); NaN or unconnected: hold")
-    initial_direction = Parameter(default=0.0, doc="head direction at the start, world frame, rad")
-    max_speed = Parameter(default=3.0, doc="turn rate limit, rad/s (>= 0; 0 freezes the head)")
+    initial_direction = Parameter(default=0.0, doc="head direction at the start, world frame, rad", unit="rad")
+    max_speed = Parameter(default=3.0, doc="turn rate limit, rad/s (>= 0; 0 freezes the head)", unit="rad/s")
 
     direction = Output(shape=(1,), doc="(1,) head direction, world frame, rad, wrapped to (-pi, pi]")
     _dir = State(doc="the head direction, rad (a plain float: what direction shows)")

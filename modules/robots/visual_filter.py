@@ -79,14 +79,14 @@ class VisualFilter(Module):
     targets = Parameter(default=[], type="list", items="int", shape=(None,), min=0,
                         doc="rows of poses to watch, in output order; [] = every robot except the scout")
     fov = Parameter(default=60.0, live=True,
-                    doc="full width of the visual field, degrees, in (0, 360] (360: all around)")
-    range = Parameter(default=3.0, doc="how far the visual field reaches, metres (radius of the sector)")
+                    doc="full width of the visual field, degrees, in (0, 360] (360: all around)", unit="deg")
+    range = Parameter(default=3.0, doc="how far the visual field reaches, metres (radius of the sector)", unit="m")
     obstacles = Parameter(default=[], type="list", items="float", shape=(None, 4), unit="m",
                           doc="axis-aligned rectangles [xmin, ymin, xmax, ymax], metres, world frame, that "
                               "block the line of sight (xmin <= xmax, ymin <= ymax; equal makes a thin wall)")
     body_radius = Parameter(default=0.037,
                             doc="robot body radius, metres (e-puck: 0.037): the disc by which another robot "
-                                "blocks a sight line (with robots_occlude)")
+                                "blocks a sight line (with robots_occlude)", unit="m")
     robots_occlude = Parameter(default=True,
                                doc="other robots' bodies block the line of sight like obstacles (false: only "
                                    "obstacles do, robots are points, as in the paper)")

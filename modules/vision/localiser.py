@@ -43,25 +43,25 @@ class Localiser(Module):
 
     image = Input(shape=(None, None, 3), dtype="uint8", doc="RGB image (H, W, 3), row 0 at the top")
 
-    min_area = Parameter(default=20, min=0, doc="pixels: smaller clusters are ignored (specks, noise)")
+    min_area = Parameter(default=20, min=0, doc="pixels: smaller clusters are ignored (specks, noise)", unit="pixels")
     merge_distance = Parameter(default=0.0, min=0.0,
                                doc="pixels: clusters whose bounding boxes are at most this far apart are one "
-                                   "target (its pieces); 0 = off, every connected component is a cluster")
+                                   "target (its pieces); 0 = off, every connected component is a cluster", unit="px")
     expected_area = Parameter(default=0.0, min=0.0, doc="pixels: area of a fully visible target, for certainty; "
                                                         "0 = automatic, from the recent areas (area_window, "
-                                                        "area_quantile)")
+                                                        "area_quantile)", unit="pixels")
     area_window = Parameter(default=50, min=0,
                             doc="frames (with a cluster): with expected_area 0, the expected area is a quantile "
                                 "of the largest cluster's area over this many recent frames, so a cut or a "
                                 "burst of camera motion is forgotten after them (at 25 frames/s, 2 s); 0 = the "
-                                "largest area ever seen")
+                                "largest area ever seen", unit="frames")
     area_quantile = Parameter(default=0.8, min=0.0, max=1.0,
                               doc="which quantile of the recent areas is the expected area (0.8: a target "
                                   "partly hidden in a fifth of the recent frames still counts as fully visible)")
     max_targets = Parameter(default=1, doc="number of target slots in positions/certainties (>= 1)")
     match_radius = Parameter(default=64.0, min=0.0, doc="pixels: a cluster farther than this from a tracked "
                                                         "target's last position is a new target (0 = any "
-                                                        "distance); used when max_targets > 1")
+                                                        "distance); used when max_targets > 1", unit="px")
 
     position = Output(shape=(2,), doc="[x, y] pixels (image frame, x right, y down) of the largest cluster's "
                                       "centroid; the last position while nothing is found (initially the "

@@ -30,17 +30,18 @@ class MotionTracker(Localiser):
 
     mode = Parameter(default="frame", choices=["frame", "background"],
                      doc="reference for change: the previous frame, or an adapting background")
-    threshold = Parameter(default=25, min=0, max=255, doc="grey levels: larger changes count as motion")
+    threshold = Parameter(default=25, min=0, max=255, doc="grey levels: larger changes count as motion",
+                          unit="grey levels")
     adaptation = Parameter(default=0.05, doc="mode background: fraction (0..1] of the way the background "
-                                             "moves towards the current frame per tick")
+                                             "moves towards the current frame per tick", unit="1/tick")
     clean = Parameter(default=True, doc="remove isolated changed pixels and 1-px lines (2x2 "
                                         "morphological opening; keeps 2-px edges of slow motion)")
     dilate = Parameter(default=0, min=0, doc="pixels: grow changed regions by this radius (square) after "
-                                             "cleaning, joining nearby pieces pixel-wise (0 = off)")
+                                             "cleaning, joining nearby pieces pixel-wise (0 = off)", unit="px")
     # merge_distance on by default: a moving uniform object shows as its leading and trailing
     # edge, about its length apart.  32 px joins them for objects up to ~30 px long (the
     # TrackScene car, 24 px: median error 10.7 px unmerged, 2.0 px merged, ~half a step behind).
-    merge_distance = Parameter(default=32.0, min=0.0, doc=Localiser.merge_distance.doc)
+    merge_distance = Parameter(default=32.0, min=0.0, doc=Localiser.merge_distance.doc, unit="px")
 
     mask = Output(shape=Localiser.mask.shape, dtype="uint8",
                   doc="255 = changed pixel: the thresholded, cleaned and dilated change that is clustered")

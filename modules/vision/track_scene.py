@@ -94,7 +94,7 @@ class TrackScene(Module):
                           "point back to the first); default: a stadium-shaped oval centred in the image")
     tunnels = Parameter(default=[[0.07, 0.19]], type="list", items="float", shape=(None, 2), min=0.0, max=1.0,
                         doc="list of [start, end] lap fractions (0..1) covered by a tunnel; start > end wraps "
-                            "past 0; default: one tunnel over the default track's bottom straight")
+                            "past 0; default: one tunnel over the default track's bottom straight", unit="laps")
     speed = Parameter(default=4.0, type="array", min=0.0, unit="px/tick",
                       doc="pixels of arc per tick: a number, or a speed profile, values at equally spaced lap "
                           "fractions k/n, linearly interpolated, periodic")
@@ -104,14 +104,15 @@ class TrackScene(Module):
     tunnel_width = Parameter(default=0.0, min=0.0, unit="px",
                              doc="width of the tunnel band, pixels (0: 2 x car_size, which also covers both "
                                  "strands of a hairpin about 40 px apart at the default car_size)")
-    noise = Parameter(default=0.0, min=0.0, doc="std of per-pixel Gaussian sensor noise, grey levels")
+    noise = Parameter(default=0.0, min=0.0, doc="std of per-pixel Gaussian sensor noise, grey levels",
+                      unit="grey levels")
     lighting = Parameter(default=0.0, min=0.0, max=0.95,
                          doc="amplitude of a slow sinusoidal brightness drift, a fraction (0.2: +-20%)")
     lighting_period = Parameter(default=400.0, min=1.0, unit="ticks", doc="period of the brightness drift, ticks")
     distractors = Parameter(default=0, min=0,
                             doc="number of other coloured balls (blue, yellow, green, ...) bouncing around "
                                 "the image; their colours are far from car_color in rg chromaticity")
-    start = Parameter(default=0.0, min=0.0, max=1.0, doc="lap fraction where the car starts")
+    start = Parameter(default=0.0, min=0.0, max=1.0, doc="lap fraction where the car starts", unit="laps")
 
     image = Output(shape=_image_shape, dtype="uint8", doc="the camera image, (height, width, 3) RGB")
     true_position = Output(shape=(2,), doc="car centre [x, y], pixels, image frame")

@@ -91,9 +91,11 @@ class VideoSource(Module):
     camera = Parameter(default=-1, doc="camera index for cv2.VideoCapture (-1 = not used)")
     loop = Parameter(default=False, doc="restart the file at its end instead of ending the run")
     width = Parameter(default=0, min=0,
-                      doc="output width, pixels (0 = the video's own; only height set: keep the aspect ratio)")
+                      doc="output width, pixels (0 = the video's own; only height set: keep the aspect ratio)",
+                      unit="px")
     height = Parameter(default=0, min=0,
-                       doc="output height, pixels (0 = the video's own; only width set: keep the aspect ratio)")
+                       doc="output height, pixels (0 = the video's own; only width set: keep the aspect ratio)",
+                       unit="px")
 
     image = Output(shape=_image_shape, dtype="uint8", doc="the current frame, (height, width, 3) RGB")
     frame = Output(shape=(1,), doc="index of the frame shown (0-based; restarts at 0 when looping)")

@@ -42,7 +42,7 @@ class VideoWriter(Module):
     attention = Input(shape=(2,), optional=True, doc="the attended location [x, y], pixels")
 
     path = Parameter(default="", doc="output video file, .mp4 or .avi ('' = write nothing)")
-    fps = Parameter(default=25.0, min=0.1, doc="frame rate written into the file, frames per second")
+    fps = Parameter(default=25.0, min=0.1, doc="frame rate written into the file, frames per second", unit="frames/s")
     trail = Parameter(default=200, min=0, doc="number of past predictions (target 0) forming the predicted path")
 
     frames_written = State(doc="frames written so far")
