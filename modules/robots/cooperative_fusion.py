@@ -144,8 +144,9 @@ class CooperativeFusion(Module):
             method = "certainty"
         es2, power, min_c = self.error_scale ** 2, self.certainty_power, self.min_certainty
         m, out_pred, out_cert, out_w = self._f_m, self._out_pred, self._out_cert, self._out_w
-        # products and sums run over the scouts in order, as numpy's axis-0 reductions do: the
-        # results are bit-identical to the numpy version this replaced
+        # sums start at 0.0 and products at 1.0 and run over the scouts in order, as numpy's axis-0
+        # reductions do: the results are bit-identical to the numpy version this replaced (down to
+        # the sign of a zero)
         for j in range(n):
             rows = range(j, k * n, n)           # scout i's entry for target j
             # usable: finite prediction and certainty; c clipped to [0, 1]; 0 where unusable
@@ -180,8 +181,8 @@ class CooperativeFusion(Module):
                 w[cs.index(cert)] = 1.0
             else:
                 w = [1.0 if u else 0.0 for u in us]
-                cert = cs[0]
-                for ci in cs[1:]:
+                cert = 0.0
+                for ci in cs:
                     cert += ci
                 cert /= k
             # fallback: nobody certain enough -> plain mean of the usable ones, certainty 0
@@ -190,20 +191,17 @@ class CooperativeFusion(Module):
                 w = [1.0 if u else 0.0 for u in us]
                 cert = 0.0
             # normalise and pool
-            total = 0.0                         # w >= 0: the start cannot change a nonzero total
+            total = 0.0
             for wi in w:
                 total += wi
             none = total <= 0.0                 # no usable scout for this target
             if none:
                 total = 1.0
-            x = y = None
+            x = y = 0.0
             for i, r in enumerate(rows):
                 wt = out_w[r] = w[i] / total
-                if x is None:
-                    x, y = xs[i] * wt, ys[i] * wt
-                else:
-                    x += xs[i] * wt
-                    y += ys[i] * wt
+                x += xs[i] * wt
+                y += ys[i] * wt
             if none:
                 x = y = nan
                 cert = 0.0
@@ -217,7 +215,7 @@ class CooperativeFusion(Module):
         nsee = sees.count(True)
         if nsee:
             zx = zy = 0.0                       # the sighting: mean position where scouts see it
-            for i, s in enumerate(sees):        # (a zero's sign in z cannot change |p - z|**2)
+            for i, s in enumerate(sees):
                 if s:
                     zx += xs[i]
                     zy += ys[i]
