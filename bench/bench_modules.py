@@ -1,6 +1,6 @@
 """Per-module speed against the baseline version, on the reference recordings' inputs.
 
-    python bench/bench_modules.py [--repeats 5] [--baseline COMMIT]
+    python bench/bench_modules.py [--repeats 5] [--baseline COMMIT] [--only CLASS]
 
 For every instance in tests/modules/reference_recordings/*.npz, the module class as it is
 now and as it was at the baseline commit (default: the last one before the speed
@@ -82,6 +82,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--baseline", default=BASELINE, help="commit to compare with (default: %(default).10s)")
+    ap.add_argument("--only", metavar="CLASS", action="append", default=[],
+                    help="time only this module class (repeatable; default: every class)")
     args = ap.parse_args(argv)
     from ikaros_py.plugins import Registry
     registry, cache = Registry(), {}
@@ -93,6 +95,8 @@ def main(argv=None):
         now, before = defaultdict(lambda: float("inf")), defaultdict(lambda: float("inf"))
         counts = defaultdict(int)
         for name, entry in index["instances"].items():
+            if args.only and entry["class"] not in args.only:
+                continue
             entry = {**entry, "name": name}
             cls = registry.get(entry["class"])
             old = baseline_class(cls, commit, cache)
@@ -100,6 +104,8 @@ def main(argv=None):
             for _ in range(args.repeats):
                 now[name] = min(now[name], time_instance(cls, entry, index, data))
                 before[name] = min(before[name], time_instance(old, entry, index, data))
+        if not counts:
+            continue
         print(f"{path.name} ({index['graph']}, {index['ticks']} ticks), baseline = commit {commit[:10]}")
         for cname in counts:
             names = [n for n, e in index["instances"].items() if e["class"] == cname]
