@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import GraphError, describe_exception
+from .errors import GraphError, describe_exception, is_foreign_failure
 from .graph.model import ConnectionSpec, Graph
 from .graph.selectors import Dim, SelectorError, flat_indices, resolve, text_of
 from .module import BINDING_ATTRIBUTE, Binding, Module, Unresolved, _Clock
@@ -291,7 +291,9 @@ def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
             continue
         except GraphError:
             raise
-        except (Exception, SystemExit) as exc:
+        except BaseException as exc:               # a plugin's own BaseException too; Ctrl-C stays Ctrl-C
+            if not is_foreign_failure(exc):
+                raise
             raise GraphError(f"module {_label(mod)}: the shape rule of output '{oname}' failed: "
                              f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
         if any(d is None or d < 0 for d in shape):
@@ -322,7 +324,9 @@ def instantiate(graph: Graph, seed: int, clock: _Clock) -> dict[str, Module]:
     for spec in graph.instances.values():
         try:
             obj = spec.cls()
-        except (Exception, SystemExit) as exc:     # a plugin's __init__: bad input, at the instance's place
+        except BaseException as exc:               # a plugin's __init__: bad input, at the instance's place
+            if not is_foreign_failure(exc):
+                raise
             raise GraphError(f"module '{spec.name}' ({spec.class_name}): creating it failed: "
                              f"{describe_exception(exc)}", spec.where.file, spec.where.line) from None
         obj.__dict__.update(spec.params)
@@ -593,7 +597,9 @@ def init_modules(net: BuiltGraph) -> None:
                 exc.file, exc.line = where.file, where.line
                 exc.message = f"module {_label(mod)}: {exc.message}"
             raise
-        except (Exception, SystemExit) as exc:
+        except BaseException as exc:
+            if not is_foreign_failure(exc):
+                raise
             where = mod._binding.where
             raise GraphError(f"module {_label(mod)}: init failed: {describe_exception(exc)}",
                              where.file, where.line) from exc

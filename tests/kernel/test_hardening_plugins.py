@@ -179,3 +179,41 @@ def test_a_base_exception_from_close_is_the_module_s_failure(write, capsys):
     g = write("g.yaml", "plugins: [doom.py]\nmodules:\n  c: {class: Closer}\n")
     assert main(["run", str(g), "--ticks", "1", "-q"]) == 1
     assert one_line(capsys) == "error: module 'c' (Closer) raised in close(): Doom: in close"
+
+
+DOOM_AT = '''
+from ikaros_py import Module, Output
+
+class Doom(BaseException):
+    """Not an Exception: a plugin's own BaseException subclass."""
+
+class Boom(Module):
+    """Raises Doom in {where}."""
+    y = Output(shape={shape})
+
+    def __init__(self):
+        super().__init__()
+        if "{where}" == "__init__":
+            raise Doom("in __init__")
+
+    def init(self):
+        if "{where}" == "init":
+            raise Doom("in init")
+
+    def tick(self):
+        pass
+'''
+
+
+@pytest.mark.parametrize("where, shape, said", [
+    ("__init__", "(1,)", "creating it failed: Doom: in __init__"),
+    ("init", "(1,)", "init failed: Doom: in init"),
+    ("shape", "lambda m: (_ for _ in ()).throw(Doom('in the shape rule'))",
+     "the shape rule of output 'y' failed: Doom: in the shape rule"),
+])
+def test_a_base_exception_from_a_plugin_while_building_is_exit_2_at_the_instance(where, shape, said, write, capsys):
+    write("doom.py", DOOM_AT.format(where=where, shape=shape))
+    g = write("g.yaml", "plugins: [doom.py]\nmodules:\n  b: {class: Boom}\n")
+    assert main(["run", str(g), "--ticks", "3", "-q"]) == 2
+    line = one_line(capsys)
+    assert line.startswith(f"{g}:3: ") and said in line, line
