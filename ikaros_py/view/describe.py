@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import GraphError, shown
+from ..graph.model import ConnectionSpec, Where
 from ..graph.views import resolve_views
 from ..parameters import is_integer, is_number
 
@@ -176,23 +177,6 @@ class _RecordedInstance:
     cls: _Ports
 
 
-@dataclass
-class _RecordedConnection:
-    source: str
-    output: str
-    target: str
-    input: str
-    delay: int
-
-    @property
-    def source_port(self) -> str:
-        return f"{self.source}.{self.output}"
-
-    @property
-    def target_port(self) -> str:
-        return f"{self.target}.{self.input}"
-
-
 class RecordedGraph:
     """What ``diagram.py`` reads of a Graph (instances, groups, connections, views, path),
     made from a recording's checked ``description``: ``view`` draws the diagram without
@@ -211,4 +195,4 @@ class RecordedGraph:
         for c in desc["connections"]:
             (src, _, out), (dst, _, inp) = c["from"].rpartition("."), c["to"].rpartition(".")
             if src in self.instances and dst in self.instances:
-                self.connections.append(_RecordedConnection(src, out, dst, inp, c["delay"]))
+                self.connections.append(ConnectionSpec(src, out, dst, inp, c["delay"], Where(self.path)))

@@ -75,6 +75,31 @@ def test_graph_svg_is_the_pages_diagram(tmp_path):
         rt.close()
 
 
+def test_a_recordings_diagram_is_drawn_from_its_own_description(tmp_path):
+    """`view` draws the same diagram as the live page from what the recording keeps of its
+    graph (meta.json's description): every module, every wire and its delay, no graph load."""
+    from ikaros_py import Runtime
+    from ikaros_py.diagram import to_svg
+    from ikaros_py.view.recording_view import ReplaySource
+    from ikaros_py.view.server import PageServer
+    g = load_graph(ROOT / "graphs" / "multi_agent.yaml")
+    rt = Runtime(g, seed=0)
+    rt.run(3, record=tmp_path / "rec")
+    rt.close()
+    live = to_svg(g, "all")
+    server = PageServer(ReplaySource(tmp_path / "rec"), "127.0.0.1", 0).start()
+    try:
+        status, body, _ = call(f"http://127.0.0.1:{server.port}", "/api/diagram.svg?expand=all")
+    finally:
+        server.close()
+    assert status == 200
+    svg = body.decode()
+    for pattern in (r'data-module="([^"]+)"', r'data-connection="([^"]+)" data-delay="(\d+)"',
+                    r'data-group="([^"]+)"'):
+        assert sorted(re.findall(pattern, svg)) == sorted(re.findall(pattern, live)), pattern
+    assert len(re.findall(r'data-module="', svg)) == len(g.instances)
+
+
 def test_layers_follow_the_delay0_order():
     """Left to right along every delay-0 wire inside a group (the layered layout)."""
     from ikaros_py.diagram import layout
