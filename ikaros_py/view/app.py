@@ -173,7 +173,7 @@ def make_app(source, token: str | None = None, hosts=None, extra_routes=()) -> S
             return _error(exc.message)
         return _Json({"applied": applied, "tick": source.state_dict()["tick"]})
 
-    # -- the diagram (issue 21): the same SVG as `ikaros-py graph -o x.svg` ---------------
+    # -- the diagram: the same SVG as `ikaros-py graph -o x.svg` ---------------
     def diagram(request):
         graph = source.diagram_graph()
         if graph is None:

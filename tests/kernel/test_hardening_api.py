@@ -1,4 +1,4 @@
-"""The Python API held to the command line's promises (issue 18, family 9): whatever code
+"""The Python API held to the command line's promises: whatever code
 hands over is a GraphError or a clear TypeError, never a TypeError/RecursionError/
 AttributeError from deep inside; one Runtime runs one loop at a time."""
 import threading

@@ -1,4 +1,4 @@
-"""Full disks and lost directories (issue 18, family 4).
+"""Full disks and lost directories.
 
 A write that fails mid-run leaves whole ticks on disk and a meta.json that says
 ``incomplete`` with their number; a disk full at the start is one line and leaves no lock;

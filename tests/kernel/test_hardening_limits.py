@@ -1,4 +1,4 @@
-"""Graph features at their limits (issue 18, family 8): every limit is a located GraphError
+"""Graph features at their limits: every limit is a located GraphError
 (exit 2, one line `file:line: message`), found before the work or memory it bounds is spent."""
 import os
 import stat

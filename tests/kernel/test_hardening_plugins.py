@@ -1,4 +1,4 @@
-"""Plugins at their edges (issue 18, family 7): a class-name clash between two plugin files is
+"""Plugins at their edges: a class-name clash between two plugin files is
 refused naming both; threads a plugin leaves running do not keep the command alive;
 BaseException subclasses from a plugin are the plugin's failure (Ctrl-C keeps its meaning);
 plugin files' hashes are in meta.json ``sources``."""

@@ -1,4 +1,4 @@
-"""Issue 18, family 3: recordings read back.
+"""Recordings read back.
 
 Every field of ``meta.json`` a reader uses is validated like the data (a located
 GraphError: exit 2 in ``plot``, a message in ``view``); ``view`` reads values from the

@@ -1,5 +1,5 @@
-"""Issue 18, families 1, 2 and 6: who gets into the page's server, a slow tick and the
-server, and pacing at its edge values.
+"""Who gets into the page's server, a slow tick and the server, and pacing at its edge
+values.
 
 Fault injection: clients that never finish their headers, bodies too large or too deep,
 a tick held open by the test (``plugins/gated_tick.py``), options that must be refused

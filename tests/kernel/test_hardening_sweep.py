@@ -1,4 +1,4 @@
-"""Sweeps that share or lose their folder (issue 18, family 5), and a full disk under a sweep
+"""Sweeps that share or lose their folder, and a full disk under a sweep
 (family 4): what a re-run deletes, two sweeps into one OUT, --resume without results.csv,
 workers of a killed sweep, scratch recordings, long names, checks before the first run."""
 import errno

@@ -1,4 +1,4 @@
-"""A run's state (issue 19): the kernel's part (clock, outputs, delay buffers and rings,
+"""A run's state: the kernel's part (clock, outputs, delay buffers and rings,
 generators), declared module state, the file (data only, checked), the CLI flags, the
 page's save_state, checkpoints and --resume after SIGKILL, and `check` catching
 undeclared state."""

@@ -107,7 +107,7 @@ def test_every_shipped_experiment_loads_and_names_a_known_figure():
     for path in [p for p in specs if p.name in CLAIMS_SPECS]:
         load_claims_spec(path)
     from ikaros_paper.relearn import SPECS as RELEARN_SPECS, load_spec as load_relearn_spec
-    for path in [p for p in specs if p.name in RELEARN_SPECS]:      # issue 19's experiment
+    for path in [p for p in specs if p.name in RELEARN_SPECS]:      # the relearn experiment's spec
         load_relearn_spec(path)
     specs = [p for p in specs if p.name not in set(CLAIMS_SPECS) | RELEARN_SPECS]
     for path in specs:

@@ -1,4 +1,4 @@
-"""Issue 21 in headless Chromium: one test per numbered item (Debian's chromium, Playwright).
+"""The page as an instrument, in headless Chromium: one test per feature (Debian's chromium, Playwright).
 
 As tests/kernel/test_view_browser.py: skipped without chromium on a developer machine, a
 failure in CI (``CI=true``).  IKAROS_SCREENSHOTS=DIR keeps the README's screenshots.

@@ -1,4 +1,4 @@
-"""Issue 21 without a browser: the diagram (page and `graph -o x.svg`), live history, the
+"""The page's instruments without a browser: the diagram (page and `graph -o x.svg`), live history, the
 new widget types checked at load, unit colours, slider bounds."""
 from __future__ import annotations
 

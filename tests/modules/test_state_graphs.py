@@ -1,4 +1,4 @@
-"""The determinism promise of issue 19 for every graph the project ships: save at tick k,
+"""The state's determinism promise for every graph the project ships: save at tick k,
 load into a fresh Runtime, run m ticks = one uninterrupted run of k + m ticks, bit for bit
 (every output of every tick, and every attribute of every module but its Transient ones),
 with both executors, through the live page's controller too; and no module changes an
