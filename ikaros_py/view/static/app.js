@@ -944,6 +944,7 @@ function showMarks(st) {       // replay: where a parameter was edited, on the t
 }
 
 function showState(st) {
+  if (S.ended && st.state !== "stopped") return;   // a poll sent before the end, answered after it: older
   S.state = st;
   $("state").textContent = st.state;
   $("state").className = "badge state " + st.state;
