@@ -2,7 +2,8 @@
 import pytest
 
 from ikaros_py import Module, Output, Parameter, load_graph
-from ikaros_py.cli import describe_class, main
+from ikaros_py.class_docs import describe_class
+from ikaros_py.cli import main
 from ikaros_py.errors import GraphError
 from ikaros_py.parameters import ConversionError
 
