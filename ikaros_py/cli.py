@@ -384,28 +384,8 @@ def _figure_list() -> str:
     return "\n".join(lines) + "\n"
 
 
-def summary_lines(result: dict, limit: int = 24) -> list[str]:
-    """A short text summary of a figure's numbers: its ``table`` (columns, rows) if it has one,
-    else its top-level scalar values (everything else is in the JSON file)."""
-    table = result.get("table") if isinstance(result, dict) else None
-    if isinstance(table, dict) and table.get("columns") and isinstance(table.get("rows"), list):
-        cells = [[str(c) for c in table["columns"]]] + [[str(c) for c in row] for row in table["rows"][:limit]]
-        widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(len(cells[0]))]
-        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
-        lines.insert(1, "  ".join("-" * w for w in widths))
-        if len(table["rows"]) > limit:
-            lines.append(f"... {len(table['rows']) - limit} more rows")
-        return lines
-    lines = []
-    for key, value in (result or {}).items():
-        if isinstance(value, (int, float, str, bool)) or value is None:
-            lines.append(f"{key}: {value}")
-        elif isinstance(value, (list, dict)):
-            lines.append(f"{key}: {len(value)} {'entries' if isinstance(value, dict) else 'items'}")
-    return lines[:limit]
-
-
 def _draw(draw, figure, rec, out, where, **options) -> int:
+    from .figures import summary_lines
     from .recording import jsonable
     try:
         result = draw(rec, out, **options)

@@ -10,6 +10,7 @@ only through
 2. what the user names: ``"package.module:function"`` or ``"path/to/file.py:function"``.
 
 Nothing is imported until a figure is drawn.
+``summary_lines`` is the short text of a figure's numbers that ``plot`` and ``sweep --plot`` print.
 """
 from __future__ import annotations
 
@@ -67,3 +68,24 @@ def load_figure(name: str, where: str = "plot"):
     if not callable(fn):
         raise GraphError(f"figure '{name}' ({target}) is not a function", where)
     return fn
+
+
+def summary_lines(result: dict, limit: int = 24) -> list[str]:
+    """A short text summary of a figure's numbers: its ``table`` (columns, rows) if it has one,
+    else its top-level scalar values (everything else is in the JSON file)."""
+    table = result.get("table") if isinstance(result, dict) else None
+    if isinstance(table, dict) and table.get("columns") and isinstance(table.get("rows"), list):
+        cells = [[str(c) for c in table["columns"]]] + [[str(c) for c in row] for row in table["rows"][:limit]]
+        widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(len(cells[0]))]
+        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
+        lines.insert(1, "  ".join("-" * w for w in widths))
+        if len(table["rows"]) > limit:
+            lines.append(f"... {len(table['rows']) - limit} more rows")
+        return lines
+    lines = []
+    for key, value in (result or {}).items():
+        if isinstance(value, (int, float, str, bool)) or value is None:
+            lines.append(f"{key}: {value}")
+        elif isinstance(value, (list, dict)):
+            lines.append(f"{key}: {len(value)} {'entries' if isinstance(value, dict) else 'items'}")
+    return lines[:limit]
