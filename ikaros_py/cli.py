@@ -75,7 +75,12 @@ def cmd_run(args) -> int:
                    check_finite=args.check_finite, overwrite=args.overwrite)
         if args.checkpoint_every is not None:
             run.update(checkpoint_every=args.checkpoint_every, run_info=_run_info(args, graph, signals))
-        ticks = _run_served(rt, args, run) if args.serve else rt.run(args.ticks, speed=args.speed, **run)
+        if args.serve:
+            from .view.serve_run import run_served
+            ticks = run_served(rt, args.ticks, run, paused=args.paused, speed=args.speed, host=args.host,
+                               port=args.port, token=args.token)
+        else:
+            ticks = rt.run(args.ticks, speed=args.speed, **run)
         if args.save_state:
             rt.save_state(args.save_state)
     except BaseException:
@@ -199,31 +204,6 @@ def _cmd_resume(args) -> int:
         print(f"ran {ticks} more ticks; the recording in {run_dir} holds {load_recording(run_dir).ticks}",
               file=sys.stderr)
     return EXIT_OK
-
-
-def _run_served(rt, args, run: dict) -> int:
-    """run --serve: the page steers the run; after the last tick it stays up until Stop or Ctrl-C."""
-    from .view.bridge import LiveBridge
-    from .view.server import PageServer
-    bridge = LiveBridge(rt, paused=args.paused, realtime=True, speed=args.speed)
-    server = PageServer(bridge, args.host, args.port, args.token)
-    server.start()
-    print(f"live page: {server.url}", flush=True)
-    try:
-        ticks = rt.run(args.ticks, controller=bridge, **run)
-        ended = rt.clock.stop_reason or bridge.stop_reason or "all ticks run"
-        bridge.finish(ended)
-        if bridge.stop_reason is None:
-            print(f"the run has ended ({ended}); the page stays up until Stop or Ctrl-C", file=sys.stderr, flush=True)
-            try:
-                bridge.wait_for_stop()
-            except KeyboardInterrupt:
-                pass
-        return ticks
-    finally:
-        if not bridge.finished:
-            bridge.finish("failed")
-        server.close()
 
 
 def cmd_view(args) -> int:
