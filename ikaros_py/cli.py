@@ -75,7 +75,12 @@ def cmd_run(args) -> int:
                    check_finite=args.check_finite, overwrite=args.overwrite)
         if args.checkpoint_every is not None:
             run.update(checkpoint_every=args.checkpoint_every, run_info=_run_info(args, graph, signals))
-        ticks = _run_served(rt, args, run) if args.serve else rt.run(args.ticks, speed=args.speed, **run)
+        if args.serve:
+            from .view.serve_run import run_served
+            ticks = run_served(rt, args.ticks, run, paused=args.paused, speed=args.speed, host=args.host,
+                               port=args.port, token=args.token)
+        else:
+            ticks = rt.run(args.ticks, speed=args.speed, **run)
         if args.save_state:
             rt.save_state(args.save_state)
     except BaseException:
@@ -201,31 +206,6 @@ def _cmd_resume(args) -> int:
     return EXIT_OK
 
 
-def _run_served(rt, args, run: dict) -> int:
-    """run --serve: the page steers the run; after the last tick it stays up until Stop or Ctrl-C."""
-    from .view.bridge import LiveBridge
-    from .view.server import PageServer
-    bridge = LiveBridge(rt, paused=args.paused, realtime=True, speed=args.speed)
-    server = PageServer(bridge, args.host, args.port, args.token)
-    server.start()
-    print(f"live page: {server.url}", flush=True)
-    try:
-        ticks = rt.run(args.ticks, controller=bridge, **run)
-        ended = rt.clock.stop_reason or bridge.stop_reason or "all ticks run"
-        bridge.finish(ended)
-        if bridge.stop_reason is None:
-            print(f"the run has ended ({ended}); the page stays up until Stop or Ctrl-C", file=sys.stderr, flush=True)
-            try:
-                bridge.wait_for_stop()
-            except KeyboardInterrupt:
-                pass
-        return ticks
-    finally:
-        if not bridge.finished:
-            bridge.finish("failed")
-        server.close()
-
-
 def cmd_view(args) -> int:
     from .view.recording_view import ReplaySource
     from .view.server import PageServer
@@ -278,62 +258,8 @@ def cmd_modules(args) -> int:
     return EXIT_OK
 
 
-def describe_class(cls) -> str:
-    lines = [f"{cls.__name__}", ""]
-    doc = (cls.__doc__ or "").strip()
-    if doc:
-        lines += ["  " + line.strip() for line in doc.splitlines()] + [""]
-    if cls.inputs:
-        lines.append("inputs:")
-        for name, p in cls.inputs.items():
-            dtype = f" {p.dtype}" if p.dtype else ""
-            opt = " (optional)" if p.optional else ""
-            lines.append(f"  {name:18s} {p.describe_shape()}{dtype}{opt}  {p.doc}")
-    if cls.outputs:
-        lines.append("outputs:")
-        for name, p in cls.outputs.items():
-            lines.append(f"  {name:18s} {p.describe_shape()} {p.dtype}  {p.doc}")
-    if cls.parameters:
-        lines.append("parameters:")
-        for name, p in cls.parameters.items():
-            default = "(required)" if p.required else f"= {p.default!r}" if not hasattr(p.default, "tolist") \
-                else f"= {p.default.tolist()!r}"
-            lines.append(f"  {name:18s} {p.describe_type():12s} {default}  {p.doc}")
-    from .module import declared_state
-    held = declared_state(cls)
-    if held:
-        lines.append("state (saved with --save-state and checkpoints, besides outputs and rng):")
-        for name, p in held.items():
-            lines.append(f"  {name:18s} {p.doc}")
-    return "\n".join(lines)
-
-
-def describe_markdown(cls, origin: str) -> str:
-    """The same as describe_class, as a Markdown section (for docs/modules.md)."""
-    def esc(text):
-        return str(text).replace("|", "\\|")
-    lines = [f"## {cls.__name__}", "", f"`{origin}`", ""]
-    doc = (cls.__doc__ or "").strip()
-    if doc:
-        lines += [" ".join(line.strip() for line in doc.splitlines()), ""]
-    for title, table in (("Inputs", cls.inputs), ("Outputs", cls.outputs)):
-        if table:
-            lines += [f"| {title.lower()[:-1]} | shape | dtype | |", "|---|---|---|---|"]
-            for name, p in table.items():
-                extra = " (optional)" if getattr(p, "optional", False) else ""
-                extra += " (multiple)" if getattr(p, "multiple", False) else ""
-                lines.append(f"| `{name}`{extra} | {esc(p.describe_shape())} | {p.dtype or 'from source'} | {esc(p.doc)} |")
-            lines.append("")
-    if cls.parameters:
-        lines += ["| parameter | type | default | |", "|---|---|---|---|"]
-        for name, p in cls.parameters.items():
-            default = "required" if p.required else (p.default.tolist() if hasattr(p.default, "tolist") else p.default)
-            lines.append(f"| `{name}` | {esc(p.describe_type())} | `{esc(default)}` | {esc(p.doc)} |")
-        lines.append("")
-    return "\n".join(lines)
-
-
 def cmd_describe(args) -> int:
+    from .class_docs import describe_class, describe_markdown
     from .plugins import Registry
     reg = Registry()
     for spec in args.plugin or []:
@@ -438,28 +364,8 @@ def _figure_list() -> str:
     return "\n".join(lines) + "\n"
 
 
-def summary_lines(result: dict, limit: int = 24) -> list[str]:
-    """A short text summary of a figure's numbers: its ``table`` (columns, rows) if it has one,
-    else its top-level scalar values (everything else is in the JSON file)."""
-    table = result.get("table") if isinstance(result, dict) else None
-    if isinstance(table, dict) and table.get("columns") and isinstance(table.get("rows"), list):
-        cells = [[str(c) for c in table["columns"]]] + [[str(c) for c in row] for row in table["rows"][:limit]]
-        widths = [max(len(r[i]) for r in cells if i < len(r)) for i in range(len(cells[0]))]
-        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in cells]
-        lines.insert(1, "  ".join("-" * w for w in widths))
-        if len(table["rows"]) > limit:
-            lines.append(f"... {len(table['rows']) - limit} more rows")
-        return lines
-    lines = []
-    for key, value in (result or {}).items():
-        if isinstance(value, (int, float, str, bool)) or value is None:
-            lines.append(f"{key}: {value}")
-        elif isinstance(value, (list, dict)):
-            lines.append(f"{key}: {len(value)} {'entries' if isinstance(value, dict) else 'items'}")
-    return lines[:limit]
-
-
 def _draw(draw, figure, rec, out, where, **options) -> int:
+    from .figures import summary_lines
     from .recording import jsonable
     try:
         result = draw(rec, out, **options)
