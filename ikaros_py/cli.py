@@ -330,6 +330,12 @@ def describe_markdown(cls, origin: str) -> str:
             default = "required" if p.required else (p.default.tolist() if hasattr(p.default, "tolist") else p.default)
             lines.append(f"| `{name}` | {esc(p.describe_type())} | `{esc(default)}` | {esc(p.doc)} |")
         lines.append("")
+    from .module import declared_state
+    held = declared_state(cls)
+    if held:                  # as describe_class: what --save-state and checkpoints keep
+        lines += ["| state (saved with --save-state and checkpoints, besides outputs and rng) | |", "|---|---|"]
+        lines += [f"| `{name}` | {esc(p.doc)} |" for name, p in held.items()]
+        lines.append("")
     return "\n".join(lines)
 
 

@@ -12,6 +12,9 @@ memory, nothing of the world) is then carried into a new run with another seed:
     fast as failed trials pile up on top of the successes of ten laps).
 
     python -m ikaros_paper.relearn experiments/relearn.yaml -o runs/relearn.md
+    python -m ikaros_paper.relearn experiments/relearn.yaml --forget 0.9 --out runs/relearn_f09
+
+``--forget F`` gives every scout's tracker the forgetting rule (AttentiveTracker ``forget``).
 """
 from __future__ import annotations
 
@@ -54,6 +57,8 @@ def load_spec(path) -> dict:
 def _graph(spec, moved: bool):
     from ikaros_py import load_graph
     overrides = {"obstacles": json.dumps(spec["moved_obstacles"])} if moved else {}
+    if spec.get("forget", 1.0) != 1.0:        # --forget: every scout's tracker, in training and test
+        overrides.update({f"{s}.attentive_tracker.forget": str(spec["forget"]) for s in SCOUTS})
     return load_graph(spec["graph"], overrides=overrides)
 
 
@@ -70,21 +75,26 @@ def _memories(rt) -> list[dict]:
     out = []
     for s in SCOUTS:
         mem = rt.built.modules[f"{s}.attentive_tracker"].memory
-        out.append({k: getattr(mem, k).copy() for k in ("used", "created", "trials", "successes", "p")})
+        out.append({k: getattr(mem, k).copy() for k in ("used", "created", "trials", "successes", "count", "p")})
+        out[-1]["forget"] = mem.forget
     return out
 
 
 def _stale(before: list[dict], after: list[dict]) -> dict:
-    """The learned associations that only failed in the new run (trials gained, no success):
+    """The learned associations that only failed in the new run (no success, p lower):
     the outcomes the world no longer has.  Their number (summed over the scouts), the failed
     trials they took, and their mean p when loaded and at the end."""
     n = failed = 0
     p0, p1 = [], []
     for b, a in zip(before, after):
         same = b["used"] & a["used"] & (b["created"] == a["created"])     # the same entry, not a reused slot
-        gone = same & (a["trials"] > b["trials"]) & (a["successes"] == b["successes"])
+        # count grows with successes only; with no success, each failure lowers p
+        gone = same & (a["count"] == b["count"]) & (a["p"] < b["p"])
         n += int(gone.sum())
-        failed += int((a["trials"] - b["trials"])[gone].sum())
+        if a["forget"] == 1.0:
+            failed += int((a["trials"] - b["trials"])[gone].sum())
+        else:                                  # each failure multiplied successes by forget
+            failed += int(np.round(np.log(a["successes"][gone] / b["successes"][gone]) / np.log(a["forget"])).sum())
         p0 += b["p"][gone].tolist()
         p1 += a["p"][gone].tolist()
     nan = float("nan")
@@ -172,7 +182,8 @@ def report(spec: dict, results: list[dict]) -> str:
         "## Learn, then change the world (issue 19)", "",
         f"Made by `python -m ikaros_paper.relearn experiments/relearn.yaml`: {spec['seeds']} seeds; scouts trained "
         f"for {spec['train_ticks']} ticks (ten laps), their trackers' state carried into a new run with the seed "
-        f"+ {spec['seed_offset']} (`--load-only '*.attentive_tracker'`); error = mean over the four scouts of the "
+        f"+ {spec['seed_offset']} (`--load-only '*.attentive_tracker'`); AttentiveTracker forget = "
+        f"{spec.get('forget', 1.0)} (training and test); error = mean over the four scouts of the "
         "per-lap mean error (m, both guards). Mean ± sd over seeds.", "",
         "| measure | trained | fresh |", "|---|---|---|",
         f"| (a) same arena, first-lap error | {_ms(first_t)} m | {_ms(first_f)} m |",
@@ -208,10 +219,16 @@ def main(argv=None) -> int:
     ap.add_argument("spec")
     ap.add_argument("--out", default="runs/relearn", help="work directory (states, recordings)")
     ap.add_argument("-o", "--output", help="markdown file (default: stdout)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, help="processes running the seeds")
+    ap.add_argument("--forget", type=float, default=1.0,
+                    help="every scout's AttentiveTracker forget (per resolved trial; 1: none, the default)")
     ap.add_argument("--report-only", action="store_true", help="only remake the report from OUT/results.json")
     args = ap.parse_args(argv)
     spec = load_spec(args.spec)
+    if not 0.0 < args.forget <= 1.0:
+        sys.stderr.write(f"--forget: must be in (0, 1], got {args.forget}\n")
+        return 2
+    spec["forget"] = args.forget
     if args.report_only:
         results = json.loads((Path(args.out) / "results.json").read_text())
     else:

@@ -47,6 +47,13 @@ most-tried of them (the disappearances seen there so far), so at a fork with 3:1
 outcomes p → 0.75 and 0.25 whatever the order the outcomes came in.  p is counted
 over resolved trials only, so a hidden target does not lower it while it may
 still reappear in time.
+
+Forgetting (``forget``, default 1: none).  Counted over every trial, p of an outcome that
+stopped happening (an opening that moved) falls as s / (t + f) with f failures after t
+trials: the longer it was learned, the slower, and while it is probable it is still
+predicted.  With ``forget`` < 1 each resolved trial of an association first multiplies
+its trials and successes by ``forget``, so p is a success rate over about the last
+1 / (1 − forget) trials; the counts are then floats (integers, as always, with 1).
 """
 from __future__ import annotations
 
@@ -54,7 +61,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import Parameter, State, Transient
+from ikaros_py import GraphError, Parameter, State, Transient
 from ikaros_py.flat import flat_view
 
 from .event_memory import EventMemory
@@ -106,6 +113,12 @@ class AttentiveTracker(TargetTracker):
                         doc="with anticipate: soonest, ticks an outcome stays the prediction after it is due "
                             "before the next one takes over (a target that is a little late is still looked "
                             "for there); 0: the next one at once", unit="ticks")
+    forget = Parameter(default=1.0, min=0.0, max=1.0,
+                       doc="forgetting of the associations' counts: each resolved trial (success or failure) "
+                           "first multiplies the association's trials and successes by this, so p weighs about "
+                           "the last 1/(1 - forget) trials and an outcome that stopped happening loses p faster; "
+                           "1: no forgetting, p over every trial since learning began (the paper)",
+                       unit="per resolved trial")
     continue_certainty = Parameter(default=True,
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")
@@ -125,7 +138,9 @@ class AttentiveTracker(TargetTracker):
 
     def init_tracker(self):
         n, cap = self.n, self.max_associations
-        self.memory = EventMemory(cap, self.matching_radius)
+        if not self.forget > 0.0:
+            raise GraphError(f"forget must be above 0 (1: no forgetting), got {self.forget}")
+        self.memory = EventMemory(cap, self.matching_radius, self.forget)
         self._wm = np.zeros((n, 2))              # working memory: the disappearance place …
         self._wm_active = np.zeros(n, bool)      # … while a disappearance waits for its reappearance
         self._pending = np.zeros((n, cap), bool)  # associations on trial for each hidden target
@@ -194,7 +209,7 @@ class AttentiveTracker(TargetTracker):
         # (the most-tried association there, this one included): none of them led
         # here, or it would have matched. So p = 1/trials, not 1, at a fork.
         mem.near_disappear(x, y, owner, out=self._siblings)
-        trials = int(np.max(mem.trials, where=self._siblings, initial=1))
+        trials = np.max(mem.trials, where=self._siblings, initial=1)   # int without forgetting
         np.any(self._pending, axis=0, out=self._protect)   # in use by other hidden targets
         for j in self._chosen:
             if j >= 0:

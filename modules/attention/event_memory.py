@@ -30,8 +30,9 @@ class EventMemory:
     - ``x, y``       where the target disappeared (running mean over the events)
     - ``x2, y2``     where it reappeared (running mean)
     - ``dt``         ticks from the last sighting to the reappearance (running mean)
-    - ``trials``     disappearances at ``x, y`` that were resolved for this entry
-    - ``successes``  those followed by a reappearance matching this entry in time
+    - ``trials``     disappearances at ``x, y`` that were resolved for this entry (each
+                     older one weighted by ``forget`` per later trial)
+    - ``successes``  those followed by a reappearance matching this entry in time (so weighted)
     - ``count``      events merged into the running means (equals ``successes``)
     - ``p``          successes / trials, the conditional probability of the paper
     - ``owner``      the target that created the entry (used with per-target learning)
@@ -51,13 +52,24 @@ class EventMemory:
         self.radius = float(radius)
         self._r2 = self.radius * self.radius
 
-    def __init__(self, capacity: int, radius: float):
+    def __init__(self, capacity: int, radius: float, forget: float = 1.0):
+        """``forget`` (0 < forget ≤ 1, per resolved trial): each resolved trial first multiplies
+        the entry's trials and successes by it, so p weighs the recent trials most (about the
+        last 1 / (1 − forget) of them).  1 (the default): no forgetting, integer counts, p =
+        successes / trials over every trial (the paper's estimate, bit for bit); below 1 the
+        two counts are floats."""
         if capacity < 1:
             raise ValueError("capacity must be at least 1")
+        if not 0.0 < forget <= 1.0:
+            raise ValueError("forget must be in (0, 1]")
         c = self.capacity = int(capacity)
+        self.forget = float(forget)
         self.set_radius(radius)
         self.x, self.y, self.x2, self.y2, self.dt, self.p = (np.zeros(c) for _ in range(6))
-        self.trials, self.successes, self.count = (np.zeros(c, np.int64) for _ in range(3))
+        # without forgetting the counts stay integers: the default is today's arithmetic exactly
+        counts = np.int64 if self.forget == 1.0 else np.float64
+        self.trials, self.successes = np.zeros(c, counts), np.zeros(c, counts)
+        self.count = np.zeros(c, np.int64)
         self.owner = np.full(c, -1, np.int64)
         self.created = np.zeros(c, np.int64)
         self.used = np.zeros(c, bool)
@@ -154,12 +166,18 @@ class EventMemory:
         self.x2[k] += rate * (x2 - self.x2[k])
         self.y2[k] += rate * (y2 - self.y2[k])
         self.dt[k] += rate * (dt - self.dt[k])
+        if self.forget != 1.0:                              # old trials fade before this one counts
+            self.trials[k] *= self.forget
+            self.successes[k] *= self.forget
         self.trials[k] += 1
         self.successes[k] += 1
         self.p[k] = self.successes[k] / self.trials[k]
 
     def fail(self, mask: np.ndarray) -> None:
         """A failed trial for every entry of ``mask`` (no matching reappearance)."""
+        if self.forget != 1.0:                              # in place: the arrays are shared
+            self.trials[mask] *= self.forget
+            self.successes[mask] *= self.forget
         self.trials[mask] += 1                              # in place: the arrays are shared
         self.p[self.used] = self.successes[self.used] / self.trials[self.used]
 
@@ -178,7 +196,7 @@ class EventMemory:
         else:
             k = self._victim(protect)
         self.x[k], self.y[k], self.x2[k], self.y2[k], self.dt[k] = x, y, x2, y2, dt
-        self.trials[k] = max(int(trials), 1)
+        self.trials[k] = max(int(trials), 1) if self.forget == 1.0 else max(float(trials), 1.0)
         self.successes[k] = self.count[k] = 1
         self.p[k] = 1.0 / self.trials[k]
         self.owner[k] = owner
@@ -193,7 +211,8 @@ class EventMemory:
             unprotected = self.used & ~protect
             if unprotected.any():
                 cand = unprotected
-        fewest = np.min(self.successes, where=cand, initial=np.iinfo(np.int64).max)
+        top = np.iinfo(np.int64).max if self.forget == 1.0 else np.inf
+        fewest = np.min(self.successes, where=cand, initial=top)
         return self._oldest((self.successes == fewest) & cand)
 
     # -- inspection ------------------------------------------------------------------
@@ -203,8 +222,12 @@ class EventMemory:
         rows.sort(key=lambda k: self.created[k])
         return [dict(index=k, x=float(self.x[k]), y=float(self.y[k]), x2=float(self.x2[k]),
                      y2=float(self.y2[k]), dt=float(self.dt[k]), p=float(self.p[k]),
-                     trials=int(self.trials[k]), successes=int(self.successes[k]),
+                     trials=self._n(self.trials[k]), successes=self._n(self.successes[k]),
                      count=int(self.count[k]), owner=int(self.owner[k])) for k in rows]
+
+    def _n(self, v):
+        """A count as a Python number: int without forgetting, float with it."""
+        return int(v) if self.forget == 1.0 else float(v)
 
     def __len__(self) -> int:
         return self.size

@@ -155,6 +155,18 @@ def test_module_reference_in_docs_is_up_to_date(capsys):
     assert "## AttentiveTracker" in shipped and "| `matching_radius` |" in shipped
 
 
+def test_describe_markdown_lists_declared_state_like_describe(capsys):
+    from ikaros_py.module import declared_state
+    from ikaros_py.plugins import Registry
+    assert main(["describe", "AttentiveTracker", "--markdown"]) == 0
+    md = capsys.readouterr().out
+    held = declared_state(Registry().get("AttentiveTracker"))
+    assert "| state (saved with --save-state and checkpoints" in md
+    for name, p in held.items():                   # every State attribute, with its doc
+        assert f"| `{name}` | {p.doc.replace('|', chr(92) + '|')} |" in md
+    assert "`memory`" in md and "`_wm`" in md
+
+
 def test_realtime_paces_ticks_to_tick_duration(write):
     import time
     g = write("g.yaml", "tick_duration: 0.05\nmodules:\n  c: {class: Counter}\n")

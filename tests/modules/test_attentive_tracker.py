@@ -443,3 +443,51 @@ def test_continue_certainty_false_is_the_papers_formula():
     out = feed(h, pos, cert)
     T = np.arange(1, 20)
     np.testing.assert_allclose(out["certainty"][5:24, 0], ALPHA ** np.minimum(T, 20 - T), rtol=1e-12)
+
+
+# -- forgetting (forget, issue 19) ------------------------------------------------------------------
+
+def _missed(h):
+    """One disappearance at START whose window (dt 20 x tolerance 2) passes: a failed trial."""
+    approach, _ = pass_(START, A)
+    pos = np.concatenate([approach[:5], np.full((70, 2), np.nan)])
+    return feed(h, pos, np.concatenate([np.ones(5), np.zeros(70)]))
+
+
+def test_forget_lowers_p_faster_after_failures():
+    f = 0.8
+    plain, forgetting = single(), single(forget=f)
+    for h in (plain, forgetting):
+        feed(h, *passes(*[(START, A)] * 4))                 # one association, 4 successes
+        _missed(h)
+        _missed(h)                                            # then two failed trials
+    # (the sighting after a miss, back at the approach, is an outcome of its own: look at START -> A)
+    a, b = ([r for r in h.module.associations() if r["x2"] == A[0]][0] for h in (plain, forgetting))
+    assert (a["trials"], a["successes"]) == (6, 4) and a["p"] == pytest.approx(4 / 6)
+    t = s = 1.0                                               # the first success creates it
+    for ok in (1, 1, 1, 0, 0):                                # each resolved trial: counts x f, then + 1
+        t, s = f * t + 1, f * s + ok
+    assert b["trials"] == pytest.approx(t) and b["successes"] == pytest.approx(s)
+    assert b["p"] == pytest.approx(s / t) and b["p"] < a["p"] - 0.05
+
+
+def test_forget_default_is_no_forgetting_with_integer_counts():
+    assert AttentiveTracker.parameters["forget"].default == 1.0
+    seq = passes((START, A), (START, B), (START, A), (START, A), (START, B))
+    outs = []
+    for params in ({}, {"forget": 1.0}, {"forget": 0.8}):
+        h = single(**params)
+        outs.append(feed(h, *seq))
+        outs[-1]["memory"] = h.module.memory
+    for k in OUTPUTS:
+        np.testing.assert_array_equal(outs[0][k], outs[1][k])
+    assert outs[0]["memory"].trials.dtype == np.int64 and outs[0]["memory"].successes.dtype == np.int64
+    assert [r["p"] for r in outs[0]["memory"].associations()] == pytest.approx([3 / 5, 2 / 5])
+    assert not np.array_equal(outs[0]["certainty"], outs[2]["certainty"])   # the comparison can tell
+
+
+def test_forget_must_be_above_zero():
+    with pytest.raises(GraphError, match="forget"):
+        single(forget=0.0)
+    with pytest.raises(GraphError, match="forget"):
+        single(forget=1.5)
