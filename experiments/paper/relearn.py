@@ -206,10 +206,13 @@ def report(spec: dict, results: list[dict]) -> str:
         f"scouts: {_ms([x['n'] for x in st_moved])} such associations per seed in the moved arena "
         f"({_ms([x['n'] for x in st_same])} in the same arena), taking {_ms([x['failed'] for x in st_moved])} "
         f"failed trials in {spec['moved_ticks']} ticks; their p fell from {_ms([x['p_before'] for x in st_moved])} "
-        f"to {_ms([x['p_after'] for x in st_moved])}. p = successes / trials counts every trial since the "
-        "training began, so a lost outcome's p falls as s / (t + f) with f failures: the longer it was "
-        "trained, the slower; while it is at least probable_fraction (0.5) of the best pending p it is still "
-        "among the outcomes predicted.", "",
+        f"to {_ms([x['p_after'] for x in st_moved])}. " + (
+            "p = successes / trials counts every trial since the training began, so a lost outcome's p falls "
+            "as s / (t + f) with f failures: the longer it was trained, the slower; while it is at least "
+            "probable_fraction (0.5) of the best pending p it is still among the outcomes predicted."
+            if spec.get("forget", 1.0) == 1.0 else
+            f"With forget = {spec['forget']} each resolved trial first multiplies the counts by it, so after f "
+            f"failures p = s·{spec['forget']}^f / t_f: a lost outcome fades whatever its training."), "",
     ]
     return "\n".join(lines)
 
