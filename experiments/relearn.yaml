@@ -1,4 +1,4 @@
-# Learn, then change the world (issue 19): scouts trained for ten laps carry their trackers'
+# Learn, then change the world: scouts trained for ten laps carry their trackers'
 # state into a new run (another seed), in the same arena and with the wall's middle opening
 # moved from x = 0 to x = 0.2 (walls [-0.4, 0.1] and [0.3, 0.4] instead of [-0.4, -0.1], [0.1, 0.4]).
 #   python -m ikaros_paper.relearn experiments/relearn.yaml -o runs/relearn.md

@@ -1,4 +1,4 @@
-"""Learn, then change the world (issue 19): what a trained scout carries into a new run.
+"""Learn, then change the world: what a trained scout carries into a new run.
 
 Scouts of graphs/multi_agent.yaml learn for ``train_ticks`` (ten laps of the guards); their
 trackers' state (``--load-only '*.attentive_tracker'``: the event memory and the working
@@ -179,7 +179,7 @@ def report(spec: dict, results: list[dict]) -> str:
     better = sum(a < b for a, b in zip(first_t, first_f))
     worse_late = sum(np.mean(t["per_lap"][4:10]) > np.mean(f["per_lap"][4:10]) for t, f in zip(moved_t, moved_f))
     lines = [
-        "## Learn, then change the world (issue 19)", "",
+        "## Learn, then change the world", "",
         f"Made by `python -m ikaros_paper.relearn experiments/relearn.yaml`: {spec['seeds']} seeds; scouts trained "
         f"for {spec['train_ticks']} ticks (ten laps), their trackers' state carried into a new run with the seed "
         f"+ {spec['seed_offset']} (`--load-only '*.attentive_tracker'`); AttentiveTracker forget = "

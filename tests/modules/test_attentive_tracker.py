@@ -445,7 +445,7 @@ def test_continue_certainty_false_is_the_papers_formula():
     np.testing.assert_allclose(out["certainty"][5:24, 0], ALPHA ** np.minimum(T, 20 - T), rtol=1e-12)
 
 
-# -- forgetting (forget, issue 19) ------------------------------------------------------------------
+# -- forgetting (forget) --------------------------------------------------------------------------
 
 def _missed(h):
     """One disappearance at START whose window (dt 20 x tolerance 2) passes: a failed trial."""
