@@ -53,4 +53,5 @@ CATALOG = {
     "ikaros.Logger": "ikaros_py.modules.ikaros.logger:Logger",
     "ikaros.OutputFile": "ikaros_py.modules.ikaros.output_file:OutputFile",
     "ikaros.InputFile": "ikaros_py.modules.ikaros.input_file:InputFile",
+    "ikaros.Module": "ikaros_py.modules.ikaros.empty_module:Module",
 }

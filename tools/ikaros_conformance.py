@@ -8,8 +8,9 @@ judges it, from the root group's attributes: the exit code must be ``expected_ex
 (default 0; our 2 for bad input counts as agreeing with Ikaros's 1), every text of
 ``expected_output_contains`` (``||``-separated) must be in stdout+stderr, none of
 ``expected_output_not_contains``, ``expected_output_once``/``_twice`` exactly 1/2 times.
-The run is ``stop`` ticks (kernel_test.py passes ``-s0`` when there is no ``stop``: set up,
-no tick).
+Each file runs through ikaros-py's Ikaros command line (``ikaros_py/ikaros_cli.py``) with the
+arguments kernel_test.py gives the binary: ``[cli_args...] -b FILE``, ``-s0`` first when the
+root has no ``stop`` (set up, no tick), ``${TEST_DIR}`` in cli_args the file's folder.
 
 A file is *unsupported* (not run, the reason given) when it needs what ikaros-py does not
 provide: a module class it lacks (Ikaros's test modules), the web UI (``http_requests``,
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -114,27 +116,25 @@ def judge(root, code: int, output: str) -> tuple[bool, str]:
     return True, ""
 
 
-def run_one(path: str, ticks: int) -> int:
-    """The batch run of one file, as ``ikaros -b -sN`` would do it: exit 2 with one
-    located line for bad input, 1 for a failing module."""
-    from ikaros_py.errors import GraphError, RunError
-    from ikaros_py.graph import load_graph
-    from ikaros_py.runtime import Runtime
-    try:
-        graph = load_graph(path)
-        rt = Runtime(graph)
-        if ticks > 0:
-            rt.run(ticks=ticks)
-    except GraphError as exc:
-        sys.stdout.flush()
-        print(str(exc), file=sys.stderr)
-        return 2
-    except RunError as exc:
-        sys.stdout.flush()
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+def ikaros_argv(path: Path, root) -> list:
+    """The command line kernel_test.py gives the Ikaros binary for this file (without the binary):
+    ``[cli_args...] -b FILE``, with ``-s0`` first when the root has no ``stop``."""
+    argv = ["-b", str(path)]
+    cli_args = root.attrs.get("cli_args")
+    if cli_args is not None:
+        argv[0:0] = [a.replace("${TEST_DIR}", str(path.parent)) for a in shlex.split(cli_args)]
+    if root.attrs.get("stop") is None:
+        argv.insert(0, "-s0")
+    return argv
+
+
+def run_one(argv: list) -> int:
+    """Run ikaros-py's Ikaros command line (``ikaros_py/ikaros_cli.py``) on ``argv``, as the
+    binary would be run: exit 2 with one located line for bad input, 1 for a failing module."""
+    from ikaros_py import ikaros_cli
+    code = ikaros_cli.main(argv)
     sys.stdout.flush()
-    return 0
+    return code
 
 
 def main(argv=None) -> int:
@@ -144,10 +144,10 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds a file may run (default 60)")
     ap.add_argument("--only", nargs="*", default=None, help="run only these file names")
     ap.add_argument("--verbose", action="store_true", help="print the output of failing files")
-    ap.add_argument("--run-one", nargs=2, metavar=("FILE", "TICKS"), help=argparse.SUPPRESS)
+    ap.add_argument("--run-one", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.run_one:
-        return run_one(args.run_one[0], int(args.run_one[1]))
+    if args.run_one is not None:
+        return run_one(args.run_one)
     if not args.dir:
         ap.error("give DIR")
 
@@ -176,11 +176,9 @@ def main(argv=None) -> int:
             results.append({"file": path.name, "result": "UNSUPPORTED", "why": why})
             print(f"UNSUPPORTED  {path.name}  ({why})", flush=True)
             continue
-        stop = root.attrs.get("stop", "").strip()
-        ticks = int(stop) if stop.lstrip("+").isdigit() else 0
         try:
-            proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--run-one", str(path),
-                                   str(ticks)], capture_output=True, text=True, timeout=args.timeout,
+            proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--run-one",
+                                   *ikaros_argv(path, root)], capture_output=True, text=True, timeout=args.timeout,
                                   cwd=str(path.parent))
             code, output = proc.returncode, proc.stdout + proc.stderr
         except subprocess.TimeoutExpired:

@@ -10,7 +10,7 @@ PREFIX = "ikaros."
 
 NAMES = ("Constant", "Print", "Add", "Subtract", "Multiply", "Divide", "Scale", "Sum", "Average", "Max",
          "Min", "Integrator", "TimeSeries", "FunctionGenerator", "Randomizer", "Noise", "Threshold",
-         "Logger", "OutputFile", "InputFile")
+         "Logger", "OutputFile", "InputFile", "Module")
 
 
 def ikaros_class(name: str) -> str | None:

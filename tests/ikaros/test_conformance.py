@@ -31,10 +31,9 @@ def _tool():
 def _run(tool, path):
     from ikaros_py.graph.ikg import parse_xml
     root = parse_xml(path.read_text(), str(path))
-    stop = root.attrs.get("stop", "0")
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = tool.run_one(str(path), int(stop))
+        code = tool.run_one(tool.ikaros_argv(path, root))
     return root, code, out.getvalue(), err.getvalue()
 
 
@@ -114,3 +113,26 @@ def test_judge_follows_kernel_test():
     assert not tool.judge(Root(expected_output_not_contains="x"), 0, "x")[0]
     assert tool.judge(Root(expected_output_once="x"), 0, "x y")[0]
     assert not tool.judge(Root(expected_output_twice="x"), 0, "x")[0]
+
+
+def test_tool_runs_files_through_the_ikaros_command_line(tmp_path, capsys):
+    """The tool runs what kernel_test.py runs (``[cli_args] -b FILE``, ``-s0`` without a
+    ``stop``) through ikaros_cli: the root's ``info="true"`` listing is in the output."""
+    tool = _tool()
+    (tmp_path / "test_a_info.ikg").write_text(
+        '<group name="Top" info="true" stop="0" expected_output_contains="Top.K.data: [[4, 5], [6, 0]]">'
+        '<module class="Constant" name="K" data="4, 5; 6" /></group>')
+    (tmp_path / "test_b_no_info.ikg").write_text(
+        '<group name="Top" stop="0" expected_output_contains="Top.K.data:">'
+        '<module class="Constant" name="K" data="4, 5; 6" /></group>')
+    code = tool.main([str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "PASS  test_a_info.ikg" in out
+    assert "FAIL  test_b_no_info.ikg  (missing output: Top.K.data:)" in out
+    assert code == 1
+
+    from ikaros_py.graph.ikg import parse_xml
+    path = tmp_path / "x.ikg"
+    assert tool.ikaros_argv(path, parse_xml('<group name="R" />', "x")) == ["-s0", "-b", str(path)]
+    root = parse_xml('<group name="R" stop="3" cli_args="-d 0.5 -u${TEST_DIR}/out" />', "x")
+    assert tool.ikaros_argv(path, root) == ["-d", "0.5", f"-u{tmp_path}/out", "-b", str(path)]

@@ -105,3 +105,24 @@ def test_info_lists_parameters_as_ikaros_and_stop_0_sets_up_only(tmp_path):
     assert proc.returncode == 0, proc.stderr
     # ragged rows padded with 0, as Ikaros's ListParameters prints them; no tick runs (no Print output)
     assert proc.stdout == "\nParameters:\n\tTop.C.data: [[1, 2], [3, 0]]\n\tTop.S.factor: 0.5\n"
+
+
+def test_bare_module_class_is_a_no_op_module_as_in_ikaros(tmp_path):
+    """``class="Module"`` (directly or through ``@attr``) sets up and ticks doing nothing, as the
+    Ikaros binary does; a connection into it is an error (it has no ports)."""
+    path = tmp_path / "empty.ikg"
+    path.write_text('<group name="Top" stop="2" kind="Module">'
+                    '<module class="Module" name="E" data="1" />'
+                    '<module class="@kind" name="F" />'
+                    '<module class="Constant" name="C" data="7" /><module class="Print" name="P" />'
+                    '<connection source="C.OUTPUT" target="P.INPUT" /></group>')
+    proc = ikaros_py("-b", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("INPUT = ") == 2 and "INPUT = {7}" in proc.stdout      # two ticks ran
+    bad = tmp_path / "bad.ikg"
+    bad.write_text('<group name="Top" stop="1"><module class="Module" name="E" />'
+                   '<module class="Constant" name="C" data="7" />'
+                   '<connection source="C.OUTPUT" target="E.INPUT" /></group>')
+    proc = ikaros_py("-b", str(bad))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith(f"{bad}:") and "unknown input 'INPUT'" in proc.stderr
