@@ -22,6 +22,7 @@ Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad 
 """
 from __future__ import annotations
 
+import math
 import sys
 import warnings
 from dataclasses import dataclass, field
@@ -82,7 +83,11 @@ def parse(argv) -> IkarosArgs:
             name, _, value = s.partition("=")
             if not name:
                 raise GraphError(f"'{s}': an assignment needs a name (name=value)", "command line")
-            out.assignments[name] = value.strip('"')
+            value = value.strip('"')
+            if not value and any(long == name and takes for long, takes, _ in OPTIONS.values()):
+                # Ikaros's options.h: an option set by name needs a value (its message)
+                raise GraphError(f'Command-line option "{name}" requires a non-empty value', "command line")
+            out.assignments[name] = value
         elif s.startswith("-") and len(s) > 1:
             key = s[1]
             if key not in OPTIONS:
@@ -170,10 +175,15 @@ def _run(args: IkarosArgs) -> int:
     port = _int_option(args, "w", 0, 65535)
     overrides = dict(args.assignments)
     if "d" in args.options:
+        text = str(args.options["d"])
         try:
-            overrides["tick_duration"] = float(args.options["d"])
+            seconds = float(text)
         except ValueError:
-            raise GraphError(f"-d{args.options['d']}: expected a number of seconds", "command line") from None
+            seconds = math.nan
+        if not (math.isfinite(seconds) and seconds > 0):         # Ikaros's parse_tick_duration and its message
+            raise GraphError(f'Invalid tick duration "{text}". Expected a finite positive number of seconds.',
+                             "command line")
+        overrides["tick_duration"] = seconds
     graph = load_graph(args.file, overrides=overrides)
     if stop is None or stop < 0:            # the root's stop: 0 sets up only, -1 (or none) runs on
         root_stop = getattr(graph, "ikaros_stop", -1)

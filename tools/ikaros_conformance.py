@@ -15,7 +15,9 @@ root has no ``stop`` (set up, no tick), ``${TEST_DIR}`` in cli_args the file's f
 A file is *unsupported* (not run, the reason given) when it needs what ikaros-py does not
 provide: a module class it lacks (Ikaros's test modules), the web UI (``http_requests``,
 ``webui_port``), command-line options (``cli_args``), checks on written files
-(``expected_file_*``, ``initial_file``), or a run without end (``stop="-1"``).
+(``expected_file_*``, ``initial_file``), Ikaros's persistent state or user-data folder
+(``-L``/``-W``/``-u`` in ``cli_args``), Ikaros's check sum (``Check Sum`` expected in the
+output), or a run without end (``stop="-1"``).
 
 Per file: ``PASS`` / ``FAIL`` (and why) / ``UNSUPPORTED`` (and why); then the counts.
 Exit status 0 when no file fails.
@@ -32,7 +34,6 @@ from pathlib import Path
 UNSUPPORTED_ATTRS = {
     "http_requests": "needs the Ikaros web UI (http_requests)",
     "webui_port": "needs the Ikaros web UI (webui_port)",
-    "cli_args": "needs Ikaros command-line options (cli_args)",
     "expected_file_exists": "checks files the run writes (expected_file_exists)",
     "expected_file_not_exists": "checks files the run writes (expected_file_not_exists)",
     "expected_files_identical": "checks files the run writes (expected_files_identical)",
@@ -84,6 +85,15 @@ def unsupported_reason(path: Path, root, registry) -> str | None:
     for attr, why in UNSUPPORTED_ATTRS.items():
         if attr in root.attrs:
             return why
+    args = shlex.split(root.attrs.get("cli_args", ""))
+    state = [a for a in args if a[:2] in ("-L", "-W")]
+    if state:
+        return f"needs Ikaros's persistent state files ({state[0][:2]} in cli_args)"
+    if any(a.startswith("-u") for a in args):      # Ikaros's user-data folder (files read there); ours: the record
+        return "needs Ikaros's user-data folder (-u in cli_args)"
+    expected = " ".join(root.attrs.get(k, "") for k in ("expected_output_contains", "expected_output_once"))
+    if "Check Sum" in expected:
+        return "needs Ikaros's check sum of all parameters (check_sum)"
     if root.attrs.get("stop", "").strip() == "-1":
         return "runs until stopped (stop=-1)"
     missing = []

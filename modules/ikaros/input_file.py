@@ -93,7 +93,7 @@ def read_records(path: str, fmt: str = "auto", delimiter: str = "", header: bool
                 a = np.asarray([np.nan if v is None else v for v in np.ravel(np.array(o[k], dtype=object))],
                                dtype=np.float32)
                 if a.size != int(np.prod(shape)):
-                    raise ValueError(f"record {i + 1}: field '{k}' does not match its first shape")
+                    raise ValueError(f'record {i + 1}: field "{k}" does not match its initial shape')
                 vals.extend(a.tolist())
             rows.append(vals)
         return fields, np.asarray(rows, np.float32)

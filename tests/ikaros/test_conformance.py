@@ -136,3 +136,17 @@ def test_tool_runs_files_through_the_ikaros_command_line(tmp_path, capsys):
     assert tool.ikaros_argv(path, parse_xml('<group name="R" />', "x")) == ["-s0", "-b", str(path)]
     root = parse_xml('<group name="R" stop="3" cli_args="-d 0.5 -u${TEST_DIR}/out" />', "x")
     assert tool.ikaros_argv(path, root) == ["-d", "0.5", f"-u{tmp_path}/out", "-b", str(path)]
+
+
+def test_cli_args_run_unless_they_need_what_ikaros_py_lacks(tmp_path, capsys):
+    (tmp_path / "test_a_d.ikg").write_text('<group name="A" cli_args="-d nan" expected_exit="1" '
+                                           'expected_output_contains="Invalid tick duration" />')
+    (tmp_path / "test_b_state.ikg").write_text('<group name="B" cli_args="-W/tmp/s.json" />')
+    (tmp_path / "test_c_user.ikg").write_text('<group name="C" cli_args="-u${TEST_DIR}" />')
+    (tmp_path / "test_d_sum.ikg").write_text('<group name="D" check_sum="5" expected_output_contains="Correct Check Sum: 5" />')
+    _tool().main([str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "PASS  test_a_d.ikg" in out
+    assert "UNSUPPORTED  test_b_state.ikg  (needs Ikaros's persistent state files (-W in cli_args))" in out
+    assert "UNSUPPORTED  test_c_user.ikg  (needs Ikaros's user-data folder (-u in cli_args))" in out
+    assert "UNSUPPORTED  test_d_sum.ikg  (needs Ikaros's check sum of all parameters (check_sum))" in out

@@ -126,3 +126,15 @@ def test_bare_module_class_is_a_no_op_module_as_in_ikaros(tmp_path):
     proc = ikaros_py("-b", str(bad))
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith(f"{bad}:") and "unknown input 'INPUT'" in proc.stderr
+
+
+def test_bad_tick_duration_and_empty_option_give_ikaros_s_messages(model):
+    for d in ("nan", "0", "-1", "x"):
+        proc = ikaros_py(f"-d{d}", "-b", str(model))
+        assert proc.returncode == 2
+        assert proc.stderr.strip() == (f'command line: Invalid tick duration "{d}". '
+                                       "Expected a finite positive number of seconds.")
+    proc = ikaros_py("user_data=", "-b", str(model))
+    assert proc.returncode == 2
+    assert 'Command-line option "user_data" requires a non-empty value' in proc.stderr
+    assert ikaros_py("-d0.5", "-s1", "-b", str(model)).returncode == 0
