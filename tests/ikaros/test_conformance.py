@@ -31,10 +31,9 @@ def _tool():
 def _run(tool, path):
     from ikaros_py.graph.ikg import parse_xml
     root = parse_xml(path.read_text(), str(path))
-    stop = root.attrs.get("stop", "0")
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = tool.run_one(str(path), int(stop))
+        code = tool.run_one(tool.ikaros_argv(path, root))
     return root, code, out.getvalue(), err.getvalue()
 
 
@@ -114,3 +113,40 @@ def test_judge_follows_kernel_test():
     assert not tool.judge(Root(expected_output_not_contains="x"), 0, "x")[0]
     assert tool.judge(Root(expected_output_once="x"), 0, "x y")[0]
     assert not tool.judge(Root(expected_output_twice="x"), 0, "x")[0]
+
+
+def test_tool_runs_files_through_the_ikaros_command_line(tmp_path, capsys):
+    """The tool runs what kernel_test.py runs (``[cli_args] -b FILE``, ``-s0`` without a
+    ``stop``) through ikaros_cli: the root's ``info="true"`` listing is in the output."""
+    tool = _tool()
+    (tmp_path / "test_a_info.ikg").write_text(
+        '<group name="Top" info="true" stop="0" expected_output_contains="Top.K.data: [[4, 5], [6, 0]]">'
+        '<module class="Constant" name="K" data="4, 5; 6" /></group>')
+    (tmp_path / "test_b_no_info.ikg").write_text(
+        '<group name="Top" stop="0" expected_output_contains="Top.K.data:">'
+        '<module class="Constant" name="K" data="4, 5; 6" /></group>')
+    code = tool.main([str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "PASS  test_a_info.ikg" in out
+    assert "FAIL  test_b_no_info.ikg  (missing output: Top.K.data:)" in out
+    assert code == 1
+
+    from ikaros_py.graph.ikg import parse_xml
+    path = tmp_path / "x.ikg"
+    assert tool.ikaros_argv(path, parse_xml('<group name="R" />', "x")) == ["-s0", "-b", str(path)]
+    root = parse_xml('<group name="R" stop="3" cli_args="-d 0.5 -u${TEST_DIR}/out" />', "x")
+    assert tool.ikaros_argv(path, root) == ["-d", "0.5", f"-u{tmp_path}/out", "-b", str(path)]
+
+
+def test_cli_args_run_unless_they_need_what_ikaros_py_lacks(tmp_path, capsys):
+    (tmp_path / "test_a_d.ikg").write_text('<group name="A" cli_args="-d nan" expected_exit="1" '
+                                           'expected_output_contains="Invalid tick duration" />')
+    (tmp_path / "test_b_state.ikg").write_text('<group name="B" cli_args="-W/tmp/s.json" />')
+    (tmp_path / "test_c_user.ikg").write_text('<group name="C" cli_args="-u${TEST_DIR}" />')
+    (tmp_path / "test_d_sum.ikg").write_text('<group name="D" check_sum="5" expected_output_contains="Correct Check Sum: 5" />')
+    _tool().main([str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "PASS  test_a_d.ikg" in out
+    assert "UNSUPPORTED  test_b_state.ikg  (needs Ikaros's persistent state files (-W in cli_args))" in out
+    assert "UNSUPPORTED  test_c_user.ikg  (needs Ikaros's user-data folder (-u in cli_args))" in out
+    assert "UNSUPPORTED  test_d_sum.ikg  (needs Ikaros's check sum of all parameters (check_sum))" in out
