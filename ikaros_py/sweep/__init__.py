@@ -56,10 +56,3 @@ from .spec import (_RESERVED, MAX_VARIANT_NAME, RESULTS_FILE, SCRATCH_DIR, SPEC_
                    override_where, runs_of)
 from .table import ID_COLUMNS, ResultsTable, _cell
 from .worker import _resume_from_checkpoint, _scratch_dir, clean_scratch, run_one
-
-# the names these had when the pools were called executors (the kernel's executor is the tick loop)
-EXECUTORS = POOLS
-LocalExecutor = LocalPool
-DaskExecutor = DaskPool
-check_executor = check_pool
-make_executor = make_pool
