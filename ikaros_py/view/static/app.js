@@ -944,7 +944,9 @@ function showMarks(st) {       // replay: where a parameter was edited, on the t
 }
 
 function showState(st) {
-  if (S.ended && st.state !== "stopped") return;   // a poll sent before the end, answered after it: older
+  // After the end only a later final state may change the page: a poll or the Stop answer sent
+  // before the loop's last tick and answered after another reply must not put an older tick back.
+  if (S.ended && (st.state !== "stopped" || st.tick < S.state.tick)) return;
   S.state = st;
   $("state").textContent = st.state;
   $("state").className = "badge state " + st.state;
