@@ -8,7 +8,7 @@ after.  ``tests/modules/test_reference_recordings.py`` replays the recorded inpu
 ``ModuleHarness`` (same class, parameters, seed and instance name, so the same ``rng``
 draws) and compares the outputs with the recorded ones (within 1e-9; integer-valued
 outputs identical).  If every module's inputs -> outputs is unchanged, so is the whole
-graph's recording, while modules outside the list (other helpers' work) may change
+graph's recording, while modules outside the list may change
 their behaviour without touching these files.
 
 The references are data made by a known version of the code: ``commit`` in each file's
