@@ -19,6 +19,10 @@ modules:
 connections:
   - {from: visual_filter.positions, to: attentive_tracker.positions}
   - {from: visual_filter.certainties, to: attentive_tracker.certainties}
+  # censored trials: the tracker asks whether a due reappearance's place is in view (watch), the
+  # filter answers on the next tick (observable); an outcome not looked at is no failed trial
+  - {from: attentive_tracker.watch, to: visual_filter.places, delay: 1}
+  - {from: visual_filter.observable, to: attentive_tracker.observable}
   - {from: attentive_tracker.attention, to: epistemic_action.attention}
   - {from: attentive_tracker.visible, to: epistemic_action.visible}
   - {from: attentive_tracker.certainty, to: epistemic_action.certainty}

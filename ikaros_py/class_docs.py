@@ -31,13 +31,19 @@ def describe_class(cls) -> str:
         for name, p in cls.parameters.items():
             default = "(required)" if p.required else f"= {p.default!r}" if not hasattr(p.default, "tolist") \
                 else f"= {p.default.tolist()!r}"
-            lines.append(f"  {name:18s} {p.describe_type():12s} {default}  {p.doc}")
+            lines.append(f"  {name:18s} {p.describe_type():12s} {default}{_when(p)}  {p.doc}")
     held = declared_state(cls)
     if held:
         lines.append("state (saved with --save-state and checkpoints, besides outputs and rng):")
         for name, p in held.items():
             lines.append(f"  {name:18s} {p.doc}")
     return "\n".join(lines)
+
+
+def _when(p) -> str:
+    """The defaults that follow another parameter (``default_when``), as `` (rules=paper: 0)``."""
+    return "".join(f" ({other}={value}: {d!r})" for other, table in p.default_when.items()
+                   for value, d in table.items())
 
 
 def describe_markdown(cls, origin: str) -> str:
@@ -60,7 +66,7 @@ def describe_markdown(cls, origin: str) -> str:
         lines += ["| parameter | type | default | |", "|---|---|---|---|"]
         for name, p in cls.parameters.items():
             default = "required" if p.required else (p.default.tolist() if hasattr(p.default, "tolist") else p.default)
-            lines.append(f"| `{name}` | {esc(p.describe_type())} | `{esc(default)}` | {esc(p.doc)} |")
+            lines.append(f"| `{name}` | {esc(p.describe_type())} | `{esc(default)}`{esc(_when(p))} | {esc(p.doc)} |")
         lines.append("")
     from .module import declared_state
     held = declared_state(cls)

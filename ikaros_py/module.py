@@ -246,6 +246,11 @@ class Module:
                 elif isinstance(value, Parameter):
                     params[key] = value
         cls.inputs, cls.outputs, cls.parameters = inputs, outputs, params
+        for key, p in params.items():
+            for other in p.default_when:
+                if other not in params or other == key:
+                    raise TypeError(f"{cls.__name__}.{key}: default_when names '{other}', which is not "
+                                    f"another parameter of the class")
 
     # Filled in by the builder; defaults make an unbuilt instance inspectable.
     name: str = "?"

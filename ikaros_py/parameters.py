@@ -108,12 +108,19 @@ class Parameter:
     ``POST /api/params``, :meth:`Runtime.set_params`): the new value is checked like
     ``--set``, stored between two ticks, and the module's ``parameters_changed(names)``
     is called so it can update what it derived from the value in ``init``.
+
+    ``default_when={"other": {value: default}}`` makes the default depend on another
+    parameter of the same module: while ``other`` has ``value`` and nothing (file, group
+    or ``--set``) set this parameter, it takes that default instead (a module's
+    ``rules: paper`` choosing the paper's value for each of its rules, say).  A value
+    set anywhere still wins.  The defaults are checked like any value when the class is
+    declared.
     """
 
     def __init__(self, default=REQUIRED, *, type: str | None = None, choices=None,
                  min=None, max=None, doc: str = "", items: str | None = None, shape=None,
                  unit: str | None = None, live: bool = False,
-                 allow_nonfinite: bool = False):
+                 allow_nonfinite: bool = False, default_when: dict | None = None):
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
@@ -142,6 +149,32 @@ class Parameter:
         self.default = REQUIRED
         if default is not REQUIRED:
             self.default = default if default is None else self.convert(default)
+        self.default_when = self._check_default_when(default_when)
+
+    def _check_default_when(self, default_when) -> dict:
+        """``default_when`` checked and converted: {other parameter: {its value: this default}}."""
+        if default_when is None:
+            return {}
+        if not isinstance(default_when, dict) or not all(
+                isinstance(k, str) and isinstance(v, dict) and v for k, v in default_when.items()):
+            raise TypeError(f"default_when= maps another parameter's name to {{its value: default}}, "
+                            f"got {default_when!r}")
+        try:
+            return {other: {value: (None if d is None and self.default is None else self.convert(d))
+                            for value, d in table.items()}
+                    for other, table in default_when.items()}
+        except ConversionError as exc:
+            raise TypeError(f"default_when= holds a default the parameter refuses: {exc}") from None
+
+    def default_for(self, values: dict):
+        """The default given the module's other parameter ``values`` (see ``default_when``)."""
+        for other, table in self.default_when.items():
+            try:
+                if values.get(other) in table:
+                    return table[values[other]]
+            except TypeError:           # an unhashable value (a list) selects no default
+                pass
+        return self.default
 
     def __set_name__(self, owner, name):
         self.name = name

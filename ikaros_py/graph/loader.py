@@ -535,6 +535,9 @@ class _Loader:
                 raise GraphError(f"{label}: parameter '{pname}' {exc}{shown}", where.file,
                                  _entry_line(raw, exc.index, where.line)) from None
             param_where[pname] = where
+        for pname, decl in cls.parameters.items():     # defaults that follow another parameter
+            if decl.default_when and pname not in param_where:
+                values[pname] = decl.default_for(values)
         for key in self.overrides:
             if key.startswith(full + ".") and key not in self.consumed:
                 param = key[len(full) + 1:]

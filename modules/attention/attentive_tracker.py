@@ -64,6 +64,7 @@ import numpy as np
 from ikaros_py import GraphError, Parameter, State, Transient
 from ikaros_py.flat import flat_view
 
+from ..rules import paper, rules_parameter
 from .event_memory import EventMemory
 from .tracker_ports import TargetTracker
 
@@ -94,8 +95,11 @@ class AttentiveTracker(TargetTracker):
     matching_radius = Parameter(default=40.0, min=0.0, live=True,
                                 doc="two events match when closer than this (same frame as the positions)",
                                 unit="px or m")
-    time_tolerance = Parameter(default=2.0, min=1.0,
-                               doc="a reappearance matches within [dt/tol, dt*tol] ticks; after dt*tol a failed trial")
+    rules = rules_parameter()
+    time_tolerance = Parameter(default=2.0, min=1.0, allow_nonfinite=True, default_when=paper(math.inf),
+                               doc="a reappearance matches an association within [dt/tol, dt*tol] ticks; after "
+                                   "dt*tol the trial is over (failed, if it was observed); paper: .inf, no window "
+                                   "(the paper matches events by place only)")
     generalize = Parameter(default="all", choices=["all", "per_target"],
                            doc="all: associations shared by every target (paper); per_target: each learns its own")
     max_associations = Parameter(default=64, min=1,
@@ -103,25 +107,43 @@ class AttentiveTracker(TargetTracker):
     fallback = Parameter(default="center", choices=["center", "last_seen"],
                          doc="focus with no visible target and no expectation: center, or where it disappeared")
     anticipate = Parameter(default="soonest", choices=["soonest", "most_probable"],
+                           default_when=paper("most_probable"),
                            doc="which of several outcomes of a disappearance predicts: soonest = the probable "
                                "ones in the order they are due, the next when one has passed; most_probable = "
                                "the paper's rule (a trap when the first-seen outcome is not the first to happen)")
     probable_fraction = Parameter(default=0.5, min=0.0, max=1.0,
                                   doc="with anticipate: soonest, an outcome is probable when its p is at least "
                                       "this fraction of the best pending p (1: only the most probable ones)")
-    overdue = Parameter(default=10, min=0,
+    overdue = Parameter(default=10, min=0, default_when=paper(0),
                         doc="with anticipate: soonest, ticks an outcome stays the prediction after it is due "
                             "before the next one takes over (a target that is a little late is still looked "
-                            "for there); 0: the next one at once", unit="ticks")
+                            "for there), and the ticks after it is due in which a look at its place makes its "
+                            "trial observed; 0: the next one at once", unit="ticks")
     forget = Parameter(default=1.0, min=0.0, max=1.0,
                        doc="forgetting of the associations' counts: each resolved trial (success or failure) "
                            "first multiplies the association's trials and successes by this, so p weighs about "
                            "the last 1/(1 - forget) trials and an outcome that stopped happening loses p faster; "
                            "1: no forgetting, p over every trial since learning began (the paper)",
                        unit="per resolved trial")
-    continue_certainty = Parameter(default=True,
+    continue_certainty = Parameter(default=True, default_when=paper(False),
                                    doc="while hidden, certainty falls from the last visible certainty (no jump "
                                        "up at the first hidden tick); false: the paper's formula, restarting at 1")
+    certainty_p = Parameter(default=True, default_when=paper(False),
+                            doc="a hidden target's certainty ends at the predicting association's p at the "
+                                "expected reappearance (p = 0.5 gives 0.5 there); false: the paper's "
+                                "c = alpha**min(T, |dt - T|), 1 at the reappearance, p kept apart (it still "
+                                "chooses the association)")
+    inherit_trials = Parameter(default=True, default_when=paper(False),
+                               doc="a new outcome of a disappearance place starts with as many trials as the "
+                                   "most-tried association there (so at a 3:1 fork p -> 0.75 / 0.25 whatever "
+                                   "came first); false: the paper, a new association starts at 1 of 1 (p = 1)")
+    count_unobserved = Parameter(default=False, default_when=paper(True),
+                                 doc="a trial whose expected place was not observable when the outcome was due "
+                                     "(input observable: in the visual field and in line of sight) counts as "
+                                     "failed, as every unmatched trial does in the paper; false: it is "
+                                     "unobserved and changes neither count (with observable unconnected every "
+                                     "place counts as observable)")
+
 
     memory = State(doc="the learned associations (EventMemory: places, dt, trials, successes, p)")
     _wm = State(doc="(n, 2) working memory: each target's disappearance place")
@@ -130,6 +152,10 @@ class AttentiveTracker(TargetTracker):
     _chosen = State(doc="(n,) the association predicting each hidden target (-1: none)")
     _c0 = State(doc="(n,) certainty at the last visible tick")
     _next_expiry = State(doc="per target: the earliest T at which a pending association expires")
+    _observed = State(doc="(n, capacity) a pending association's place was observable when it was due")
+    _counted = State(doc="(n, capacity) a failed trial of this disappearance was counted for the association")
+    _asked = State(doc="(n,) the association whose place `watch` asked about at the last tick (-1: none)")
+    _due = State(doc="per target: (due tick, association) of its pending associations, soonest first")
     _expired, _siblings, _protect, _window = (Transient(doc="scratch") for _ in range(4))
 
     def parameters_changed(self, names):
@@ -156,6 +182,17 @@ class AttentiveTracker(TargetTracker):
         # Pending rows and dt change only at events and expiries, which recompute it.
         self._next_expiry = [math.inf] * n
         self._window = np.zeros(cap)
+        # censored trials: only with an `observable` answer to ask (else every place counts as observable)
+        self._censor = not self.count_unobserved and self.is_connected("observable")
+        if self.is_connected("observable") and self.observable.shape != (n,):
+            raise GraphError(f"input 'observable' has shape {self.observable.shape}, expected ({n},): one "
+                             f"answer per target (VisualFilter.observable of the places in watch)")
+        if math.isnan(self.time_tolerance):
+            raise self.parameter_error("time_tolerance", "must be a number >= 1 (or .inf), got NaN")
+        self._observed = np.zeros((n, cap), bool)
+        self._counted = np.zeros((n, cap), bool)
+        self._asked = np.full(n, -1, np.int64)
+        self._due = [[] for _ in range(n)]
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         mem = self.memory
         self._f_dt, self._f_x2, self._f_y2, self._f_p = (flat_view(a) for a in (mem.dt, mem.x2, mem.y2, mem.p))
@@ -163,10 +200,17 @@ class AttentiveTracker(TargetTracker):
         self._f_pending = flat_view(self._pending)
         self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
         self._out_exp, self._out_tta = flat_view(self.expected_appearance), flat_view(self.time_to_appearance)
+        self._out_watch, self._f_observed = flat_view(self.watch), flat_view(self._observed)
+        self._f_asked = flat_view(self._asked)
+        self._in_observable = flat_view(self.observable) if self._censor else None
 
     def _update_expiry(self, i) -> None:
-        np.multiply(self.memory.dt, self.time_tolerance, out=self._window)   # as EventMemory.expired
+        with np.errstate(invalid="ignore"):       # 0 x inf in unused entries (rules: paper's .inf)
+            np.multiply(self.memory.dt, self.time_tolerance, out=self._window)   # as EventMemory.expired
         self._next_expiry[i] = float(np.min(self._window, where=self._pending[i], initial=np.inf))
+        if self._censor:                          # the ticks at which each pending outcome is due
+            dt = self.memory.dt
+            self._due[i] = sorted((math.ceil(dt[k]), int(k)) for k in np.flatnonzero(self._pending[i]))
 
     def associations(self) -> list[dict]:
         """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
@@ -179,6 +223,8 @@ class AttentiveTracker(TargetTracker):
         self._wm_active[i] = True
         row = self._pending[i]
         self.memory.near_disappear(x, y, i if self._per_target else -1, out=row)
+        self._observed[i] = False                 # a new trial for each of them
+        self._counted[i] = False
         self._chosen[i] = self._choose(row, self._T[i])
 
     def _choose(self, row, T) -> int:
@@ -198,7 +244,18 @@ class AttentiveTracker(TargetTracker):
         k = mem.find(x, y, x2, y2, dt, self.time_tolerance, owner)
         if k >= 0:
             row[k] = False
-        mem.fail(row)                             # the other pending outcomes did not happen
+        if self._censor:
+            # an outcome failed if its place was looked at when it was due (the target would have
+            # been seen there), or if it was not due yet when the target came back elsewhere (its
+            # fate is known: the next appearance was another one); one due while its place was out
+            # of sight may have happened unseen: that trial is unobserved.  (Leaving the second
+            # kind unobserved too, p conditional on "not back before", measured worse: scout 3's
+            # worst seed 1.79x the median against 1.09x, issue 22's note.)
+            failed = row & (self._observed[i] | (mem.dt > dt))
+            mem.fail(failed)
+            self._counted[i] |= failed
+        else:
+            mem.fail(row)                         # the other pending outcomes did not happen
         row[:] = False
         self._wm_active[i] = False
         self._chosen[i] = -1
@@ -209,7 +266,12 @@ class AttentiveTracker(TargetTracker):
         # (the most-tried association there, this one included): none of them led
         # here, or it would have matched. So p = 1/trials, not 1, at a fork.
         mem.near_disappear(x, y, owner, out=self._siblings)
-        trials = np.max(mem.trials, where=self._siblings, initial=1)   # int without forgetting
+        if not self.inherit_trials:
+            trials = 1
+        elif self._censor:                        # this disappearance, where a sibling did not count it
+            trials = np.max(mem.trials + ~self._counted[i], where=self._siblings, initial=1)
+        else:
+            trials = np.max(mem.trials, where=self._siblings, initial=1)
         np.any(self._pending, axis=0, out=self._protect)   # in use by other hidden targets
         for j in self._chosen:
             if j >= 0:
@@ -217,6 +279,8 @@ class AttentiveTracker(TargetTracker):
         k, evicted = mem.add(x, y, x2, y2, dt, i, trials, self._protect)
         if evicted:                               # a reused slot must not carry another target's state
             self._pending[:, k] = False
+            self._observed[:, k] = False
+            self._counted[:, k] = False
             self._chosen[self._chosen == k] = -1
 
     def _expire(self, i, T):
@@ -227,7 +291,12 @@ class AttentiveTracker(TargetTracker):
             return
         ex = self.memory.expired(T, self.time_tolerance, row, out=self._expired)
         if ex.any():
-            self.memory.fail(ex)
+            if self._censor:                      # unobserved: no count
+                failed = ex & self._observed[i]
+                self.memory.fail(failed)
+                self._counted[i] |= failed
+            else:
+                self.memory.fail(ex)
             np.logical_xor(row, ex, out=row)
             k = self._chosen[i]
             if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
@@ -236,6 +305,8 @@ class AttentiveTracker(TargetTracker):
 
     # -- the tick ----------------------------------------------------------------------
     def track(self):
+        if self._censor:
+            self._take_answers()
         disappeared, appeared = self._f_disappeared, self._f_appeared
         events = False
         for i in range(self.n):
@@ -249,7 +320,7 @@ class AttentiveTracker(TargetTracker):
             for i in range(self.n):
                 self._update_expiry(i)
         alpha, soonest, cap, overdue = self.alpha, self._soonest, self.max_associations, self.overdue
-        continue_certainty = self.continue_certainty
+        continue_certainty, end_at_p = self.continue_certainty, self.certainty_p
         mdt, mx2, my2, mp = self._f_dt, self._f_x2, self._f_y2, self._f_p
         pred, cert, exp, tta = self._out_pred, self._out_cert, self._out_exp, self._out_tta
         vis, ever_seen, T_of, pos, cert_in = self._f_vis, self._f_ever_seen, self._f_T, self._f_pos, self._f_cert
@@ -290,12 +361,45 @@ class AttentiveTracker(TargetTracker):
             exp[ix], exp[iy] = x2, y2
             # paper: certainty dips between the two events, back up at the expected reappearance;
             # it starts from the last visible certainty and ends at p (no jump at either end)
-            p = mp[k]
+            p = mp[k] if end_at_p else 1.0       # the certainty at the expected reappearance
             if T <= dt:
                 cert[i] = (c0 + u * (p - c0)) * alpha ** min(T, dt - T)
             else:
                 cert[i] = p * alpha ** (T - dt)
             tta[i] = max(dt - T, 0.0) if pending[i * cap + k] else -1.0
+        if self._censor:
+            self._ask()
+
+    # -- censored trials: was an outcome's place observable when it was due? -----------------
+    def _take_answers(self):
+        """Record the answers to last tick's questions (``observable`` for ``watch``)."""
+        answers, asked, observed, cap = self._in_observable, self._f_asked, self._f_observed, self.max_associations
+        for i in range(self.n):
+            k = asked[i]
+            if k >= 0 and answers[i] > 0.5:
+                observed[i * cap + k] = True
+
+    def _ask(self):
+        """``watch``: per hidden target, the place of the first pending outcome that is due at the
+        next tick (from its due tick to ``overdue`` ticks after) and not observed yet; else NaN."""
+        watch, asked, observed, cap, overdue = self._out_watch, self._f_asked, self._f_observed, \
+            self.max_associations, self.overdue
+        vis, T_of, mx2, my2 = self._f_vis, self._f_T, self._f_x2, self._f_y2
+        for i in range(self.n):
+            k = -1
+            if not vis[i]:
+                t = T_of[i] + 1
+                for due, j in self._due[i]:
+                    if due > t:
+                        break
+                    if t <= due + overdue and not observed[i * cap + j]:
+                        k = j
+                        break
+            asked[i] = k
+            if k >= 0:
+                watch[2 * i], watch[2 * i + 1] = mx2[k], my2[k]
+            else:
+                watch[2 * i] = watch[2 * i + 1] = math.nan
 
     def attend_hidden(self):
         vis, tta, chosen, mp = self._f_vis, self._out_tta, self._f_chosen, self._f_p

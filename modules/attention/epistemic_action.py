@@ -52,6 +52,7 @@ from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
 from ..geometry import triangle_sweep
+from ..rules import paper, rules_parameter
 from ..geometry import wrap_angle_scalar as wrap_angle
 
 __all__ = ["EpistemicAction", "Mode", "LeftTarget", "field_width", "TRACK", "ANTICIPATE", "LINGER",
@@ -202,14 +203,15 @@ class EpistemicAction(Module):
                      "exploring starts from it (else from the previous target_direction)")
 
     self_index = Parameter(type="int", doc="row of poses holding this scout's own position")
-    certainty_threshold = Parameter(default=1.0, min=0.0, max=1.0,
+    rules = rules_parameter()
+    certainty_threshold = Parameter(default=1.0, min=0.0, max=1.0, default_when=paper(0.5),
                                     doc="anticipate a hidden target whose certainty is at least this; 1 (default): "
                                         "only `lead` starts anticipation (certainty is high just after a "
                                         "disappearance too, and waiting at the reappearance place from then on "
                                         "hides the other targets); the paper's 'high certainty': e.g. 0.5")
-    lead = Parameter(default=10, min=0, unit="ticks",
+    lead = Parameter(default=10, min=0, unit="ticks", default_when=paper(0),
                      doc="ticks before an expected reappearance at which the head turns to its place "
-                         "whatever the certainty")
+                         "whatever the certainty; paper: 0, 'as soon as it is time for the agent to appear'")
     linger = Parameter(default=20, min=0, unit="ticks",
                        doc="ticks to keep looking where the last visible target vanished before exploring "
                            "(0: explore at once)")
@@ -224,16 +226,17 @@ class EpistemicAction(Module):
                          "(world frame, degrees counter-clockwise from +x); default: the scout's body heading poses[self_index, 2] at the "
                          "first tick (0 if poses has only x, y)")
     linger_unassociated = Parameter(default=True,
-                                    doc="linger only after a disappearance without an expectation (the "
-                                        "paper: 'if an unassociated event is triggered the system will focus "
-                                        "the attention where the target disappeared for a while'); false: "
-                                        "after every disappearance")
-    lean = Parameter(default=True,
+                                    doc="linger only after a disappearance without an expectation: the "
+                                        "paper's rule ('if an unassociated event is triggered the system will "
+                                        "focus the attention where the target disappeared for a while', and "
+                                        "anticipates where an associated one reappears); false: after every "
+                                        "disappearance")
+    lean = Parameter(default=True, default_when=paper(False),
                      doc="while tracking, lean toward a hidden target's due reappearance or predicted place as "
                          "far as the tracked target stays in the field (false: the paper, a visible target wins)")
     lean_margin = Parameter(default=5.0, min=0.0, unit="deg",
                             doc="degrees kept between the tracked target and the edge of the field when leaning")
-    leave = Parameter(default=True,
+    leave = Parameter(default=True, default_when=paper(False),
                       doc="with lean, while tracking: when a hidden target's reappearance is due within `lead` "
                           "ticks and does not fit in the field beside the tracked target, look at the "
                           "reappearance (a missed reappearance is never learned; the tracked target's course "
@@ -242,7 +245,7 @@ class EpistemicAction(Module):
                              doc="after leaving a tracked target for a due reappearance, look for it where it "
                                  "would be at its last velocity (mode 5; leaned toward while another target is "
                                  "tracked) for at most this many ticks, until it is seen again")
-    search = Parameter(default=True,
+    search = Parameter(default=True, default_when=paper(False),
                        doc="when nothing is visible or due, search around a hidden target's predicted direction "
                            "before sweeping (false: the paper's sweep)")
     min_distance = Parameter(default=1e-3, min=0.0, unit="m",

@@ -109,9 +109,10 @@ class EventMemory:
         """
         d_from = self._dist2(self.x, self.y, x, y)
         d_to = self._dist2(self.x2, self.y2, x2, y2)
-        m = ((d_from <= self._r2) & self._mine(owner) & (d_to <= self._r2)
-             & (self.dt * tolerance >= dt)                  # not later than dt × tolerance
-             & (self.dt / tolerance <= dt))                 # not earlier than dt / tolerance
+        with np.errstate(invalid="ignore"):                 # 0 x inf in unused entries (no window)
+            m = ((d_from <= self._r2) & self._mine(owner) & (d_to <= self._r2)
+                 & (self.dt * tolerance >= dt)              # not later than dt × tolerance
+                 & (self.dt / tolerance <= dt))             # not earlier than dt / tolerance
         if not m.any():
             return -1
         return int(np.argmin(np.where(m, d_to + d_from, np.inf)))
@@ -150,7 +151,8 @@ class EventMemory:
     def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray, out=None) -> np.ndarray:
         """Mask of ``pending`` entries whose time window (dt × tolerance) is over (written
         into ``out`` when given)."""
-        mask = (self.dt * tolerance < hidden_ticks) & pending
+        with np.errstate(invalid="ignore"):                 # 0 x inf in unused entries (no window)
+            mask = (self.dt * tolerance < hidden_ticks) & pending
         if out is None:
             return mask
         out[...] = mask

@@ -21,7 +21,7 @@ from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
-__all__ = ["TargetTracker", "n_targets"]
+__all__ = ["TargetTracker", "n_targets", "target_points", "target_values"]
 
 
 def n_targets(module) -> int:
@@ -31,12 +31,12 @@ def n_targets(module) -> int:
     return 1
 
 
-def _points(module):
+def target_points(module):
     """(n, 2), n = rows of positions or 1"""
     return (n_targets(module), 2)
 
 
-def _values(module):
+def target_values(module):
     """(n,), n = rows of positions or 1"""
     return (n_targets(module),)
 
@@ -62,14 +62,23 @@ class TargetTracker(Module):
     certainty_in = Input(name="certainty", optional=True,
                          doc="(1,) detection certainty of the single target (goes with position)")
 
-    prediction = Output(shape=_points, doc="expected target positions, same frame as the input positions")
-    certainty = Output(shape=_values, doc="certainty of each prediction, in [0, 1]")
+    prediction = Output(shape=target_points, doc="expected target positions, same frame as the input positions")
+    certainty = Output(shape=target_values, doc="certainty of each prediction, in [0, 1]")
     attention = Output(shape=(2,), doc="the overt attention focus, same frame as the input positions")
-    expected_appearance = Output(shape=_points,
+    expected_appearance = Output(shape=target_points,
                                  doc="where each target is expected to (re)appear; last seen place if no expectation")
-    time_to_appearance = Output(shape=_values,
+    time_to_appearance = Output(shape=target_values,
                                 doc="ticks until the expected reappearance (>= 0); -1 when visible or no expectation")
-    visible = Output(shape=_values, doc="1 while the target counts as visible (after hysteresis), else 0")
+    visible = Output(shape=target_values, doc="1 while the target counts as visible (after hysteresis), else 0")
+    observable = Input(shape=(None,), optional=True,
+                       doc="(n,) 1.0 where the place the tracker asked about at the last tick (output watch, through "
+                           "VisualFilter.places with delay: 1) is observable now: in the visual field and in "
+                           "line of sight; unconnected: every place is")
+    watch = Output(shape=target_points,
+                   doc="(n, 2) per target, a place whose observability the tracker wants to know at the next "
+                       "tick (AttentiveTracker: the expected place of a hidden target's outcome that is due); "
+                       "NaN when none (same frame as the positions). To VisualFilter.places, "
+                       "delay: 1")
 
     center = Parameter(default=[320.0, 240.0], type="list", items="float", shape=(2,),
                        doc="[x, y] fallback focus and prediction for never-seen targets (image centre of 640x480)",
@@ -124,6 +133,7 @@ class TargetTracker(Module):
         self.expected_appearance[...] = self._center
         self.time_to_appearance[...] = -1.0
         self.attention[...] = self._center       # the first focus
+        self.watch[...] = np.nan                 # no question (trackers that learn nothing ask none)
         # flat views for the per-tick work: a handful of targets is faster in plain Python
         # floats than in numpy calls (ikaros_py/flat.py); the arrays above stay the state
         self._in_pos, self._in_cert = flat_view(self._src_pos), flat_view(self._src_cert)

@@ -22,6 +22,8 @@ from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
+from ..rules import paper, rules_parameter
+
 __all__ = ["CooperativeFusion"]
 
 
@@ -80,7 +82,9 @@ class CooperativeFusion(Module):
                     doc="(k, n) stacked: one connection per scout, its AttentiveTracker.visible (n,) (1 while "
                         "the scout sees the target), same scout order; needed by method reliability")
 
+    rules = rules_parameter()
     method = Parameter(default="reliability", choices=["reliability", "certainty", "best", "mean"], live=True,
+                       default_when=paper("certainty"),
                        doc="reliability: certainty over recent prediction error against sightings (needs "
                            "visible); certainty: certainty-weighted mean (the paper); best: the most certain "
                            "scout; mean: plain mean (changeable while running; the track record is kept "

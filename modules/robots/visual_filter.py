@@ -13,6 +13,7 @@ from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.flat import flat_view
 
 from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies, wrap_angle
+from ..rules import paper, rules_parameter
 
 __all__ = ["VisualFilter"]
 
@@ -25,6 +26,11 @@ def _n_targets(module):
 def _n_targets_1(module):
     """(m,), m = len(targets), or rows of poses - 1"""
     return (_count(module),)
+
+
+def _n_places(module):
+    """(p,), p = rows of places (0 when unconnected)"""
+    return (module.input_shape("places")[0] if module.is_connected("places") else 0,)
 
 
 def _count(module) -> int:
@@ -74,6 +80,9 @@ class VisualFilter(Module):
     heading = Input(shape=(1,), optional=True,
                     doc="(1,) direction the scout looks, world frame, rad (its virtual head, e.g. "
                         "RobotHead.direction); unconnected: the scout's body heading")
+    places = Input(shape=(None, 2), optional=True,
+                   doc="(p, 2) world places (m) to judge, e.g. AttentiveTracker.watch with delay: 1: is each "
+                       "observable now? (output observable); NaN rows are not")
 
     self_index = Parameter(default=0, min=0, doc="the scout's row in poses")
     targets = Parameter(default=[], type="list", items="int", shape=(None,), min=0,
@@ -87,7 +96,8 @@ class VisualFilter(Module):
     body_radius = Parameter(default=0.037,
                             doc="robot body radius, metres (e-puck: 0.037): the disc by which another robot "
                                 "blocks a sight line (with robots_occlude)", unit="m")
-    robots_occlude = Parameter(default=True,
+    rules = rules_parameter()
+    robots_occlude = Parameter(default=True, default_when=paper(False),
                                doc="other robots' bodies block the line of sight like obstacles (false: only "
                                    "obstacles do, robots are points, as in the paper)")
 
@@ -103,6 +113,12 @@ class VisualFilter(Module):
                                      "heading + fov/2 (left) and heading - fov/2 (right); for plots only; for "
                                      "fov >= 180 it is a poor approximation of the sector (at 360 both "
                                      "corners coincide behind the scout)")
+
+    observable = Output(shape=_n_places,
+                        doc="(p,) 1.0 where the place of that row of places is in the visual field and in line of "
+                            "sight (no obstacle and, with robots_occlude, no robot's body other than one standing "
+                            "on the place blocks the segment scout -> place), else 0.0: where a target there "
+                            "would be seen")
 
     _seen = State(doc="per target: seen at least once (an unseen one shows the scout's position)")
 
@@ -147,6 +163,9 @@ class VisualFilter(Module):
         self._out_positions, self._out_certainties = flat_view(self.positions), flat_view(self.certainties)
         self._out_line_of_sight, self._out_field = flat_view(self.line_of_sight), flat_view(self.field)
         self.line_of_sight[...] = 1.0
+        self._in_places = flat_view(self.places) if self.is_connected("places") else None
+        self._out_observable = flat_view(self.observable)
+        self._others = [j for j in range(n) if j != self.self_index] if self.robots_occlude else []
         self.positions[...] = self.poses[self.self_index, :2]   # a source's init may have written poses
         self.field[...] = self.poses[self.self_index, :2]
 
@@ -194,6 +213,24 @@ class VisualFilter(Module):
         f[2], f[3] = ox + reach * math.cos(a), oy + reach * math.sin(a)
         a = heading - half
         f[4], f[5] = ox + reach * math.cos(a), oy + reach * math.sin(a)
+        if self._in_places is not None:
+            self.judge_places(ox, oy, heading)
+
+    def judge_places(self, ox: float, oy: float, heading: float) -> None:
+        """Output ``observable``: each row of ``places`` in the visual field at (ox, oy) looking
+        along ``heading`` (world m, rad) and in line of sight."""
+        places, out, poses = self._in_places, self._out_observable, self._in_poses
+        rects, half, reach, radius = self._rects, self._half, self.range, self.body_radius
+        finite = math.isfinite
+        for q in range(len(out)):
+            x, y = places[2 * q], places[2 * q + 1]
+            ok = (finite(x) and finite(y) and in_visual_field_scalar(ox, oy, heading, x, y, half, reach)
+                  and not sight_blocked(ox, oy, x, y, rects))
+            if ok and self._others:               # a robot on the place is what would be seen there
+                rows = [j for j in self._others
+                        if (poses[3 * j] - x) ** 2 + (poses[3 * j + 1] - y) ** 2 > radius * radius]
+                ok = not sight_blocked_by_bodies(ox, oy, x, y, poses, rows, radius)
+            out[q] = 1.0 if ok else 0.0
 
 
 def _batch_tick(cls, instances):
@@ -383,3 +420,5 @@ class _VisualFilterBatch:
             f[2], f[3] = ox_ + reach * math.cos(a), oy_ + reach * math.sin(a)
             a = heading - half
             f[4], f[5] = ox_ + reach * math.cos(a), oy_ + reach * math.sin(a)
+            if inst._in_places is not None:
+                inst.judge_places(ox_, oy_, heading)

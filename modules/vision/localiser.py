@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from ikaros_py import Input, Module, Output, Parameter, State
 
+from ..rules import paper, rules_parameter
 from .clustering import ClusterTracker
 
 __all__ = ["Localiser"]
@@ -50,7 +51,8 @@ class Localiser(Module):
     expected_area = Parameter(default=0.0, min=0.0, doc="pixels: area of a fully visible target, for certainty; "
                                                         "0 = automatic, from the recent areas (area_window, "
                                                         "area_quantile)", unit="pixels")
-    area_window = Parameter(default=50, min=0,
+    rules = rules_parameter()
+    area_window = Parameter(default=50, min=0, default_when=paper(0),
                             doc="frames (with a cluster): with expected_area 0, the expected area is a quantile "
                                 "of the largest cluster's area over this many recent frames, so a cut or a "
                                 "burst of camera motion is forgotten after them (at 25 frames/s, 2 s); 0 = the "

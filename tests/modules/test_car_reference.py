@@ -41,7 +41,9 @@ def test_car_trackers_match_the_reference(graph):
     ref = np.load(REFERENCE)
     got = tracker_outputs(graph)
     expected = sorted(k for k in ref.files if k.startswith(graph + "/"))
-    assert sorted(got) == expected and expected
+    # every output the reference holds is still there (an output added since, as the trackers'
+    # `watch`, is not in it)
+    assert expected and set(expected) <= set(got)
     for name in expected:
         a, b = ref[name], got[name]
         assert a.shape == b.shape, name

@@ -156,7 +156,7 @@ def test_the_left_target_returns_along_its_velocity_and_is_forgotten():
 
 def test_parameters_with_a_unit_declare_it():
     units = {n: p.unit for n, p in EpistemicAction.parameters.items()}
-    assert units == {"self_index": None, "certainty_threshold": None, "lead": "ticks", "linger": "ticks",
+    assert units == {"self_index": None, "rules": None, "certainty_threshold": None, "lead": "ticks", "linger": "ticks",
                      "scan_speed": "rad/s", "scan_width": "deg", "home": "deg", "linger_unassociated": None,
                      "lean": None, "lean_margin": "deg", "leave": None, "return_ticks": "ticks", "search": None,
                      "min_distance": "m"}

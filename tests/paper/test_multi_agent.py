@@ -157,7 +157,11 @@ def test_glancing_at_a_due_reappearance_frees_scout1_from_the_phase_trap(tmp_pat
     """Seed 1: scout 1 follows guard 1 along the bottom when guard 0 comes out of the left opening
     55-65 degrees away.  Without `leave` it never sees that reappearance and learns a straight
     line through the wall (laps 4-5: 0.147 m when measured); glancing at it and returning to
-    guard 1 takes it to 0.115 m, near the other seeds' 0.086 m."""
-    off = _scout1_late_error(tmp_path, 1, 2400, **{f"scout{k}.epistemic_action.leave": False for k in range(1, 5)})
-    on = _scout1_late_error(tmp_path, 1, 2400)
+    guard 1 takes it to 0.115 m, near the other seeds' 0.086 m.  Measured with every unmatched
+    trial counted as failed (count_unobserved), as when `leave` was made: censored trials (the
+    default) free part of this trap on their own (without `leave`: 0.127 m, with it 0.114 m)."""
+    counted = {"count_unobserved": True}
+    off = _scout1_late_error(tmp_path, 1, 2400, **counted,
+                             **{f"scout{k}.epistemic_action.leave": False for k in range(1, 5)})
+    on = _scout1_late_error(tmp_path, 1, 2400, **counted)
     assert on < 0.85 * off, (on, off)
