@@ -1,123 +1,73 @@
-"""The paper's claims across seeds: run the conditions, measure, write claims.md.
+"""The paper's claims across seeds: run the conditions as sweeps, read their results, write claims.md.
 
     python -m ikaros_paper.claims experiments/claims.yaml            # -> claims.md
     python -m ikaros_paper.claims experiments/claims.yaml --seeds 3 --out runs/claims -o claims.md
 
-A claims spec (``experiments/claims.yaml``) names how many seeds, how long each run is and
-which conditions to run.  Each (condition, seed) is one run of a paper graph in a worker
-process; its measures (below) are written to ``OUT/<condition>/seed<k>.json`` as soon as it
-ends, so ``--resume`` reuses them and an interrupted report loses nothing already measured.
-The claims are then evaluated on the measures over seeds and written as a Markdown table:
-each claim with its measured effect (mean ± sd over seeds) and whether it holds.
+A claims spec (``experiments/claims.yaml``, ``experiments/beyond.yaml``; a built-in name such as
+``claims`` works too) names how many seeds, how long each run is and which conditions to run.
+The conditions run through the kernel's sweep machinery (``ikaros_py.sweep.run_sweep``), one
+sweep per family of conditions into ``OUT/<sweep>/`` (its recordings, ``sweep.json`` and
+``results.csv``, whose rows the results functions of ``ikaros_paper.results`` make in the
+workers), so ``--resume`` is the sweeps' own: complete runs are kept, interrupted ones go on.
+The claims are evaluated on the rows of those tables — the per-lap error is the one of
+``ikaros_paper.laps`` (README, "The per-lap error"), as in every figure — and written as a
+Markdown table: each claim with its measured effect (mean ± sd over seeds) and whether it holds.
 
-Conditions (the seed moves what an experiment does not control: the guards' start phase and
-wheel noise in ``graphs/multi_agent.yaml``; the car's start and sensor noise here):
+The sweeps (their specs, written into ``OUT/specs/`` when generated, can be re-run alone with
+``ikaros-py sweep``):
 
-- ``default``: ``graphs/multi_agent.yaml`` with two more poolings beside its ``fusion``
-  (``fusion_certainty``: the paper's certainty-weighted mean, ``fusion_best``: the most
-  certain scout) — Figs 6, 8 (medium openings) and 9;
-- ``fov<N>``: scout 1's visual field, the values of ``experiments/fig7.yaml`` — Fig. 7;
-- ``openings_<variant>``: the other variants of ``experiments/fig8.yaml`` — Fig. 8;
-- ``reversed_shared``, ``reversed_per_target``, ``same_per_target``: beyond the paper, guard 1
-  driving an inner lane of the loop the other way round, with associations shared by the guards
-  or learned per guard (``generalize``), and per guard on the one shared path; ``same_shared_360`` and
-  ``same_per_target_360``: the one shared path with every scout's field all around;
+- ``multi_agent``: ``graphs/multi_agent.yaml`` with two more poolings beside its ``fusion``
+  (``fusion_certainty``: the paper's certainty-weighted mean, ``fusion_best``: the most certain
+  scout); its variants are the conditions ``default`` (Figs 6, 8 medium openings, 9) and, beyond
+  the paper, ``reversed_shared``, ``reversed_per_target`` (guard 1 driving an inner lane of the
+  loop the other way round, associations shared by the guards or learned per guard,
+  ``generalize``), ``same_per_target`` (per guard on the one shared path), ``same_shared_360`` and
+  ``same_per_target_360`` (the one shared path with every scout's field all around);
+- ``fig7``, ``fig8``: the shipped sweep specs ``experiments/fig7.yaml`` / ``fig8.yaml`` themselves,
+  loaded by the sweep loader with this spec's seeds and ticks as ``--set``-style overrides; the
+  conditions ``fov<N>`` (scout 1's field) and ``openings_<variant>``.  A variant whose graph is
+  the default one (fig7's 60°, fig8's medium openings: the same graph digest) is not run twice:
+  the ``default`` condition serves it;
+- ``branching``: ``graphs/branching.yaml`` (a route forking behind the wall), with a checkpoint at
+  its last tick, from which the results function reads the learned associations;
 - ``car_color``, ``car_motion``, ``car_two_tunnels`` (a second tunnel on the top straight),
   ``car_uturn`` (a tunnel hiding a U-turn): the car graphs — Fig. 3 and its hidden-track
-  variants.
+  variants; one sweep each, whose variants ``start<k>`` (k = 0 .. seeds - 1) start the car at lap
+  fraction 0.137 k (mod 1), with sensor noise 4 grey levels (one noise seed, 0).
 
-Measures: per-lap mean prediction error (metres, both guards) of every scout and pooling;
-per tunnel passage of the car its mean error while hidden, the length of the hidden path
-(pixels of arc), whether certainty rises before the reappearance, the attention latency and,
-on the first passage, whether certainty only falls and the prediction stays at the entry.
+In the multi-agent conditions the seed moves the guards' start phase and wheel noise; in the
+car conditions the start (above) is what varies.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
-import tempfile
-import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from . import occlusion
-from .fig3 import numbers as fig3_numbers
-from .laps import lap_means
+from ikaros_py import GraphError
+from ikaros_py.errors import RunError, Stopped, did_you_mean
 
-ROOT = Path(__file__).resolve().parent.parent.parent          # the repository (editable install)
-EXPERIMENTS = Path(__file__).resolve().parent.parent
+from .laps import seed_curves
+
 CLAIMS_SPECS = ("claims.yaml", "beyond.yaml")     # the claims specs shipped in experiments/ (not sweeps)
-SPEC_KEYS = {"description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions", "visibility"}
+SPEC_KEYS = ("description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions", "visibility")
 VISIBILITY = ("bodies", "points")
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
 POOLINGS = {"fusion": None, "fusion_certainty": "certainty", "fusion_best": "best"}
-CAR_GRAPHS = {"car_color": ("car_color.yaml", {}), "car_motion": ("car_motion.yaml", {}),
-              "car_two_tunnels": ("car_color.yaml", {"scene.tunnels": [[0.07, 0.19], [0.57, 0.69]]}),
-              "car_uturn": ("car_uturn.yaml", {})}
+CAR_GRAPHS = {"car_color": ("car_color", {}), "car_motion": ("car_motion", {}),
+              "car_two_tunnels": ("car_color", {"scene.tunnels": [[0.07, 0.19], [0.57, 0.69]]}),
+              "car_uturn": ("car_uturn", {})}
 CURVED = {"car_uturn"}         # the hidden path is a U: a straight-line interpolation cannot follow it
-
-
-class SpecError(ValueError):
-    """A claims spec that cannot be used: ``file:line: what is wrong``-style message."""
-
-
-# -- the spec and the conditions -------------------------------------------------------------
-
-def load_spec(path) -> dict:
-    """Read and check a claims spec (YAML, loaded safely)."""
-    path = Path(path)
-    try:
-        spec = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        raise SpecError(f"{path}: cannot read the claims spec: {e}") from None
-    if not isinstance(spec, dict):
-        raise SpecError(f"{path}:1: a claims spec is a mapping (seeds:, ticks:, ...)")
-    unknown = set(spec) - SPEC_KEYS
-    if unknown:
-        raise SpecError(f"{path}:1: unknown key(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(SPEC_KEYS))}")
-    out = {"seeds": spec.get("seeds", 10), "ticks": spec.get("ticks", 4700),
-           "visibility": spec.get("visibility", "bodies"), "car_ticks": spec.get("car_ticks", 1040),
-           "branch_ticks": spec.get("branch_ticks", 10000), "workers": spec.get("workers", 2),
-           "conditions": spec.get("conditions"), "path": path,
-           "description": str(spec.get("description", "the paper's claims across seeds"))}
-    for key in ("seeds", "ticks", "car_ticks", "branch_ticks", "workers"):
-        v = out[key]
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise SpecError(f"{path}: '{key}' must be a positive integer, got {v!r}")
-    if out["visibility"] not in VISIBILITY:
-        raise SpecError(f"{path}: 'visibility' must be one of {', '.join(VISIBILITY)} (bodies: robots block sight, "
-                        f"as in the graphs; points: the paper's rule), got {out['visibility']!r}")
-    known = list(conditions())
-    if out["conditions"] is None:
-        out["conditions"] = known
-    elif not (isinstance(out["conditions"], list) and all(c in known for c in out["conditions"])):
-        raise SpecError(f"{path}: 'conditions' must be a list of {', '.join(known)}; got {out['conditions']!r}")
-    return out
-
-
-def _spec_overrides(name: str) -> dict:
-    """The variants of experiments/<name>: {variant: overrides} (a grid of one key expanded)."""
-    spec = yaml.safe_load((EXPERIMENTS / name).read_text())
-    if "grid" in spec:
-        (key, values), = spec["grid"].items()
-        return {f"{v}": {key: v} for v in values}
-    return dict(spec["variants"])
-
-
-def _default_values() -> dict:
-    """The values of graphs/multi_agent.yaml that the figure specs vary: a variant with these
-    values is the default condition and is not run twice."""
-    graph = yaml.safe_load((ROOT / "graphs" / "multi_agent.yaml").read_text())
-    scout = yaml.safe_load((ROOT / "graphs" / "scout.yaml").read_text())
-    return {"obstacles": graph["params"]["obstacles"],
-            "scout1.visual_filter.fov": scout["modules"]["visual_filter"]["params"]["fov"]}
-
+FIGURE_SWEEPS = {"fig7": "fov", "fig8": "openings_"}     # shipped sweep spec -> its conditions' prefix
+FOV_KEY = "scout1.visual_filter.fov"                     # what fig7's variants set: condition fov<value>
+# what the results function multi_agent reads (the recordings stay small)
+MULTI_SIGNALS = ["sim.laps", "scout*.error.error", "scout*.visual_filter.certainties",
+                 "scout*.attentive_tracker.certainty", "fusion*.certainty", "fusion*_error.error"]
 
 # Guard 1 the other way round on a lane 0.1 m inside guard 0's: on the same line the two would
 # meet head-on and, as bodies that never overlap, wait for each other for ever (EpuckSim).
@@ -132,55 +82,112 @@ ALL_AROUND = {f"{s}.visual_filter.fov": 360 for s in SCOUTS}
 # robots_occlude).  The paper's visibility rule (robots are points) is the spec key
 # `visibility: points`, which adds these overrides to every multi-agent condition.
 PAPER_VISIBILITY = {f"{s}.visual_filter.robots_occlude": False for s in SCOUTS}
+MULTI_AGENT = {"default": {},                 # the variants of the multi_agent sweep (conditions)
+               "reversed_shared": {"sim.paths": REVERSED_PATHS},
+               "reversed_per_target": {"sim.paths": REVERSED_PATHS, **PER_TARGET},
+               "same_per_target": dict(PER_TARGET),
+               "same_shared_360": dict(ALL_AROUND),
+               "same_per_target_360": {**PER_TARGET, **ALL_AROUND}}
 
 
-def conditions(visibility: str = "bodies") -> dict:
-    """condition name -> (graph file, overrides); ``visibility`` "points" turns robots_occlude off
-    in the multi-agent conditions (the paper's rule), "bodies" (default) keeps the graphs' own."""
-    out = {"default": ("multi_agent.yaml", {})}
-    for v, ov in _spec_overrides("fig7.yaml").items():
-        out[f"fov{v}"] = ("multi_agent.yaml", ov)
-    for v, ov in _spec_overrides("fig8.yaml").items():
-        out[f"openings_{v}"] = ("multi_agent.yaml", ov)
-    # beyond the paper: guards on different paths, learning shared or per target
-    out["reversed_shared"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS})
-    out["reversed_per_target"] = ("multi_agent.yaml", {"sim.paths": REVERSED_PATHS, **PER_TARGET})
-    out["same_per_target"] = ("multi_agent.yaml", dict(PER_TARGET))
-    # the same with fields all around: every outcome of each guard can be seen
-    out["same_shared_360"] = ("multi_agent.yaml", dict(ALL_AROUND))
-    out["same_per_target_360"] = ("multi_agent.yaml", {**PER_TARGET, **ALL_AROUND})
-    out["branching"] = ("branching.yaml", {})
-    if visibility == "points":
-        for name, (graph, ov) in list(out.items()):
-            if graph == "multi_agent.yaml":
-                out[name] = (graph, {**PAPER_VISIBILITY, **ov})
-    out.update(CAR_GRAPHS)
+class SpecError(GraphError):
+    """A claims spec that cannot be used (``file:line: what is wrong``; exit 2)."""
+
+
+# -- the shipped files, found through the package ------------------------------------------------
+
+def _builtin(kind: str, name: str) -> Path:
+    """A shipped graph or sweep spec (ikaros_py.builtins: the wheel's data or the checkout's folders)."""
+    from ikaros_py.builtins import names
+    found = names(kind).get(name)
+    if found is None:
+        raise GraphError(f"the built-in {kind[:-1]} '{name}' is not installed (ikaros-py graphs lists them)")
+    return found
+
+
+def _figure_spec(name: str, overrides: dict | None = None) -> dict:
+    from ikaros_py.sweep import load_spec as load_sweep_spec
+    return load_sweep_spec(_builtin("experiments", name), overrides=overrides)
+
+
+def _figure_conditions(sweep: dict, name: str) -> dict:
+    """condition -> variant of a figure sweep spec (fig7: fov<value>, fig8: openings_<variant>)."""
+    if name == "fig7":
+        return {f"fov{ov[FOV_KEY]}": v for v, ov in sweep["variants"].items()}
+    return {f"{FIGURE_SWEEPS[name]}{v}": v for v in sweep["variants"]}
+
+
+def known_conditions() -> list[str]:
+    figures = [c for name in FIGURE_SWEEPS for c in _figure_conditions(_figure_spec(name), name)]
+    return [*MULTI_AGENT, *figures, "branching", *CAR_GRAPHS]
+
+
+# -- the claims spec -----------------------------------------------------------------------------
+
+def load_spec(path) -> dict:
+    """Read and check a claims spec (YAML, loaded safely; every error names its file and line)."""
+    from ikaros_py.builtins import resolve
+    from ikaros_py.graph.yaml_lines import MarkedDict, line_of, load_yaml_file
+    path = Path(resolve(str(path), "experiments"))
+    file = str(path)
+    try:
+        doc, _ = load_yaml_file(path)
+    except OSError as e:
+        raise SpecError(f"cannot read the claims spec: {e.strerror or e}", file) from None
+    except GraphError as e:
+        raise SpecError(e.message, e.file, e.line) from None
+    if not isinstance(doc, MarkedDict):
+        raise SpecError("a claims spec is a mapping (seeds:, ticks:, conditions: ...)", file, 1)
+    for key in doc:
+        if key not in SPEC_KEYS:
+            raise SpecError(f"unknown key '{key}'{did_you_mean(str(key), SPEC_KEYS)} (keys: {', '.join(SPEC_KEYS)})",
+                            file, line_of(doc, key, 1))
+    out = {"seeds": doc.get("seeds", 10), "ticks": doc.get("ticks", 4700),
+           "visibility": doc.get("visibility", "bodies"), "car_ticks": doc.get("car_ticks", 1040),
+           "branch_ticks": doc.get("branch_ticks", 10000), "workers": doc.get("workers", 2),
+           "conditions": doc.get("conditions"), "path": path,
+           "description": str(doc.get("description", "the paper's claims across seeds"))}
+    for key in ("seeds", "ticks", "car_ticks", "branch_ticks", "workers"):
+        v = out[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise SpecError(f"'{key}' must be a positive integer, got {v!r}", file, line_of(doc, key, 1))
+    if out["visibility"] not in VISIBILITY:
+        raise SpecError(f"'visibility' must be one of {', '.join(VISIBILITY)} (bodies: robots block sight, "
+                        f"as in the graphs; points: the paper's rule), got {out['visibility']!r}",
+                        file, line_of(doc, "visibility", 1))
+    known = known_conditions()
+    given = out["conditions"]
+    if given is None:
+        out["conditions"] = known
+    elif not isinstance(given, list) or not given:
+        raise SpecError(f"'conditions' must be a non-empty list of {', '.join(known)}", file,
+                        line_of(doc, "conditions", 1))
+    else:
+        for i, c in enumerate(given):
+            if c not in known:
+                raise SpecError(f"unknown condition {c!r}{did_you_mean(str(c), known)} (conditions: "
+                                f"{', '.join(known)})", file, line_of(given, i, line_of(doc, "conditions", 1)))
+        out["conditions"] = list(dict.fromkeys(given))
     return out
 
 
-def served_by(condition: str) -> str:
-    """The condition whose runs give this one's results: 'default' when its overrides are the
-    default values (fig7's 60 degrees, fig8's medium openings), else itself."""
-    graph, ov = conditions()[condition]
-    defaults = _default_values()
-    ov = {k: v for k, v in ov.items() if k not in PAPER_VISIBILITY}
-    if graph == "multi_agent.yaml" and ov and all(k in defaults and defaults[k] == v for k, v in ov.items()):
-        return "default"
-    return condition
+# -- the sweeps of a claims spec -----------------------------------------------------------------
+
+@dataclass
+class Plan:
+    """The sweeps a claims spec runs and where each condition's runs are."""
+    sweeps: dict = field(default_factory=dict)      # sweep name -> (sweep spec, checkpoint_every or None)
+    served: dict = field(default_factory=dict)      # condition -> (sweep name, variant; None: one per variant)
 
 
-def _fig8_variants() -> dict:
-    """fig8 variant -> the condition that runs it."""
-    return {v: served_by(f"openings_{v}") for v in _spec_overrides("fig8.yaml")}
-
-
-def _multi_agent_with_poolings(work: Path) -> Path:
+def _poolings_graph(folder: Path) -> Path:
     """graphs/multi_agent.yaml plus fusion_certainty and fusion_best (and their errors), as a
-    graph file in ``work`` whose group paths point back at graphs/."""
-    g = yaml.safe_load((ROOT / "graphs" / "multi_agent.yaml").read_text())
+    graph file in ``folder`` whose group files are the shipped ones."""
+    source = _builtin("graphs", "multi_agent")
+    g = yaml.safe_load(source.read_text(encoding="utf-8"))
     for m in g["modules"].values():
         if "graph" in m:
-            m["graph"] = str(ROOT / "graphs" / m["graph"])
+            m["graph"] = str((source.parent / m["graph"]).resolve())
     ports = {"prediction": "predictions", "certainty": "certainties", "visible": "visible"}
     for name, method in POOLINGS.items():
         if method is None:
@@ -192,214 +199,148 @@ def _multi_agent_with_poolings(work: Path) -> Path:
                 g["connections"].append({"from": f"{s}.attentive_tracker.{port}", "to": f"{name}.{inp}"})
         g["connections"].append({"from": f"{name}.prediction", "to": f"{name}_error.prediction"})
         g["connections"].append({"from": "sim.positions", "to": f"{name}_error.truth"})
-    g["record"] = ["sim.laps", "scout*.error.error", "fusion*_error.error"]
-    path = work / "multi_agent_poolings.yaml"
-    path.write_text(yaml.safe_dump(g, sort_keys=False))
+    g.pop("views", None)
+    path = folder / "multi_agent_poolings.yaml"
+    path.write_text("# Written by ikaros_paper.claims: graphs/multi_agent.yaml with two more poolings.\n"
+                    + yaml.safe_dump(g, sort_keys=False), encoding="utf-8")
     return path
 
 
-# -- one run and its measures ------------------------------------------------------------------
-
-@dataclass
-class Job:
-    condition: str
-    seed: int
-    ticks: int
-    out: str                       # where its measures go (JSON)
-    visibility: str = "bodies"     # "points": robots do not block sight (the paper's rule)
+def _write_spec(folder: Path, name: str, doc: dict) -> dict:
+    """A generated sweep spec, written into OUT/specs/ and loaded (checked) by the sweep loader."""
+    from ikaros_py.sweep import load_spec as load_sweep_spec
+    path = folder / f"{name}.yaml"
+    path.write_text("# Written by ikaros_paper.claims (ikaros-py sweep runs it alone).\n"
+                    + yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return load_sweep_spec(path)
 
 
-def _car_overrides(seed: int) -> dict:
-    """What the seed changes in a car run: where on the track it starts and the sensor noise."""
-    return {"scene.start": round((0.137 * seed) % 1.0, 4), "scene.noise": 4.0}
+def car_start(k: int) -> float:
+    """Where on the track the car starts in the claims' k-th car run (lap fraction)."""
+    return round((0.137 * k) % 1.0, 4)
 
 
-def run_job(job: Job) -> dict:
-    """Run one condition with one seed; return (and write) its measures."""
-    from ikaros_py import Runtime, load_graph, load_recording
-    graph, overrides = conditions(job.visibility)[job.condition]
-    work = Path(tempfile.mkdtemp(prefix=f"claims_{job.condition}_{job.seed}_"))
-    try:
-        signals = None                                        # the graph's record: list
-        if job.condition == "branching":
-            measures = branching_measures(ROOT / "graphs" / graph, job.seed, job.ticks, work)
-            overrides = {}
-        elif job.condition in CAR_GRAPHS:
-            path, overrides = ROOT / "graphs" / graph, {**overrides, **_car_overrides(job.seed)}
-            loc = "motion_tracker" if job.condition == "car_motion" else "color_tracker"
-            signals = ["scene.true_position", "scene.occluded", "scene.lap", f"{loc}.certainty", "attentive_tracker.*"]
-        else:
-            path = _multi_agent_with_poolings(work)
-        if job.condition != "branching":
-            rt = Runtime(load_graph(path, overrides=overrides), seed=job.seed)
-            try:
-                rt.run(job.ticks, record=work / "rec", signals=signals)
-            finally:
-                rt.close()
-            rec = load_recording(work / "rec")
-            measures = car_measures(rec) if job.condition in CAR_GRAPHS else multi_agent_measures(rec)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    measures.update(condition=job.condition, seed=job.seed, ticks=job.ticks, overrides=overrides,
-                    visibility=job.visibility)
-    Path(job.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(job.out).write_text(json.dumps(measures, indent=1, default=_jsonable))
-    return measures
+def plan(spec: dict, out: Path) -> Plan:
+    """The sweeps of ``spec`` (generated specs written into ``out/specs``) and the conditions' places."""
+    from ikaros_py import load_graph
+    from ikaros_py.state import graph_digest
+    folder = out / "specs"
+    folder.mkdir(parents=True, exist_ok=True)
+    wanted, n, points = spec["conditions"], spec["seeds"], spec.get("visibility", "bodies") == "points"
+    result = Plan()
+    common = {"seeds": n, "ticks": spec["ticks"], "signals": MULTI_SIGNALS, "results": "multi_agent"}
+    if points:
+        common["set"] = dict(PAPER_VISIBILITY)
+    multi = [c for c in MULTI_AGENT if c in wanted]
+    figures = {}
+    for name in FIGURE_SWEEPS:
+        sweep = _figure_spec(name)
+        chosen = {c: v for c, v in _figure_conditions(sweep, name).items() if c in wanted}
+        if not chosen:
+            continue
+        default = graph_digest(load_graph(sweep["graph"]))
+        for c, v in list(chosen.items()):
+            if graph_digest(load_graph(sweep["graph"], overrides=sweep["variants"][v])) == default:
+                result.served[c] = ("multi_agent", "default")       # the default condition's runs
+                del chosen[c]
+                if "default" not in multi:
+                    multi.insert(0, "default")
+        if chosen:
+            figures[name] = chosen
+    if multi:
+        doc = {"description": f"claims: {spec['description']} (multi-agent conditions)",
+               "graph": _poolings_graph(folder).name, **common,
+               "variants": {c: MULTI_AGENT[c] for c in multi}}
+        result.sweeps["multi_agent"] = (_write_spec(folder, "multi_agent", doc), None)
+        result.served.update({c: ("multi_agent", c) for c in multi})
+    for name, chosen in figures.items():
+        overrides = {k: json.dumps(v) for k, v in common.items()}     # --set KEY=VALUE: YAML text
+        sweep = _figure_spec(name, overrides)
+        for v in [v for v in sweep["variants"] if v not in chosen.values()]:
+            del sweep["variants"][v], sweep["lines"][v]
+        result.sweeps[name] = (sweep, None)
+        result.served.update({c: (name, v) for c, v in chosen.items()})
+    if "branching" in wanted:
+        doc = {"description": "claims: a route forking behind the wall", "graph": str(_builtin("graphs", "branching")),
+               "seeds": n, "ticks": spec["branch_ticks"], "results": "branching", "variants": {"branching": {}}}
+        result.sweeps["branching"] = (_write_spec(folder, "branching", doc), spec["branch_ticks"])
+        result.served["branching"] = ("branching", "branching")
+    for cond, (graph, overrides) in CAR_GRAPHS.items():
+        if cond not in wanted:
+            continue
+        doc = {"description": f"claims: {cond}, the car started at {n} places", "graph": str(_builtin("graphs", graph)),
+               "seed": 0, "ticks": spec["car_ticks"], "results": "car", "set": {**overrides, "scene.noise": 4.0},
+               "variants": {f"start{k}": {"scene.start": car_start(k)} for k in range(n)}}
+        result.sweeps[cond] = (_write_spec(folder, cond, doc), None)
+        result.served[cond] = (cond, None)
+    return result
 
 
-def _jsonable(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(f"not JSON: {type(o).__name__}")
+# -- running the sweeps and reading their rows back ----------------------------------------------
 
+def run_all(spec: dict, out: Path, resume: bool = False, progress: bool = True) -> tuple[dict, list[str]]:
+    """Every sweep of the spec, one after the other, each in ``spec['workers']`` processes.
 
-def per_lap_error(error, laps) -> list[float]:
-    """Mean error per complete lap (the paper's measure: every tick of the lap), averaged over
-    the guards: column g of ``error`` (ticks, n) is guard g, its laps from ``laps[:, g]``."""
-    error, laps = np.asarray(error), np.asarray(laps)
-    per_guard = [lap_means(error[:, g], laps[:, g]) for g in range(error.shape[1])]
-    n = min(len(p) for p in per_guard)
-    return np.mean([p[:n] for p in per_guard], axis=0).tolist() if n else []
-
-
-def multi_agent_measures(rec) -> dict:
-    """Per-lap mean error (m, both guards) of every scout and pooling in a multi-agent run."""
-    laps = rec["sim.laps"]
-    out = {s: per_lap_error(rec[f"{s}.error.error"], laps) for s in SCOUTS}
-    for name in POOLINGS:
-        key = f"{name}_error.error"
-        if key in rec:
-            out[name] = per_lap_error(rec[key], laps)
-    return {"per_lap_error_m": out}
-
-
-BRANCH_VANISH = (-0.14, 0.8)      # where the guard leaves the middle opening's view (graphs/branching.yaml)
-
-
-def branching_measures(graph, seed: int, ticks: int, work: Path) -> dict:
-    """graphs/branching.yaml: the learned outcomes of the disappearance at the fork and how
-    often the guard really took each route; whether the prediction heads for the likelier one."""
-    from ikaros_py import Runtime, load_graph, load_recording
-    rt = Runtime(load_graph(graph), seed=seed)
-    try:
-        rt.run(ticks, record=work / "rec")
-        modules = rt.built.modules
-        tracker, sim = modules["attentive_tracker"], modules["sim"]
-        assoc = tracker.associations()
-        routes = list(sim.route_log[0])
-        p_branch = float(sim.branch_probability[0])
-        radius = float(tracker.matching_radius)
-    finally:
-        rt.close()
-    rec = load_recording(work / "rec")
-    fork = [a for a in assoc if np.hypot(a["x"] - BRANCH_VANISH[0], a["y"] - BRANCH_VANISH[1]) <= radius
-            and a["successes"] >= 2]
-    # the route's outcome: the branch reappears lower (y 0.62) than the path (y 0.8)
-    path_p = sum(a["p"] for a in fork if a["y2"] > 0.71)
-    branch_p = sum(a["p"] for a in fork if a["y2"] <= 0.71)
-    path_place = next((a for a in sorted(fork, key=lambda a: -a["p"]) if a["y2"] > 0.71), None)
-    # ticks hidden after leaving the view at the fork, from lap 3 on: is the expected
-    # reappearance the path's (the likelier route's) place?
-    vis = np.asarray(rec["attentive_tracker.visible"])[:, 0] > 0.5
-    pos = np.asarray(rec["sim.positions"])[:, 0]
-    exp = np.asarray(rec["attentive_tracker.expected_appearance"])[:, 0]
-    laps = np.asarray(rec["sim.laps"])[:, 0]
-    toward, hidden = 0, 0
-    t = 1
-    while t < len(vis):
-        if vis[t - 1] and not vis[t] and np.hypot(*(pos[t - 1] - BRANCH_VANISH)) <= radius and laps[t] >= 2:
-            end = t
-            while end < len(vis) and not vis[end]:
-                end += 1
-            if path_place is not None:
-                d = np.hypot(exp[t:end, 0] - path_place["x2"], exp[t:end, 1] - path_place["y2"])
-                toward += int((d <= radius).sum())
-            hidden += end - t
-            t = end
-        t += 1
-    return {"passages": len(routes), "branch_fraction": float(np.mean(routes)) if routes else float("nan"),
-            "branch_probability": p_branch, "learned_path_p": path_p, "learned_branch_p": branch_p,
-            "outcomes_at_fork": len(fork), "prediction_toward_likelier": toward / hidden if hidden else float("nan")}
-
-
-def car_measures(rec) -> dict:
-    """Per tunnel passage: fig3's numbers plus the hidden path's length and the shape of the
-    certainty and prediction while hidden."""
-    eps = fig3_numbers(rec)["episodes"]
-    truth = np.asarray(rec["scene.true_position"])
-    occluded = np.asarray(rec["scene.occluded"])
-    cert = np.asarray(rec["attentive_tracker.certainty"]).reshape(len(truth), -1)[:, 0]
-    vis = np.asarray(rec["attentive_tracker.visible"]).reshape(len(truth), -1)[:, 0] > 0.5
-    for row, ep in zip(eps, occlusion.episodes(occluded, truth, rec["scene.lap"])):
-        row["entry"] = list(ep.entry)
-        path = truth[ep.start - 1: ep.end + 1]
-        row["hidden_path_px"] = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-        c = cert[ep.ticks]
-        k = int(np.argmin(c))
-        row["certainty_rises"] = bool(k < len(c) - 1 and c[-1] > c[k] + 0.05)
-        # while the tracker itself holds the car hidden (it still sees part of it for the
-        # first ticks of the true occlusion, with a noisy localisation certainty)
-        t0 = ep.start + row["detection_delay_ticks"]
-        own = cert[t0:ep.end][~vis[t0:ep.end]]
-        row["certainty_only_falls"] = bool(np.all(np.diff(own) <= 1e-12))
-    return {"episodes": eps}
-
-
-# -- running the lot ------------------------------------------------------------------------------
-
-def plan(spec: dict, out: Path, resume: bool = False) -> tuple[list, dict, list]:
-    """The runs of a spec: (conditions run, {condition: {seed: measures}} already measured in
-    ``out`` (with ``resume``: same ticks and visibility), the jobs still to run)."""
-    seeds = list(range(spec["seeds"]))
-    jobs = []
-    runs = list(dict.fromkeys(served_by(c) for c in spec["conditions"]))
-    for cond in runs:
-        ticks = spec["car_ticks"] if cond in CAR_GRAPHS else (spec["branch_ticks"] if cond == "branching"
-                                                               else spec["ticks"])
-        jobs += [Job(cond, s, ticks, str(out / cond / f"seed{s}.json"), spec.get("visibility", "bodies"))
-                 for s in seeds]
-    results = {c: {} for c in runs}
-    todo = []
-    for job in jobs:
-        p = Path(job.out)
-        if resume and p.exists():
-            m = json.loads(p.read_text())
-            # measures without the key were made before it existed, with robots as points
-            if m.get("ticks") == job.ticks and m.get("visibility", "points") == job.visibility:
-                results[job.condition][job.seed] = m
-                continue
-        todo.append(job)
-    return runs, results, todo
-
-
-def run_all(spec: dict, out: Path, resume: bool = False, progress=sys.stderr) -> tuple[dict, list[str]]:
-    """Every (condition, seed) of the spec, in ``spec['workers']`` processes.
-
-    Returns ({condition: [measures by seed]}, [one line per failed run]); a failed run does not
-    stop the others."""
-    runs, results, todo = plan(spec, out, resume)
-    t0 = time.monotonic()
-    done = 0
+    Returns ({condition: [measures of each run]}, [one line per run that did not complete]); a
+    failed run does not stop the others.  Sets ``spec['runs']`` (the runs the report covers)."""
+    from ikaros_py.sweep import run_sweep, runs_of
+    out = Path(out)
+    the_plan = plan(spec, out)
     failed = []
-    if todo:
-        with ProcessPoolExecutor(min(spec["workers"], len(todo))) as pool:
-            futures = {pool.submit(run_job, j): j for j in todo}
-            for f in as_completed(futures):
-                j = futures[f]
-                done += 1
-                try:
-                    results[j.condition][j.seed] = f.result()
-                except Exception as e:                       # the others go on; reported, exit 1
-                    failed.append(f"{j.condition} seed {j.seed}: {type(e).__name__}: {e}")
-                    if progress:
-                        print(f"claims: {j.condition} seed {j.seed} failed: {e}", file=progress, flush=True)
-                    continue
-                if progress:
-                    el = time.monotonic() - t0
-                    print(f"claims: {done}/{len(todo)} runs ({j.condition} seed {j.seed}), {el:.0f} s, "
-                          f"~{el / done * (len(todo) - done):.0f} s left", file=progress, flush=True)
-    by_run = {c: [r[s] for s in sorted(r)] for c, r in results.items()}
-    return {c: by_run[served_by(c)] for c in dict.fromkeys([*spec["conditions"], *runs])}, failed
+    for name, (sweep, checkpoint) in the_plan.sweeps.items():
+        if progress:
+            print(f"claims: sweep {name}: {len(runs_of(sweep))} runs into {out / name}", file=sys.stderr, flush=True)
+        index = run_sweep(sweep, out / name, workers=spec["workers"], resume=resume, progress=progress,
+                          checkpoint_every=checkpoint)
+        failed += [f"{name}/{run_id}: {status.get('status')}: {status.get('error', '')}"
+                   for run_id, status in index["runs"].items() if status.get("status") != "complete"]
+    spec["runs"] = sum(len(runs_of(s)) for s, _ in the_plan.sweeps.values())
+    return collect(the_plan, out), failed
+
+
+def _flag(v) -> bool:
+    """A boolean cell of results.csv (read back as the text True / False)."""
+    return v is True or v == "True"
+
+
+def _multi_agent_runs(rows, variant) -> list[dict]:
+    """One measures dict per seed: {"seed", "per_lap_error_m": {observer: [m per lap]}} — the per-lap
+    error of laps.seed_curves, each observer over both guards."""
+    observers = list(dict.fromkeys(r["observer"] for r in rows if r["variant"] == variant))
+    curves = {o: seed_curves(rows, [o], variant=variant) for o in observers}
+    seeds = sorted({s for c in curves.values() for s in c})
+    return [{"seed": s, "per_lap_error_m": {o: c[s] for o, c in curves.items() if s in c}} for s in seeds]
+
+
+def _car_runs(rows) -> list[dict]:
+    """One measures dict per car run (variant): its passages as the Fig. 3 claims read them."""
+    runs = {}
+    for r in rows:
+        if r["observer"] != "attentive_tracker":
+            continue
+        runs.setdefault(r["variant"], []).append({
+            "entry": [r["entry_x"], r["entry_y"]], "error_mean_px": r["mean_error"],
+            "hidden_path_px": r["hidden_path"], "hindsight_error_px": r["hindsight_error"],
+            "certainty_rises": _flag(r["certainty_rises"]), "certainty_only_falls": _flag(r["certainty_only_falls"]),
+            "attention_latency_ticks": r["attention_latency"], "prediction_travel_px": r["prediction_travel"],
+            "passage": r["passage"]})
+    return [{"variant": v, "episodes": sorted(e, key=lambda x: x["passage"])} for v, e in runs.items()]
+
+
+def collect(the_plan: Plan, out: Path) -> dict:
+    """{condition: [measures of each complete run]} from the sweeps' results.csv."""
+    from ikaros_py.sweep import is_sweep, read_results
+    rows = {name: read_results(out / name) if is_sweep(out / name) and (out / name / "results.csv").is_file() else []
+            for name in the_plan.sweeps}
+    results = {}
+    for cond, (name, variant) in the_plan.served.items():
+        if cond in CAR_GRAPHS:
+            results[cond] = _car_runs(rows[name])
+        elif cond == "branching":
+            results[cond] = [r for r in rows[name] if r["variant"] == variant]
+        else:
+            results[cond] = _multi_agent_runs(rows[name], variant)
+    return results
 
 
 # -- the claims -----------------------------------------------------------------------------------
@@ -419,7 +360,7 @@ def _ms(values, digits=3) -> str:
 
 
 def _curves(runs, name) -> np.ndarray:
-    """(seeds, laps) per-lap errors of one scout/pooling, cut to the shortest run."""
+    """(seeds, laps) per-lap errors (laps.seed_curves) of one scout/pooling, cut to the shortest run."""
     rows = [r["per_lap_error_m"][name] for r in runs]
     n = min(len(x) for x in rows)
     return np.array([x[:n] for x in rows])
@@ -443,7 +384,7 @@ def evaluate(results: dict) -> list[Claim]:
     fovs = sorted((int(c[3:]), c) for c in results if c.startswith("fov") and c[3:].isdigit())
     if len(fovs) >= 2:
         claims += _fig7({f: results[c] for f, c in fovs})
-    openings = {v: results[c] for v, c in _fig8_variants().items() if c in results}
+    openings = {c[len("openings_"):]: r for c, r in results.items() if c.startswith("openings_")}
     if len(openings) >= 2:
         claims += _fig8(openings)
     for cond in CAR_GRAPHS:
@@ -459,10 +400,10 @@ def evaluate(results: dict) -> list[Claim]:
 
 def _branching(runs) -> list[Claim]:
     p = runs[0]["branch_probability"]
-    path_p = np.array([r["learned_path_p"] for r in runs])
-    branch_p = np.array([r["learned_branch_p"] for r in runs])
-    drawn = np.array([r["branch_fraction"] for r in runs])
-    toward = np.array([r["prediction_toward_likelier"] for r in runs])
+    path_p = np.array([r["learned_path_p"] for r in runs], float)
+    branch_p = np.array([r["learned_branch_p"] for r in runs], float)
+    drawn = np.array([r["branch_fraction"] for r in runs], float)
+    toward = np.array([r["prediction_toward_likelier"] for r in runs], float)     # an empty cell (None): NaN
     err = np.maximum(np.abs(path_p - (1 - drawn)), np.abs(branch_p - drawn))   # against what happened
     nominal = np.abs(branch_p - p)
     return [
@@ -659,14 +600,17 @@ def _fig3(cond: str, runs) -> list[Claim]:
 # -- the report -----------------------------------------------------------------------------------
 
 def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
-    n = {c: len(r) for c, r in results.items()}
+    runs = spec.get("runs", sum(len(r) for r in results.values()))
     asserted = [c for c in claims if c.holds is not None]
     lines = [f"# {spec.get('description', 'Claims across seeds')[:1].upper()}{spec.get('description', '')[1:]}", "",
              f"Made by `python -m ikaros_paper.claims {spec['path']}`: {spec['seeds']} seeds per condition, "
              f"{spec['ticks']} ticks per multi-agent run, {spec['car_ticks']} per car run "
-             f"({sum(n.values())} runs). Mean ± sd over seeds. "
+             f"({runs} runs, through `ikaros_py.sweep`). Mean ± sd over seeds. "
              + ("Robots' bodies block sight (the graphs as shipped)." if spec.get("visibility", "bodies") == "bodies"
-                else "Robots are points to each other's sight (the paper's rule, `visibility: points`)."), "",
+                else "Robots are points to each other's sight (the paper's rule, `visibility: points`).")
+             + " Per-lap error: the mean distance of an observer's prediction from a guard over the ticks of "
+               "that guard's complete lap at which the observer had seen it at least once (README, \"The "
+               "per-lap error\"; `results.csv`'s `mean_error`, the figures' measure), averaged over both guards.", "",
              f"**{sum(c.holds for c in asserted)} of {len(asserted)} claims hold.**", "",
              "| Fig. | claim | measured | holds |", "|---|---|---|---|"]
     for c in claims:
@@ -685,34 +629,41 @@ def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ikaros_paper.claims",
-                                 description="Run the paper's conditions over seeds and write claims.md "
-                                             "(each claim: mean ± sd over seeds, holds or not).")
-    ap.add_argument("spec", help="a claims spec, e.g. experiments/claims.yaml")
-    ap.add_argument("--out", default="runs/claims", help="directory for the per-run measures (JSON)")
+                                 description="Run the paper's conditions over seeds (as sweeps) and write claims.md "
+                                             "(each claim: mean ± sd over seeds, holds or not); exit 1 if one fails.")
+    ap.add_argument("spec", help="a claims spec, e.g. experiments/claims.yaml (or a built-in name: claims, beyond)")
+    ap.add_argument("--out", default="runs/claims",
+                    help="directory of the sweeps (OUT/<sweep>/: recordings, sweep.json, results.csv; OUT/specs/)")
     ap.add_argument("-o", "--output", default="claims.md", help="the report (Markdown)")
     ap.add_argument("--seeds", type=int, help="override the spec's number of seeds")
     ap.add_argument("--workers", type=int, help="override the spec's number of worker processes")
-    ap.add_argument("--resume", action="store_true", help="reuse the measures already in --out")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs the sweeps in --out completed (the same spec); run only the rest")
     args = ap.parse_args(argv)
     try:
         spec = load_spec(args.spec)
-    except SpecError as e:
+        for key in ("seeds", "workers"):
+            v = getattr(args, key)
+            if v is not None:
+                if v < 1:
+                    raise GraphError(f"--{key}: must be at least 1, got {v}")
+                spec[key] = v
+        results, failed = run_all(spec, Path(args.out), resume=args.resume)
+    except GraphError as e:
         print(e, file=sys.stderr)
         return 2
-    for key in ("seeds", "workers"):
-        v = getattr(args, key)
-        if v is not None:
-            if v < 1:
-                print(f"--{key}: must be at least 1, got {v}", file=sys.stderr)
-                return 2
-            spec[key] = v
-    results, failed = run_all(spec, Path(args.out), resume=args.resume)
+    except RunError as e:                   # a results table could not be written (disk full)
+        print(f"claims: {e}", file=sys.stderr)
+        return 1
+    except Stopped as e:
+        print(f"claims: {e} (what finished is in {args.out}; --resume goes on)", file=sys.stderr)
+        return e.exit_code
     if failed:
-        print(f"{len(failed)} run(s) failed (the others are kept in {args.out}; --resume reuses them):\n  "
+        print(f"{len(failed)} run(s) did not complete (the others are kept in {args.out}; --resume reuses them):\n  "
               + "\n  ".join(failed), file=sys.stderr)
         return 1
     claims = evaluate(results)
-    Path(args.output).write_text(markdown(claims, spec, results))
+    Path(args.output).write_text(markdown(claims, spec, results), encoding="utf-8")
     asserted = [c for c in claims if c.holds is not None]
     print(f"{sum(c.holds for c in asserted)}/{len(asserted)} claims hold; wrote {args.output}")
     return 0 if all(c.holds for c in asserted) else 1

@@ -1,22 +1,21 @@
 """Figures 5-9 of the paper, from recordings of graphs/multi_agent.yaml and sweeps of it.
 
-The measure throughout is the results table's (``ikaros_paper.results.multi_agent``, one row
-per run × observer × target × lap): the mean distance (metres, world frame) between an
-observer's predicted and the true guard position over a lap of that guard, over the ticks at
-which the observer has seen the guard at least once.  A figure of a sweep reads the sweep's
+The measure throughout is the per-lap error, defined once in ``ikaros_paper.laps`` (README,
+"The per-lap error"): the results table's ``mean_error`` (``ikaros_paper.results.multi_agent``,
+one row per run × observer × target × lap), pooled per seed by ``laps.seed_curves``.  A figure of a sweep reads the sweep's
 ``results.csv``; a figure of one recording makes the same rows from it.  Curves are the mean
 over seeds of the per-seed value (itself the mean over the observers and guards the figure
 pools); the band is ± 1 standard deviation over seeds.  Laps are 1-based.
 """
 from __future__ import annotations
 
-import math
 import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import results
+from .laps import seed_curves
 from .signals import single
 
 SCOUT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
@@ -52,29 +51,19 @@ def rows_of(rec) -> list[dict]:
 def lap_curve(rows, variant=None, observers=None, targets=None) -> dict:
     """Per-lap mean error over seeds: {"mean": [...], "sd": [...], "seeds": n} (metres).
 
-    Per seed, a lap's value is the mean of ``mean_error`` over the chosen observers and targets
-    (rows with no error — the target never seen yet — are left out); only the laps every seed
-    completed are kept."""
-    per_seed: dict = {}
-    for r in rows:
-        if variant is not None and r["variant"] != variant:
-            continue
-        if observers is not None and r["observer"] not in observers:
-            continue
-        if targets is not None and int(r["target"]) not in targets:
-            continue
-        per_seed.setdefault(r["seed"], {}).setdefault(int(r["lap"]), [])
-        if r["mean_error"] is not None and not (isinstance(r["mean_error"], float) and math.isnan(r["mean_error"])):
-            per_seed[r["seed"]][int(r["lap"])].append(float(r["mean_error"]))
+    Per seed, the curve of ``laps.seed_curves`` (the per-lap error pooled over the chosen
+    observers and guards, README "The per-lap error"); only the laps every seed completed
+    are kept."""
+    per_seed = seed_curves(rows, observers, targets, variant)
     if not per_seed:
         return {"mean": [], "sd": [], "seeds": 0}
-    laps = min(max(v) for v in per_seed.values())
-    values = np.array([[np.mean(s[k]) if s.get(k) else np.nan for k in range(1, laps + 1)]
-                       for s in per_seed.values()])
+    laps = min(len(c) for c in per_seed.values())
+    values = np.array([c[:laps] for c in per_seed.values()], dtype=float).reshape(len(per_seed), laps)
     with warnings.catch_warnings():           # a lap no seed saw the target in is NaN: shown as a gap
         warnings.simplefilter("ignore", RuntimeWarning)
         mean = np.nanmean(values, axis=0)
         sd = np.nanstd(values, axis=0, ddof=1) if len(values) > 1 else np.zeros(laps)
+
     def plain(a):
         return [None if np.isnan(x) else round(float(x), 4) for x in a]
     return {"mean": plain(mean), "sd": [0.0 if x is None else x for x in plain(sd)], "seeds": len(values)}

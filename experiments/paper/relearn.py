@@ -27,9 +27,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .claims import per_lap_error
+from .laps import seed_curves
+from .results import multi_agent
 
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
+# what the per-lap error needs (ikaros_paper.results.multi_agent)
+RECORDED = ["sim.laps", "*.error.error", "*.visual_filter.certainties", "*.attentive_tracker.certainty"]
 SPECS = {"relearn.yaml"}      # the specs in experiments/ this module reads (not sweep specs)
 KEYS = {"graph": str, "seeds": int, "seed_offset": int, "train_ticks": int, "first_lap_ticks": int,
         "moved_ticks": int, "plateau_margin": float, "moved_obstacles": list}
@@ -63,11 +66,10 @@ def _graph(spec, moved: bool):
 
 
 def _scout_curve(rt, rec_dir) -> list[float]:
+    """The per-lap error (laps.py, README "The per-lap error") pooled over the four scouts and
+    both guards, as Fig. 8 pools it."""
     from ikaros_py import load_recording
-    rec = load_recording(rec_dir)
-    curves = [per_lap_error(rec[f"{s}.error.error"], rec["sim.laps"]) for s in SCOUTS]
-    n = min(len(c) for c in curves)
-    return np.mean([c[:n] for c in curves], axis=0).tolist()
+    return seed_curves(multi_agent(load_recording(rec_dir)), SCOUTS)[0]
 
 
 def _memories(rt) -> list[dict]:
@@ -122,7 +124,7 @@ def test(job) -> dict:
         rt.load_state(state, only=["*.attentive_tracker"])
         before = _memories(rt)
     rec = Path(out) / f"{'moved' if moved else 'same'}_{'trained' if state else 'fresh'}_seed{seed}"
-    rt.run(ticks, record=rec, signals=["sim.laps", "*.error.error"])
+    rt.run(ticks, record=rec, signals=RECORDED)
     result = {"seed": seed, "moved": moved, "trained": bool(state), "per_lap": _scout_curve(rt, rec),
               "stale": None if before is None else _stale(before, _memories(rt))}
     rt.close()
@@ -183,8 +185,8 @@ def report(spec: dict, results: list[dict]) -> str:
         f"Made by `python -m ikaros_paper.relearn experiments/relearn.yaml`: {spec['seeds']} seeds; scouts trained "
         f"for {spec['train_ticks']} ticks (ten laps), their trackers' state carried into a new run with the seed "
         f"+ {spec['seed_offset']} (`--load-only '*.attentive_tracker'`); AttentiveTracker forget = "
-        f"{spec.get('forget', 1.0)} (training and test); error = mean over the four scouts of the "
-        "per-lap mean error (m, both guards). Mean ± sd over seeds.", "",
+        f"{spec.get('forget', 1.0)} (training and test); error = the per-lap error (README, \"The per-lap "
+        "error\"), mean over the four scouts and both guards (m). Mean ± sd over seeds.", "",
         "| measure | trained | fresh |", "|---|---|---|",
         f"| (a) same arena, first-lap error | {_ms(first_t)} m | {_ms(first_f)} m |",
         f"| (b) moved opening, first-lap error | {_ms([r['per_lap'][0] for r in moved_t])} m | "

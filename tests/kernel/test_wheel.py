@@ -87,3 +87,25 @@ def test_the_wheel_ships_the_graphs_and_runs_from_an_empty_folder(installed):
     _run(["ikaros-py", "run", "../mine/multi_agent.yaml", "--ticks", "5", "-q"], cwd=other, env=env)
     assert sorted(p.name for p in empty.iterdir()) == ["fig6.json", "fig6.png", "mine", "other", "runs",
                                                        "sweep6.json", "sweep6.png"]
+
+
+def test_the_claims_run_from_the_wheel_with_the_shipped_graphs_and_sweep_specs(installed):
+    """ikaros_paper.claims finds its graphs and the fig7 sweep spec through the package, and
+    runs its conditions as sweeps, from a folder with no checkout in sight."""
+    env_dir, empty, env = installed
+    folder = empty.parent / "claims"
+    folder.mkdir()
+    (folder / "tiny.yaml").write_text("seeds: 1\nticks: 500\ncar_ticks: 300\nworkers: 1\n"
+                                      "conditions: [default, fov30, car_color]\n")
+    proc = subprocess.run(["python", "-m", "ikaros_paper.claims", "tiny.yaml", "--out", "runs", "-o", "tiny.md"],
+                          cwd=folder, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode in (0, 1), proc.stderr[-3000:]              # 1: a claim fails on 500 ticks
+    assert "claims hold" in (folder / "tiny.md").read_text()
+    assert {p.name for p in (folder / "runs").iterdir()} == {"specs", "multi_agent", "fig7", "car_color"}
+    assert (folder / "runs" / "fig7" / "results.csv").read_text().count("\n") > 4
+    spec = (folder / "runs" / "specs" / "car_color.yaml").read_text()
+    assert str(env_dir) in spec                                       # the wheel's own car_color.yaml
+    # a claims spec by its built-in name: checked, then run (here refused before any run: --seeds 0)
+    proc = subprocess.run(["python", "-m", "ikaros_paper.claims", "claims", "--seeds", "0", "--out", "r2"],
+                          cwd=folder, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 2 and proc.stderr.strip() == "--seeds: must be at least 1, got 0"

@@ -141,15 +141,16 @@ def test_fig9_pooling_by_the_most_certain_scout_beats_every_scout(tmp_path):
 
 
 def _scout1_late_error(tmp_path, seed, ticks, **overrides):
-    from ikaros_paper.claims import per_lap_error
+    from ikaros_paper.laps import seed_curves
+    from ikaros_paper.results import multi_agent
     rt = Runtime(load_graph(ROOT / "graphs" / "multi_agent.yaml", overrides=overrides), seed=seed)
     out = tmp_path / f"run{len(list(tmp_path.iterdir()))}"
     try:
-        rt.run(ticks, record=out, signals=["sim.laps", "scout1.error.error"])
+        rt.run(ticks, record=out, signals=["sim.laps", "scout1.error.error", "scout1.visual_filter.certainties",
+                                           "scout1.attentive_tracker.certainty"])
     finally:
         rt.close()
-    rec = load_recording(out)
-    laps = per_lap_error(rec["scout1.error.error"], rec["sim.laps"])
+    laps = seed_curves(multi_agent(load_recording(out)), ["scout1"])[0]       # the per-lap error (laps.py)
     return float(np.mean(laps[3:5]))
 
 
