@@ -1,8 +1,10 @@
 # The paper's claims across seeds: every condition below runs once per seed, and
 # claims.md reports each claim of Figs 3, 6, 7, 8 and 9 as mean +- sd over the seeds and
 # whether it holds.  The seed moves what an experiment does not control (the guards' start
-# phase and wheel noise; the car's start and sensor noise).  The graphs run as shipped: robots'
+# phase and wheel noise; in the car runs, run k's start).  The graphs run as shipped: robots'
 # bodies block sight; `visibility: points` gives the paper's rule (robots_occlude false).
+# The conditions run as sweeps (ikaros_py.sweep) into --out (default runs/claims); the per-lap
+# error is the README's ("The per-lap error"), the one of results.csv and the figures.
 #   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~2 min on 2 idle cores)
 description: the paper's claims, over seeds
 seeds: 10

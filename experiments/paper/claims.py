@@ -69,6 +69,11 @@ FOV_KEY = "scout1.visual_filter.fov"                     # what fig7's variants 
 MULTI_SIGNALS = ["sim.laps", "scout*.error.error", "scout*.visual_filter.certainties",
                  "scout*.attentive_tracker.certainty", "fusion*.certainty", "fusion*_error.error"]
 
+# what the results function car reads: every tracker's prediction, the localiser's certainty and
+# all of the AttentiveTracker (car_uturn.yaml's own record list leaves out its `visible`)
+CAR_SIGNALS = ["scene.true_position", "scene.occluded", "scene.lap", "*_tracker.prediction", "*_tracker.certainty",
+               "attentive_tracker.*"]
+
 # Guard 1 the other way round on a lane 0.1 m inside guard 0's: on the same line the two would
 # meet head-on and, as bodies that never overlap, wait for each other for ever (EpuckSim).
 # 0.1 m apart they pass (bodies need 0.074 m), and their disappearance places are within the
@@ -269,7 +274,8 @@ def plan(spec: dict, out: Path) -> Plan:
         if cond not in wanted:
             continue
         doc = {"description": f"claims: {cond}, the car started at {n} places", "graph": str(_builtin("graphs", graph)),
-               "seed": 0, "ticks": spec["car_ticks"], "results": "car", "set": {**overrides, "scene.noise": 4.0},
+               "seed": 0, "ticks": spec["car_ticks"], "signals": CAR_SIGNALS, "results": "car",
+               "set": {**overrides, "scene.noise": 4.0},
                "variants": {f"start{k}": {"scene.start": car_start(k)} for k in range(n)}}
         result.sweeps[cond] = (_write_spec(folder, cond, doc), None)
         result.served[cond] = (cond, None)

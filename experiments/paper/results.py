@@ -111,7 +111,9 @@ def car(rec):
         return None
     truth = np.asarray(rec["scene.true_position"])
     eps = occlusion.episodes(rec["scene.occluded"], truth, rec["scene.lap"])
-    attentive = fig3.numbers(rec)["episodes"] if "attentive_tracker.attention" in rec else []
+    # the AttentiveTracker's own columns need its attention and visible (car_uturn.yaml records no visible)
+    attentive = fig3.numbers(rec)["episodes"] if {"attentive_tracker.attention", "attentive_tracker.visible"} <= \
+        set(rec) else []
     rows = []
     for name in trackers_in(rec):
         pred = np.asarray(rec[f"{name}.prediction"]).reshape(len(truth), -1)[:, :2]

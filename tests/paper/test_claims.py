@@ -4,6 +4,7 @@ claims, the report, and the claims that already hold after two laps on two seeds
 report (experiments/claims.yaml, ten seeds of ten laps) is made by
 `python -m ikaros_paper.claims experiments/claims.yaml`."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from ikaros_py.sweep import read_results
 from ikaros_paper import claims
 from ikaros_paper import multi_agent_figures as figs
 from ikaros_paper.laps import lap_errors, lap_means, seed_curves
+
+ROOT = Path(__file__).parents[2]
 
 # fov60 is the default graph (served by the default condition), fov30 runs in the fig7 sweep
 SHORT = {"seeds": 2, "ticks": 1400, "car_ticks": 700, "branch_ticks": 1000, "workers": 2,
@@ -195,3 +198,15 @@ def test_shared_path_claims_compare_per_target_and_shared_learning():
     assert reported.holds is None and "ratio 1.20" in reported.measured and "3/3 seeds" in reported.measured
     got = claims._shared_path({"same_shared_360": runs(0.10), "same_per_target_360": runs(0.13)})
     assert [c.holds for c in got] == [False]
+
+
+def test_the_car_rows_of_a_recording_without_the_trackers_visible(tmp_path):
+    """experiments/uturn.yaml runs car_uturn.yaml with its own record list (no
+    attentive_tracker.visible): the car rows are made, without the AttentiveTracker's own columns."""
+    from ikaros_py.sweep import load_spec, run_sweep
+    spec = load_spec(ROOT / "experiments" / "uturn.yaml")
+    index = run_sweep(spec, tmp_path / "ut", workers=1, ticks=400)
+    assert index["runs"]["default/seed0"]["status"] == "complete"
+    rows = read_results(tmp_path / "ut")
+    assert {r["observer"] for r in rows} >= {"attentive_tracker", "kalman_tracker"}
+    assert all(r["hidden_path"] > 0 and r.get("certainty_rises") is None for r in rows)
