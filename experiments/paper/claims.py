@@ -257,7 +257,7 @@ def plan(spec: dict, out: Path) -> Plan:
                "graph": _poolings_graph(folder).name, **common,
                "variants": {c: MULTI_AGENT[c] for c in multi}}
         result.sweeps["multi_agent"] = (_write_spec(folder, "multi_agent", doc), None)
-        result.served.update({c: ("multi_agent", c) for c in multi})
+        result.served.update({c: ("multi_agent", c) for c in multi if c in wanted})   # default may serve fov60 only
     for name, chosen in figures.items():
         overrides = {k: json.dumps(v) for k, v in common.items()}     # --set KEY=VALUE: YAML text
         sweep = _figure_spec(name, overrides)

@@ -210,3 +210,14 @@ def test_the_car_rows_of_a_recording_without_the_trackers_visible(tmp_path):
     rows = read_results(tmp_path / "ut")
     assert {r["observer"] for r in rows} >= {"attentive_tracker", "kalman_tracker"}
     assert all(r["hidden_path"] > 0 and r.get("certainty_rises") is None for r in rows)
+
+
+def test_a_figure_variant_with_the_default_graph_runs_as_the_default_condition(tmp_path):
+    """fig7's 60° is graphs/multi_agent.yaml unchanged (the same graph digest): run once, in the
+    multi_agent sweep, and no default condition is reported unless the spec asks for it."""
+    spec = {**SHORT, "conditions": ["fov60", "fov30"], "description": "d", "path": "d.yaml"}
+    got = claims.plan(spec, tmp_path)
+    assert got.served == {"fov60": ("multi_agent", "default"), "fov30": ("fig7", "fov=30")}
+    assert {k: list(v[0]["variants"]) for k, v in got.sweeps.items()} == {"multi_agent": ["default"],
+                                                                          "fig7": ["fov=30"]}
+    assert (tmp_path / "specs" / "multi_agent.yaml").is_file() and not (tmp_path / "specs" / "fig7.yaml").exists()
