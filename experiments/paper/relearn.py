@@ -41,6 +41,8 @@ KEYS = {"graph": str, "seeds": int, "seed_offset": int, "train_ticks": int, "fir
 def load_spec(path) -> dict:
     """The experiment's spec, checked (every key, its type; the graph relative to the spec)."""
     from ikaros_py import GraphError
+    from ikaros_py.builtins import resolve
+    path = resolve(str(path), "experiments")          # a path, or a built-in name: relearn
     try:
         spec = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as exc:

@@ -36,3 +36,10 @@ def test_stale_with_forgetting_counts_failures_from_the_faded_successes():
     out = _stale(before, after)
     assert out["n"] == 1 and out["failed"] == 3
     assert np.isclose(out["p_after"], 10.0 * f ** 3 / t)
+
+
+def test_the_spec_is_found_by_its_built_in_name():
+    from ikaros_py.builtins import names
+    from ikaros_paper.relearn import load_spec
+    spec = load_spec("relearn")
+    assert spec["graph"] == str((names("graphs")["multi_agent"]).resolve()) and spec["seeds"] == 10
