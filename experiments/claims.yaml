@@ -12,7 +12,15 @@ ticks: 4700                  # ten complete laps of the guards (a lap is 460 tic
 visibility: bodies
 car_ticks: 1500              # four passages of the car through each tunnel
 workers: 2
+# every condition with this project's rules and with the paper's (--set rules=paper), side by side;
+# the exit status follows the first
+rules: [project, paper]
 # fov60 and openings_medium_0.20m are the default condition (run once).  The experiments beyond
 # the paper: experiments/beyond.yaml.
 conditions: [default, fov30, fov60, fov120, fov180, fov360, openings_narrow_0.10m, openings_medium_0.20m,
-             openings_wide_0.35m, car_color, car_motion, car_two_tunnels, car_uturn]
+             openings_wide_0.35m, car_color, car_motion, car_two_tunnels, car_uturn,
+             # robustness: conditions no other project file uses (claims.py's ROBUST): the guards'
+             # speed, the tick duration, the openings' places, the scouts' places, the guards' phase,
+             # three guards -- each against issue 22's thresholds (table at the end of claims.md)
+             robust_speed_0.12, robust_tick_0.05, robust_openings_shifted, robust_scouts_moved,
+             robust_phase_0.3, robust_three_guards]

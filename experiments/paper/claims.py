@@ -55,8 +55,10 @@ from ikaros_py.errors import RunError, Stopped, did_you_mean
 from .laps import seed_curves
 
 CLAIMS_SPECS = ("claims.yaml", "beyond.yaml")     # the claims specs shipped in experiments/ (not sweeps)
-SPEC_KEYS = ("description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions", "visibility")
+SPEC_KEYS = ("description", "seeds", "ticks", "car_ticks", "branch_ticks", "workers", "conditions", "visibility",
+             "rules")
 VISIBILITY = ("bodies", "points")
+RULES = ("project", "paper")      # the graph parameter `rules` (ikaros_py.modules.rules): a spec runs one or both
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
 POOLINGS = {"fusion": None, "fusion_certainty": "certainty", "fusion_best": "best"}
 CAR_GRAPHS = {"car_color": ("car_color", {}), "car_motion": ("car_motion", {}),
@@ -93,6 +95,27 @@ MULTI_AGENT = {"default": {},                 # the variants of the multi_agent 
                "same_per_target": dict(PER_TARGET),
                "same_shared_360": dict(ALL_AROUND),
                "same_per_target_360": {**PER_TARGET, **ALL_AROUND}}
+
+# Robustness (issue 22, item 4): conditions no other project file uses, of each kind -- the guards'
+# speed, the tick duration, the openings' places, the scouts' places, the guards' phase, three
+# guards.  Each gets the claims of `_robust`: every scout's worst seed within 1.4x the median
+# seed (late error), 80% of the drop by lap 3, the default pooling below 0.95x the best scout.
+LOOP = [[-0.8, 0.1], [0.8, 0.1], [0.8, 0.8], [-0.8, 0.8]]
+SCOUT_POSES = [[0.0, -0.3, 1.5708], [0.3, -0.5, 1.5708], [0.55, -0.7, 1.5708], [0.8, -0.9, 1.5708]]
+THREE_GUARDS = {"sim.robots": [[0, 0, 0]] * 3 + SCOUT_POSES, "sim.paths": [LOOP] * 3 + [[]] * 4,
+                "sim.start": [0.0, 0.333, 0.667],
+                **{f"{s}.targets": [0, 1, 2] for s in SCOUTS}, **{f"scout{k}.index": 2 + k for k in range(1, 5)},
+                **{f"{p}_error.targets": [0, 1, 2] for p in POOLINGS}}
+ROBUST = {"robust_speed_0.12": {"sim.speed": 0.12},
+          "robust_tick_0.05": {"tick_duration": 0.05},
+          "robust_openings_shifted": {"obstacles": [[-1.0, 0.40, -0.7, 0.50], [-0.5, 0.40, 0.0, 0.50],
+                                                    [0.2, 0.40, 0.5, 0.50], [0.7, 0.40, 1.0, 0.50],
+                                                    [-0.45, -0.12, -0.30, 0.0], [0.30, -0.12, 0.45, 0.0]]},
+          "robust_scouts_moved": {"sim.robots": [[0, 0, 0], [0, 0, 0], [-0.6, -0.5, 1.5708], [-0.2, -0.8, 1.5708],
+                                                 [0.3, -0.3, 1.5708], [0.7, -0.6, 1.5708]]},
+          "robust_phase_0.3": {"sim.start": [0.0, 0.3], "sim.start_jitter": 0.02},
+          "robust_three_guards": THREE_GUARDS}
+MULTI_AGENT.update(ROBUST)
 
 
 class SpecError(GraphError):
@@ -150,7 +173,7 @@ def load_spec(path) -> dict:
     out = {"seeds": doc.get("seeds", 10), "ticks": doc.get("ticks", 4700),
            "visibility": doc.get("visibility", "bodies"), "car_ticks": doc.get("car_ticks", 1040),
            "branch_ticks": doc.get("branch_ticks", 10000), "workers": doc.get("workers", 2),
-           "conditions": doc.get("conditions"), "path": path,
+           "conditions": doc.get("conditions"), "path": path, "rules": doc.get("rules", "project"),
            "description": str(doc.get("description", "the paper's claims across seeds"))}
     for key in ("seeds", "ticks", "car_ticks", "branch_ticks", "workers"):
         v = out[key]
@@ -160,6 +183,12 @@ def load_spec(path) -> dict:
         raise SpecError(f"'visibility' must be one of {', '.join(VISIBILITY)} (bodies: robots block sight, "
                         f"as in the graphs; points: the paper's rule), got {out['visibility']!r}",
                         file, line_of(doc, "visibility", 1))
+    rules = out["rules"]
+    modes = rules if isinstance(rules, list) else [rules]
+    if not modes or any(m not in RULES for m in modes) or len(set(modes)) != len(modes):
+        raise SpecError(f"'rules' must be project or paper, or a list of both (each condition runs in each: "
+                        f"the report puts them side by side), got {rules!r}", file, line_of(doc, "rules", 1))
+    out["rules"] = list(modes)
     known = known_conditions()
     given = out["conditions"]
     if given is None:
@@ -234,8 +263,9 @@ def plan(spec: dict, out: Path) -> Plan:
     wanted, n, points = spec["conditions"], spec["seeds"], spec.get("visibility", "bodies") == "points"
     result = Plan()
     common = {"seeds": n, "ticks": spec["ticks"], "signals": MULTI_SIGNALS, "results": "multi_agent"}
-    if points:
-        common["set"] = dict(PAPER_VISIBILITY)
+    paper = spec.get("mode", "project") == "paper"
+    if points or paper:
+        common["set"] = {**(PAPER_VISIBILITY if points else {}), **({"rules": "paper"} if paper else {})}
     multi = [c for c in MULTI_AGENT if c in wanted]
     figures = {}
     for name in FIGURE_SWEEPS:
@@ -268,6 +298,8 @@ def plan(spec: dict, out: Path) -> Plan:
     if "branching" in wanted:
         doc = {"description": "claims: a route forking behind the wall", "graph": str(_builtin("graphs", "branching")),
                "seeds": n, "ticks": spec["branch_ticks"], "results": "branching", "variants": {"branching": {}}}
+        if paper:
+            doc["set"] = {"rules": "paper"}
         result.sweeps["branching"] = (_write_spec(folder, "branching", doc), spec["branch_ticks"])
         result.served["branching"] = ("branching", "branching")
     for cond, (graph, overrides) in CAR_GRAPHS.items():
@@ -275,7 +307,7 @@ def plan(spec: dict, out: Path) -> Plan:
             continue
         doc = {"description": f"claims: {cond}, the car started at {n} places", "graph": str(_builtin("graphs", graph)),
                "seed": 0, "ticks": spec["car_ticks"], "signals": CAR_SIGNALS, "results": "car",
-               "set": {**overrides, "scene.noise": 4.0},
+               "set": {**overrides, "scene.noise": 4.0, **({"rules": "paper"} if paper else {})},
                "variants": {f"start{k}": {"scene.start": car_start(k)} for k in range(n)}}
         result.sweeps[cond] = (_write_spec(folder, cond, doc), None)
         result.served[cond] = (cond, None)
@@ -401,7 +433,65 @@ def evaluate(results: dict) -> list[Claim]:
     claims += _shared_path(results)
     if "branching" in results:
         claims += _branching(results["branching"])
+    for cond in ROBUST:
+        if results.get(cond):
+            claims += _robust(cond, results[cond])
     return claims
+
+
+ROBUST_CLAIMS = ("worst seed ≤ 1.4 × median seed", "≥ 80% of the drop by lap 3", "pooling ≤ 0.95 × best scout")
+
+
+def _robust(cond: str, runs) -> list[Claim]:
+    """Issue 22's thresholds in one condition: per scout the worst seed's late error within 1.4x
+    the median seed's and 80% of the drop from lap 1 done by lap 3; the default pooling below
+    0.95x the best scout (laps 2+)."""
+    out = []
+    for s in SCOUTS:
+        c = _curves(runs, s)
+        late = _late(c)
+        med, worst = float(np.median(late)), float(late.max())
+        seeds = [r["seed"] for r in runs]
+        out.append(Claim("R", f"{cond}: {s} {ROBUST_CLAIMS[0]}",
+                         f"median {med:.3f} m, worst {worst:.3f} m (seed {seeds[int(late.argmax())]}, "
+                         f"{worst / med:.2f} ×)", bool(worst <= 1.4 * med)))
+        if c.shape[1] >= 3:
+            lap1 = c[:, 0].mean()
+            drop = (lap1 - c[:, 2].mean()) / max(lap1 - late.mean(), 1e-12)
+            out.append(Claim("R", f"{cond}: {s} {ROBUST_CLAIMS[1]}",
+                             f"{100 * drop:.0f}% (lap 1 {lap1:.3f}, lap 3 {c[:, 2].mean():.3f}, late {late.mean():.3f} m)",
+                             bool(drop >= 0.8)))
+    scouts = np.array([_from_lap2(_curves(runs, s)) for s in SCOUTS])
+    best, pooled = scouts.min(axis=0), _from_lap2(_curves(runs, "fusion"))
+    out.append(Claim("R", f"{cond}: {ROBUST_CLAIMS[2]}",
+                     f"pooled {_ms(pooled)} m, best scout {_ms(best)} m, ratio {pooled.mean() / best.mean():.2f}",
+                     bool(pooled.mean() <= 0.95 * best.mean())))
+    return out
+
+
+def robust_table(claims: list[Claim]) -> list[str]:
+    """Conditions x claims (issue 22, item 4): per robustness condition, each kind of claim with the
+    scouts that miss it."""
+    rows = {}
+    for c in claims:
+        if c.figure != "R":
+            continue
+        cond, rest = c.statement.split(": ", 1)
+        kind = next(k for k in ROBUST_CLAIMS if rest.endswith(k))
+        who = rest[: -len(kind)].strip() or "fusion"
+        rows.setdefault(cond, {}).setdefault(kind, []).append((who, c.holds))
+    if not rows:
+        return []
+    lines = ["", "Conditions no other project file uses × the robustness claims (misses name the scout):", "",
+             "| condition | " + " | ".join(ROBUST_CLAIMS) + " |", "|---|" + "---|" * len(ROBUST_CLAIMS)]
+    for cond, kinds in rows.items():
+        cells = []
+        for k in ROBUST_CLAIMS:
+            got = kinds.get(k, [])
+            missed = [w for w, ok in got if not ok]
+            cells.append("—" if not got else "yes" if not missed else "**no**: " + ", ".join(missed))
+        lines.append(f"| {cond[len('robust_'):]} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _branching(runs) -> list[Claim]:
@@ -605,7 +695,13 @@ def _fig3(cond: str, runs) -> list[Claim]:
 
 # -- the report -----------------------------------------------------------------------------------
 
-def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
+def _mark(holds) -> str:
+    return "—" if holds is None else ("yes" if holds else "**no**")
+
+
+def markdown(claims: list[Claim], spec: dict, results: dict, paper: list[Claim] | None = None) -> str:
+    """The report; with ``paper`` (the same claims measured with ``rules: paper``) a column pair
+    for the paper's rules beside the project's."""
     runs = spec.get("runs", sum(len(r) for r in results.values()))
     asserted = [c for c in claims if c.holds is not None]
     lines = [f"# {spec.get('description', 'Claims across seeds')[:1].upper()}{spec.get('description', '')[1:]}", "",
@@ -617,11 +713,27 @@ def markdown(claims: list[Claim], spec: dict, results: dict) -> str:
              + " Per-lap error: the mean distance of an observer's prediction from a guard over the ticks of "
                "that guard's complete lap at which the observer had seen it at least once (README, \"The "
                "per-lap error\"; `results.csv`'s `mean_error`, the figures' measure), averaged over both guards.", "",
-             f"**{sum(c.holds for c in asserted)} of {len(asserted)} claims hold.**", "",
-             "| Fig. | claim | measured | holds |", "|---|---|---|---|"]
-    for c in claims:
-        mark = "—" if c.holds is None else ("yes" if c.holds else "**no**")
-        lines.append(f"| {c.figure} | {c.statement} | {c.measured} | {mark} |")
+             f"**{sum(c.holds for c in asserted)} of {len(asserted)} claims hold** with this project's rules "
+             f"(the defaults)" + ("." if paper is None else
+                                  f"; with the paper's rules (`--set rules=paper`, every rule of README's table at its "
+                                  f"paper setting; the default pooling is then the paper's certainty-weighted mean) "
+                                  f"**{sum(bool(c.holds) for c in paper if c.holds is not None)} of "
+                                  f"{sum(c.holds is not None for c in paper)}**."), ""]
+    if paper is None:
+        lines += ["| Fig. | claim | measured | holds |", "|---|---|---|---|"]
+        for c in claims:
+            lines.append(f"| {c.figure} | {c.statement} | {c.measured} | {_mark(c.holds)} |")
+    else:
+        by = {c.statement: c for c in paper}
+        lines += ["| Fig. | claim | measured (project's rules) | holds | measured (paper's rules) | holds |",
+                  "|---|---|---|---|---|---|"]
+        for c in claims:
+            p = by.get(c.statement)
+            lines.append(f"| {c.figure} | {c.statement} | {c.measured} | {_mark(c.holds)} | "
+                         f"{p.measured if p else '—'} | {_mark(p.holds) if p else '—'} |")
+    lines += robust_table(claims)
+    if paper is not None and robust_table(paper):
+        lines += ["", "The same with the paper's rules:"] + robust_table(paper)[1:]
     if "default" in results and results["default"]:
         names = [x for x in (*SCOUTS, *POOLINGS) if all(x in r["per_lap_error_m"] for r in results["default"])]
         curves = {x: _curves(results["default"], x).mean(axis=0)[:10] for x in names}
@@ -654,7 +766,15 @@ def main(argv=None) -> int:
                 if v < 1:
                     raise GraphError(f"--{key}: must be at least 1, got {v}")
                 spec[key] = v
-        results, failed = run_all(spec, Path(args.out), resume=args.resume)
+        measured = {}
+        failed = []
+        for mode in spec["rules"]:             # the project's rules in OUT, the paper's in OUT/paper
+            out = Path(args.out) if mode == "project" else Path(args.out) / "paper"
+            one = {**spec, "mode": mode}
+            results, bad = run_all(one, out, resume=args.resume)
+            measured[mode] = results
+            failed += bad
+            spec["runs"] = spec.get("runs", 0) + one["runs"]
     except GraphError as e:
         print(e, file=sys.stderr)
         return 2
@@ -668,10 +788,13 @@ def main(argv=None) -> int:
         print(f"{len(failed)} run(s) did not complete (the others are kept in {args.out}; --resume reuses them):\n  "
               + "\n  ".join(failed), file=sys.stderr)
         return 1
-    claims = evaluate(results)
-    Path(args.output).write_text(markdown(claims, spec, results), encoding="utf-8")
+    first = spec["rules"][0]
+    claims = evaluate(measured[first])
+    paper = evaluate(measured["paper"]) if first != "paper" and "paper" in measured else None
+    Path(args.output).write_text(markdown(claims, spec, measured[first], paper), encoding="utf-8")
     asserted = [c for c in claims if c.holds is not None]
-    print(f"{sum(c.holds for c in asserted)}/{len(asserted)} claims hold; wrote {args.output}")
+    print(f"{sum(c.holds for c in asserted)}/{len(asserted)} claims hold ({first}'s rules); wrote {args.output}")
+    # exit 1 when a claim of the first mode fails (the paper's rules are reported, not required)
     return 0 if all(c.holds for c in asserted) else 1
 
 
