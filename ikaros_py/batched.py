@@ -5,12 +5,16 @@ apart (one VisualFilter per scout, with its own ports and parameters) while this
 executor calls one batched tick for all of them, paying Python's per-call costs once
 per group instead of once per instance.
 
-A module class opts in with a classmethod::
+A module class opts in by declaring, in its class body, the classmethod
+``Module.batch_tick`` stands for (None there: no batched path)::
 
     @classmethod
     def batch_tick(cls, instances) -> Callable[[], None] | None
 
-called once, after every ``init``, with two or more initialised instances of that class
+and ``batch_min_instances``, from how many instances on one level its batch is faster
+(see ikaros_py/module.py; usually the work is done by a separate batch class beside the
+plain one, e.g. modules/robots/visual_filter_batch.py).  ``batch_tick`` is called once,
+after every ``init``, with two or more initialised instances of that class
 (in tick order) that may run at the same moment.  It returns a function that does what
 calling each instance's ``tick`` in that order would do (the same outputs, bit for bit,
 and the same state), or None when it cannot batch these instances (different parameter
@@ -84,7 +88,7 @@ class BatchedExecutor(SerialExecutor):
             groups = defaultdict(list)
             for name in names:
                 cls = type(built.modules[name])
-                if callable(getattr(cls, "batch_tick", None)):
+                if getattr(cls, "batch_tick", None) is not None:
                     groups[cls].append(name)
             batched = {}
             for cls, members in groups.items():

@@ -367,5 +367,39 @@ class Module:
     def close(self) -> None:
         """Called once when the run ends, however it ends (release files, devices)."""
 
+    # -- the batched fast path (optional; ikaros_py/batched.py) -------------------------------
+    # As gymnasium keeps a vectorised env beside the plain one, a class may keep a fast path
+    # for many instances beside its plain tick, declared here in the class body (never
+    # attached afterwards).  The plain tick stays the reference: `ikaros-py check` runs both
+    # on generated inputs and reports the first output or State that differs.
+    batch_tick = None
+    """None, or a classmethod ``batch_tick(cls, instances) -> Callable[[], None] | None``:
+    given two or more initialised instances of the class (in tick order) that may tick at
+    the same moment, a function doing what their ``tick`` calls in that order would do
+    (the same outputs and State, bit for bit), or None to let them tick one by one.
+    Usually it builds an object of a separate batch class (``VisualFilter`` ->
+    ``VisualFilterBatch``) that leaves the per-instance writes to a method of the plain class."""
+
+    batch_min_instances: int = 2
+    """From how many instances on one level ``batch_tick`` is faster than their ticks (a
+    measured number): the default executor batches a graph only where this many meet."""
+
+    @classmethod
+    def check_params(cls, rng: np.random.Generator, index: int) -> dict:
+        """Parameters of instance ``index`` in ``ikaros-py check``'s comparison of
+        ``batch_tick`` with ``tick`` (default: the defaults).  Vary here what a batch must
+        handle per instance; ``rng`` is seeded, so every check builds the same instances."""
+        return {}
+
+    @classmethod
+    def check_inputs(cls, rng: np.random.Generator, index: int | None) -> dict | None:
+        """Valid values for one tick of ``ikaros-py check``'s runs, or None (the default):
+        random floats in [0, 1) of the declared shapes, every input from one source shared
+        by all instances.  ``index=None`` asks for the inputs all instances read from one
+        source ({input: array}); ``index=i`` for instance i's own inputs, fed from a source
+        of its own (an input in neither is left unconnected).  Called every tick; the keys
+        and shapes must be the same each time."""
+        return None
+
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name}>"

@@ -12,7 +12,8 @@ import numpy as np
 from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.flat import flat_view
 
-from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies, wrap_angle
+from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
+from .visual_filter_batch import plan_batches
 
 __all__ = ["VisualFilter"]
 
@@ -172,22 +173,38 @@ class VisualFilter(Module):
         poses, me = self._in_poses, 3 * self.self_index
         ox, oy = poses[me], poses[me + 1]
         heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
-        positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
-        rects, seen, half, reach = self._rects, self._seen, self._half, self.range
+        rects, half, reach = self._rects, self._half, self.range
         radius, blockers = self.body_radius, self._blockers
+        clear, visible, xs, ys = [], [], [], []          # per target
         for k, row in enumerate(self._rows):
             x, y = poses[3 * row], poses[3 * row + 1]
-            clear = not (sight_blocked(ox, oy, x, y, rects) or
-                         (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
-            line_of_sight[k] = 1.0 if clear else 0.0
-            if clear and in_visual_field_scalar(ox, oy, heading, x, y, half, reach):
+            c = not (sight_blocked(ox, oy, x, y, rects) or
+                     (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
+            clear.append(c)
+            visible.append(c and in_visual_field_scalar(ox, oy, heading, x, y, half, reach))
+            xs.append(x)
+            ys.append(y)
+        self._write_outputs(ox, oy, heading, clear, visible, xs, ys, 0)
+
+    def _write_outputs(self, ox, oy, heading, clear, visible, xs, ys, s):
+        """Every write of a tick, given what it found: the scout at (ox, oy) looking along
+        ``heading`` (rad), and per target k, at index s + k of the lists, whether its sight
+        line is clear, whether it is visible and its position (xs, ys; metres).  Shared by
+        ``tick`` and the batched path (visual_filter_batch.py), so both write the same."""
+        positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
+        seen = self._seen
+        for k in range(len(seen)):
+            line_of_sight[k] = 1.0 if clear[s] else 0.0
+            if visible[s]:
                 certainties[k] = 1.0
-                positions[2 * k], positions[2 * k + 1] = x, y
+                positions[2 * k], positions[2 * k + 1] = xs[s], ys[s]
                 seen[k] = True
             else:
                 certainties[k] = 0.0
                 if not seen[k]:
                     positions[2 * k], positions[2 * k + 1] = ox, oy
+            s += 1
+        half, reach = self._half, self.range
         f = self._out_field
         f[0], f[1] = ox, oy
         a = heading + half
@@ -195,191 +212,38 @@ class VisualFilter(Module):
         a = heading - half
         f[4], f[5] = ox + reach * math.cos(a), oy + reach * math.sin(a)
 
+    # -- the batched fast path (Module.batch_tick; the batch class is in visual_filter_batch.py) ----
+    # Below this many instances the plain-Python tick is faster (measured with bench_swarm.py's
+    # graph: the batch costs 0.8x the serial ticks at 16 scouts, 1.9x less at 40).
+    batch_min_instances = 24
 
-def _batch_tick(cls, instances):
-    """VisualFilter.batch_tick (see ikaros_py.batched): the sight-line and field tests of
-    all instances vectorised with numpy, the outputs written per instance as the serial
-    tick does.  Instances that watch the same poses array with the same number of targets,
-    obstacles, robots_occlude and body_radius form one batch (fov, range, rows and heading
-    may differ) if they are at least ``batch_min_instances``; others tick on their own."""
-    groups: dict = {}
-    for m in instances:
-        key = (m.poses.__array_interface__["data"][0], m.poses.shape, len(m._rows), tuple(m._rects),
-               bool(m.robots_occlude), float(m.body_radius))
-        groups.setdefault(key, []).append(m)
-    calls = []
-    for group in groups.values():
-        if len(group) >= cls.batch_min_instances:
-            calls.append(_VisualFilterBatch(group).tick)
-        else:
-            calls.extend(m.tick for m in group)
-    if len(calls) == 1:
-        return calls[0]
+    @classmethod
+    def batch_tick(cls, instances):
+        """Instances sharing poses, obstacles, robots_occlude and body_radius tick as one
+        VisualFilterBatch when at least ``batch_min_instances`` of them do."""
+        return plan_batches(instances, cls.batch_min_instances)
 
-    def tick_all():
-        for call in calls:
-            call()
-    return tick_all
+    # what `ikaros-py check` compares the batched path with tick on: six robots on a grid of
+    # 0.25 m (sight lines along obstacle edges, through robot centres, of zero length), headings
+    # in steps of 45 degrees (fov bounds met exactly), half the scouts on their body heading
+    _CHECK_ROBOTS = 6
+    _CHECK_OBSTACLES = [[-0.5, -0.25, 0.0, 0.25], [0.25, -0.75, 0.5, 0.0], [0.5, 0.25, 0.5, 1.0]]
 
+    @classmethod
+    def check_params(cls, rng, index):
+        """Instance ``index`` of the check: its own row, fov and range; the first 36 share
+        the obstacles (one batch), the others have none (too few to batch: ticked plainly)."""
+        return {"self_index": index % cls._CHECK_ROBOTS,
+                "fov": float(rng.choice([45.0, 90.0, 180.0, 270.0, 360.0])),
+                "range": float(rng.choice([0.5, 1.0, 3.0])),
+                "obstacles": cls._CHECK_OBSTACLES if index < 36 else [],
+                "body_radius": 0.125}
 
-VisualFilter.batch_tick = classmethod(_batch_tick)
-# Below this many instances the plain-Python tick is faster (measured with bench_swarm.py's
-# graph: the batch costs 0.8x the serial ticks at 16 scouts, 1.9x less at 40).
-VisualFilter.batch_min_instances = 24
-
-
-class _VisualFilterBatch:
-    """The arrays of one batch: K instances x m targets = S sight lines, k obstacles, n
-    robots.  Structure of arrays ((S,), (S, k), (S, n), x and y apart): numpy is slow on
-    a last axis of length 2."""
-
-    def __init__(self, instances):
-        self.instances = instances
-        first = instances[0]
-        self.poses = first.poses
-        self.flat = first.poses.reshape(-1)                 # a view: [x0, y0, th0, x1, ...]
-        n, m, K = first.poses.shape[0], len(first._rows), len(instances)
-        S = K * m
-        self.m = m
-        self_rep = np.repeat([i.self_index for i in instances], m).astype(np.intp)
-        targets = np.array([r for i in instances for r in i._rows], dtype=np.intp)
-        self.i_ox, self.i_oy, self.i_tx, self.i_ty = 3 * self_rep, 3 * self_rep + 1, 3 * targets, 3 * targets + 1
-        self.i_cx, self.i_cy = 3 * np.arange(n), 3 * np.arange(n) + 1
-        self.half = np.repeat([i._half for i in instances], m)
-        self.reach = np.repeat([float(i.range) for i in instances], m)
-        self.around = np.repeat([i._half >= math.pi for i in instances], m)
-        rects = np.array(first._rects, dtype=np.float64).reshape(-1, 4)
-        self.k = len(rects)
-        self.xmin, self.ymin, self.xmax, self.ymax = (rects[:, j].copy() for j in range(4))
-        self.radius2 = float(first.body_radius) ** 2
-        self.occlude = bool(first.robots_occlude)
-        if self.occlude:                 # robot j may block sight line s unless it is its scout or target
-            self.may_block = np.ones((S, n), bool)
-            self.may_block[np.arange(S), self_rep] = False
-            self.may_block[np.arange(S), targets] = False
-        self.headings = np.zeros(K)
-        vec = lambda: np.zeros(S)      # noqa: E731
-        self.ox, self.oy, self.tx, self.ty, self.dx, self.dy = (vec() for _ in range(6))
-        self.dist, self.ang, self.heading_rep = vec(), vec(), vec()
-        self.blocked, self.ok, self.ok2 = np.zeros(S, bool), np.zeros(S, bool), np.zeros(S, bool)
-        self.cx, self.cy = np.zeros(n), np.zeros(n)
-        self.sk = [np.zeros((S, self.k)) for _ in range(7)]
-        self.skb = np.zeros((S, self.k), bool)
-        self.sn = [np.zeros((S, n)) for _ in range(4)]
-        self.snb = np.zeros((S, n), bool)
-        self.len2 = vec()
-
-    def _slab(self, o, d, lo, hi, tmin, tmax):
-        """t-interval (tmin, tmax), each (S, k), of every sight line inside every
-        obstacle's slab along one axis (SegmentRectTest's rule, parallel lines included)."""
-        np.subtract(lo[None, :], o[:, None], out=tmin)
-        np.subtract(hi[None, :], o[:, None], out=tmax)
-        parallel = not d.all()
-        if parallel:                     # inside the slab for every t, or never (from the numerators)
-            zero = (d == 0.0)[:, None]
-            inside = (tmin <= 0.0) & (tmax >= 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            np.divide(tmin, d[:, None], out=tmin)
-            np.divide(tmax, d[:, None], out=tmax)
-        swap = self.sk[6]
-        np.minimum(tmin, tmax, out=swap)
-        np.maximum(tmin, tmax, out=tmax)
-        np.copyto(tmin, swap)
-        if parallel:
-            np.copyto(tmin, np.where(inside, -np.inf, np.inf), where=zero)
-            np.copyto(tmax, np.where(inside, np.inf, -np.inf), where=zero)
-
-    def tick(self):
-        flat, m = self.flat, self.m
-        ox, oy, tx, ty, dx, dy = self.ox, self.oy, self.tx, self.ty, self.dx, self.dy
-        np.take(flat, self.i_ox, out=ox)
-        np.take(flat, self.i_oy, out=oy)
-        np.take(flat, self.i_tx, out=tx)
-        np.take(flat, self.i_ty, out=ty)
-        np.subtract(tx, ox, out=dx)
-        np.subtract(ty, oy, out=dy)
-        blocked = self.blocked
-        if self.k:
-            ax, bx, ay, by, enter, leave, _ = self.sk
-            self._slab(ox, dx, self.xmin, self.xmax, ax, bx)
-            self._slab(oy, dy, self.ymin, self.ymax, ay, by)
-            np.maximum(ax, ay, out=enter)
-            np.maximum(enter, 0.0, out=enter)
-            np.minimum(bx, by, out=leave)
-            np.minimum(leave, 1.0, out=leave)
-            np.less_equal(enter, leave, out=self.skb)
-            np.any(self.skb, axis=1, out=blocked)
-        else:
-            blocked[...] = False
-        if self.occlude:                 # robot bodies: the closest point of each sight line to each robot
-            relx, rely, t, g = self.sn
-            np.take(flat, self.i_cx, out=self.cx)
-            np.take(flat, self.i_cy, out=self.cy)
-            np.subtract(self.cx[None, :], ox[:, None], out=relx)
-            np.subtract(self.cy[None, :], oy[:, None], out=rely)
-            np.multiply(relx, dx[:, None], out=t)
-            np.multiply(rely, dy[:, None], out=g)
-            np.add(t, g, out=t)
-            np.multiply(dx, dx, out=self.len2)
-            np.add(self.len2, dy * dy, out=self.len2)
-            np.divide(t, self.len2[:, None], out=t, where=self.len2[:, None] > 0)
-            np.clip(t, 0.0, 1.0, out=t)
-            np.multiply(t, dx[:, None], out=g)
-            np.subtract(g, relx, out=relx)                      # x of p0 + t d - c
-            np.multiply(t, dy[:, None], out=g)
-            np.subtract(g, rely, out=rely)
-            np.multiply(relx, relx, out=relx)
-            np.multiply(rely, rely, out=rely)
-            np.add(relx, rely, out=relx)
-            np.less_equal(relx, self.radius2, out=self.snb)
-            np.logical_and(self.snb, self.may_block, out=self.snb)
-            np.any(self.snb, axis=1, out=self.ok)
-            np.logical_or(blocked, self.ok, out=blocked)
-        # the visual field (in_visual_field_scalar for every sight line)
-        for k, inst in enumerate(self.instances):
-            h = inst._in_heading
-            self.headings[k] = flat[inst.self_index * 3 + 2] if h is None else h[0]
-        np.copyto(self.heading_rep.reshape(-1, m), self.headings[:, None])
-        dist, ang, ok, ok2 = self.dist, self.ang, self.ok, self.ok2
-        np.hypot(dx, dy, out=dist)
-        np.arctan2(dy, dx, out=ang)
-        np.subtract(ang, self.heading_rep, out=ang)
-        wrap_angle(ang, out=ang)
-        np.abs(ang, out=ang)
-        np.less_equal(ang, self.half, out=ok)
-        np.logical_or(ok, self.around, out=ok)
-        np.equal(dist, 0.0, out=ok2)
-        np.logical_or(ok, ok2, out=ok)
-        np.less_equal(dist, self.reach, out=ok2)
-        np.logical_and(ok, ok2, out=ok)
-        np.logical_not(blocked, out=ok2)
-        clear = ok2.tolist()
-        np.logical_and(ok, ok2, out=ok)
-        visible = ok.tolist()
-        txs, tys = tx.tolist(), ty.tolist()
-        # outputs and state per instance, as the serial tick writes them
-        s = 0
-        for inst in self.instances:
-            poses, me = inst._in_poses, 3 * inst.self_index
-            ox_, oy_ = poses[me], poses[me + 1]
-            positions, certainties, line_of_sight = inst._out_positions, inst._out_certainties, \
-                inst._out_line_of_sight
-            seen = inst._seen
-            for k in range(m):
-                line_of_sight[k] = 1.0 if clear[s] else 0.0
-                if visible[s]:
-                    certainties[k] = 1.0
-                    positions[2 * k], positions[2 * k + 1] = txs[s], tys[s]
-                    seen[k] = True
-                else:
-                    certainties[k] = 0.0
-                    if not seen[k]:
-                        positions[2 * k], positions[2 * k + 1] = ox_, oy_
-                s += 1
-            heading = poses[me + 2] if inst._in_heading is None else inst._in_heading[0]
-            f, half, reach = inst._out_field, inst._half, inst.range
-            f[0], f[1] = ox_, oy_
-            a = heading + half
-            f[2], f[3] = ox_ + reach * math.cos(a), oy_ + reach * math.sin(a)
-            a = heading - half
-            f[4], f[5] = ox_ + reach * math.cos(a), oy_ + reach * math.sin(a)
+    @classmethod
+    def check_inputs(cls, rng, index):
+        """One tick: the robots' poses (shared), and a heading for every even-numbered scout."""
+        if index is None:
+            n = cls._CHECK_ROBOTS
+            return {"poses": np.column_stack([rng.integers(-4, 5, (n, 2)) / 4.0,
+                                              rng.integers(-4, 5, n) * (math.pi / 4)])}
+        return {"heading": rng.integers(-4, 5, 1) * (math.pi / 4)} if index % 2 == 0 else {}

@@ -53,13 +53,13 @@ def test_levels_follow_the_delay_0_connections():
 
 
 def test_an_error_in_a_batch_names_its_instances(monkeypatch):
-    from ikaros_py.modules.robots import visual_filter
+    from ikaros_py.modules.robots import visual_filter, visual_filter_batch
     monkeypatch.setattr(visual_filter.VisualFilter, "batch_min_instances", 2)
     rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"), executor=BatchedExecutor)
 
     def broken(self):
         raise ValueError("boom")
-    monkeypatch.setattr(visual_filter._VisualFilterBatch, "tick", broken)
+    monkeypatch.setattr(visual_filter_batch.VisualFilterBatch, "tick", broken)
     with pytest.raises(RunError, match=r"scout1.visual_filter, .*scout4.visual_filter \(VisualFilter, ticked as a "
                                        r"batch\) raised at tick 0: ValueError: boom"):
         rt.step()
