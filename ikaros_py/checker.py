@@ -7,7 +7,8 @@ inputs fed with zeros of their declared shapes (open dimensions small), and tick
 builder and scheduler, so rebinding an output, a crash in ``init`` or ``tick`` and
 allocation mistakes show up before the class is used in a graph.  Then its state
 declaration (:func:`check_state`): undeclared memory, and save -> load -> tick against an
-uninterrupted tick.
+uninterrupted tick.  Then, for a class declaring ``batch_tick``, the batched path against
+the plain tick on generated inputs, bit for bit (ikaros_py/batch_check.py).
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ class ClassReport:
     notes: list = field(default_factory=list)        # what the checker could not try, and why
     ticked: int = 0
     state_checked: bool = False                      # save -> load -> tick compared with an uninterrupted run
+    batch_checked: int = 0                           # instances on which batch_tick was compared with tick
 
 
 SMALL = 8          # the size the checker gives a dimension an input leaves open (None)
@@ -57,10 +59,20 @@ def _feed(cls, optional: bool = False) -> dict:
 
 
 def check_class(cls, ticks: int = 3) -> ClassReport:
-    from .testing import ModuleHarness
+    """The static checks, the smoke run, the state declaration and, for a class declaring
+    ``batch_tick``, its batched path against its tick (ikaros_py/batch_check.py)."""
     report = ClassReport(cls.__name__, problems=check_module_class(cls))
     if report.problems:
         return report
+    _smoke_run(cls, ticks, report)
+    if getattr(cls, "batch_tick", None) is not None and not report.problems:
+        from .batch_check import check_batch
+        check_batch(cls, report)
+    return report
+
+
+def _smoke_run(cls, ticks: int, report: ClassReport) -> ClassReport:
+    from .testing import ModuleHarness
     required = [n for n, p in cls.parameters.items() if p.required]
     if required:
         report.notes.append(f"not run: parameters {', '.join(required)} have no default")

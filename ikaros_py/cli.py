@@ -294,6 +294,8 @@ def cmd_check(args) -> int:
         else:
             ran = f"built and ticked {report.ticked} times with its defaults" if report.ticked else "static checks pass"
             state = "; state: save -> load -> tick as uninterrupted" if report.state_checked else ""
+            if report.batch_checked:
+                state += f"; batch_tick: as tick on {report.batch_checked} instances"
             print(f"{report.name}: ok ({ran}){state}")
         for p in report.problems:
             print(f"  problem: {p}")

@@ -224,7 +224,7 @@ class VisualFilter(Module):
         return plan_batches(instances, cls.batch_min_instances)
 
     # what `ikaros-py check` compares the batched path with tick on: six robots on a grid of
-    # 0.25 m (sight lines along obstacle edges, through robot centres, of zero length), headings
+    # 0.25 m, bodies of radius 0.25 (sight lines along obstacle edges, touching bodies, of zero length), headings
     # in steps of 45 degrees (fov bounds met exactly), half the scouts on their body heading
     _CHECK_ROBOTS = 6
     _CHECK_OBSTACLES = [[-0.5, -0.25, 0.0, 0.25], [0.25, -0.75, 0.5, 0.0], [0.5, 0.25, 0.5, 1.0]]
@@ -237,7 +237,7 @@ class VisualFilter(Module):
                 "fov": float(rng.choice([45.0, 90.0, 180.0, 270.0, 360.0])),
                 "range": float(rng.choice([0.5, 1.0, 3.0])),
                 "obstacles": cls._CHECK_OBSTACLES if index < 36 else [],
-                "body_radius": 0.125}
+                "body_radius": 0.25}
 
     @classmethod
     def check_inputs(cls, rng, index):
