@@ -27,6 +27,11 @@ the levels below have run.  The executor runs level by level; within a level, ev
 class with a ``batch_tick`` gets one call for all its instances there (multiple inputs
 are gathered first), the other modules tick one by one in tick order.  Delayed copies,
 the clock, the recorder's capture and the module contract are the serial executor's.
+
+Which executor runs a graph: :func:`choose_executor`, the Runtime's default, takes this
+one where some class has at least its ``batch_min_instances`` instances on one level
+(where its batch is faster), else the serial one; ``Runtime(graph, executor=...)`` and
+``run --executor serial|batched`` force either.
 """
 from __future__ import annotations
 
@@ -36,7 +41,7 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -49,6 +54,26 @@ def levels(built: BuiltGraph) -> dict[str, int]:
     for name in built.modules:           # tick order is a topological order of the delay-0 edges
         level[name] = max((level[p] + 1 for p in preds[name]), default=0)
     return level
+
+
+def batching_wins(built: BuiltGraph) -> list[tuple[str, int, int]]:
+    """Where batching is faster than ticking one by one: (class name, level, instances) for
+    every class declaring ``batch_tick`` with at least its ``batch_min_instances`` instances
+    on one level (a number each class measured for itself).  Empty: run serially."""
+    count: dict = defaultdict(int)
+    for name, level in levels(built).items():
+        cls = type(built.modules[name])
+        if getattr(cls, "batch_tick", None) is not None:
+            count[cls, level] += 1
+    return [(cls.__name__, level, n) for (cls, level), n in count.items()
+            if n >= max(2, int(cls.batch_min_instances))]
+
+
+def choose_executor(built: BuiltGraph) -> SerialExecutor:
+    """The default executor (``Runtime(graph)``, ``run --executor auto``): the batched one
+    where :func:`batching_wins` finds a class to batch, else the serial one.  Either gives
+    the same results bit for bit; this picks the faster."""
+    return BatchedExecutor(built) if batching_wins(built) else SerialExecutor(built)
 
 
 class _Batch:

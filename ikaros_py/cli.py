@@ -63,11 +63,7 @@ def cmd_run(args) -> int:
     if args.paused and not args.serve:
         raise GraphError("--paused only makes sense with --serve (start paused, play from the page)", "--paused")
     _check_run_options(args, graph)
-    if args.executor == "batched":
-        from .batched import BatchedExecutor
-        rt = Runtime(graph, seed=args.seed, executor=BatchedExecutor)
-    else:
-        rt = Runtime(graph, seed=args.seed)
+    rt = Runtime(graph, seed=args.seed, **_executor(args.executor))
     try:
         if args.load_state:
             rt.load_state(args.load_state, only=args.load_only or None)
@@ -93,6 +89,15 @@ def cmd_run(args) -> int:
         late = f"; {rt.pacer.summary()}" if rt.pacer is not None and rt.pacer.late_ticks else ""
         print(f"ran {ticks} ticks{stop}{where}{late}", file=sys.stderr)
     return EXIT_OK
+
+
+def _executor(name: str) -> dict:
+    """Runtime's executor= for ``--executor``: auto (the Runtime's default: batched where a
+    class's batch is faster), or serial/batched forced."""
+    from .batched import BatchedExecutor
+    from .executor import SerialExecutor
+    forced = {"serial": SerialExecutor, "batched": BatchedExecutor}.get(name)
+    return {"executor": forced} if forced else {}
 
 
 def _check_run_options(args, graph) -> None:
@@ -166,10 +171,7 @@ def _cmd_resume(args) -> int:
         from .graph.instance_replay import parse_replay, replay
         for item in info["replay"]:
             graph = replay(graph, *parse_replay(item))
-    executor = {}
-    if info.get("executor") == "batched":
-        from .batched import BatchedExecutor
-        executor = {"executor": BatchedExecutor}
+    executor = _executor(info.get("executor", "auto"))
     start = int(old.meta.get("start_tick", 0))
     rt = Runtime(graph, seed=info.get("seed", 0), **executor)
     try:
@@ -461,9 +463,11 @@ def make_parser() -> argparse.ArgumentParser:
     graph_args(r, optional=True)
     r.add_argument("--ticks", type=int, help="number of ticks (default: the graph's 'ticks')")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same run")
-    r.add_argument("--executor", choices=["serial", "batched"], default="serial",
-                   help="serial: one module after another (the reference); batched: instances of a class "
-                        "that offers a batched tick run as one call (same results, faster for many scouts)")
+    r.add_argument("--executor", choices=["auto", "serial", "batched"], default="auto",
+                   help="auto (default): batched where a class has enough instances for its batched tick to be "
+                        "faster (e.g. 24+ scouts), else serial; serial: one module after another (the "
+                        "reference); batched: instances of a class that offers a batched tick run as one call "
+                        "(the same results bit for bit either way)")
     r.add_argument("--record", metavar="DIR", help="stream recorded outputs to DIR")
     r.add_argument("--signals", metavar="PATTERN,...", help="record these output patterns instead of 'record:'")
     replay_help = ("play INSTANCE's connected outputs from the recording in RUN_DIR instead of running it "

@@ -1,8 +1,9 @@
 """The runtime: a built graph, its executor, and what goes around the tick loop.
 
-``Runtime(graph, seed)`` builds the graph (:mod:`ikaros_py.build`), makes a
-:class:`~ikaros_py.executor.SerialExecutor` over it (the tick loop: order, gathers,
-delayed copies, the module contract) and calls every module's ``init``.  ``run``
+``Runtime(graph, seed)`` builds the graph (:mod:`ikaros_py.build`), makes an executor
+over it (the tick loop: order, gathers, delayed copies, the module contract; by default
+:func:`~ikaros_py.batched.choose_executor`: the serial one, or the batched one where a
+class's batch is faster) and calls every module's ``init``.  ``run``
 adds what is not the loop's: recording, progress, real-time pacing, NaN checks,
 signals and the recording's metadata.  Housekeeping runs between batches of
 ``HOUSEKEEPING_TICKS`` ticks (every tick with pacing or NaN checks).
@@ -26,7 +27,7 @@ import numpy as np
 
 from .build import BuiltGraph, build, init_modules
 from .errors import GraphError, RunError, Stopped, describe_exception, shown
-from .executor import SerialExecutor
+from .batched import choose_executor
 from .graph.model import Graph
 from .pacing import Pacer
 from .parameters import is_integer
@@ -54,11 +55,15 @@ class Runtime:
     >>> rt["acc.y"]           # the live output array (read-only view)
 
     ``executor`` makes the executor from the built graph (default
-    :class:`~ikaros_py.executor.SerialExecutor`; see :mod:`ikaros_py.executor` for the
+    :func:`~ikaros_py.batched.choose_executor`: a
+    :class:`~ikaros_py.batched.BatchedExecutor` where some class declaring ``batch_tick``
+    has at least its ``batch_min_instances`` instances on one level, else a
+    :class:`~ikaros_py.executor.SerialExecutor`; the same results either way; pass
+    ``executor=SerialExecutor`` to force it; see :mod:`ikaros_py.executor` for the
     interface another one provides).  ``built`` is the built graph, ``executor`` runs it.
     """
 
-    def __init__(self, graph: Graph, seed: int = 0, executor=SerialExecutor):
+    def __init__(self, graph: Graph, seed: int = 0, executor=choose_executor):
         self.graph = graph
         if not (is_integer(seed) and 0 <= seed < 2**63):
             raise GraphError(f"the seed must be an integer from 0 to 2**63 - 1, got {shown(seed)}", "--seed")

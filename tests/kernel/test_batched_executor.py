@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ikaros_py import Runtime, load_graph
-from ikaros_py.batched import BatchedExecutor, levels
+from ikaros_py.batched import BatchedExecutor, batching_wins, levels
 from ikaros_py.errors import RunError
 from ikaros_py.executor import SerialExecutor
 
@@ -74,6 +74,38 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
                      "--record", str(tmp_path / name)]) == 0
     a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "batched")
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+
+
+def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
+    """No flag: 40 scouts (>= VisualFilter.batch_min_instances on one level) run batched, 4 and
+    16 serially; each recording is the forced serial executor's, bit for bit."""
+    from ikaros_py import load_recording
+    from ikaros_py.cli import main
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    for scouts, batched in (("4", False), ("16", False), ("40", True)):
+        graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
+        rt = Runtime(graph)
+        assert isinstance(rt.executor, BatchedExecutor) is batched, scouts
+        wins = batching_wins(rt.built)
+        assert wins == ([("VisualFilter", 1, 40)] if batched else []), wins
+        assert (int(scouts) >= VisualFilter.batch_min_instances) is batched
+    # the command line's default is the same choice; --executor serial forces the reference
+    ticks = "60"
+    for name, flag in (("auto", []), ("serial", ["--executor", "serial"])):
+        assert main(["run", str(GRAPHS / "swarm.yaml"), "--ticks", ticks, "-q", *flag, "--signals", "*",
+                     "--record", str(tmp_path / name)]) == 0
+    a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "auto")
+    assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+    seen = [a[k].sum() for k in a if k.endswith("visual_filter.certainties")]
+    assert len(seen) == 40 and sum(seen) > 0
+
+
+def test_forcing_an_executor_overrides_the_choice():
+    graph = load_graph(GRAPHS / "swarm.yaml")                # 40 scouts: the default batches
+    assert type(Runtime(graph, executor=SerialExecutor).executor) is SerialExecutor
+    small = load_graph(GRAPHS / "multi_agent.yaml")
+    assert type(Runtime(small).executor) is SerialExecutor
+    assert type(Runtime(small, executor=BatchedExecutor).executor) is BatchedExecutor
 
 
 def test_tick_order_is_networkx_lexicographic_topological_order():
