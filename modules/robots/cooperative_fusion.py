@@ -14,6 +14,7 @@ certainties are in [0, 1]; times in ticks.
 """
 from __future__ import annotations
 
+from array import array
 from math import isfinite, nan, sqrt
 
 import numpy as np
@@ -143,91 +144,119 @@ class CooperativeFusion(Module):
         if method == "reliability" and vis is None:   # reliability switched on live without visible
             method = "certainty"
         es2, power, min_c = self.error_scale ** 2, self.certainty_power, self.min_certainty
-        m, out_pred, out_cert, out_w = self._f_m, self._out_pred, self._out_cert, self._out_w
+        m = self._f_m.tolist()                    # the track record (item i*n + j), written back where it changes
+        # the outputs, built as lists and copied in once each: weights item i*n + j, prediction
+        # x, y of target j at 2j, 2j + 1
+        weights, prediction, certainty = [0.0] * (k * n), [0.0] * (2 * n), [0.0] * n
         # sums start at 0.0 and products at 1.0 and run over the scouts in order, as numpy's axis-0
         # reductions do: the results are bit-identical to the numpy version this replaced (down to
         # the sign of a zero)
+        t = sum(pred) + sum(given)                # finite only if every entry is (a test, not a result)
+        finite = t - t == 0.0                     # every entry usable (the usual case)
+        clipped = finite and min(given) >= 0.0 and max(given) <= 1.0
         for j in range(n):
-            rows = range(j, k * n, n)           # scout i's entry for target j
-            # usable: finite prediction and certainty; c clipped to [0, 1]; 0 where unusable
-            us, cs, xs, ys = [], [], [], []
-            for r in rows:
-                x, y, v = pred[2 * r], pred[2 * r + 1], given[r]
-                if isfinite(x) and isfinite(y) and isfinite(v):
-                    us.append(True)
-                    cs.append(0.0 if v < 0.0 else 1.0 if v > 1.0 else v)   # as np.clip: -0.0 stays
-                    xs.append(x)
-                    ys.append(y)
-                else:
-                    us.append(False)
-                    cs.append(0.0)
-                    xs.append(0.0)
-                    ys.append(0.0)
-            if vis is not None:                 # the track record, whatever the method (it may change live)
-                sees = self._update_reliability(rows, vis, us, xs, ys)
-            # per-method weights and certainty
-            if method == "reliability" or method == "certainty":
-                q = 1.0                         # prod(1 - c_i)
-                for ci in cs:
-                    q *= 1.0 - ci
+            # scout i's entry for target j is item i*n + j: x, y at 2*(i*n + j) + 0, 1
+            xs, ys, cs = pred[2 * j::2 * n], pred[2 * j + 1::2 * n], given[j::n]
+            us = None                             # None: every scout's entry for j usable
+            if not clipped:
+                if finite:
+                    cs = [0.0 if v < 0.0 else 1.0 if v > 1.0 else v for v in cs]   # as np.clip: -0.0 stays
+                else:                             # usable: finite prediction and certainty; 0 where not
+                    us, cs, xs, ys = _usable(xs, ys, cs)
+            if vis is not None:                   # the track record, whatever the method (it may change live)
+                sees = self._update_reliability(j, vis[j::n], m, us, xs, ys)
+            # the weights w, their sum and the pooled certainty, per method
+            maxc = max(cs)
+            total = 0.0
+            if maxc < min_c or maxc <= 0.0:       # nobody certain enough: plain mean of the usable ones
+                w = [1.0] * k if us is None else [1.0 if u else 0.0 for u in us]
+                cert = 0.0
+            elif method == "reliability":         # a sighting is not a guess: no error term
+                q, w = 1.0, []                    # prod(1 - c_i)
+                for c, s, mi in zip(cs, sees, m[j::n]):
+                    q *= 1.0 - c
+                    wi = c ** power / (es2 if s else mi + es2)
+                    w.append(wi)
+                    total += wi
                 cert = 1.0 - q
-                if method == "certainty":
-                    w = cs
-                else:                           # a sighting is not a guess: no error term
-                    w = [cs[i] ** power / (es2 if sees[i] else m[r] + es2) for i, r in enumerate(rows)]
+            elif method == "certainty":
+                q = 1.0
+                for c in cs:
+                    q *= 1.0 - c
+                cert, w = 1.0 - q, cs
             elif method == "best":
-                cert = max(cs)                  # the first of equals, as argmax
+                cert = maxc                       # the first of equals, as argmax
                 w = [0.0] * k
                 w[cs.index(cert)] = 1.0
-            else:
-                w = [1.0 if u else 0.0 for u in us]
+            else:                                 # mean
+                w = [1.0] * k if us is None else [1.0 if u else 0.0 for u in us]
                 cert = 0.0
-                for ci in cs:
-                    cert += ci
+                for c in cs:
+                    cert += c
                 cert /= k
-            # fallback: nobody certain enough -> plain mean of the usable ones, certainty 0
-            maxc = max(cs)
-            if maxc < min_c or maxc <= 0.0:
-                w = [1.0 if u else 0.0 for u in us]
-                cert = 0.0
+            if not total:                         # (reliability summed them above)
+                for wi in w:
+                    total += wi
             # normalise and pool
-            total = 0.0
-            for wi in w:
-                total += wi
-            none = total <= 0.0                 # no usable scout for this target
-            if none:
-                total = 1.0
+            if total <= 0.0:                      # no usable scout for this target: weights 0 (w / 1)
+                weights[j::n] = w
+                prediction[2 * j] = prediction[2 * j + 1] = nan      # certainty 0
+                continue
             x = y = 0.0
-            for i, r in enumerate(rows):
-                wt = out_w[r] = w[i] / total
-                x += xs[i] * wt
-                y += ys[i] * wt
-            if none:
-                x = y = nan
-                cert = 0.0
-            out_pred[2 * j], out_pred[2 * j + 1], out_cert[j] = x, y, cert
+            ws = []
+            for xi, yi, wi in zip(xs, ys, w):
+                wt = wi / total
+                ws.append(wt)
+                x += xi * wt
+                y += yi * wt
+            weights[j::n] = ws
+            prediction[2 * j], prediction[2 * j + 1], certainty[j] = x, y, cert
+        self._out_w[:] = array("d", weights)
+        self._out_pred[:] = array("d", prediction)
+        self._out_cert[:] = array("d", certainty)
 
-    def _update_reliability(self, rows, vis, us, xs, ys) -> list:
-        """For one target (its entries ``rows``): compare each scout that does not see it with
-        where the others see it now; returns which scouts see it."""
-        m, count, floor, err = self._f_m, self._f_count, self._floor, self._out_err
-        sees = [u and vis[r] > 0.5 for u, r in zip(us, rows)]
+    def _update_reliability(self, j, seen, m, us, xs, ys) -> list:
+        """For target ``j`` (``seen``: each scout's visible entry for it): compare each scout
+        that does not see it with where the others see it now (``us`` None: every scout's
+        entry is usable); updates the state, ``m`` (the tick's copy of it) and ``error``;
+        returns which scouts see it."""
+        sees = [v > 0.5 for v in seen] if us is None else [u and v > 0.5 for u, v in zip(us, seen)]
         nsee = sees.count(True)
-        if nsee:
-            zx = zy = 0.0                       # the sighting: mean position where scouts see it
-            for i, s in enumerate(sees):
+        if nsee and nsee < len(sees):             # someone sees it and someone guesses
+            n, fm, count, floor, err = self._n, self._f_m, self._f_count, self._floor, self._out_err
+            zx = zy = 0.0                         # the sighting: mean position where scouts see it
+            for s, x, y in zip(sees, xs, ys):
                 if s:
-                    zx += xs[i]
-                    zy += ys[i]
+                    zx += x
+                    zy += y
             zx, zy = zx / nsee, zy / nsee
-            for i, r in enumerate(rows):
-                if us[i] and not sees[i]:       # a scout guessing where another sees the target
-                    count[r] += 1.0
-                    rate = 1.0 / count[r]
+            for i, s in enumerate(sees):
+                if not s and (us is None or us[i]):   # a scout guessing where another sees the target
+                    r = i * n + j
+                    c = count[r] = count[r] + 1.0
+                    rate = 1.0 / c
                     if rate < floor:
                         rate = floor
                     dx, dy = xs[i] - zx, ys[i] - zy
-                    m[r] = m[r] + (dx * dx + dy * dy - m[r]) * rate
-        for r in rows:
-            err[r] = sqrt(m[r])
+                    mr = m[r]
+                    mr = fm[r] = m[r] = mr + (dx * dx + dy * dy - mr) * rate
+                    err[r] = sqrt(mr)             # error = sqrt(m), written where m changes
         return sees
+
+
+def _usable(xs, ys, cs):
+    """Some entries of a target not finite: (usable flags, certainties clipped to [0, 1], xs,
+    ys), 0.0 in each list where an entry is unusable (a non-finite prediction or certainty)."""
+    us, cc, xx, yy = [], [], [], []
+    for x, y, v in zip(xs, ys, cs):
+        if isfinite(x) and isfinite(y) and isfinite(v):
+            us.append(True)
+            cc.append(0.0 if v < 0.0 else 1.0 if v > 1.0 else v)   # as np.clip: -0.0 stays
+            xx.append(x)
+            yy.append(y)
+        else:
+            us.append(False)
+            cc.append(0.0)
+            xx.append(0.0)
+            yy.append(0.0)
+    return us, cc, xx, yy
