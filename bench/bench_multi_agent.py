@@ -1,6 +1,6 @@
 """Speed of the multi-robot system (the goal: 500x real time): graphs/multi_agent.yaml, whole and per module.
 
-    python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--executor serial|batched]
+    python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust]
 
 Prints the tick rate of the whole graph (goal: >= 5000 ticks/s = 500x real time at 0.1 s
 ticks), the cost per instance and tick of each module class (timed by wrapping each
@@ -9,6 +9,14 @@ same run, the cost of one small numpy ufunc call (np.add on 3 elements with out=
 tick's cost in those calls is a ratio that holds from machine to machine better than
 microseconds do.  Best of ``--repeats``; the load average is printed because the machine
 may be shared.
+
+``--robust`` (for a shared, loaded machine): the whole graph's rate from CPU time (time
+the process spends descheduled by other load is not counted), and per call the *median*
+of each instance's tick times and of 1000-call chunks of the unit call, less the cost of
+timing an empty call: a preempted call is an outlier the median ignores, where a mean or
+a best-of-5 over long loops takes the load in.  Run this script with another checkout's
+interpreter (its ``ikaros_py`` installed) to measure that code the same way, e.g. the
+commit a change started from, alternating with this one.
 """
 from __future__ import annotations
 
@@ -37,6 +45,32 @@ def ufunc_cost(n=200_000) -> float:
     return best
 
 
+def ufunc_cost_median(chunks=400, size=1000) -> float:
+    """Seconds per np.add(a, b, out=c) on 3 elements: the median over 1000-call chunks
+    (each far shorter than a scheduler time slice)."""
+    a, b, c = np.ones(3), np.ones(3), np.empty(3)
+    add, clock, times = np.add, time.perf_counter, []
+    for _ in range(chunks):
+        t0 = clock()
+        for _ in range(size):
+            add(a, b, out=c)
+        times.append((clock() - t0) / size)
+    return float(np.median(times))
+
+
+def cpu_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> float:
+    """Ticks per CPU second (process time) of ``run(ticks)``, best of ``repeats``."""
+    best = float("inf")
+    for _ in range(repeats):
+        rt = build(graph_file, overrides, executor)
+        rt.run(50)
+        t0 = time.process_time()
+        rt.run(ticks)
+        best = min(best, time.process_time() - t0)
+        rt.close()
+    return ticks / best
+
+
 def build(graph_file, overrides=None, executor=None):
     from ikaros_py import Runtime, load_graph
     graph = load_graph(ROOT / graph_file, overrides=overrides or {})
@@ -49,9 +83,11 @@ def whole_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> flo
     return best_tick_rate(lambda: build(graph_file, overrides, executor), ticks, repeats, warmup=50)
 
 
-def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]:
+def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tuple[int, float]]:
     """class name -> (instances, seconds per instance and tick): each class's tick wrapped
-    in a timer (patched on the class before the build, so every executor calls it)."""
+    in a timer (patched on the class before the build, so every executor calls it).
+    ``median``: the median call (per instance and tick) less the cost of timing an empty
+    call, instead of the mean."""
     from ikaros_py import Runtime, load_graph
     graph = load_graph(ROOT / graph_file, overrides=overrides or {})
     classes = {spec.cls for spec in graph.instances.values()}
@@ -61,8 +97,18 @@ def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]
     clock = time.perf_counter
     originals = {cls: cls.__dict__.get("tick") for cls in classes}
 
+    calls = defaultdict(list)
+
     def timed(cls, original):
         name = cls.__name__
+        if median:
+            record = calls[name].append
+
+            def tick(self):
+                t0 = clock()
+                original(self)
+                record(clock() - t0)
+            return tick
 
         def tick(self):
             t0 = clock()
@@ -75,6 +121,8 @@ def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]
         rt = Runtime(graph, seed=0)
         rt.run(50)
         spent.clear()
+        for v in calls.values():           # in place: the timers hold these lists
+            v.clear()
         rt.run(ticks)
     finally:
         for cls, original in originals.items():
@@ -82,6 +130,17 @@ def per_class(graph_file, ticks, overrides=None) -> dict[str, tuple[int, float]]
                 del cls.tick
             else:
                 cls.tick = original
+    if median:
+        empty = []
+
+        def nothing():
+            pass
+        for _ in range(20000):
+            t0 = clock()
+            nothing()
+            empty.append(clock() - t0)
+        overhead = float(np.median(empty))
+        return {c: (count[c], float(np.median(v)) - overhead) for c, v in calls.items()}
     return {c: (count[c], spent[c] / ticks / count[c]) for c in spent}
 
 
@@ -90,17 +149,22 @@ def main(argv=None):
     ap.add_argument("--ticks", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--graph", default="graphs/multi_agent.yaml")
+    ap.add_argument("--robust", action="store_true",
+                    help="CPU time for the whole graph, medians per call (for a shared, loaded machine)")
     args = ap.parse_args(argv)
+    import ikaros_py
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
-          f"numpy {np.__version__}")
-    unit = ufunc_cost()
+          f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
+          + ("; robust: CPU time, medians" if args.robust else ""))
+    unit = ufunc_cost_median() if args.robust else ufunc_cost()
     print(f"one small numpy ufunc call: {unit * 1e6:.2f} us (the unit below)")
-    rate = whole_rate(args.graph, args.ticks, args.repeats)
+    rate = (cpu_rate if args.robust else whole_rate)(args.graph, args.ticks, args.repeats)
     dt = build(args.graph).clock.dt
     tick = 1.0 / rate
     print(f"{args.graph}: {rate:.0f} ticks/s = {rate * dt:.0f}x real time (goal >= 500x); "
           f"{tick * 1e6:.0f} us per tick = {tick / unit:.0f} ufunc calls")
-    for cname, (n, sec) in sorted(per_class(args.graph, args.ticks).items(), key=lambda kv: -kv[1][1]):
+    for cname, (n, sec) in sorted(per_class(args.graph, args.ticks, median=args.robust).items(),
+                                  key=lambda kv: -kv[1][1]):
         print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
 
 

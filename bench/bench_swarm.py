@@ -2,6 +2,7 @@
 scout-target pair and tick, sweeping scouts 4 -> 40 and guards 2 -> 8.
 
     python bench/bench_swarm.py [--ticks 300] [--scouts 4 10 20 40] [--guards 2 4 8]
+                                [--executor auto|serial|batched] [--robust]
 
 For each (guards, scouts) the graph is built, warmed up for 50 ticks and timed over
 ``--ticks`` (best of ``--repeats``).  Per guard count, a least-squares line t(scouts) =
@@ -9,7 +10,9 @@ a + b * scouts gives b, the cost of one more scout per tick (goal with two guard
 us, i.e. 40 scouts at >= 80x real time), and b / guards, the cost per scout-target-tick
 (linear scaling: about the same for every guard count).  The fit's largest relative
 residual says how straight the line is.  The load average is printed: the machine may be
-shared.
+shared; ``--robust`` times CPU time instead of wall time (time descheduled by other load
+not counted).  ``--executor auto`` is the Runtime's own choice (batched from
+VisualFilter.batch_min_instances scouts on).
 """
 from __future__ import annotations
 
@@ -23,16 +26,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def tick_seconds(scouts, guards, ticks, repeats, executor=None) -> float:
+def tick_seconds(scouts, guards, ticks, repeats, executor=None, clock=time.perf_counter) -> float:
     from ikaros_py import Runtime, load_graph
     graph = load_graph(ROOT / "graphs" / "swarm.yaml", overrides={"scouts": str(scouts), "guards": str(guards)})
     best = float("inf")
     for _ in range(repeats):
         rt = Runtime(graph, seed=0, **({"executor": executor} if executor else {}))
         rt.run(50)
-        t0 = time.perf_counter()
+        t0 = clock()
         rt.run(ticks)
-        best = min(best, (time.perf_counter() - t0) / ticks)
+        best = min(best, (clock() - t0) / ticks)
         rt.close()
     return best
 
@@ -43,20 +46,24 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--scouts", type=int, nargs="+", default=[4, 10, 20, 40])
     ap.add_argument("--guards", type=int, nargs="+", default=[2, 4, 8])
-    ap.add_argument("--executor", choices=["serial", "batched"], default="serial")
+    ap.add_argument("--executor", choices=["auto", "serial", "batched"], default="serial",
+                    help="the executor timed (default serial; auto: the Runtime's own choice)")
+    ap.add_argument("--robust", action="store_true", help="CPU time instead of wall time (a shared machine)")
     args = ap.parse_args(argv)
-    if args.executor == "batched":
-        from ikaros_py.batched import BatchedExecutor
-        args.executor = BatchedExecutor
-    else:
-        args.executor = None
+    from ikaros_py import batched
+    from ikaros_py.executor import SerialExecutor
+    executors = {"serial": SerialExecutor, "batched": batched.BatchedExecutor}
+    if hasattr(batched, "choose_executor"):        # (this script also times older checkouts)
+        executors["auto"] = batched.choose_executor
+    args.executor = executors[args.executor]
+    clock = time.process_time if args.robust else time.perf_counter
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.ticks} ticks, best of "
-          f"{args.repeats}; executor {getattr(args.executor, '__name__', 'serial')}")
+          f"{args.repeats}; executor {args.executor.__name__}" + ("; CPU time" if args.robust else ""))
     print(f"{'guards':>6} {'scouts':>6} {'us/tick':>9} {'ticks/s':>8} {'x real time':>11}")
     for g in args.guards:
         ts = []
         for s in args.scouts:
-            t = tick_seconds(s, g, args.ticks, args.repeats, args.executor)
+            t = tick_seconds(s, g, args.ticks, args.repeats, args.executor, clock)
             ts.append(t)
             print(f"{g:6d} {s:6d} {t * 1e6:9.0f} {1 / t:8.0f} {0.1 / t:11.1f}")
         x, y = np.array(args.scouts, float), np.array(ts)
