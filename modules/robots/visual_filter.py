@@ -175,35 +175,31 @@ class VisualFilter(Module):
         heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
         rects, half, reach = self._rects, self._half, self.range
         radius, blockers = self.body_radius, self._blockers
-        clear, visible, xs, ys = [], [], [], []          # per target
+        found = []                                       # per target: (clear, visible, x, y)
         for k, row in enumerate(self._rows):
             x, y = poses[3 * row], poses[3 * row + 1]
-            c = not (sight_blocked(ox, oy, x, y, rects) or
-                     (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
-            clear.append(c)
-            visible.append(c and in_visual_field_scalar(ox, oy, heading, x, y, half, reach))
-            xs.append(x)
-            ys.append(y)
-        self._write_outputs(ox, oy, heading, clear, visible, xs, ys, 0)
+            clear = not (sight_blocked(ox, oy, x, y, rects) or
+                         (blockers[k] and sight_blocked_by_bodies(ox, oy, x, y, poses, blockers[k], radius)))
+            found.append((clear, clear and in_visual_field_scalar(ox, oy, heading, x, y, half, reach), x, y))
+        self._write_outputs(ox, oy, heading, found)
 
-    def _write_outputs(self, ox, oy, heading, clear, visible, xs, ys, s):
+    def _write_outputs(self, ox, oy, heading, found):
         """Every write of a tick, given what it found: the scout at (ox, oy) looking along
-        ``heading`` (rad), and per target k, at index s + k of the lists, whether its sight
-        line is clear, whether it is visible and its position (xs, ys; metres).  Shared by
-        ``tick`` and the batched path (visual_filter_batch.py), so both write the same."""
+        ``heading`` (rad), and per target, in order, (whether its sight line is clear,
+        whether it is visible, its x, its y) (metres).  Shared by ``tick`` and the batched
+        path (visual_filter_batch.py), so both write the same."""
         positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
         seen = self._seen
-        for k in range(len(seen)):
-            line_of_sight[k] = 1.0 if clear[s] else 0.0
-            if visible[s]:
+        for k, (clear, visible, x, y) in enumerate(found):
+            line_of_sight[k] = 1.0 if clear else 0.0
+            if visible:
                 certainties[k] = 1.0
-                positions[2 * k], positions[2 * k + 1] = xs[s], ys[s]
+                positions[2 * k], positions[2 * k + 1] = x, y
                 seen[k] = True
             else:
                 certainties[k] = 0.0
                 if not seen[k]:
                     positions[2 * k], positions[2 * k + 1] = ox, oy
-            s += 1
         half, reach = self._half, self.range
         f = self._out_field
         f[0], f[1] = ox, oy

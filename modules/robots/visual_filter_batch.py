@@ -177,12 +177,11 @@ class VisualFilterBatch:
         np.logical_not(blocked, out=ok2)
         clear = ok2.tolist()
         np.logical_and(ok, ok2, out=ok)
-        visible = ok.tolist()
-        txs, tys = tx.tolist(), ty.tolist()
         # outputs and State: each instance's own writer, the one its plain tick calls
+        found = list(zip(clear, ok.tolist(), tx.tolist(), ty.tolist()))     # per sight line
         headings = headings.tolist()
         s = 0
         for k, inst in enumerate(self.instances):
             poses, me = inst._in_poses, 3 * inst.self_index
-            inst._write_outputs(poses[me], poses[me + 1], headings[k], clear, visible, txs, tys, s)
+            inst._write_outputs(poses[me], poses[me + 1], headings[k], found[s:s + m])
             s += m
