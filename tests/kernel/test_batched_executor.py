@@ -44,6 +44,26 @@ def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
     assert sum(seen) > 0
 
 
+def test_a_live_fov_change_reaches_the_batch(monkeypatch):
+    """fov is live: the batch reads each instance's field angle every tick, as tick does."""
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)
+    graph = load_graph(GRAPHS / "multi_agent.yaml")
+    serial = Runtime(graph, seed=3, executor=SerialExecutor)
+    batched = Runtime(graph, seed=3, executor=BatchedExecutor)
+    for rt in (serial, batched):
+        rt.run(200)
+        rt.set_params({"scout1.visual_filter.fov": 360, "scout2.visual_filter.fov": 10})
+    for t in range(200):
+        serial.step()
+        batched.step()
+        for name, arr in serial.outputs.items():
+            assert arr.tobytes() == batched.outputs[name].tobytes(), (name, t)
+    assert batched.executor.batches == [("VisualFilter", [f"scout{i}.visual_filter" for i in range(1, 5)])]
+    field = batched["scout1.visual_filter.field"]
+    assert np.allclose(field[1], field[2])          # 360 degrees: both corners behind the scout
+
+
 def test_levels_follow_the_delay_0_connections():
     rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"))
     lv = levels(rt.built)
