@@ -5,12 +5,16 @@ apart (one VisualFilter per scout, with its own ports and parameters) while this
 executor calls one batched tick for all of them, paying Python's per-call costs once
 per group instead of once per instance.
 
-A module class opts in with a classmethod::
+A module class opts in by declaring, in its class body, the classmethod
+``Module.batch_tick`` stands for (None there: no batched path)::
 
     @classmethod
     def batch_tick(cls, instances) -> Callable[[], None] | None
 
-called once, after every ``init``, with two or more initialised instances of that class
+and ``batch_min_instances``, from how many instances on one level its batch is faster
+(see ikaros_py/module.py; usually the work is done by a separate batch class beside the
+plain one, e.g. modules/robots/visual_filter_batch.py).  ``batch_tick`` is called once,
+after every ``init``, with two or more initialised instances of that class
 (in tick order) that may run at the same moment.  It returns a function that does what
 calling each instance's ``tick`` in that order would do (the same outputs, bit for bit,
 and the same state), or None when it cannot batch these instances (different parameter
@@ -23,6 +27,11 @@ the levels below have run.  The executor runs level by level; within a level, ev
 class with a ``batch_tick`` gets one call for all its instances there (multiple inputs
 are gathered first), the other modules tick one by one in tick order.  Delayed copies,
 the clock, the recorder's capture and the module contract are the serial executor's.
+
+Which executor runs a graph: :func:`choose_executor`, the Runtime's default, takes this
+one where some class has at least its ``batch_min_instances`` instances on one level
+(where its batch is faster), else the serial one; ``Runtime(graph, executor=...)`` and
+``run --executor serial|batched`` force either.
 """
 from __future__ import annotations
 
@@ -32,7 +41,7 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -45,6 +54,26 @@ def levels(built: BuiltGraph) -> dict[str, int]:
     for name in built.modules:           # tick order is a topological order of the delay-0 edges
         level[name] = max((level[p] + 1 for p in preds[name]), default=0)
     return level
+
+
+def batching_wins(built: BuiltGraph) -> list[tuple[str, int, int]]:
+    """Where batching is faster than ticking one by one: (class name, level, instances) for
+    every class declaring ``batch_tick`` with at least its ``batch_min_instances`` instances
+    on one level (a number each class measured for itself).  Empty: run serially."""
+    count: dict = defaultdict(int)
+    for name, level in levels(built).items():
+        cls = type(built.modules[name])
+        if getattr(cls, "batch_tick", None) is not None:
+            count[cls, level] += 1
+    return [(cls.__name__, level, n) for (cls, level), n in count.items()
+            if n >= max(2, int(cls.batch_min_instances))]
+
+
+def choose_executor(built: BuiltGraph) -> SerialExecutor:
+    """The default executor (``Runtime(graph)``, ``run --executor auto``): the batched one
+    where :func:`batching_wins` finds a class to batch, else the serial one.  Either gives
+    the same results bit for bit; this picks the faster."""
+    return BatchedExecutor(built) if batching_wins(built) else SerialExecutor(built)
 
 
 class _Batch:
@@ -84,7 +113,7 @@ class BatchedExecutor(SerialExecutor):
             groups = defaultdict(list)
             for name in names:
                 cls = type(built.modules[name])
-                if callable(getattr(cls, "batch_tick", None)):
+                if getattr(cls, "batch_tick", None) is not None:
                     groups[cls].append(name)
             batched = {}
             for cls, members in groups.items():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ikaros_py import Runtime, load_graph
-from ikaros_py.batched import BatchedExecutor, levels
+from ikaros_py.batched import BatchedExecutor, batching_wins, levels
 from ikaros_py.errors import RunError
 from ikaros_py.executor import SerialExecutor
 
@@ -44,6 +44,26 @@ def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
     assert sum(seen) > 0
 
 
+def test_a_live_fov_change_reaches_the_batch(monkeypatch):
+    """fov is live: the batch reads each instance's field angle every tick, as tick does."""
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)
+    graph = load_graph(GRAPHS / "multi_agent.yaml")
+    serial = Runtime(graph, seed=3, executor=SerialExecutor)
+    batched = Runtime(graph, seed=3, executor=BatchedExecutor)
+    for rt in (serial, batched):
+        rt.run(200)
+        rt.set_params({"scout1.visual_filter.fov": 360, "scout2.visual_filter.fov": 10})
+    for t in range(200):
+        serial.step()
+        batched.step()
+        for name, arr in serial.outputs.items():
+            assert arr.tobytes() == batched.outputs[name].tobytes(), (name, t)
+    assert batched.executor.batches == [("VisualFilter", [f"scout{i}.visual_filter" for i in range(1, 5)])]
+    field = batched["scout1.visual_filter.field"]
+    assert np.allclose(field[1], field[2])          # 360 degrees: both corners behind the scout
+
+
 def test_levels_follow_the_delay_0_connections():
     rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"))
     lv = levels(rt.built)
@@ -53,13 +73,13 @@ def test_levels_follow_the_delay_0_connections():
 
 
 def test_an_error_in_a_batch_names_its_instances(monkeypatch):
-    from ikaros_py.modules.robots import visual_filter
+    from ikaros_py.modules.robots import visual_filter, visual_filter_batch
     monkeypatch.setattr(visual_filter.VisualFilter, "batch_min_instances", 2)
     rt = Runtime(load_graph(GRAPHS / "multi_agent.yaml"), executor=BatchedExecutor)
 
     def broken(self):
         raise ValueError("boom")
-    monkeypatch.setattr(visual_filter._VisualFilterBatch, "tick", broken)
+    monkeypatch.setattr(visual_filter_batch.VisualFilterBatch, "tick", broken)
     with pytest.raises(RunError, match=r"scout1.visual_filter, .*scout4.visual_filter \(VisualFilter, ticked as a "
                                        r"batch\) raised at tick 0: ValueError: boom"):
         rt.step()
@@ -74,6 +94,38 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
                      "--record", str(tmp_path / name)]) == 0
     a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "batched")
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+
+
+def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
+    """No flag: 40 scouts (>= VisualFilter.batch_min_instances on one level) run batched, 4 and
+    16 serially; each recording is the forced serial executor's, bit for bit."""
+    from ikaros_py import load_recording
+    from ikaros_py.cli import main
+    from ikaros_py.modules.robots.visual_filter import VisualFilter
+    for scouts, batched in (("4", False), ("16", False), ("40", True)):
+        graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
+        rt = Runtime(graph)
+        assert isinstance(rt.executor, BatchedExecutor) is batched, scouts
+        wins = batching_wins(rt.built)
+        assert wins == ([("VisualFilter", 1, 40)] if batched else []), wins
+        assert (int(scouts) >= VisualFilter.batch_min_instances) is batched
+    # the command line's default is the same choice; --executor serial forces the reference
+    ticks = "60"
+    for name, flag in (("auto", []), ("serial", ["--executor", "serial"])):
+        assert main(["run", str(GRAPHS / "swarm.yaml"), "--ticks", ticks, "-q", *flag, "--signals", "*",
+                     "--record", str(tmp_path / name)]) == 0
+    a, b = load_recording(tmp_path / "serial"), load_recording(tmp_path / "auto")
+    assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
+    seen = [a[k].sum() for k in a if k.endswith("visual_filter.certainties")]
+    assert len(seen) == 40 and sum(seen) > 0
+
+
+def test_forcing_an_executor_overrides_the_choice():
+    graph = load_graph(GRAPHS / "swarm.yaml")                # 40 scouts: the default batches
+    assert type(Runtime(graph, executor=SerialExecutor).executor) is SerialExecutor
+    small = load_graph(GRAPHS / "multi_agent.yaml")
+    assert type(Runtime(small).executor) is SerialExecutor
+    assert type(Runtime(small, executor=BatchedExecutor).executor) is BatchedExecutor
 
 
 def test_tick_order_is_networkx_lexicographic_topological_order():
