@@ -499,6 +499,7 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
                 mod.__dict__[decl.attr] = None
                 continue
             bound.labels[iname] = [(c.label, c.source_port, _elements(c, outputs)) for c in conns]
+            bound.label_shapes[iname] = [_part_shape(c, outputs) for c in conns]
             if any(c.ranged for c in conns):
                 view = _bind_ranged(conns, decl, bound.input_shapes[iname], bound.input_dtypes[iname],
                                     outputs, delivered, gathers.setdefault(name, []))
@@ -529,6 +530,19 @@ def _elements(conn, outputs) -> int:
         return 0
     n = int(np.prod([d.size for d in r.source])) if r.source else 1
     return n * len(conn.delay_values)
+
+
+def _part_shape(conn, outputs) -> tuple:
+    """The shape of what a connection delivers: (delays,) + the source selection's sizes."""
+    shape = tuple(int(n) for n in outputs[conn.source_port].shape)
+    if not conn.ranged:
+        return shape
+    try:
+        r = resolve(conn.source_sel, conn.target_sel, shape, len(conn.delay_values))
+    except SelectorError:
+        return ()
+    ndelays = len(conn.delay_values)
+    return ((ndelays,) if ndelays > 1 else ()) + tuple(int(d.size) for d in r.source)
 
 
 class IndexCopy:

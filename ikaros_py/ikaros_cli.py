@@ -9,8 +9,11 @@ So that a script which starts the Ikaros binary can start ikaros-py instead
   paused until ``/play``, ``/step`` or ``/realtime`` unless ``-S``, ``-r`` or ``start="true"``;
 - ``-r`` real time (implies ``-S``); ``-S`` start at once; ``-dSECONDS`` tick duration;
 - ``-BADDR`` the address to listen on (default 127.0.0.1; off loopback a token is required,
-  ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` the directory files
-  are written in (OutputFile; our record directory, Ikaros's UserData);
+  ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` Ikaros's user-data
+  folder: created if missing, the run's record directory (where OutputFile writes) and, as
+  Ikaros makes it the working directory, where relative files are read from (InputFile)
+  while the model loads and runs. Without ``-u`` a file a model writes needs a path given
+  on the command line (Ikaros's default, its own ``UserData``, has no counterpart here);
 - ``name=value`` sets a root attribute (a graph parameter, as ``--set`` does);
 - ``-i`` (or the root's ``info="true"``) lists every module parameter after set-up, as Ikaros's
   ``ListParameters`` does (``\tRoot.Module.param: value``);
@@ -22,7 +25,9 @@ Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad 
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
 import warnings
 from dataclasses import dataclass, field
@@ -43,7 +48,8 @@ OPTIONS = {
     "s": ("stop", True, "stop after this tick (0: set up only)"),
     "p": ("python_executable", True, "ignored (Ikaros's Python-backed classes)"),
     "t": ("threads", True, "ignored (one thread runs the ticks here)"),
-    "u": ("user_data", True, "directory files are written in (OutputFile): the run's record directory"),
+    "u": ("user_data", True, "user-data folder: the record directory (OutputFile writes there) and the "
+                             "working directory while the model runs (InputFile reads there)"),
     "w": ("webui_port", True, "port for the HTTP routes (default 8000)"),
     "B": ("bind_address", True, "address to listen on (default 127.0.0.1; elsewhere a token is required)"),
     "a": ("auth_password", True, "the token HTTP clients must give (required off loopback)"),
@@ -161,8 +167,6 @@ def main(argv) -> int:
 
 
 def _run(args: IkarosArgs) -> int:
-    from .graph.loader import load_graph
-    from .runtime import Runtime
     for key in ("L", "W"):
         if key in args.options:
             raise GraphError(f"-{key} ({OPTIONS[key][0]}): persistent state files are not supported by ikaros-py",
@@ -184,7 +188,36 @@ def _run(args: IkarosArgs) -> int:
             raise GraphError(f'Invalid tick duration "{text}". Expected a finite positive number of seconds.',
                              "command line")
         overrides["tick_duration"] = seconds
-    graph = load_graph(args.file, overrides=overrides)
+    record = args.options.get("u")
+    if record is not None:
+        # Ikaros's main.cc makes the user-data folder the working directory: files its modules
+        # read (InputFile) are found there too. Here only while this model loads and runs.
+        record = Path(record).absolute()
+        try:
+            record.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise GraphError(f"-u{args.options['u']}: cannot create the folder: {exc.strerror or exc}",
+                             "command line") from None
+        file = str(Path(args.file).absolute())        # before the working directory changes
+        with _working_directory(record):
+            return _run_model(args, file, overrides, stop, port, str(record))
+    return _run_model(args, args.file, overrides, stop, port, None)
+
+
+@contextlib.contextmanager
+def _working_directory(path):
+    old = os.getcwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def _run_model(args, file, overrides, stop, port, record) -> int:
+    from .graph.loader import load_graph
+    from .runtime import Runtime
+    graph = load_graph(file, overrides=overrides)
     if stop is None or stop < 0:            # the root's stop: 0 sets up only, -1 (or none) runs on
         root_stop = getattr(graph, "ikaros_stop", -1)
         stop = root_stop if root_stop >= 0 else None
@@ -192,10 +225,9 @@ def _run(args: IkarosArgs) -> int:
     batch = bool(args.options.get("b"))
     realtime = bool(args.options.get("r"))
     start = batch or realtime or bool(args.options.get("S")) or bool(getattr(graph, "ikaros_start", False))
-    record = args.options.get("u")
     rt = Runtime(graph, seed=0)
     if args.options.get("i") or str(graph.params.get("info", "")).lower() in ("true", "yes", "1"):
-        print(parameter_listing(rt, root_name(args.file)), flush=True)
+        print(parameter_listing(rt, root_name(file)), flush=True)
     run = dict(record=record, signals=[], overwrite=True) if record else {}
     try:
         if ticks == 0:

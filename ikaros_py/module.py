@@ -209,7 +209,8 @@ class Binding:
     object: the shared clock, the resolved input shapes and dtypes, the connected
     inputs, and where the instance and each of its parameters were set (for errors)."""
 
-    __slots__ = ("clock", "input_shapes", "input_dtypes", "connected", "where", "param_where", "labels")
+    __slots__ = ("clock", "input_shapes", "input_dtypes", "connected", "where", "param_where", "labels",
+                 "label_shapes")
 
     def __init__(self, clock: _Clock, where, param_where: dict):
         self.clock = clock
@@ -219,6 +220,7 @@ class Binding:
         self.where = where
         self.param_where = param_where
         self.labels: dict[str, list] = {}      # input -> [(label, source port, elements)] (build.py)
+        self.label_shapes: dict[str, list] = {}    # input -> [shape of each connection's part] (build.py)
 
 
 class Module:
@@ -265,6 +267,12 @@ class Module:
         elements)`` (``label`` is a connection's Ikaros ``label``, "" if none; ``elements``
         how many values it delivers): what Ikaros's Print and OutputFile name their data by."""
         return list(self._binding.labels.get(name, ()))
+
+    def input_part_shapes(self, name: str) -> list:
+        """The shape of what each connection into input ``name`` delivers, in file order, as
+        Ikaros's OutputFile keeps it in JSON: the number of delays first when a delay range
+        gives several, then the sizes of the source selection (the whole output: its shape)."""
+        return list(self._binding.label_shapes.get(name, ()))
 
     def request_stop(self, reason: str = "") -> None:
         """End the run cleanly once the current tick is complete."""

@@ -136,17 +136,68 @@ def test_tool_runs_files_through_the_ikaros_command_line(tmp_path, capsys):
     assert tool.ikaros_argv(path, parse_xml('<group name="R" />', "x")) == ["-s0", "-b", str(path)]
     root = parse_xml('<group name="R" stop="3" cli_args="-d 0.5 -u${TEST_DIR}/out" />', "x")
     assert tool.ikaros_argv(path, root) == ["-d", "0.5", f"-u{tmp_path}/out", "-b", str(path)]
+    # with an Ikaros root, its UserData unless cli_args give -u; ${IKAROS_ROOT}, ${USER_DATA} expand
+    root = parse_xml('<group name="R" stop="3" cli_args="-d ${IKAROS_ROOT}" />', "x")
+    assert tool.ikaros_argv(path, root, tmp_path / "root") == [
+        f"-u{tmp_path}/root/UserData", "-d", f"{tmp_path}/root", "-b", str(path)]
+    assert tool.expand("${USER_DATA}/a", tmp_path, path.parent) == f"{tmp_path}/UserData/a"
 
 
 def test_cli_args_run_unless_they_need_what_ikaros_py_lacks(tmp_path, capsys):
     (tmp_path / "test_a_d.ikg").write_text('<group name="A" cli_args="-d nan" expected_exit="1" '
                                            'expected_output_contains="Invalid tick duration" />')
     (tmp_path / "test_b_state.ikg").write_text('<group name="B" cli_args="-W/tmp/s.json" />')
-    (tmp_path / "test_c_user.ikg").write_text('<group name="C" cli_args="-u${TEST_DIR}" />')
+    # -u: Ikaros's user-data folder, where OutputFile writes and InputFile reads (a fixture beside the test)
+    (tmp_path / "rows.csv").write_text("v/1\n7\n8\n")
+    (tmp_path / "test_c_user.ikg").write_text(
+        '<group name="C" stop="2" cli_args="-u${TEST_DIR}" expected_output_contains="{7}||{8}" '
+        'expected_file_exists="${TEST_DIR}/copy.csv" expected_file_contains="tick/1,v&#10;1,7.00&#10;2,8.00">'
+        '<module class="InputFile" name="I" filename="rows.csv" /><module class="Print" name="P" />'
+        '<module class="OutputFile" name="O" filename="copy.csv" timestamp="tick" decimals="2" />'
+        '<connection source="I.v" target="P.INPUT" delay="0" />'
+        '<connection source="I.v" target="O.INPUT" delay="0" label="v" /></group>')
     (tmp_path / "test_d_sum.ikg").write_text('<group name="D" check_sum="5" expected_output_contains="Correct Check Sum: 5" />')
     _tool().main([str(tmp_path)])
     out = capsys.readouterr().out
     assert "PASS  test_a_d.ikg" in out
     assert "UNSUPPORTED  test_b_state.ikg  (needs Ikaros's persistent state files (-W in cli_args))" in out
-    assert "UNSUPPORTED  test_c_user.ikg  (needs Ikaros's user-data folder (-u in cli_args))" in out
+    assert "PASS  test_c_user.ikg" in out
     assert "UNSUPPORTED  test_d_sum.ikg  (needs Ikaros's check sum of all parameters (check_sum))" in out
+    assert not (tmp_path / "copy.csv").exists()         # the runs write into the tool's copy of DIR, not DIR
+
+
+def test_files_the_run_writes_are_judged_as_kernel_test_judges_them(tmp_path, capsys):
+    """Paths relative to the Ikaros root (``UserData/...``, where OutputFile writes without
+    ``-u``), ``initial_file`` written first, then exists / not exists / identical / contains."""
+    def body(existing):
+        return ('<module class="Constant" name="K" data="1.5, 2" />'
+                f'<module class="OutputFile" name="A" filename="a.csv" decimals="1" timestamp="line" '
+                f'existing_file="{existing}" />'
+                '<module class="OutputFile" name="B" filename="b.csv" decimals="1" timestamp="line" '
+                'existing_file="overwrite" />'
+                '<connection source="K.OUTPUT" target="A.INPUT" label="k" delay="0" />'
+                '<connection source="K.OUTPUT" target="B.INPUT" label="k" delay="0" /></group>')
+    files = {
+        "test_a_ok": 'expected_file_exists="UserData/a.csv||UserData/b.csv" '
+                     'expected_files_identical="UserData/a.csv||${USER_DATA}/b.csv" '
+                     'expected_file_contains="line/1,k:0,k:1&#10;0,1.5,2.0" expected_file_not_exists="UserData/c.csv"',
+        "test_b_missing": 'expected_file_exists="UserData/c.csv"',
+        "test_c_content": 'expected_file_exists="UserData/a.csv" expected_file_contains="0,1.5,2.5"',
+        "test_d_unwanted": 'expected_file_exists="UserData/a.csv" expected_file_not_contains="1.5"',
+        "test_e_present": 'expected_file_not_exists="UserData/a.csv"',
+        # written before the run: appending to it is refused (its header is not A's)
+        "test_f_initial": 'initial_file="UserData/a.csv" initial_file_contents="tick/1,x&#10;" expected_exit="1" '
+                          'expected_output_contains="header does not match"',
+    }
+    for name, attrs in files.items():
+        existing = "append" if name == "test_f_initial" else "overwrite"
+        (tmp_path / f"{name}.ikg").write_text(f'<group name="T" stop="1" {attrs}>' + body(existing))
+    code = _tool().main([str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "PASS  test_a_ok.ikg" in out and "PASS  test_f_initial.ikg" in out
+    assert "FAIL  test_b_missing.ikg  (missing file: UserData/c.csv)" in out
+    assert "FAIL  test_c_content.ikg  (missing file content: 0,1.5,2.5)" in out
+    assert "FAIL  test_d_unwanted.ikg  (unexpected file content: 1.5)" in out
+    assert "FAIL  test_e_present.ikg  (unexpected file: UserData/a.csv)" in out
+    assert "6 files: 2 pass, 4 fail, 0 unsupported" in out
