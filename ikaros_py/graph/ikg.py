@@ -37,8 +37,16 @@ MODULE_SETTINGS = {"name", "class", "description"}
 IKAROS_TRUE = {"true", "yes", "on", "1"}
 IKAROS_FALSE = {"false", "no", "off", "0", ""}
 
-# The page's widgets an Ikaros widget class maps onto (the rest are reported once, ignored).
-WIDGET_MAP = {"plot": "plot", "table": "table", "image": "image"}
+# The page's widgets an Ikaros widget class maps onto (the rest are reported once, ignored):
+# Ikaros's WebUI class -> the page's type. The sliders set one parameter (the page's ``slider``).
+WIDGET_MAP = {"plot": "plot", "table": "table", "image": "image", "bar-graph": "bar", "heat-map": "heatmap",
+              "grid": "grid", "event-raster": "raster", "polar-plot": "polar",
+              "slider-horizontal": "slider", "slider-vertical": "slider", "slider": "slider"}
+# Ikaros widget attribute -> the page's key, per page type (numbers; a value Ikaros computes, "@x", is left out)
+WIDGET_NUMBERS = {"bar": (("y_min", "ymin"), ("y_max", "ymax")), "heatmap": (("value_min", "vmin"), ("value_max", "vmax")),
+                  "grid": (("value_min", "vmin"), ("value_max", "vmax")), "raster": (("threshold", "threshold"),),
+                  "slider": (("min", "min"), ("max", "max"), ("step", "step"))}
+ONE_SIGNAL = ("heatmap", "grid")        # the page's types that show one output (``signal``)
 
 _INDIRECT = re.compile(r"@([A-Za-z_][A-Za-z0-9_]*)")
 _ARITH = re.compile(r"[0-9A-Za-z_@.\s+\-*/()%]+\Z")
@@ -385,25 +393,77 @@ class Translator:
             if w.tag.startswith("_") or w.tag != "widget":
                 continue
             kind = w.attrs.get("class", "")
-            mapped = WIDGET_MAP.get(kind)
-            source = w.attrs.get("source", "")
-            if mapped is None or not source or "@" in source or "[" in source:
+            view = self._widget(w, WIDGET_MAP.get(kind))
+            if view is None:
                 self.ignored_widgets.add(kind or "(no class)")
                 continue
-            view = _md([("type", mapped, w.line)], w.line)
-            if "title" in w.attrs and w.attrs["title"]:
-                view["title"], view.lines["title"] = w.attrs["title"], w.attr_lines["title"]
+            views.append(view)
+            views.lines.append(w.line)
+
+    def _widget(self, w, mapped):
+        """One Ikaros ``<widget>`` as a ``views:`` entry, None when the page has no counterpart
+        for it (its class, or a source or parameter Ikaros computes: ``@x``, selections, several)."""
+        if mapped is None:
+            return None
+        view = _md([("type", mapped, w.line)], w.line)
+        if w.attrs.get("title"):
+            view["title"], view.lines["title"] = w.attrs["title"], w.attr_lines["title"]
+        if mapped == "slider":
+            name = self._parameter_name(w.attrs.get("parameter", ""))
+            count = w.attrs.get("count", w.attrs.get("control_count", "1")).strip()
+            select = w.attrs.get("select", w.attrs.get("select_x", "0")).strip()
+            if name is None or count not in ("", "1") or select not in ("", "0"):
+                return None
+            view["parameter"], view.lines["parameter"] = name, w.attr_lines["parameter"]
+        else:
+            source = w.attrs.get("source", "")
+            if not source or "@" in source or "[" in source:
+                return None
             names = [s.strip() for s in source.split(",") if s.strip()]
             if mapped == "image":
                 view["image"], view.lines["image"] = names[0], w.attr_lines["source"]
+            elif mapped in ONE_SIGNAL:
+                if len(names) != 1:
+                    return None
+                view["signal"], view.lines["signal"] = names[0], w.attr_lines["source"]
             else:
                 sig = _ml(w.line)
                 for s in names:
                     sig.append(s)
                     sig.lines.append(w.attr_lines["source"])
                 view["signals"], view.lines["signals"] = sig, w.attr_lines["source"]
-            views.append(view)
-            views.lines.append(w.line)
+        for attr, key in WIDGET_NUMBERS.get(mapped, ()):
+            if attr == "y_min" and w.attrs.get("auto_range", "yes").strip().lower() in IKAROS_TRUE:
+                break                      # Ikaros's bar graph ignores y_min/y_max while auto_range is on
+            try:
+                value = float(w.attrs[attr])
+            except (KeyError, ValueError):
+                continue
+            if math.isfinite(value):
+                view[key], view.lines[key] = value, w.attr_lines[attr]
+        for lo, hi in (("ymin", "ymax"), ("vmin", "vmax"), ("min", "max")):
+            if lo in view and hi in view and not view[lo] < view[hi]:
+                del view[lo], view[hi]     # an empty range in an Ikaros file: the page's own range instead
+        if mapped in ("bar", "raster", "polar", "table", "plot") and w.attrs.get("labels", "").strip():
+            labels = _ml(w.line)
+            for text in w.attrs["labels"].split(","):
+                labels.append(text.strip())
+                labels.lines.append(w.attr_lines["labels"])
+            view["labels"], view.lines["labels"] = labels, w.attr_lines["labels"]
+        return view
+
+    def _parameter_name(self, text):
+        """A widget's ``parameter``: ``Module.param`` (relative to this group) or Ikaros's
+        absolute ``.Top.Group.Module.param`` inside this group; None otherwise."""
+        text = text.strip()
+        if not text or "@" in text or "," in text or "[" in text:
+            return None
+        if text.startswith("."):
+            parts, here = text[1:].split("."), self.path
+            if parts[:len(here)] != here or len(parts) < len(here) + 2:
+                return None
+            return ".".join(parts[len(here):])
+        return text if "." in text else None
 
     def _name(self, el, what):
         name = el.attrs.get("name")

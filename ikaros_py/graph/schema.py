@@ -69,6 +69,9 @@ def views_schema() -> dict:
                   for k in ("x", "y", "width", "height")})
     known["labels"] = {"type": "array", "items": {"type": "string"}, "description": "names of the rows"}
     known["signal"] = {"type": "string", "description": "one output (heatmap/grid)"}
+    known["parameter"] = {"type": "string", "description": "the parameter a slider sets (INSTANCE.PARAM or NAME)"}
+    known.update({k: {"type": "number", "description": f"a slider's {k}imum"} for k in ("min", "max")})
+    known["step"] = {"type": "number", "exclusiveMinimum": 0, "description": "a slider's step"}
     widget = {"type": "object", "required": ["type"], "properties": known, "additionalProperties": False}
     return {"type": "array", "items": widget,
             "description": "the live page's default widgets: " + ", ".join(WIDGETS)}

@@ -28,19 +28,22 @@ Optional everywhere: ``title``, ``color`` (a CSS colour or a list, one per row o
 ``closed`` for polylines; ``window`` (seconds shown) and ``component`` (plot only this index
 of each signal's last axis, e.g. 0 for the x of [x, y] points) for plots.
 
-Five more widget types, after Ikaros's WebUI set::
+Six more widget types, after Ikaros's WebUI set::
 
       - {type: bar, signals: [scout1.attentive_tracker.attention], labels: [guard 0, guard 1], ymin: 0, ymax: 1}
       - {type: heatmap, signal: camera.grid, vmin: 0, vmax: 1}   # a 1-D or 2-D output, rows top down
       - {type: raster, signals: ["scout*.attentive_tracker.visible"], window: 60}   # events over time
       - {type: polar, signals: ["scout*.head.direction"]}        # angles, rad (0 = +x, counter-clockwise)
       - {type: text, signals: [fusion.method_index], title: pooling}
+      - {type: slider, parameter: fusion.threshold, min: 0, max: 1, step: 0.05}
 
 ``bar``: one bar per element of each signal; ``heatmap`` (``grid`` is the same widget): one
 cell per element, coloured from ``vmin`` to ``vmax`` (default the values' range);
 ``raster``: a mark at each sample where an element exceeds ``threshold`` (default 0.5),
 one row per element; ``polar``: a ray per element on the unit circle; ``text``: the
-values as text.  ``labels`` (plot, bar, raster, polar, table) name the rows of each
+values as text; ``slider``: sets one run-time (``live``) parameter, ``INSTANCE.PARAM`` or a
+graph parameter, between ``min`` and ``max`` (default 0 and 1) by ``step`` (default 0.01),
+as Ikaros's slider widgets do (``{type: slider, parameter: gain.factor, min: 0, max: 5}``).  ``labels`` (plot, bar, raster, polar, table) name the rows of each
 signal's last axis (e.g. ``[guard 0, guard 1]`` for per-target outputs).  Plots and bars
 take a fixed ``ymin``/``ymax``.  Every widget may carry its place on the page, ``x``, ``y``,
 ``width``, ``height`` (CSS pixels): the page's Save layout writes them.
@@ -67,6 +70,7 @@ WIDGETS = {
     "raster": {"signals": True, "window": False, "labels": False, "threshold": False},
     "polar": {"signals": True, "labels": False},
     "text": {"signals": True, "labels": False},
+    "slider": {"parameter": True, "min": False, "max": False, "step": False},
 }
 COMMON_KEYS = ("type", "title", "x", "y", "width", "height")
 LAYER_KINDS = ("rects", "polylines", "polygons", "bodies", "points")
@@ -141,10 +145,17 @@ class _Checker:
             out["component"] = c
         if "signal" in view:
             out["signal"] = self.output(view, "signal", pattern=False)
-        for key in ("ymin", "ymax", "vmin", "vmax", "threshold"):
+        if "parameter" in view:
+            name = self.text(view, "parameter")
+            if not self.params(self.prefix + name):
+                self.fail(f"unknown parameter '{name}' (a graph parameter NAME or INSTANCE.PARAM)", view, "parameter")
+            out["parameter"] = self.prefix + name
+        if "step" in view:
+            out["step"] = self.number(view, "step", positive=True)
+        for key in ("ymin", "ymax", "vmin", "vmax", "threshold", "min", "max"):
             if key in view:
                 out[key] = self.number(view, key)
-        for lo, hi in (("ymin", "ymax"), ("vmin", "vmax")):
+        for lo, hi in (("ymin", "ymax"), ("vmin", "vmax"), ("min", "max")):
             if lo in out and hi in out and not out[lo] < out[hi]:
                 self.fail(f"'{lo}' must be below '{hi}', got {out[lo]} and {out[hi]}", view, lo)
         for key in ("x", "y", "width", "height"):
@@ -292,6 +303,11 @@ def resolve_views(views, output_names, param_value) -> list[dict]:
             v["available"] = v["image"] in names
         if "signal" in v:
             v["available"] = v["signal"] in names
+        if "parameter" in v:
+            try:
+                v["value"] = param_value(v["parameter"])
+            except KeyError:
+                v["value"] = None
         if "overlays" in v:
             v["overlays"] = [dict(o, outputs=expand(o["output"])) for o in v["overlays"]]
         if "layers" in v:

@@ -9,7 +9,7 @@ from .base import IkarosModule
 class Scale(IkarosModule):
     """OUTPUT = factor * INPUT, times SCALE[0] when SCALE is connected (Ikaros ``UtilityModules/Scale``)."""
 
-    factor = Parameter(default=1.0, doc="the scale factor")
+    factor = Parameter(default=1.0, live=True, doc="the scale factor (may change while running, as in Ikaros: read every tick)")
     INPUT = Input(doc="the input")
     SCALE = Input(optional=True, doc="a scaling value (its first element), used in addition to factor if connected")
     OUTPUT = Output(shape="INPUT", doc="the scaled input, shape of INPUT")

@@ -159,6 +159,50 @@ def test_views_from_widgets_and_the_rest_warned_once(ikg):
     assert len(ignored) == 1 and "button" in ignored[0]
 
 
+def test_ikaros_widgets_with_a_page_counterpart_become_views(ikg):
+    """Ikaros's WebUI classes -> the page's types; sliders set one parameter (relative or
+    Ikaros's absolute ``.Top.Group.Module.param``); what the page cannot show is reported."""
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        g = load(ikg('''<group name="T">
+            <module class="Constant" name="K" data="1, 2; 3, 4" />
+            <group name="G">
+                <module class="Scale" name="S" factor="2" />
+                <widget class="slider-horizontal" parameter=".T.G.S.factor" min="0" max="5" step="0.5" title="gain" />
+                <widget class="slider-vertical" parameter=".T.Elsewhere.factor" />
+            </group>
+            <connection source="K.OUTPUT" target="G.S.INPUT" />
+            <view name="V">
+                <widget class="bar-graph" source="K.OUTPUT" labels="a, b" auto_range="no" y_min="0" y_max="4" />
+                <widget class="heat-map" source="K.OUTPUT" value_min="0" value_max="4" />
+                <widget class="grid" source="K.OUTPUT" value_min="2" value_max="1" />
+                <widget class="event-raster" source="K.OUTPUT" threshold="2.5" />
+                <widget class="polar-plot" source="K.OUTPUT" />
+                <widget class="slider" parameter="G.S.factor" />
+                <widget class="slider-horizontal" parameter="G.S.factor" count="2" />
+                <widget class="heat-map" source="K.OUTPUT, K.OUTPUT" />
+                <widget class="button" command="x" />
+            </view>
+        </group>'''))
+    assert g.views == [
+        {"type": "slider", "parameter": "G.S.factor", "title": "gain", "min": 0.0, "max": 5.0, "step": 0.5},
+        {"type": "bar", "signals": ["K.OUTPUT"], "labels": ["a", "b"], "ymin": 0.0, "ymax": 4.0},
+        {"type": "heatmap", "signal": "K.OUTPUT", "vmin": 0.0, "vmax": 4.0},
+        {"type": "grid", "signal": "K.OUTPUT"},                 # an empty Ikaros range: the page's own
+        {"type": "raster", "signals": ["K.OUTPUT"], "threshold": 2.5},
+        {"type": "polar", "signals": ["K.OUTPUT"]},
+        {"type": "slider", "parameter": "G.S.factor"}]
+    ignored = [str(x.message) for x in w if "ignored" in str(x.message)]
+    assert len(ignored) == 1
+    assert all(k in ignored[0] for k in ("button", "heat-map", "slider-horizontal", "slider-vertical"))
+
+
+def test_a_slider_names_an_existing_parameter(ikg):
+    with pytest.raises(GraphError, match="views: unknown parameter 'K.nothing'"):
+        load(ikg('''<group name="T"><module class="Constant" name="K" data="1" />
+            <widget class="slider" parameter="K.nothing" /></group>'''))
+
+
 @pytest.mark.parametrize("text, line, words", [
     ('<?xml version="1.0"?>\n<!DOCTYPE g [<!ENTITY x "y">]>\n<group name="T"/>', 2, "DOCTYPE"),
     ('<group name="T">\n<module class="Src" name="A" data="&x;" />\n</group>', 2, "XML"),

@@ -1,7 +1,7 @@
 // ikaros-py live page: plain JavaScript, no build step, nothing fetched from elsewhere.
 // Polls the API (~10 times a second).  The graph is drawn by the server (/api/diagram.svg,
 // the same SVG as `ikaros-py graph -o x.svg`); widgets are movable, resizable frames with a
-// canvas: plot, image, arena, table, bar, heatmap (grid), raster, polar, text.
+// canvas: plot, image, arena, table, bar, heatmap (grid), raster, polar, text; slider sets a parameter.
 // Colours: one per unit (a top-level group or instance), from /api/graph's "colors".
 "use strict";
 
@@ -13,7 +13,8 @@ const QUERY = new URLSearchParams(location.search);
 const TOKEN = QUERY.get("token");
 const $ = (id) => document.getElementById(id);
 const SIZES = { plot: [560, 290], arena: [540, 610], image: [560, 480], table: [560, 220], bar: [400, 260],
-                heatmap: [360, 300], grid: [360, 300], raster: [560, 260], polar: [320, 360], text: [320, 170] };
+                heatmap: [360, 300], grid: [360, 300], raster: [560, 260], polar: [320, 360], text: [320, 170],
+                slider: [320, 120] };
 
 const S = { graph: null, state: null, widgets: [], lastTick: null, dirty: true, seeking: false, params: {},
             expand: QUERY.get("expand") === "all" ? "all" : new Set((QUERY.get("expand") || "").split(",").filter(Boolean)),
@@ -151,7 +152,7 @@ class Widget {
 function cleanSpec(spec) {
   const out = {};
   for (const [k, v] of Object.entries(spec)) {
-    if (["available", "x", "y", "width", "height"].includes(k) || v === undefined) continue;
+    if (["available", "value", "x", "y", "width", "height"].includes(k) || v === undefined) continue;
     if (k === "layers" || k === "overlays")
       out[k] = v.map((part) => Object.fromEntries(Object.entries(part).filter(([pk]) => !["outputs", "value"].includes(pk))));
     else out[k] = v;
@@ -525,6 +526,40 @@ class TextWidget extends TableWidget {
   }
 }
 
+class SliderWidget extends Widget {   // Ikaros's slider: sets one run-time parameter between ticks
+  constructor(spec) {
+    super(spec, spec.parameter);
+    const lo = spec.min ?? 0, hi = spec.max ?? 1;
+    this.range = el("input", { type: "range", "data-slider": spec.parameter, min: lo, max: hi, step: spec.step ?? 0.01 });
+    this.number = el("input", { type: "text", class: "num", "data-slider-number": spec.parameter });
+    this.range.addEventListener("input", () => { this.number.value = this.range.value; });
+    for (const f of [this.range, this.number]) {
+      if (S.state && S.state.mode === "replay") f.disabled = true;
+      f.addEventListener("change", () => this.send(f.value));
+    }
+    this.body.append(el("div", { class: "fields" }, this.range, this.number));
+    this.show(spec.value);
+  }
+  show(value) {
+    if (value === null || value === undefined || typeof value === "object") return;
+    for (const f of [this.range, this.number]) if (document.activeElement !== f) f.value = String(value);
+  }
+  async send(value) {
+    const name = this.spec.parameter;
+    const r = await api("/api/params", { [name]: value });
+    if (r.ok) {
+      const v = r.data.applied[name];
+      this.readout.textContent = "";
+      if (S.params[name]) S.params[name].value = v;
+      this.show(v);
+    } else {
+      this.readout.textContent = r.data.error;      // e.g. a parameter that is not a run-time one
+      this.show(S.params[name] ? S.params[name].value : this.spec.value);
+    }
+  }
+  update() { const p = S.params[this.spec.parameter]; if (p) this.show(p.value); }
+}
+
 class BarWidget extends Widget {
   constructor(spec) {
     super(spec, (spec.signals || []).join(", "));
@@ -675,7 +710,8 @@ class PolarWidget extends Widget {       // angles (rad, 0 = +x, counter-clockwi
 }
 
 const KINDS = { plot: PlotWidget, image: ImageWidget, arena: ArenaWidget, table: TableWidget, bar: BarWidget,
-                heatmap: HeatmapWidget, grid: HeatmapWidget, raster: RasterWidget, polar: PolarWidget, text: TextWidget };
+                heatmap: HeatmapWidget, grid: HeatmapWidget, raster: RasterWidget, polar: PolarWidget, text: TextWidget,
+                slider: SliderWidget };
 
 function place(w) {             // the spec's place, or the first free spot in reading order
   const box = $("widgets"), W = Math.max(box.clientWidth, 700), gap = 12;
