@@ -141,7 +141,16 @@ def usage() -> str:
 
 def main(argv) -> int:
     """Run a model as the Ikaros binary would; returns the exit code."""
+    from .cli import _warn
     warnings.simplefilter("default")
+    shown, warnings.showwarning = warnings.showwarning, _warn        # one "warning: ..." line each
+    try:
+        return _main(argv)
+    finally:
+        warnings.showwarning = shown
+
+
+def _main(argv) -> int:
     try:
         args = parse(argv)
         if args.options.get("h"):

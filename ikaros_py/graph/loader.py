@@ -12,6 +12,7 @@ import fnmatch
 import hashlib
 import math
 import re
+import warnings
 from pathlib import Path
 
 from ..errors import GraphError, did_you_mean, shown
@@ -671,6 +672,7 @@ class _Loader:
         if not isinstance(label, str):
             raise GraphError(f"a connection's label is text, got {shown(label)}", file, line_of(conn, "label", line))
         ends, sels = {}, {}
+        missing = []
         for kind in ("from", "to"):
             text = self._substitute(conn[kind], scope, Where(file, line))
             kline = line_of(conn, kind, line)
@@ -685,7 +687,17 @@ class _Loader:
                 sels[kind] = ()
             if ikaros and isinstance(text, str):
                 text = self._ikaros_port(text, kind, prefix)
+                why = self._ikaros_missing(text, kind, prefix)
+                if why is not None:
+                    missing.append(why)
+                    continue
             ends[kind] = self._endpoints(text, kind, file, kline, prefix)
+        if missing:
+            # Ikaros's PruneConnections: a connection from or to a port that does not exist is
+            # dropped with a note ("Pruning A=>B"), not an error (an input left unconnected may be)
+            warnings.warn(f"{file}:{line}: Pruning {prefix}{conn['from']}=>{prefix}{conn['to']} "
+                          f"({'; '.join(missing)})", RuntimeWarning, stacklevel=2)
+            return
         ranged = ikaros or bool(sels["from"] or sels["to"] or delays)
         if len(ends["from"]) > 1 and len(ends["to"]) > 1:
             raise GraphError("a connection may use a pattern on one side only (many outputs to one multiple "
@@ -735,6 +747,21 @@ class _Loader:
         if inst is not None and issubclass(inst.cls, GroupPort):
             return f"{text}.{'OUTPUT' if kind == 'from' else 'INPUT'}"
         return text
+
+    def _ikaros_missing(self, text, kind, prefix) -> str | None:
+        """Why an .ikg connection's end names no port (no such module or port), None if it does."""
+        if GLOB_CHARS.search(text):
+            return None
+        inst_name, _, port = text.rpartition(".")
+        inst = self.instances.get(prefix + inst_name) if inst_name else None
+        if inst is None:
+            if inst_name and prefix + inst_name not in self.groups:
+                return f"no module '{prefix}{inst_name}'"
+            return f"no group port '{prefix}{text}'"      # a group's <input>/<output> it does not declare
+        ports = inst.cls.outputs if kind == "from" else inst.cls.inputs
+        if port not in ports:
+            return f"no {'output' if kind == 'from' else 'input'} '{port}' of '{prefix}{inst_name}'"
+        return None
 
     def _endpoints(self, text, kind, file, line, prefix):
         """[(instance, port)] named by ``text``: one INSTANCE.PORT, or a glob pattern over

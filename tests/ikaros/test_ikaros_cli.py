@@ -73,10 +73,16 @@ def test_bad_command_lines_are_exit_2_with_one_line(model, tmp_path):
         proc = ikaros_py(*args)
         assert proc.returncode == 2, (args, proc.stderr)
         assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    # a connection into a port that does not exist is pruned, as Ikaros prunes it (checked against
+    # the binary: "Pruning Top.C.OUTPUT=>Top.S.NOPE"); the required input it leaves empty is the error
     bad = tmp_path / "bad.ikg"
     bad.write_text(model.read_text().replace('target="S.INPUT"', 'target="S.NOPE"'))
     proc = ikaros_py("-b", str(bad))
-    assert proc.returncode == 2 and proc.stderr.startswith(f"{bad}:5:"), proc.stderr
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[0] == f"warning: {bad}:5: Pruning C.OUTPUT=>S.NOPE (no input 'NOPE' of 'S')", proc.stderr
+    assert len(lines) == 2 and lines[1].startswith(f"{bad}:") and "'INPUT' of module 'S'" in lines[1]
+    assert "is not connected" in lines[1]
 
 
 def test_input_file_ends_a_batch_run_as_ikaros_s_end_of_file(tmp_path):
@@ -109,7 +115,7 @@ def test_info_lists_parameters_as_ikaros_and_stop_0_sets_up_only(tmp_path):
 
 def test_bare_module_class_is_a_no_op_module_as_in_ikaros(tmp_path):
     """``class="Module"`` (directly or through ``@attr``) sets up and ticks doing nothing, as the
-    Ikaros binary does; a connection into it is an error (it has no ports)."""
+    Ikaros binary does; a connection into it is pruned (it has no ports), as the binary prunes it."""
     path = tmp_path / "empty.ikg"
     path.write_text('<group name="Top" stop="2" kind="Module">'
                     '<module class="Module" name="E" data="1" />'
@@ -123,9 +129,9 @@ def test_bare_module_class_is_a_no_op_module_as_in_ikaros(tmp_path):
     bad.write_text('<group name="Top" stop="1"><module class="Module" name="E" />'
                    '<module class="Constant" name="C" data="7" />'
                    '<connection source="C.OUTPUT" target="E.INPUT" /></group>')
-    proc = ikaros_py("-b", str(bad))
-    assert proc.returncode == 2
-    assert proc.stderr.strip().startswith(f"{bad}:") and "unknown input 'INPUT'" in proc.stderr
+    proc = ikaros_py("-b", str(bad))                 # Ikaros prunes a connection into it, and runs
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.strip() == f"warning: {bad}:1: Pruning C.OUTPUT=>E.INPUT (no input 'INPUT' of 'E')"
 
 
 def test_bad_tick_duration_and_empty_option_give_ikaros_s_messages(model):
