@@ -278,13 +278,32 @@ def _ikaros_text(value) -> str:
     return str(value)
 
 
+# What Ikaros's info lists for a group (Component base parameters) and, besides, for the root
+# (its WebUI settings), with Ikaros's values (kernel_setup.cc AddGroup; "warning": an inherited log level).
+GROUP_INFO = (("log_level", "warning"), ("module_start", "at_tick"), ("start_tick", "0"))
+ROOT_INFO = (("color", "black"), ("gray_quality", "70"), ("rgb_quality", "75"), ("snapshot_interval", "0.1"),
+             ("webui_log_buffer_limit", "500"), ("webui_req_int", "0.1"))
+
+
 def parameter_listing(rt, root: str) -> str:
-    """Ikaros's ``ListParameters``: every module parameter by full path, in name order."""
+    """Ikaros's ``ListParameters``: every parameter of every module and group by full path, in
+    name order; a module's ``ikaros_info()`` (the Ikaros family) gives its values as Ikaros shows them."""
+    from .graph.group_port import GroupPort
     prefix = f"{root}." if root else ""
     rows = []
     for name, mod in rt.built.modules.items():
+        if isinstance(mod, GroupPort):
+            continue                         # a group's <input>/<output>: a buffer in Ikaros, no parameters
+        shown = mod.ikaros_info() if hasattr(mod, "ikaros_info") else {}
         for pname in type(mod).parameters:
-            rows.append(f"\t{prefix}{name}.{pname}: {_ikaros_text(mod.__dict__.get(pname))}")
+            text = shown[pname] if pname in shown else _ikaros_text(mod.__dict__.get(pname))
+            rows.append(f"\t{prefix}{name}.{pname}: {text}")
+    if root:
+        groups = [(prefix + g, spec.params) for g, spec in rt.graph.groups.items()]
+        for path, params, extra in [(root, rt.graph.params, ROOT_INFO)] + [(g, p, ()) for g, p in groups]:
+            for pname, default in GROUP_INFO + extra:
+                value = params.get(pname)
+                rows.append(f"\t{path}.{pname}: {default if value is None else _ikaros_text(value)}")
     return "\nParameters:\n" + "\n".join(sorted(rows))
 
 

@@ -5,9 +5,14 @@ import math
 
 import numpy as np
 
-from ikaros_py import Module
+from ikaros_py import Module, Parameter
 
 from . import PREFIX
+
+# Ikaros's log levels (Component::LogLevelParameterInfo), by name or by index.
+LOG_LEVELS = ("inherit", "quiet", "exception", "end_of_file", "terminate", "fatal_error", "warning", "print",
+              "debug", "trace")
+MODULE_STARTS = ("at_tick", "first_data", "all_data")
 
 
 class IkarosModule(Module):
@@ -18,9 +23,31 @@ class IkarosModule(Module):
     (what pickling and the module's attribute use) stays the plain Ikaros name.
     """
 
+    # The parameters Ikaros's kernel gives every module (kernel_setup.cc, AddModule), so that an
+    # .ikg setting them loads, -i lists them as Ikaros's info does and describe shows them
+    # (``async``, a Python keyword, is set on the class below).
+    log_level = Parameter(default="inherit", type="str",
+                          doc="Ikaros's log level (inherit, quiet ... warning, print, debug, trace, or its "
+                              "index); ikaros-py's messages do not depend on it")
+    module_start = Parameter(default="at_tick", type="str", choices=("at_tick",),
+                             doc="when Ikaros starts the module; at_tick only here (Ikaros's first_data and "
+                                 "all_data are not supported: every module ticks from the first tick)")
+    start_tick = Parameter(default=0, type="int", min=0, max=0,
+                           doc="the tick Ikaros starts the module at; 0 only here (every module ticks from the "
+                               "first tick)")
+    color = Parameter(default="black", type="str", doc="Ikaros's WebUI colour of the module (not used here)")
+
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
         cls.__name__ = PREFIX + cls.__qualname__
+
+    def ikaros_info(self) -> dict:
+        """Parameter values as Ikaros's info (``-i``) shows them: an inherited log level as the
+        level it inherits (Ikaros's default, warning), a level's index as its name."""
+        level = str(self.log_level).strip()
+        if level.isdigit() and int(level) < len(LOG_LEVELS):
+            level = LOG_LEVELS[int(level)]
+        return {"log_level": "warning" if level in ("", "inherit") else level}
 
     def ikaros_tick(self) -> int:
         """Ikaros's tick counter during this tick: it counts from 1 (ours from 0)."""
@@ -35,6 +62,12 @@ class IkarosModule(Module):
         getter = getattr(self, "input_labels", None)
         return list(getter(name)) if getter is not None else []
 
+
+
+# Ikaros's ``async`` parameter: a Python keyword, so set by name (graphs and -i call it async).
+setattr(IkarosModule, "async", Parameter(
+    default=False, doc="Ikaros runs the module in a thread of its own; here it ticks in order with the others "
+                       "(the same values, available in the same tick)"))
 
 def format_float(value) -> str:
     """A number as C++ ``std::cout << float`` prints it (``%g``, six significant digits).

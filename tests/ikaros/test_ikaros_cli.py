@@ -102,15 +102,60 @@ def test_help_lists_ikaros_options(model):
 
 
 def test_info_lists_parameters_as_ikaros_and_stop_0_sets_up_only(tmp_path):
+    """-i / info="true": what the Ikaros binary's info printed for this model (checked against it):
+    each module's base parameters too (an inherited log level as the level, a level's index as its
+    name), each group's, the root's WebUI settings; ragged rows padded with 0."""
     path = tmp_path / "info.ikg"
-    path.write_text('<group name="Top" stop="0" info="true"><module class="Constant" name="C" data="1, 2; 3" />'
-                    '<module class="Scale" name="S" factor="0.5" /><module class="Print" name="P" />'
-                    '<connection source="C.OUTPUT" target="S.INPUT" /><connection source="S.OUTPUT" target="P.INPUT" />'
-                    '</group>')
+    path.write_text('<group name="Top" stop="0" info="true"><module class="Constant" name="C" data="1, 2; 3" '
+                    'log_level="8" /><module class="Scale" name="S" factor="0.5" /><group name="G" log_level="print">'
+                    '<module class="Print" name="P" /></group><connection source="C.OUTPUT" target="S.INPUT" />'
+                    '<connection source="S.OUTPUT" target="G.P.INPUT" /></group>')
     proc = ikaros_py("-b", str(path))
     assert proc.returncode == 0, proc.stderr
-    # ragged rows padded with 0, as Ikaros's ListParameters prints them; no tick runs (no Print output)
-    assert proc.stdout == "\nParameters:\n\tTop.C.data: [[1, 2], [3, 0]]\n\tTop.S.factor: 0.5\n"
+    assert proc.stdout == "\n" + "\n".join(IKAROS_INFO) + "\n"           # no tick runs: no Print output
+
+
+IKAROS_INFO = [
+    'Parameters:',
+    '\tTop.C.async: false',
+    '\tTop.C.color: black',
+    '\tTop.C.data: [[1, 2], [3, 0]]',
+    '\tTop.C.log_level: debug',
+    '\tTop.C.module_start: at_tick',
+    '\tTop.C.start_tick: 0',
+    '\tTop.G.P.async: false',
+    '\tTop.G.P.color: black',
+    '\tTop.G.P.log_level: print',
+    '\tTop.G.P.module_start: at_tick',
+    '\tTop.G.P.start_tick: 0',
+    '\tTop.G.log_level: print',
+    '\tTop.G.module_start: at_tick',
+    '\tTop.G.start_tick: 0',
+    '\tTop.S.async: false',
+    '\tTop.S.color: black',
+    '\tTop.S.factor: 0.5',
+    '\tTop.S.log_level: warning',
+    '\tTop.S.module_start: at_tick',
+    '\tTop.S.start_tick: 0',
+    '\tTop.color: black',
+    '\tTop.gray_quality: 70',
+    '\tTop.log_level: warning',
+    '\tTop.module_start: at_tick',
+    '\tTop.rgb_quality: 75',
+    '\tTop.snapshot_interval: 0.1',
+    '\tTop.start_tick: 0',
+    '\tTop.webui_log_buffer_limit: 500',
+    '\tTop.webui_req_int: 0.1',
+]
+
+
+def test_base_parameters_ikaros_py_cannot_follow_are_refused(tmp_path):
+    for attr in ('start_tick="5"', 'module_start="first_data"'):
+        path = tmp_path / "late.ikg"
+        path.write_text(f'<group name="T" stop="1"><module class="Constant" name="C" data="1" {attr} /></group>')
+        proc = ikaros_py("-b", str(path))
+        assert proc.returncode == 2 and proc.stderr.startswith(f"{path}:1:"), proc.stderr
+        assert attr.split("=")[0] in proc.stderr
 
 
 def test_bare_module_class_is_a_no_op_module_as_in_ikaros(tmp_path):
