@@ -131,7 +131,21 @@ def _located(conn, message) -> GraphError:
                       conn.where.file, conn.where.line)
 
 
-def ranged_plan(conns, decl, source_shape) -> tuple[tuple, list]:
+def ikaros_simple(incoming, conns, decl) -> bool:
+    """Ikaros's "old style simple connection" (kernel_setup.cc SetInputShape_Index): when the
+    whole network has one connected input, fed by one .ikg connection without selectors and
+    with one delay, the input takes its source's shape as it is, dimensions of one element
+    kept (Ikaros's selector rules drop them otherwise; measured against Ikaros 3: a (1, 2, 3)
+    output into Print is (1, 2, 3) alone, (2, 3) once anything else is connected)."""
+    if len(incoming) != 1 or len(conns) != 1:
+        return False
+    c = conns[0]
+    return bool(c.ikaros and not c.source_sel and not c.target_sel and len(c.delay_values) == 1
+                and not getattr(decl, "flatten", False) and not getattr(decl, "stack", False)
+                and not decl.multiple and getattr(decl, "fixed_shape", None) is None)
+
+
+def ranged_plan(conns, decl, source_shape, simple: bool = False) -> tuple[tuple, list]:
     """An input fed by Ikaros-resolved connections (selectors, delay ranges, several
     connections, an .ikg file): its shape, and per connection the copies that fill it,
     ``(conn, delay, source flat indices, input flat indices)``, in file order.
@@ -140,7 +154,13 @@ def ranged_plan(conns, decl, source_shape) -> tuple[tuple, list]:
     connections flattened; one declared ``stack`` (or ``multiple``) gives each its slice
     along a new first dimension; otherwise each writes its resolved target range and the
     input spans them all.  ``decl.fixed_shape`` (a group input's ``size=``) fixes the
-    shape; a target outside it is an error."""
+    shape; a target outside it is an error.  ``simple`` (see ``ikaros_simple``): the one
+    connection's source shape, whole."""
+    if simple:
+        c = conns[0]
+        shape = tuple(source_shape(c))
+        everything = np.arange(int(np.prod(shape)) if shape else 1, dtype=np.intp)
+        return shape, [(c, c.delay_values[0], everything, everything)]
     flatten = getattr(decl, "flatten", False)
     stack = not flatten and (getattr(decl, "stack", False) or decl.multiple)
     fixed = getattr(decl, "fixed_shape", None)
@@ -275,7 +295,8 @@ def _resolve_module(name, mod, spec, incoming, shapes, dtypes) -> list[str]:
         bound = mod._binding
         if conns and iname not in bound.input_shapes and all(c.source_port in shapes for c in conns):
             if any(c.ranged for c in conns):
-                bound.input_shapes[iname] = ranged_plan(conns, decl, lambda c: shapes[c.source_port])[0]
+                bound.input_shapes[iname] = ranged_plan(conns, decl, lambda c: shapes[c.source_port],
+                                                        ikaros_simple(incoming, conns, decl))[0]
                 bound.input_dtypes[iname] = dtypes[conns[0].source_port]
             else:
                 bound.input_shapes[iname], bound.input_dtypes[iname] = _incoming_shape(conns, decl, shapes, dtypes)
@@ -502,7 +523,8 @@ def bind_inputs(modules: dict[str, Module], incoming, outputs) -> tuple[list[Del
             bound.label_shapes[iname] = [_part_shape(c, outputs) for c in conns]
             if any(c.ranged for c in conns):
                 view = _bind_ranged(conns, decl, bound.input_shapes[iname], bound.input_dtypes[iname],
-                                    outputs, delivered, gathers.setdefault(name, []))
+                                    outputs, delivered, gathers.setdefault(name, []),
+                                    ikaros_simple(incoming, conns, decl))
                 if not gathers[name]:
                     del gathers[name]
             elif decl.multiple:
@@ -571,11 +593,11 @@ def _as_slice(idx: np.ndarray):
     return slice(int(idx[0]), int(idx[0]) + step * (n - 1) + 1, step)
 
 
-def _bind_ranged(conns, decl, shape, dtype, outputs, delivered, gather):
+def _bind_ranged(conns, decl, shape, dtype, outputs, delivered, gather, simple=False):
     """The read-only view of an Ikaros-ranged input; its copies go into ``gather``.  A lone
     connection delivering its source whole (no selector, one delay) stays a view of the
     source (zero copy at delay 0), reshaped to the input's shape."""
-    _, copies = ranged_plan(conns, decl, lambda c: outputs[c.source_port].shape)
+    _, copies = ranged_plan(conns, decl, lambda c: outputs[c.source_port].shape, simple)
     size = int(np.prod(shape)) if shape else 1
     if len(copies) == 1:
         c, d, src_idx, dst_idx = copies[0]
