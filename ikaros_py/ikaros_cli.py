@@ -17,6 +17,8 @@ So that a script which starts the Ikaros binary can start ikaros-py instead
 - ``name=value`` sets a root attribute (a graph parameter, as ``--set`` does);
 - ``-i`` (or the root's ``info="true"``) lists every module parameter after set-up, as Ikaros's
   ``ListParameters`` does (``\tRoot.Module.param: value``);
+- the root's ``check_sum`` is checked after set-up as Ikaros's kernel checks it
+  (``ikaros_checksum.py``): ``Correct Check Sum: N``, or exit 2 with Ikaros's "Incorrect Check Sum";
 - ``-t`` threads, ``-p`` python, ``-A`` agent, ``-H`` are accepted and ignored.
 
 Option values may be attached (``-s10``) or follow (``-s 10``), as Ikaros takes them.
@@ -105,7 +107,7 @@ def parse(argv) -> IkarosArgs:
                     raise GraphError(f"option -{key} takes no value, got '{s}'", "command line")
                 out.options[key] = s[2:]
             elif takes:
-                if i + 1 >= len(args) or (args[i + 1].startswith("-") and len(args[i + 1]) > 1):
+                if i + 1 >= len(args) or args[i + 1] == "--" or _is_option(args[i + 1]):
                     raise GraphError(f"option -{key} needs a value (-{key}VALUE)", "command line")
                 i += 1
                 out.options[key] = args[i]
@@ -117,6 +119,15 @@ def parse(argv) -> IkarosArgs:
             out.file = s
         i += 1
     return out
+
+
+def _is_option(text: str) -> bool:
+    """Whether an argument is one of the options rather than a value (Ikaros's
+    ``is_registered_option_argument``): ``-X`` alone, or ``-Xvalue`` of an option taking a
+    value; so ``-a -banana`` gives -a the value ``-banana`` (-b takes none)."""
+    if len(text) <= 1 or not text.startswith("-") or text[1] not in OPTIONS:
+        return False
+    return len(text) == 2 or OPTIONS[text[1]][1]
 
 
 def _int_option(args, key, lo, hi) -> int | None:
@@ -237,6 +248,8 @@ def _run_model(args, file, overrides, stop, port, record) -> int:
     rt = Runtime(graph, seed=0)
     if args.options.get("i") or str(graph.params.get("info", "")).lower() in ("true", "yes", "1"):
         print(parameter_listing(rt, root_name(file)), flush=True)
+    if "check_sum" in graph.params:
+        _check_sum(rt, file, graph.params["check_sum"])
     run = dict(record=record, signals=[], overwrite=True) if record else {}
     try:
         if ticks == 0:
@@ -251,6 +264,31 @@ def _run_model(args, file, overrides, stop, port, record) -> int:
         raise
     rt.close()
     return code
+
+
+def _check_sum(rt, file, expected) -> None:
+    """The root's ``check_sum``, checked as Ikaros's kernel checks it after set-up
+    (ikaros_checksum.py): "Correct Check Sum: N" printed, or bad input ("Incorrect Check Sum:
+    N != M", Ikaros's words); a model with a module of another family cannot be summed (a warning)."""
+    from .graph.ikg import parse_xml
+    from .ikaros_checksum import check_sum
+    try:
+        root = parse_xml(Path(file).read_text(encoding="utf-8"), str(file))
+    except (OSError, GraphError):
+        return
+    line = root.attr_lines.get("check_sum", root.line)
+    try:
+        correct = int(str(expected).strip())
+    except ValueError:
+        raise GraphError(f'check_sum "{expected}": expected an integer', file, line) from None
+    calculated = check_sum(rt, root.attrs.get("name", ""))
+    if calculated is None:
+        warnings.warn(f"{file}:{line}: check_sum not checked: a module's class is not one of Ikaros's "
+                      "(its class file is unknown here)", RuntimeWarning, stacklevel=2)
+    elif calculated == correct:
+        print(f"Correct Check Sum: {calculated}", flush=True)
+    else:
+        raise GraphError(f"Incorrect Check Sum: {calculated} != {correct}", file, line)
 
 
 def root_name(path) -> str:

@@ -24,9 +24,8 @@ it is told: Ikaros's UserData default is its own folder).
 
 A file is *unsupported* (not run, the reason given) when it needs what ikaros-py does not
 provide: a module class it lacks (Ikaros's test modules), the web UI (``http_requests``,
-``webui_port``), Ikaros's persistent state (``-L``/``-W`` in ``cli_args``), Ikaros's check
-sum (``Check Sum`` expected in the output: a sum over Ikaros's own task partition and the
-full parameter lists of its classes), or a run without end (``stop="-1"``).
+``webui_port``), Ikaros's persistent state (``-L``/``-W`` in ``cli_args``), or a run without
+end (``stop="-1"``). A root's ``check_sum`` is checked by the run, as Ikaros checks it.
 
 Per file: ``PASS`` / ``FAIL`` (and why) / ``UNSUPPORTED`` (and why); then the counts.
 Exit status 0 when no file fails.
@@ -100,9 +99,6 @@ def unsupported_reason(path: Path, root, registry) -> str | None:
     state = [a for a in args if a[:2] in ("-L", "-W")]
     if state:
         return f"needs Ikaros's persistent state files ({state[0][:2]} in cli_args)"
-    expected = " ".join(root.attrs.get(k, "") for k in ("expected_output_contains", "expected_output_once"))
-    if "Check Sum" in expected:
-        return "needs Ikaros's check sum of all parameters (check_sum)"
     if root.attrs.get("stop", "").strip() == "-1":
         return "runs until stopped (stop=-1)"
     missing = []

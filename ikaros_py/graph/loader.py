@@ -511,6 +511,7 @@ class _Loader:
                 raise GraphError(f"{label} has no parameter '{key}'{did_you_mean(key, cls.parameters)}",
                                  file, line_of(params, key, line))
         values, param_where = {}, {}
+        texts = {}
         for pname, decl in cls.parameters.items():
             okey = f"{full}.{pname}"
             if okey in self.overrides:
@@ -528,6 +529,8 @@ class _Loader:
                     continue
             if ikaros and where.file in self.ikaros_files:
                 from .ikg import ikaros_value
+                if isinstance(raw, str):
+                    texts[pname] = raw           # Ikaros's text of it (its check sum counts a string's bytes)
                 raw = ikaros_value(decl, raw)
             try:
                 values[pname] = decl.convert(raw)
@@ -544,6 +547,8 @@ class _Loader:
         cls = specialize(cls, full, values, param_where, Where(file, line))
         self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
                                             group=scope.name)
+        if texts:
+            self.instances[full].ikaros_texts = texts     # not a field: only ikaros_checksum.py reads it
 
     def _ikaros_own_refs(self, defaults, scope):
         """Ikaros looks ``@name`` up from the element itself: ``zz="@z" z="123"`` on one group.
@@ -708,6 +713,7 @@ class _Loader:
                     raise GraphError(f"connection from '{conn['from']}': the pattern matches {len(ends['from'])} "
                                      f"outputs, but input '{dst}.{inp}' ({self.instances[dst].class_name}) takes "
                                      "one connection (it is not a multiple input)", file, line_of(conn, "from", line))
+        written = delay
         if ikaros and delay == 1 and not delays:
             delay = self._ikaros_port_delay(ends["from"])
         for src, out in ends["from"]:
@@ -724,6 +730,8 @@ class _Loader:
                 self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line),
                                                        source_sel=sels["from"], target_sel=sels["to"],
                                                        delays=delays, label=label, ikaros=ikaros))
+                if written != delay:
+                    self.connections[-1].ikaros_delay = written     # as Ikaros schedules it (its check sum)
 
     def _ikaros_port_delay(self, sources) -> int:
         """Ikaros's delay 1 out of a group <output> already fed through a delayed connection

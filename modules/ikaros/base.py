@@ -49,6 +49,33 @@ class IkarosModule(Module):
             level = LOG_LEVELS[int(level)]
         return {"log_level": "warning" if level in ("", "inherit") else level}
 
+    def ikaros_check_values(self, texts: dict) -> list:
+        """What Ikaros's check sum counts for this module (see ikaros_py/ikaros_checksum.py):
+        each dimension of each output and input, then each parameter of its class file
+        (``class_files.py``): a string by the sum of its bytes (``texts``: the .ikg's text of
+        it), a matrix by its size, an option by its index, a bool or number as an integer."""
+        from .class_files import IKC_PARAMETERS
+        values = []
+        for table in (type(self).outputs, type(self).inputs):
+            for decl in table.values():
+                arr = self.__dict__.get(decl.attr)
+                values += [] if arr is None else [int(d) for d in np.shape(arr)]
+        for name, kind, *more in IKC_PARAMETERS.get(type(self).__qualname__, ()):
+            declared = name in type(self).parameters
+            value = self.__dict__.get(name) if declared else None
+            if kind == "string":
+                text = texts.get(name, value if isinstance(value, str) else None)
+                if text is None:
+                    text = more[-1] if more else ""
+                values.append(sum(str(text).encode("utf-8")))
+            elif kind == "matrix":
+                values.append(int(np.size(value)))
+            elif more and isinstance(more[0], tuple) and isinstance(value, str):
+                values.append(more[0].index(value) if value in more[0] else int(float(value)))
+            else:
+                values.append(int(value))          # C++'s (long) of the double: toward zero
+        return values
+
     def ikaros_tick(self) -> int:
         """Ikaros's tick counter during this tick: it counts from 1 (ours from 0)."""
         return self.tick_index + 1

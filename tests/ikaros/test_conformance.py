@@ -157,12 +157,14 @@ def test_cli_args_run_unless_they_need_what_ikaros_py_lacks(tmp_path, capsys):
         '<connection source="I.v" target="P.INPUT" delay="0" />'
         '<connection source="I.v" target="O.INPUT" delay="0" label="v" /></group>')
     (tmp_path / "test_d_sum.ikg").write_text('<group name="D" check_sum="5" expected_output_contains="Correct Check Sum: 5" />')
+    (tmp_path / "test_e_wrong_sum.ikg").write_text('<group name="E" check_sum="6" />')
     _tool().main([str(tmp_path)])
     out = capsys.readouterr().out
     assert "PASS  test_a_d.ikg" in out
     assert "UNSUPPORTED  test_b_state.ikg  (needs Ikaros's persistent state files (-W in cli_args))" in out
     assert "PASS  test_c_user.ikg" in out
-    assert "UNSUPPORTED  test_d_sum.ikg  (needs Ikaros's check sum of all parameters (check_sum))" in out
+    assert "PASS  test_d_sum.ikg" in out              # an empty model's sum is 5, as Ikaros's (its tests 284, 285)
+    assert "FAIL  test_e_wrong_sum.ikg  (exit=2, expected=0: " in out and "Incorrect Check Sum: 5 != 6" in out
     assert not (tmp_path / "copy.csv").exists()         # the runs write into the tool's copy of DIR, not DIR
 
 

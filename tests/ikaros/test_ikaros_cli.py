@@ -189,3 +189,13 @@ def test_bad_tick_duration_and_empty_option_give_ikaros_s_messages(model):
     assert proc.returncode == 2
     assert 'Command-line option "user_data" requires a non-empty value' in proc.stderr
     assert ikaros_py("-d0.5", "-s1", "-b", str(model)).returncode == 0
+
+
+def test_an_option_value_may_start_with_a_dash_unless_it_is_an_option():
+    """Ikaros's options.h: the next argument is a value unless it is one of the options
+    (``-b``, or ``-sVALUE`` of an option that takes one); checked with the binary's test 285."""
+    assert parse(["-a", "-banana", "m.ikg"]).options["a"] == "-banana"
+    assert parse(["-s", "-1", "m.ikg"]).options["s"] == "-1"
+    for argv in (["-a", "-b", "m.ikg"], ["-a", "-s5", "m.ikg"], ["-a", "--", "m.ikg"]):
+        with pytest.raises(GraphError, match="needs a value"):
+            parse(argv)
