@@ -9,11 +9,16 @@ So that a script which starts the Ikaros binary can start ikaros-py instead
   paused until ``/play``, ``/step`` or ``/realtime`` unless ``-S``, ``-r`` or ``start="true"``;
 - ``-r`` real time (implies ``-S``); ``-S`` start at once; ``-dSECONDS`` tick duration;
 - ``-BADDR`` the address to listen on (default 127.0.0.1; off loopback a token is required,
-  ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` the directory files
-  are written in (OutputFile; our record directory, Ikaros's UserData);
+  ``-aPASSWORD`` gives it, as ``--token`` does for the page); ``-uDIR`` Ikaros's user-data
+  folder: created if missing, the run's record directory (where OutputFile writes) and, as
+  Ikaros makes it the working directory, where relative files are read from (InputFile)
+  while the model loads and runs. Without ``-u`` a file a model writes needs a path given
+  on the command line (Ikaros's default, its own ``UserData``, has no counterpart here);
 - ``name=value`` sets a root attribute (a graph parameter, as ``--set`` does);
 - ``-i`` (or the root's ``info="true"``) lists every module parameter after set-up, as Ikaros's
   ``ListParameters`` does (``\tRoot.Module.param: value``);
+- the root's ``check_sum`` is checked after set-up as Ikaros's kernel checks it
+  (``ikaros_checksum.py``): ``Correct Check Sum: N``, or exit 2 with Ikaros's "Incorrect Check Sum";
 - ``-t`` threads, ``-p`` python, ``-A`` agent, ``-H`` are accepted and ignored.
 
 Option values may be attached (``-s10``) or follow (``-s 10``), as Ikaros takes them.
@@ -22,7 +27,9 @@ Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad 
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
 import warnings
 from dataclasses import dataclass, field
@@ -43,7 +50,8 @@ OPTIONS = {
     "s": ("stop", True, "stop after this tick (0: set up only)"),
     "p": ("python_executable", True, "ignored (Ikaros's Python-backed classes)"),
     "t": ("threads", True, "ignored (one thread runs the ticks here)"),
-    "u": ("user_data", True, "directory files are written in (OutputFile): the run's record directory"),
+    "u": ("user_data", True, "user-data folder: the record directory (OutputFile writes there) and the "
+                             "working directory while the model runs (InputFile reads there)"),
     "w": ("webui_port", True, "port for the HTTP routes (default 8000)"),
     "B": ("bind_address", True, "address to listen on (default 127.0.0.1; elsewhere a token is required)"),
     "a": ("auth_password", True, "the token HTTP clients must give (required off loopback)"),
@@ -99,7 +107,7 @@ def parse(argv) -> IkarosArgs:
                     raise GraphError(f"option -{key} takes no value, got '{s}'", "command line")
                 out.options[key] = s[2:]
             elif takes:
-                if i + 1 >= len(args) or (args[i + 1].startswith("-") and len(args[i + 1]) > 1):
+                if i + 1 >= len(args) or args[i + 1] == "--" or _is_option(args[i + 1]):
                     raise GraphError(f"option -{key} needs a value (-{key}VALUE)", "command line")
                 i += 1
                 out.options[key] = args[i]
@@ -111,6 +119,15 @@ def parse(argv) -> IkarosArgs:
             out.file = s
         i += 1
     return out
+
+
+def _is_option(text: str) -> bool:
+    """Whether an argument is one of the options rather than a value (Ikaros's
+    ``is_registered_option_argument``): ``-X`` alone, or ``-Xvalue`` of an option taking a
+    value; so ``-a -banana`` gives -a the value ``-banana`` (-b takes none)."""
+    if len(text) <= 1 or not text.startswith("-") or text[1] not in OPTIONS:
+        return False
+    return len(text) == 2 or OPTIONS[text[1]][1]
 
 
 def _int_option(args, key, lo, hi) -> int | None:
@@ -135,7 +152,16 @@ def usage() -> str:
 
 def main(argv) -> int:
     """Run a model as the Ikaros binary would; returns the exit code."""
+    from .cli import _warn
     warnings.simplefilter("default")
+    shown, warnings.showwarning = warnings.showwarning, _warn        # one "warning: ..." line each
+    try:
+        return _main(argv)
+    finally:
+        warnings.showwarning = shown
+
+
+def _main(argv) -> int:
     try:
         args = parse(argv)
         if args.options.get("h"):
@@ -161,8 +187,6 @@ def main(argv) -> int:
 
 
 def _run(args: IkarosArgs) -> int:
-    from .graph.loader import load_graph
-    from .runtime import Runtime
     for key in ("L", "W"):
         if key in args.options:
             raise GraphError(f"-{key} ({OPTIONS[key][0]}): persistent state files are not supported by ikaros-py",
@@ -184,7 +208,36 @@ def _run(args: IkarosArgs) -> int:
             raise GraphError(f'Invalid tick duration "{text}". Expected a finite positive number of seconds.',
                              "command line")
         overrides["tick_duration"] = seconds
-    graph = load_graph(args.file, overrides=overrides)
+    record = args.options.get("u")
+    if record is not None:
+        # Ikaros's main.cc makes the user-data folder the working directory: files its modules
+        # read (InputFile) are found there too. Here only while this model loads and runs.
+        record = Path(record).absolute()
+        try:
+            record.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise GraphError(f"-u{args.options['u']}: cannot create the folder: {exc.strerror or exc}",
+                             "command line") from None
+        file = str(Path(args.file).absolute())        # before the working directory changes
+        with _working_directory(record):
+            return _run_model(args, file, overrides, stop, port, str(record))
+    return _run_model(args, args.file, overrides, stop, port, None)
+
+
+@contextlib.contextmanager
+def _working_directory(path):
+    old = os.getcwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def _run_model(args, file, overrides, stop, port, record) -> int:
+    from .graph.loader import load_graph
+    from .runtime import Runtime
+    graph = load_graph(file, overrides=overrides)
     if stop is None or stop < 0:            # the root's stop: 0 sets up only, -1 (or none) runs on
         root_stop = getattr(graph, "ikaros_stop", -1)
         stop = root_stop if root_stop >= 0 else None
@@ -192,10 +245,11 @@ def _run(args: IkarosArgs) -> int:
     batch = bool(args.options.get("b"))
     realtime = bool(args.options.get("r"))
     start = batch or realtime or bool(args.options.get("S")) or bool(getattr(graph, "ikaros_start", False))
-    record = args.options.get("u")
     rt = Runtime(graph, seed=0)
     if args.options.get("i") or str(graph.params.get("info", "")).lower() in ("true", "yes", "1"):
-        print(parameter_listing(rt, root_name(args.file)), flush=True)
+        print(parameter_listing(rt, root_name(file)), flush=True)
+    if "check_sum" in graph.params:
+        _check_sum(rt, file, graph.params["check_sum"])
     run = dict(record=record, signals=[], overwrite=True) if record else {}
     try:
         if ticks == 0:
@@ -210,6 +264,31 @@ def _run(args: IkarosArgs) -> int:
         raise
     rt.close()
     return code
+
+
+def _check_sum(rt, file, expected) -> None:
+    """The root's ``check_sum``, checked as Ikaros's kernel checks it after set-up
+    (ikaros_checksum.py): "Correct Check Sum: N" printed, or bad input ("Incorrect Check Sum:
+    N != M", Ikaros's words); a model with a module of another family cannot be summed (a warning)."""
+    from .graph.ikg import parse_xml
+    from .ikaros_checksum import check_sum
+    try:
+        root = parse_xml(Path(file).read_text(encoding="utf-8"), str(file))
+    except (OSError, GraphError):
+        return
+    line = root.attr_lines.get("check_sum", root.line)
+    try:
+        correct = int(str(expected).strip())
+    except ValueError:
+        raise GraphError(f'check_sum "{expected}": expected an integer', file, line) from None
+    calculated = check_sum(rt, root.attrs.get("name", ""))
+    if calculated is None:
+        warnings.warn(f"{file}:{line}: check_sum not checked: a module's class is not one of Ikaros's "
+                      "(its class file is unknown here)", RuntimeWarning, stacklevel=2)
+    elif calculated == correct:
+        print(f"Correct Check Sum: {calculated}", flush=True)
+    else:
+        raise GraphError(f"Incorrect Check Sum: {calculated} != {correct}", file, line)
 
 
 def root_name(path) -> str:
@@ -237,13 +316,32 @@ def _ikaros_text(value) -> str:
     return str(value)
 
 
+# What Ikaros's info lists for a group (Component base parameters) and, besides, for the root
+# (its WebUI settings), with Ikaros's values (kernel_setup.cc AddGroup; "warning": an inherited log level).
+GROUP_INFO = (("log_level", "warning"), ("module_start", "at_tick"), ("start_tick", "0"))
+ROOT_INFO = (("color", "black"), ("gray_quality", "70"), ("rgb_quality", "75"), ("snapshot_interval", "0.1"),
+             ("webui_log_buffer_limit", "500"), ("webui_req_int", "0.1"))
+
+
 def parameter_listing(rt, root: str) -> str:
-    """Ikaros's ``ListParameters``: every module parameter by full path, in name order."""
+    """Ikaros's ``ListParameters``: every parameter of every module and group by full path, in
+    name order; a module's ``ikaros_info()`` (the Ikaros family) gives its values as Ikaros shows them."""
+    from .graph.group_port import GroupPort
     prefix = f"{root}." if root else ""
     rows = []
     for name, mod in rt.built.modules.items():
+        if isinstance(mod, GroupPort):
+            continue                         # a group's <input>/<output>: a buffer in Ikaros, no parameters
+        shown = mod.ikaros_info() if hasattr(mod, "ikaros_info") else {}
         for pname in type(mod).parameters:
-            rows.append(f"\t{prefix}{name}.{pname}: {_ikaros_text(mod.__dict__.get(pname))}")
+            text = shown[pname] if pname in shown else _ikaros_text(mod.__dict__.get(pname))
+            rows.append(f"\t{prefix}{name}.{pname}: {text}")
+    if root:
+        groups = [(prefix + g, spec.params) for g, spec in rt.graph.groups.items()]
+        for path, params, extra in [(root, rt.graph.params, ROOT_INFO)] + [(g, p, ()) for g, p in groups]:
+            for pname, default in GROUP_INFO + extra:
+                value = params.get(pname)
+                rows.append(f"\t{path}.{pname}: {default if value is None else _ikaros_text(value)}")
     return "\nParameters:\n" + "\n".join(sorted(rows))
 
 

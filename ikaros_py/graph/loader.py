@@ -12,6 +12,7 @@ import fnmatch
 import hashlib
 import math
 import re
+import warnings
 from pathlib import Path
 
 from ..errors import GraphError, did_you_mean, shown
@@ -510,6 +511,7 @@ class _Loader:
                 raise GraphError(f"{label} has no parameter '{key}'{did_you_mean(key, cls.parameters)}",
                                  file, line_of(params, key, line))
         values, param_where = {}, {}
+        texts = {}
         for pname, decl in cls.parameters.items():
             okey = f"{full}.{pname}"
             if okey in self.overrides:
@@ -527,6 +529,8 @@ class _Loader:
                     continue
             if ikaros and where.file in self.ikaros_files:
                 from .ikg import ikaros_value
+                if isinstance(raw, str):
+                    texts[pname] = raw           # Ikaros's text of it (its check sum counts a string's bytes)
                 raw = ikaros_value(decl, raw)
             try:
                 values[pname] = decl.convert(raw)
@@ -546,6 +550,8 @@ class _Loader:
         cls = specialize(cls, full, values, param_where, Where(file, line))
         self.instances[full] = InstanceSpec(full, cls, values, Where(file, line), param_where,
                                             group=scope.name)
+        if texts:
+            self.instances[full].ikaros_texts = texts     # not a field: only ikaros_checksum.py reads it
 
     def _ikaros_own_refs(self, defaults, scope):
         """Ikaros looks ``@name`` up from the element itself: ``zz="@z" z="123"`` on one group.
@@ -674,6 +680,7 @@ class _Loader:
         if not isinstance(label, str):
             raise GraphError(f"a connection's label is text, got {shown(label)}", file, line_of(conn, "label", line))
         ends, sels = {}, {}
+        missing = []
         for kind in ("from", "to"):
             text = self._substitute(conn[kind], scope, Where(file, line))
             kline = line_of(conn, kind, line)
@@ -688,7 +695,17 @@ class _Loader:
                 sels[kind] = ()
             if ikaros and isinstance(text, str):
                 text = self._ikaros_port(text, kind, prefix)
+                why = self._ikaros_missing(text, kind, prefix)
+                if why is not None:
+                    missing.append(why)
+                    continue
             ends[kind] = self._endpoints(text, kind, file, kline, prefix)
+        if missing:
+            # Ikaros's PruneConnections: a connection from or to a port that does not exist is
+            # dropped with a note ("Pruning A=>B"), not an error (an input left unconnected may be)
+            warnings.warn(f"{file}:{line}: Pruning {prefix}{conn['from']}=>{prefix}{conn['to']} "
+                          f"({'; '.join(missing)})", RuntimeWarning, stacklevel=2)
+            return
         ranged = ikaros or bool(sels["from"] or sels["to"] or delays)
         if len(ends["from"]) > 1 and len(ends["to"]) > 1:
             raise GraphError("a connection may use a pattern on one side only (many outputs to one multiple "
@@ -699,6 +716,7 @@ class _Loader:
                     raise GraphError(f"connection from '{conn['from']}': the pattern matches {len(ends['from'])} "
                                      f"outputs, but input '{dst}.{inp}' ({self.instances[dst].class_name}) takes "
                                      "one connection (it is not a multiple input)", file, line_of(conn, "from", line))
+        written = delay
         if ikaros and delay == 1 and not delays:
             delay = self._ikaros_port_delay(ends["from"])
         for src, out in ends["from"]:
@@ -715,6 +733,8 @@ class _Loader:
                 self.connections.append(ConnectionSpec(src, out, dst, inp, delay, Where(file, line),
                                                        source_sel=sels["from"], target_sel=sels["to"],
                                                        delays=delays, label=label, ikaros=ikaros))
+                if written != delay:
+                    self.connections[-1].ikaros_delay = written     # as Ikaros schedules it (its check sum)
 
     def _ikaros_port_delay(self, sources) -> int:
         """Ikaros's delay 1 out of a group <output> already fed through a delayed connection
@@ -738,6 +758,21 @@ class _Loader:
         if inst is not None and issubclass(inst.cls, GroupPort):
             return f"{text}.{'OUTPUT' if kind == 'from' else 'INPUT'}"
         return text
+
+    def _ikaros_missing(self, text, kind, prefix) -> str | None:
+        """Why an .ikg connection's end names no port (no such module or port), None if it does."""
+        if GLOB_CHARS.search(text):
+            return None
+        inst_name, _, port = text.rpartition(".")
+        inst = self.instances.get(prefix + inst_name) if inst_name else None
+        if inst is None:
+            if inst_name and prefix + inst_name not in self.groups:
+                return f"no module '{prefix}{inst_name}'"
+            return f"no group port '{prefix}{text}'"      # a group's <input>/<output> it does not declare
+        ports = inst.cls.outputs if kind == "from" else inst.cls.inputs
+        if port not in ports:
+            return f"no {'output' if kind == 'from' else 'input'} '{port}' of '{prefix}{inst_name}'"
+        return None
 
     def _endpoints(self, text, kind, file, line, prefix):
         """[(instance, port)] named by ``text``: one INSTANCE.PORT, or a glob pattern over

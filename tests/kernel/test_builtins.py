@@ -161,4 +161,4 @@ def test_an_unknown_port_gets_a_did_you_mean():
     assert error("c.y", "t.certainy") == ("unknown input 'certainy' of module 't' (AttentiveTracker); "
                                           "did you mean 'certainty'?")
     assert error("c.y", "t.input") == ("unknown input 'input' of module 't' (AttentiveTracker); "
-                                       "its inputs: positions, certainties, position, certainty")
+                                       "its inputs: positions, certainties, position, certainty, observable")
