@@ -30,6 +30,7 @@ CATALOG = {
     "VisualFilter": "ikaros_py.modules.robots.visual_filter:VisualFilter",
     "RobotHead": "ikaros_py.modules.robots.robot_head:RobotHead",
     "CooperativeFusion": "ikaros_py.modules.robots.cooperative_fusion:CooperativeFusion",
+    "VantagePoint": "ikaros_py.modules.robots.vantage_point:VantagePoint",
     # measuring
     "PredictionError": "ikaros_py.modules.measure.prediction_error:PredictionError",
     # Ikaros 3's standard modules (modules/ikaros/): `class: ikaros.Add` in YAML, class="Add" in an .ikg

@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from ikaros_py import Module, Output, Parameter, State, Transient
+from ikaros_py import Input, Module, Output, Parameter, State, Transient
+from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
 from ..geometry import ClosedPolyline, wrap_angle, wrap_angle_scalar
@@ -121,6 +122,21 @@ class EpuckSim(Module):
     path; the first lap from the start follows the path.  Its ``laps`` counts passes of
     the first vertex, and ``route_log[i]`` lists the routes drawn (0 path, 1 branch).
 
+    Driving to a goal (input ``goals``, optional): a robot without a path whose row of
+    ``goals`` is finite drives there, one tick at a time: while the goal's bearing in the
+    robot frame is more than ``goal_heading_tolerance`` off it turns on the spot (wheels
+    +-speed/wheel_radius, at most the turn that faces the goal), then drives at ``speed``
+    (at most the rest of the distance per tick) steering onto the bearing; within
+    ``goal_tolerance`` of the goal it stops (wheel speeds 0).  The same wheel model
+    (saturation) and collision rule as the path followers: a step that would overlap
+    another body waits.  Goal drivers move after the path followers, in row order, and
+    get no wheel noise (the followers' noise draws stay exactly those of a run without
+    goals).  A NaN row (or a path follower's row) is no goal: the robot stays where it
+    is.  Goals are read from tick 1 on: in a loop through the robot's own sensors the
+    connection has delay: 1, and a delayed input reads 0 at tick 0 (the kernel's value
+    before the start), which is no goal.  Unconnected, every robot without a path stays
+    where it is, as before.
+
     After init: ``path_length`` (list, m; 0 for stationary robots), ``followers``
     (indices of path followers), ``progress(i)`` (arc length driven along the path by
     robot i, m), ``arc_position(i)`` (where it is along its path, m), ``start_fraction(i)``
@@ -172,6 +188,18 @@ class EpuckSim(Module):
                                    doc="one entry per robot: the probability (0..1) of taking its branch on a lap, "
                                        "drawn from rng as the robot passes its first vertex; missing entries are 0")
 
+    goal_tolerance = Parameter(default=0.01, min=0.0, unit="m",
+                               doc="a robot driving to a goal (input goals) stops within this distance of it, m")
+    goal_heading_tolerance = Parameter(default=0.1, min=0.0, max=math.pi, unit="rad",
+                                       doc="a robot driving to a goal turns on the spot while the goal's "
+                                           "bearing is further than this off its heading, rad; within it, it "
+                                           "drives")
+
+    goals = Input(shape=(None, 2), optional=True,
+                  doc="(n, 2) [x, y] a robot without a path drives to (world frame, metres; one row per robot; "
+                      "a NaN row, or a path follower's row, is no goal), e.g. VantagePoint.goal into the "
+                      "robot's row (sim.goals[i], delay: 1); unconnected: robots without a path stay still")
+
     poses = Output(shape=_n_robots, doc="(n, 3) [x, y, theta] of every robot: metres, radians, world frame")
     positions = Output(shape=_n_robots_2, doc="(n, 2) [x, y] of every robot, metres, world frame")
     laps = Output(shape=_n_robots_1, doc="(n,) completed laps of each path follower since its start, from "
@@ -185,6 +213,7 @@ class EpuckSim(Module):
     route_log = State(doc="the routes drawn by each forking follower (0 path, 1 branch)")
     _cx = State(doc="x of every robot's centre, m (plain floats)")
     _cy = State(doc="y of every robot's centre, m")
+    _ctheta = State(doc="heading of every robot without a path, rad (changes only when it drives to a goal)")
     _noise = Transient(doc="scratch: this tick's wheel noise")
 
     def _save_tracks(self):
@@ -266,6 +295,23 @@ class EpuckSim(Module):
         self._cx, self._cy = [float(v) for v in pose[:, 0]], [float(v) for v in pose[:, 1]]
         self._reach2 = (2.0 * self.body_radius) ** 2
         self._check_start_overlaps(pose)
+        self._ctheta = [float(v) for v in pose[:, 2]]
+        self._bind_goals(n)
+
+    def _bind_goals(self, n):
+        """The rows that may drive to a goal (robots without a path), if goals is connected."""
+        self._in_goals, self._drivers = None, []
+        if self.goals is None:
+            return
+        if self.goals.shape != (n, 2):
+            raise GraphError(f"input 'goals' must be ({n}, 2), one [x, y] row per robot, got "
+                             f"{self.goals.shape}")
+        for name in ("goal_tolerance", "goal_heading_tolerance"):
+            if not math.isfinite(getattr(self, name)):
+                raise self.parameter_error(name, f"must be a finite number, got {getattr(self, name)!r}")
+        self._in_goals = flat_view(self.goals)
+        following = set(self.followers)
+        self._drivers = [i for i in range(n) if i not in following]
 
     def _polylines(self, name, n):
         """Parameter ``name``'s entries as closed polylines, one per robot (None where empty), checked."""
@@ -435,6 +481,38 @@ class EpuckSim(Module):
             else:
                 track.x, track.y, track.theta = nx, ny, ntheta
                 cx[i], cy[i] = nx, ny
+            wheels[2 * i], wheels[2 * i + 1] = left, right
+        if self._in_goals is not None and self.tick_index > 0:     # tick 0: see the class docstring
+            self._drive_to_goals()
+
+    def _drive_to_goals(self):
+        """Robots without a path: show the state, then turn toward / drive to the goal (see the
+        class docstring)."""
+        poses, positions, wheels, goals = self._out_poses, self._out_positions, self._out_wheels, self._in_goals
+        cx, cy, ct = self._cx, self._cy, self._ctheta
+        v_cruise, r, axle, wmax, dt = self.speed, self.wheel_radius, self.axle, self.max_wheel_speed, self.dt
+        spin = 2.0 * v_cruise / axle                    # wheels at +-speed / r: the turn rate on the spot
+        tol, turn_tol = self.goal_tolerance, self.goal_heading_tolerance
+        for i in self._drivers:
+            x, y, theta = cx[i], cy[i], ct[i]
+            poses[3 * i], poses[3 * i + 1], poses[3 * i + 2] = x, y, theta
+            positions[2 * i], positions[2 * i + 1] = x, y
+            gx, gy = goals[2 * i], goals[2 * i + 1]
+            dist = math.hypot(gx - x, gy - y)
+            if not dist > tol:                           # there, or no goal (NaN)
+                wheels[2 * i] = wheels[2 * i + 1] = 0.0
+                continue
+            alpha = wrap_angle_scalar(math.atan2(gy - y, gx - x) - theta)
+            # turn on the spot, or drive steering onto the bearing; neither overshoots in one tick
+            v = 0.0 if abs(alpha) > turn_tol else min(v_cruise, dist / dt)
+            omega = min(max(alpha / dt, -spin), spin)
+            left, right = saturate_wheels(*twist_to_wheels(v, omega, r, axle), wmax)
+            v, omega = wheels_to_twist(left, right, r, axle)
+            nx, ny, ntheta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
+            if self._overlaps(i, nx, ny):
+                left = right = 0.0                      # waits, as a path follower does
+            else:
+                cx[i], cy[i], ct[i] = nx, ny, ntheta
             wheels[2 * i], wheels[2 * i + 1] = left, right
 
     def _overlaps(self, i: int, x: float, y: float) -> bool:

@@ -354,7 +354,8 @@ def test_parameters_with_a_unit_declare_it():
     assert units == {"robots": "m, m, rad", "paths": "m", "speed": "m/s", "wheel_radius": "m", "axle": "m",
                      "max_wheel_speed": "rad/s", "lookahead": "m", "start": "laps", "start_shift": "laps",
                      "start_jitter": "laps", "obstacles": "m", "body_radius": "m", "wheel_noise": "rad/s",
-                     "branches": "m", "branch_probability": None}
+                     "branches": "m", "branch_probability": None, "goal_tolerance": "m",
+                     "goal_heading_tolerance": "rad"}
 
 
 def test_the_kinematics_and_the_track_live_in_their_own_files():

@@ -18,6 +18,7 @@ from ikaros_py.executor import SerialExecutor
 GRAPHS = Path(__file__).parents[2] / "graphs"
 # (k, m): ticks before the save and after it; short, yet past the first events where a tick is cheap
 TICKS = {"branching": (700, 300), "demo": (120, 80), "multi_agent": (500, 200), "swarm": (40, 30),
+         "moving_scouts": (320, 150),   # decided at 300 (below), saved while the scouts drive
          "car_color": (60, 40), "car_motion": (60, 40), "car_uturn": (60, 40), "car_video": (60, 40)}
 NOT_RUNNABLE = {"scout"}      # a group file that multi_agent.yaml instantiates, not a graph of its own
 
@@ -31,6 +32,8 @@ def _bikes():
 
 def _graph(name):
     overrides = {"video.path": str(_bikes())} if name == "car_video" else {}
+    if name == "moving_scouts":                 # the scouts choose their vantage points early
+        overrides = {f"vantage{k}.settle_ticks": 300 for k in range(1, 5)}
     return load_graph(GRAPHS / f"{name}.yaml", overrides=overrides)
 
 
