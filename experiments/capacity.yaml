@@ -6,6 +6,7 @@
 description: tracking capacity - 2, 3, 4, 6, 8 guards for four scouts
 graph: ../graphs/multi_agent.yaml
 seeds: 6
+figure: variants            # per-lap error per variant: mean over the scouts, and the pooled prediction
 variants:
   guards_2:
     sim.robots: [[0, 0, 0], [0, 0, 0], [0.0, -0.3, 1.5708], [0.3, -0.5, 1.5708], [0.55, -0.7, 1.5708], [0.8, -0.9, 1.5708]]

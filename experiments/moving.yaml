@@ -11,8 +11,7 @@ graph: ../graphs/moving_scouts.yaml
 ticks: 4700                # ten complete laps of the guards
 seeds: 10
 results: multi_agent
-figure: fig8                # per-lap error, mean over the scouts, one line per variant (the figure was
-                            # made for fig8.yaml: its title speaks of the openings)
+figure: variants            # per-lap error per variant: mean over the scouts, and the pooled prediction
 variants:
   still: {move: false}
   moving: {move: true}

@@ -220,6 +220,24 @@ def fig8(sweep, out) -> dict:
     return _numbers(named, "openings")
 
 
+def variants(sweep, out) -> dict:
+    """Per-lap error for each variant of a multi-agent sweep: the mean over the scouts (solid)
+    and the pooled prediction (dashed), titled with the spec's description (experiments/moving.yaml,
+    capacity.yaml: any sweep of graphs/multi_agent.yaml's kind)."""
+    _require_sweep(sweep)
+    scouts = variant_curves(sweep, None)
+    rows = rows_of(sweep)
+    colours = _distinct(len(scouts))
+    named, styles = {}, {}
+    for i, (v, c) in enumerate(scouts.items()):
+        named[f"{v}: scouts"], styles[f"{v}: scouts"] = c, {"color": colours[i]}
+        if any(r["observer"] == "fusion" and r["variant"] == v for r in rows):
+            named[f"{v}: pooled"] = lap_curve(rows, v, ["fusion"], None)
+            styles[f"{v}: pooled"] = {"color": colours[i], "ls": "--"}
+    _lap_figure(named, styles, out, str(sweep.meta.get("description") or "per-lap error by variant"))
+    return _numbers(named, "variants")
+
+
 # -- Fig. 9 ---------------------------------------------------------------------------------------
 def fig9(rec, out, guard: int = 0) -> dict:
     """The scouts' and the pooled predictions of one guard (paper Fig. 9).

@@ -53,7 +53,7 @@ def test_graph_svg_is_the_pages_diagram(tmp_path):
     assert sorted(re.findall(r'data-module="([^"]+)"', svg)) == sorted(g.instances)
     wires = re.findall(r'data-connection="([^"]+)" data-delay="(\d+)"', svg)
     want = sorted((f"{c.source_port}-&gt;{c.target_port}", str(c.delay)) for c in g.connections)
-    assert sorted(wires) == want and len(wires) == 78
+    assert sorted(wires) == want and len(wires) == 86
     assert svg.count(">delay 1</text>") == sum(1 for c in g.connections if c.delay == 1) > 0
     assert sorted(re.findall(r'data-group="([^"]+)" data-collapsed="false"', svg)) == sorted(g.groups)
     # the page's route serves the same drawing
@@ -69,7 +69,7 @@ def test_graph_svg_is_the_pages_diagram(tmp_path):
         assert 'data-group="scout2" data-collapsed="true"' in closed
         assert 'data-module="scout1.head"' in closed and 'data-module="scout2.head"' not in closed
         inside = sum(1 for c in g.connections if c.source.startswith("scout2.") and c.target.startswith("scout2."))
-        assert closed.count("data-connection=") == 78 - 3 * inside
+        assert closed.count("data-connection=") == 86 - 3 * inside
     finally:
         server.close()
         rt.close()
