@@ -26,7 +26,7 @@ def table(rows) -> list[dict]:
     out = []
     for n in sorted(by_n):
         rs = by_n[n]
-        def mean_of(pred):
+        def mean_of(pred, rs=rs):
             v = [float(r["mean_error"]) for r in rs if pred(r) and r["mean_error"] not in (None, "")]
             return float(np.mean(v)) if v else float("nan")
         scout = [r for r in rs if str(r["observer"]).startswith("scout")]
