@@ -387,19 +387,20 @@ class AttentiveTracker(TargetTracker):
         vis, T_of, mx2, my2 = self._f_vis, self._f_T, self._f_x2, self._f_y2
         for i in range(self.n):
             k = -1
-            if not vis[i]:
+            dues = self._due[i]
+            if dues and not vis[i]:
                 t = T_of[i] + 1
-                for due, j in self._due[i]:
+                for due, j in dues:
                     if due > t:
                         break
                     if t <= due + overdue and not observed[i * cap + j]:
                         k = j
                         break
-            asked[i] = k
             if k >= 0:
                 watch[2 * i], watch[2 * i + 1] = mx2[k], my2[k]
-            else:
+            elif asked[i] >= 0:                   # a question answered or over: none now
                 watch[2 * i] = watch[2 * i + 1] = math.nan
+            asked[i] = k
 
     def attend_hidden(self):
         vis, tta, chosen, mp = self._f_vis, self._out_tta, self._f_chosen, self._f_p
