@@ -125,7 +125,14 @@ def test_a_stale_sweep_lock_is_taken_over(spec, tmp_path):
                                            ("garbage", True), ("delete", False), ("cut mid-line", False)])
 def test_resume_rebuilds_rows_lost_from_results_csv(spec, tmp_path, damage, record):
     out = tmp_path / "out"
-    first = run_sweep(load_spec(spec), out, record=record)
+    run_sweep(load_spec(spec), out, record=record)
+    # mark every run as of the first sweep: one that runs again gets its own seconds (the only
+    # field that differs between two runs of one graph, and it can be equal to the millisecond)
+    index = json.loads((out / "sweep.json").read_text())
+    for entry in index["runs"].values():
+        entry["seconds"] = -1.0
+    (out / "sweep.json").write_text(json.dumps(index))
+    first = index
     table = (out / "results.csv").read_text()
     assert len(table.splitlines()) == 5                                   # header + 4 runs
     if damage == "delete":

@@ -76,6 +76,14 @@ def test_memory_stays_flat_chunks_are_bounded(tmp_path):
     assert rec.ticks == 1000 and rec["big"][999, 5, 5] == 999
 
 
+def _sigint_as_default():
+    """preexec_fn of a child this test sends SIGINT to: a suite started in the background of a
+    shell without job control ignores SIGINT, the child would inherit that, and a CLI respects an
+    ignored SIGINT (as it should), so it would never see the signal."""
+    import signal as _signal
+    _signal.signal(_signal.SIGINT, _signal.SIG_DFL)
+
+
 def start_ramp(write, tmp_path, tick_duration, wait):
     """A realtime CLI run recording a ramp, in a subprocess; returns it once it has recorded
     for `wait` seconds after its first flush."""
@@ -87,7 +95,8 @@ def start_ramp(write, tmp_path, tick_duration, wait):
     """)
     out = tmp_path / "rec"
     proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "run", str(g), "--ticks", "100000000",
-                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE, text=True)
+                             "--realtime", "-q", "--record", str(out)], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_sigint_as_default)
     deadline = time.time() + 20
     while time.time() < deadline and not (out / "meta.json").exists():
         time.sleep(0.05)

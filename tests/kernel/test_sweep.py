@@ -257,12 +257,20 @@ def slow_sweep(write):
     """)
 
 
+def _sigint_as_default():
+    """preexec_fn of a child this test sends SIGINT to: a suite started in the background of a
+    shell without job control ignores SIGINT, the child would inherit that, and a CLI respects an
+    ignored SIGINT (as it should), so it would never see the signal."""
+    import signal as _signal
+    _signal.signal(_signal.SIGINT, _signal.SIG_DFL)
+
+
 def _start(spec, out, new_session=False):
     import subprocess
     import sys
     import time
     proc = subprocess.Popen([sys.executable, "-m", "ikaros_py.cli", "sweep", str(spec), "--out", str(out), "-q"],
-                            stderr=subprocess.PIPE, text=True, start_new_session=new_session)
+                            stderr=subprocess.PIPE, text=True, start_new_session=new_session, preexec_fn=_sigint_as_default)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         try:
