@@ -201,6 +201,7 @@ class AttentiveTracker(TargetTracker):
         self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
         self._out_exp, self._out_tta = flat_view(self.expected_appearance), flat_view(self.time_to_appearance)
         self._out_watch, self._f_observed = flat_view(self.watch), flat_view(self._observed)
+        self._out_att = flat_view(self.attention)
         self._f_asked = flat_view(self._asked)
         self._in_observable = flat_view(self.observable) if self._censor else None
 
@@ -218,14 +219,14 @@ class AttentiveTracker(TargetTracker):
 
     # -- events ----------------------------------------------------------------------
     def _on_disappear(self, i):
-        x, y = self._last_seen[i]
+        x, y = self.targets.last_seen[i]
         self._wm[i] = x, y
         self._wm_active[i] = True
         row = self._pending[i]
         self.memory.near_disappear(x, y, i if self._per_target else -1, out=row)
         self._observed[i] = False                 # a new trial for each of them
         self._counted[i] = False
-        self._chosen[i] = self._choose(row, self._T[i])
+        self._chosen[i] = self._choose(row, self.targets.T[i])
 
     def _choose(self, row, T) -> int:
         """The pending association of ``row`` that predicts, T ticks after the last sighting."""
@@ -239,8 +240,8 @@ class AttentiveTracker(TargetTracker):
         mem, row = self.memory, self._pending[i]
         owner = i if self._per_target else -1
         x, y = self._wm[i]
-        x2, y2 = self._pos[i]
-        dt = float(self._gap[i])
+        x2, y2 = self.targets.pos[i]
+        dt = float(self.targets.gap[i])
         k = mem.find(x, y, x2, y2, dt, self.time_tolerance, owner)
         if k >= 0:
             row[k] = False
@@ -304,10 +305,11 @@ class AttentiveTracker(TargetTracker):
             self._update_expiry(i)
 
     # -- the tick ----------------------------------------------------------------------
-    def track(self):
+    def track(self, targets):
         if self._censor:
             self._take_answers()
-        disappeared, appeared = self._f_disappeared, self._f_appeared
+        f = targets.flat
+        disappeared, appeared = f.disappeared, f.appeared
         events = False
         for i in range(self.n):
             if disappeared[i]:
@@ -323,7 +325,8 @@ class AttentiveTracker(TargetTracker):
         continue_certainty, end_at_p = self.continue_certainty, self.certainty_p
         mdt, mx2, my2, mp = self._f_dt, self._f_x2, self._f_y2, self._f_p
         pred, cert, exp, tta = self._out_pred, self._out_cert, self._out_exp, self._out_tta
-        vis, ever_seen, T_of, pos, cert_in = self._f_vis, self._f_ever_seen, self._f_T, self._f_pos, self._f_cert
+        vis, ever_seen, T_of, pos, cert_in = f.vis, f.ever_seen, f.T, f.pos, f.cert
+        cx, cy = targets.center
         wm, c0_of, chosen, pending, next_expiry = (self._f_wm, self._f_c0, self._f_chosen, self._f_pending,
                                                    self._next_expiry)
         for i in range(self.n):
@@ -335,8 +338,8 @@ class AttentiveTracker(TargetTracker):
                 tta[i] = -1.0
                 continue
             if not ever_seen[i]:
-                pred[ix] = exp[ix] = self._cx
-                pred[iy] = exp[iy] = self._cy
+                pred[ix] = exp[ix] = cx
+                pred[iy] = exp[iy] = cy
                 cert[i] = 0.0
                 tta[i] = -1.0
                 continue
@@ -384,7 +387,7 @@ class AttentiveTracker(TargetTracker):
         next tick (from its due tick to ``overdue`` ticks after) and not observed yet; else NaN."""
         watch, asked, observed, cap, overdue = self._out_watch, self._f_asked, self._f_observed, \
             self.max_associations, self.overdue
-        vis, T_of, mx2, my2 = self._f_vis, self._f_T, self._f_x2, self._f_y2
+        vis, T_of, mx2, my2 = self.targets.flat.vis, self.targets.flat.T, self._f_x2, self._f_y2
         for i in range(self.n):
             k = -1
             dues = self._due[i]
@@ -402,8 +405,8 @@ class AttentiveTracker(TargetTracker):
                 watch[2 * i] = watch[2 * i + 1] = math.nan
             asked[i] = k
 
-    def attend_hidden(self):
-        vis, tta, chosen, mp = self._f_vis, self._out_tta, self._f_chosen, self._f_p
+    def attend_hidden(self, targets):
+        vis, tta, chosen, mp = targets.flat.vis, self._out_tta, self._f_chosen, self._f_p
         best, best_t, best_p = -1, math.inf, -1.0
         for i in range(self.n):
             t = tta[i]
@@ -412,10 +415,10 @@ class AttentiveTracker(TargetTracker):
             p = mp[chosen[i]]
             if t < best_t or (t == best_t and p > best_p):
                 best, best_t, best_p = i, t, p
-        att = self._out_attention
+        att = self._out_att
         if best >= 0:
             att[0], att[1] = self._out_exp[2 * best], self._out_exp[2 * best + 1]
         elif self.fallback == "last_seen" and (k := self.most_recently_hidden()) >= 0:
             att[0], att[1] = self._wm[k]
         else:
-            att[0], att[1] = self._cx, self._cy
+            att[0], att[1] = targets.center

@@ -78,33 +78,33 @@ class KalmanTracker(TargetTracker):
 
     def _restart(self, i):
         kf = self._filters[i]
-        self._state0[0, 0], self._state0[1, 0] = self._pos[i]
+        self._state0[0, 0], self._state0[1, 0] = self.targets.pos[i]
         kf.statePost = self._state0.copy()       # copies: see init_tracker
         kf.statePre = self._state0.copy()
         kf.errorCovPost = self._cov0.copy()
         self._started[i] = True
 
-    def track(self):
+    def track(self, targets):
         pred = self.prediction
         for i in range(self.n):
             kf = self._filters[i]
-            if self._vis[i]:
-                if not self._started[i] or (self._appeared[i] and self._gap[i] - 1 > self.reset_gap):
+            if targets.vis[i]:
+                if not self._started[i] or (targets.appeared[i] and targets.gap[i] - 1 > self.reset_gap):
                     self._restart(i)
-                    pred[i] = self._pos[i]
+                    pred[i] = targets.pos[i]
                 else:
                     kf.predict()
-                    self._meas[0, 0], self._meas[1, 0] = self._pos[i]
+                    self._meas[0, 0], self._meas[1, 0] = targets.pos[i]
                     state = kf.correct(self._meas)
                     pred[i, 0], pred[i, 1] = state[0, 0], state[1, 0]
             elif self._started[i]:
                 state = kf.predict()             # no correct(): the state coasts on its velocity
                 pred[i, 0], pred[i, 1] = state[0, 0], state[1, 0]
             else:
-                pred[i] = self._center           # never seen
+                pred[i] = targets.center         # never seen
         self.hidden_decay()
         np.copyto(self.expected_appearance, pred)
 
-    def attend_hidden(self):
+    def attend_hidden(self, targets):
         k = self.most_recently_hidden()
-        self.attention[...] = self._center if k < 0 else self.prediction[k]
+        self.attention[...] = targets.center if k < 0 else self.prediction[k]

@@ -17,11 +17,11 @@ class LastSeenTracker(TargetTracker):
     ever seen). expected_appearance = prediction; time_to_appearance = -1.
     """
 
-    def track(self):
-        np.copyto(self.prediction, self._last_seen)    # = the detection while visible; center if never seen
+    def track(self, targets):
+        np.copyto(self.prediction, targets.last_seen)    # = the detection while visible; center if never seen
         self.hidden_decay()
         np.copyto(self.expected_appearance, self.prediction)
 
-    def attend_hidden(self):
+    def attend_hidden(self, targets):
         k = self.most_recently_hidden()
-        self.attention[...] = self._center if k < 0 else self._last_seen[k]
+        self.attention[...] = targets.center if k < 0 else targets.last_seen[k]

@@ -21,7 +21,7 @@ from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
-__all__ = ["TargetTracker", "n_targets", "target_points", "target_values"]
+__all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values"]
 
 
 def n_targets(module) -> int:
@@ -39,6 +39,61 @@ def target_points(module):
 def target_values(module):
     """(n,), n = rows of positions or 1"""
     return (n_targets(module),)
+
+
+class Targets:
+    """What a tracker knows of its n targets, shared by the base and every subclass: made by
+    ``TargetTracker.init``, brought up to date each tick by ``read_inputs``, and passed to the
+    subclass's ``track(targets)`` and ``attend_hidden(targets)``.  Positions in the frame of the
+    inputs; times in ticks.
+
+    The arrays (the state, saved with the module):
+
+    - ``vis``, ``was_vis``, ``hidden`` (n,) bool: visible after the hysteresis, this tick and the one
+      before, and not visible;
+    - ``ever_seen`` (n,) bool; ``last_seen`` (n, 2): the position at the last visible tick (the
+      centre before the first);
+    - ``T`` (n,) int: ticks since the last visible tick (0 while visible, 1 at the first hidden
+      tick); ``gap`` (n,) int: at an appearance, the hidden interval Δt it ended;
+
+    this tick's, rewritten each tick: ``pos`` (n, 2) the detections, ``cert`` (n,) the certainties
+    clipped to [0, 1] (0 for a NaN detection), ``appeared`` / ``disappeared`` (n,) bool: the events.
+    ``center`` is the (x, y) fallback focus as two floats.
+
+    ``flat`` holds a flat view of each array under the same name (ikaros_py/flat.py: a handful of
+    targets is cheaper in plain Python floats than in numpy calls): ``flat.vis[i]``,
+    ``flat.pos[2 * i]`` and ``flat.pos[2 * i + 1]`` for x and y.  Views of the same memory, so
+    either way of writing changes both.
+    """
+
+    vis, was_vis = State(doc="(n,) visible after hysteresis, this tick"), State(doc="(n,) the tick before")
+    hidden, ever_seen = State(doc="(n,) not visible"), State(doc="(n,) seen at least once")
+    last_seen = State(doc="(n, 2) position at the last visible tick")
+    T = State(doc="(n,) ticks since the last visible tick")
+    gap = State(doc="(n,) at the last appearance: ticks since the sighting before")
+    pos, cert = Transient(doc="this tick's detections"), Transient(doc="this tick's clipped certainties")
+    appeared, disappeared = Transient(doc="this tick's appearances"), Transient(doc="this tick's disappearances")
+    flat = Transient(doc="flat views of the arrays, by the same names")
+    center = Transient(doc="(x, y) fallback focus, floats")
+
+    def __init__(self, n: int, center):
+        self.center = (float(center[0]), float(center[1]))
+        self.pos, self.cert = np.zeros((n, 2)), np.zeros(n)
+        self.vis, self.was_vis, self.hidden = np.zeros(n, bool), np.zeros(n, bool), np.ones(n, bool)
+        self.appeared, self.disappeared = np.zeros(n, bool), np.zeros(n, bool)
+        self.ever_seen = np.zeros(n, bool)
+        self.last_seen = np.tile(np.asarray(self.center, dtype=np.float64), (n, 1))
+        self.T, self.gap = np.zeros(n, np.int64), np.zeros(n, np.int64)
+        names = ("pos", "cert", "vis", "was_vis", "hidden", "appeared", "disappeared", "ever_seen", "last_seen",
+                 "T", "gap")
+        self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in names})
+
+
+class _FlatViews:
+    """Targets.flat: one flat view per array of Targets, by the same name."""
+
+    def __init__(self, **views):
+        self.__dict__.update(views)
 
 
 class TargetTracker(Module):
@@ -90,19 +145,9 @@ class TargetTracker(Module):
     alpha = Parameter(default=0.97, min=0.0, max=1.0, live=True,
                       doc="certainty decay base per tick while a target is hidden")
 
-    _vis = State(doc="(n,) visible after hysteresis, at the last tick")
-    _was_vis = State(doc="(n,) visible the tick before")
-    _hidden = State(doc="(n,) not visible")
-    _ever_seen = State(doc="(n,) seen at least once")
-    _last_seen = State(doc="(n, 2) position at the last visible tick")
-    _T = State(doc="(n,) ticks since the last visible tick")
-    _gap = State(doc="(n,) at the last appearance: ticks since the sighting before")
+    targets = State(doc="what the tracker knows of each target (Targets): visibility, events, hidden ticks")
     appearances = State(doc="appearance events so far")
     disappearances = State(doc="disappearance events so far")
-    _pos = Transient(doc="scratch: this tick's detections")
-    _cert = Transient(doc="scratch: this tick's clipped certainties")
-    _appeared = Transient(doc="scratch: this tick's appearance events")
-    _disappeared = Transient(doc="scratch: this tick's disappearance events")
     _b = Transient(doc="scratch")
 
     # -- set-up ----------------------------------------------------------------------
@@ -114,17 +159,7 @@ class TargetTracker(Module):
         self._center = np.array(self.center, dtype=np.float64)
 
         n = self.n = self.prediction.shape[0]
-        self._pos = np.zeros((n, 2))             # this tick's detections
-        self._cert = np.zeros(n)
-        self._vis = np.zeros(n, bool)            # visible after hysteresis
-        self._was_vis = np.zeros(n, bool)
-        self._hidden = np.ones(n, bool)
-        self._appeared = np.zeros(n, bool)       # events of this tick
-        self._disappeared = np.zeros(n, bool)
-        self._ever_seen = np.zeros(n, bool)
-        self._last_seen = np.tile(self._center, (n, 1))   # position at the last visible tick
-        self._T = np.zeros(n, np.int64)          # ticks since the last visible tick
-        self._gap = np.zeros(n, np.int64)        # at an appearance: ticks since the last sighting
+        self.targets = Targets(n, self._center)
         self._b = np.zeros(n, bool)              # scratch (hidden_decay)
         self.appearances = 0                     # event totals, for tests and analysis
         self.disappearances = 0
@@ -134,17 +169,9 @@ class TargetTracker(Module):
         self.time_to_appearance[...] = -1.0
         self.attention[...] = self._center       # the first focus
         self.watch[...] = np.nan                 # no question (trackers that learn nothing ask none)
-        # flat views for the per-tick work: a handful of targets is faster in plain Python
-        # floats than in numpy calls (ikaros_py/flat.py); the arrays above stay the state
+        # flat views of the inputs and outputs for the per-tick work (the targets' own: Targets.flat)
         self._in_pos, self._in_cert = flat_view(self._src_pos), flat_view(self._src_cert)
-        self._f_pos, self._f_cert = flat_view(self._pos), flat_view(self._cert)
-        self._f_vis, self._f_was_vis, self._f_hidden = (flat_view(a) for a in (self._vis, self._was_vis,
-                                                                               self._hidden))
-        self._f_appeared, self._f_disappeared = flat_view(self._appeared), flat_view(self._disappeared)
-        self._f_ever_seen, self._f_last_seen = flat_view(self._ever_seen), flat_view(self._last_seen)
-        self._f_T, self._f_gap = flat_view(self._T), flat_view(self._gap)
         self._out_visible, self._out_attention = flat_view(self.visible), flat_view(self.attention)
-        self._cx, self._cy = float(self._center[0]), float(self._center[1])
         self.init_tracker()
 
     def _bind_inputs(self):
@@ -179,23 +206,23 @@ class TargetTracker(Module):
             self._src_cert = self.certainty_in.reshape(1)
 
     def init_tracker(self) -> None:
-        """Subclass set-up, after the shared work arrays exist."""
+        """Subclass set-up, after ``self.targets`` exists."""
 
     # -- the tick ----------------------------------------------------------------------
     def tick(self):
         self.read_inputs()
-        self.track()
-        visible, vis = self._out_visible, self._f_vis
+        self.track(self.targets)
+        visible, vis = self._out_visible, self.targets.flat.vis
         for i in range(self.n):
             visible[i] = 1.0 if vis[i] else 0.0
         self.attend()
 
     def read_inputs(self) -> None:
         """Copy the detections, apply hysteresis, find this tick's events, count hidden ticks."""
-        src_pos, src_cert = self._in_pos, self._in_cert
-        pos, cert, vis, was_vis, hidden = self._f_pos, self._f_cert, self._f_vis, self._f_was_vis, self._f_hidden
-        appeared, disappeared, ever_seen = self._f_appeared, self._f_disappeared, self._f_ever_seen
-        last_seen, T, gap = self._f_last_seen, self._f_T, self._f_gap
+        src_pos, src_cert, f = self._in_pos, self._in_cert, self.targets.flat
+        pos, cert, vis, was_vis, hidden = f.pos, f.cert, f.vis, f.was_vis, f.hidden
+        appeared, disappeared, ever_seen = f.appeared, f.disappeared, f.ever_seen
+        last_seen, T, gap = f.last_seen, f.T, f.gap
         off, on = self.disappear_threshold, self.appear_threshold
         finite = math.isfinite
         n_app = n_dis = 0
@@ -231,13 +258,13 @@ class TargetTracker(Module):
         self.appearances += n_app
         self.disappearances += n_dis
 
-    def track(self) -> None:
+    def track(self, targets: Targets) -> None:
         """Write prediction, certainty, expected_appearance, time_to_appearance (subclass)."""
         raise NotImplementedError
 
     def attend(self) -> None:
         """Focus on the visible target closest to the current focus; else ``attend_hidden``."""
-        vis, pos, att = self._f_vis, self._f_pos, self._out_attention
+        vis, pos, att = self.targets.flat.vis, self.targets.flat.pos, self._out_attention
         ax, ay = att[0], att[1]
         best, best_d, any_visible = 0, math.inf, False   # as numpy's argmin: the first smallest, a NaN first
         for i in range(self.n):
@@ -254,15 +281,15 @@ class TargetTracker(Module):
         if any_visible:
             att[0], att[1] = pos[2 * best], pos[2 * best + 1]
         else:
-            self.attend_hidden()
+            self.attend_hidden(self.targets)
 
-    def attend_hidden(self) -> None:
+    def attend_hidden(self, targets: Targets) -> None:
         """Where to look when no target is visible (subclass); default: the centre."""
         self.attention[...] = self._center
 
     def most_recently_hidden(self) -> int:
         """Index of the seen-before hidden target that disappeared last, or -1."""
-        ever_seen, T = self._f_ever_seen, self._f_T
+        ever_seen, T = self.targets.flat.ever_seen, self.targets.flat.T
         best, best_t = -1, math.inf
         for i in range(self.n):
             if ever_seen[i] and T[i] < best_t:
@@ -271,7 +298,8 @@ class TargetTracker(Module):
 
     def hidden_decay(self) -> None:
         """certainty = input certainty while visible, alpha**T while hidden, 0 if never seen."""
-        np.power(self.alpha, self._T, out=self.certainty)
-        np.copyto(self.certainty, self._cert, where=self._vis)
-        np.logical_not(self._ever_seen, out=self._b)
+        t = self.targets
+        np.power(self.alpha, t.T, out=self.certainty)
+        np.copyto(self.certainty, t.cert, where=t.vis)
+        np.logical_not(t.ever_seen, out=self._b)
         np.copyto(self.certainty, 0.0, where=self._b)
