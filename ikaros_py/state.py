@@ -303,11 +303,12 @@ class _Reader:
     def restore_object(self, obj, node, what):
         """Put the declared state of ``obj`` (a module or helper) back from ``node``."""
         declared = declared_state(type(obj))
+        at = f"{what}: " if what else ""          # "" for the module itself: the caller names it
         if not isinstance(node, dict):
-            raise _Bad(f"{what}: its state must be an object")
+            raise _Bad(f"{at}its state must be an object")
         for attr in node:
             if attr not in declared:
-                raise _Bad(f"{what}: the file has state '{attr}', which {type(obj).__name__} does not declare")
+                raise _Bad(f"{at}the file has state '{attr}', which {type(obj).__name__} does not declare")
         for attr, decl in declared.items():
             where = f"{what}.{attr}" if what else attr
             if attr not in node:

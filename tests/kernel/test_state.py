@@ -167,6 +167,9 @@ def _bad(graph_file, state, tmp_path, capsys, *extra):
     (lambda p: _edit(p, lambda ix: ix["instances"]["walk"]["rng"]["generator"]["state"].update(state="x")),
      "instance 'walk'"),
     (lambda p: _edit(p, lambda ix: ix.update(format_version=99)), "version"),
+    # a state an older version of the class declared (a renamed attribute): named, at the instance
+    (lambda p: _edit(p, lambda ix: ix["instances"]["walk"]["state"].update(_old={"dict": []})),
+     "instance 'walk': the file has state '_old', which"),
 ])
 def test_a_bad_state_file_is_bad_input(graph_file, tmp_path, capsys, damage, says):
     state = tmp_path / "s.npz"
