@@ -933,7 +933,9 @@ async function setParam(name, field) {
   const r = await api("/api/params", { [name]: sent });
   const row = field.closest(".param");
   if (r.ok) {
-    err.classList.add("hidden");
+    // a refusal stays until its own parameter is set: the answer to an earlier edit of another one
+    // (a select's, arriving late) must not hide it
+    if (!err.dataset.param || err.dataset.param === name) err.classList.add("hidden");
     field.classList.add("changed");
     setTimeout(() => field.classList.remove("changed"), 1200);
     field.dataset.applied = String(r.data.applied[name]);
@@ -942,6 +944,7 @@ async function setParam(name, field) {
     for (const f of row.querySelectorAll("input, select")) f.dataset.applied = String(r.data.applied[name]);
   } else {
     err.textContent = r.data.error;
+    err.dataset.param = name;
     err.classList.remove("hidden");
     field.blur();
     const running = S.params[name] ? S.params[name].value : null;    // back to the running value
