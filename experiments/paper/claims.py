@@ -389,6 +389,7 @@ class Claim:
     statement: str
     measured: str
     holds: bool | None            # None: reported, not asserted
+    robust: tuple | None = None   # a robustness claim's (condition, kind, scout or "fusion")
 
 
 def _ms(values, digits=3) -> str:
@@ -446,26 +447,25 @@ def _robust(cond: str, runs) -> list[Claim]:
     """Issue 22's thresholds in one condition: per scout the worst seed's late error within 1.4x
     the median seed's and 80% of the drop from lap 1 done by lap 3; the default pooling below
     0.95x the best scout (laps 2+)."""
-    out = []
+    out, seeds = [], [r["seed"] for r in runs]
     for s in SCOUTS:
         c = _curves(runs, s)
         late = _late(c)
         med, worst = float(np.median(late)), float(late.max())
-        seeds = [r["seed"] for r in runs]
         out.append(Claim("R", f"{cond}: {s} {ROBUST_CLAIMS[0]}",
                          f"median {med:.3f} m, worst {worst:.3f} m (seed {seeds[int(late.argmax())]}, "
-                         f"{worst / med:.2f} ×)", bool(worst <= 1.4 * med)))
+                         f"{worst / med:.2f} ×)", bool(worst <= 1.4 * med), (cond, ROBUST_CLAIMS[0], s)))
         if c.shape[1] >= 3:
             lap1 = c[:, 0].mean()
             drop = (lap1 - c[:, 2].mean()) / max(lap1 - late.mean(), 1e-12)
             out.append(Claim("R", f"{cond}: {s} {ROBUST_CLAIMS[1]}",
                              f"{100 * drop:.0f}% (lap 1 {lap1:.3f}, lap 3 {c[:, 2].mean():.3f}, late {late.mean():.3f} m)",
-                             bool(drop >= 0.8)))
+                             bool(drop >= 0.8), (cond, ROBUST_CLAIMS[1], s)))
     scouts = np.array([_from_lap2(_curves(runs, s)) for s in SCOUTS])
     best, pooled = scouts.min(axis=0), _from_lap2(_curves(runs, "fusion"))
     out.append(Claim("R", f"{cond}: {ROBUST_CLAIMS[2]}",
                      f"pooled {_ms(pooled)} m, best scout {_ms(best)} m, ratio {pooled.mean() / best.mean():.2f}",
-                     bool(pooled.mean() <= 0.95 * best.mean())))
+                     bool(pooled.mean() <= 0.95 * best.mean()), (cond, ROBUST_CLAIMS[2], "fusion")))
     return out
 
 
@@ -474,12 +474,9 @@ def robust_table(claims: list[Claim]) -> list[str]:
     scouts that miss it."""
     rows = {}
     for c in claims:
-        if c.figure != "R":
-            continue
-        cond, rest = c.statement.split(": ", 1)
-        kind = next(k for k in ROBUST_CLAIMS if rest.endswith(k))
-        who = rest[: -len(kind)].strip() or "fusion"
-        rows.setdefault(cond, {}).setdefault(kind, []).append((who, c.holds))
+        if c.robust is not None:
+            cond, kind, who = c.robust
+            rows.setdefault(cond, {}).setdefault(kind, []).append((who, c.holds))
     if not rows:
         return []
     lines = ["", "Conditions no other project file uses × the robustness claims (misses name the scout):", "",
@@ -732,8 +729,9 @@ def markdown(claims: list[Claim], spec: dict, results: dict, paper: list[Claim] 
             lines.append(f"| {c.figure} | {c.statement} | {c.measured} | {_mark(c.holds)} | "
                          f"{p.measured if p else '—'} | {_mark(p.holds) if p else '—'} |")
     lines += robust_table(claims)
-    if paper is not None and robust_table(paper):
-        lines += ["", "The same with the paper's rules:"] + robust_table(paper)[1:]
+    paper_table = robust_table(paper) if paper is not None else []
+    if paper_table:
+        lines += ["", "The same with the paper's rules:"] + paper_table[1:]
     if "default" in results and results["default"]:
         names = [x for x in (*SCOUTS, *POOLINGS) if all(x in r["per_lap_error_m"] for r in results["default"])]
         curves = {x: _curves(results["default"], x).mean(axis=0)[:10] for x in names}

@@ -253,6 +253,19 @@ def resolve_path(value: str, where: Element, depth: int = 0):
     return again if again is not None else v
 
 
+def _attribute_params(el: Element, settings) -> MarkedDict:
+    """An element's attributes as parameters, less its own settings and ``_`` comments, with
+    ``.@name`` paths and ``{...}`` resolved where they point (each at its attribute's line)."""
+    params = _md(line=el.line)
+    for k, v in el.attrs.items():
+        if k in settings or k.startswith("_"):
+            continue
+        path = resolve_path(v, el) if ".@" in v or v.lstrip().startswith("{") else None
+        params[k] = ikaros_text(path if path is not None else v)
+        params.lines[k] = el.attr_lines[k]
+    return params
+
+
 class Translator:
     """Ikaros elements -> the YAML loader's document (one per group)."""
 
@@ -273,14 +286,7 @@ class Translator:
         doc = _md(line=el.line)
         doc.ikaros = True
         doc.ikaros_file = f
-        params = _md(line=el.line)
-        for k, v in el.attrs.items():
-            if k in GROUP_SETTINGS or k.startswith("_"):
-                continue
-            path = resolve_path(v, el) if ".@" in v or v.lstrip().startswith("{") else None
-            params[k] = ikaros_text(path if path is not None else v)
-            params.lines[k] = el.attr_lines[k]
-        doc["params"], doc.lines["params"] = params, el.line
+        doc["params"], doc.lines["params"] = _attribute_params(el, GROUP_SETTINGS), el.line
         if top:
             doc.ikaros_stop = -1
             if "stop" in el.attrs:
@@ -319,14 +325,7 @@ class Translator:
                 if cls is None:
                     raise GraphError(f"module '{name}' has no class", f, child.line)
                 entry["class"], entry.lines["class"] = ikaros_text(cls), child.attr_lines["class"]
-                mparams = _md(line=child.line)
-                for k, v in child.attrs.items():
-                    if k in MODULE_SETTINGS or k.startswith("_"):
-                        continue
-                    path = resolve_path(v, child) if ".@" in v or v.lstrip().startswith("{") else None
-                    mparams[k] = ikaros_text(path if path is not None else v)
-                    mparams.lines[k] = child.attr_lines[k]
-                entry["params"], entry.lines["params"] = mparams, child.line
+                entry["params"], entry.lines["params"] = _attribute_params(child, MODULE_SETTINGS), child.line
                 modules[name], modules.lines[name] = entry, child.line
             elif tag == "group":
                 name = self._name(child, "group")

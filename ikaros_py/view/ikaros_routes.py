@@ -152,31 +152,26 @@ def _value_json(value):
 def ikaros_routes(bridge: IkarosBridge) -> list:
     """The starlette Routes above, over ``bridge`` (mount with ``make_app(..., extra_routes=)``)."""
 
-    def control_action(action, **extra):
+    def controls(*commands):
+        """A route running the bridge commands in order; 409 with the reason if one is refused."""
         def handler(request):
             try:
-                bridge.control({"action": action, **extra})
+                for command in commands:
+                    bridge.control(command)
             except ValueError as exc:
                 return JSONResponse(dict(status(bridge), error=str(exc)), status_code=409)
             return JSONResponse(status(bridge))
         return handler
 
-    def play(request):
-        try:
-            if bridge.realtime:
-                bridge.control({"action": "realtime", "on": False})
-            bridge.control({"action": "play"})
-        except ValueError as exc:
-            return JSONResponse(dict(status(bridge), error=str(exc)), status_code=409)
-        return JSONResponse(status(bridge))
+    def control_action(action, **extra):
+        return controls({"action": action, **extra})
 
-    def realtime(request):
-        try:
-            bridge.control({"action": "realtime", "on": True})
-            bridge.control({"action": "play"})
-        except ValueError as exc:
-            return JSONResponse(dict(status(bridge), error=str(exc)), status_code=409)
-        return JSONResponse(status(bridge))
+    leave_realtime = controls({"action": "realtime", "on": False}, {"action": "play"})
+    just_play = controls({"action": "play"})
+
+    def play(request):                      # Ikaros's /play runs as fast as it can
+        return (leave_realtime if bridge.realtime else just_play)(request)
+    realtime = controls({"action": "realtime", "on": True}, {"action": "play"})
 
     def quit_(request):
         bridge.quit()

@@ -48,6 +48,16 @@ outcomes p → 0.75 and 0.25 whatever the order the outcomes came in.  p is coun
 over resolved trials only, so a hidden target does not lower it while it may
 still reappear in time.
 
+Censored trials (``count_unobserved: false``, the default, with input ``observable``
+connected).  A pending outcome whose place was not observable when it was due may have
+happened unseen: that trial changes neither count.  The tracker asks through output
+``watch`` (the place of the first pending outcome due at the next tick, from its due tick
+to ``overdue`` ticks after) and VisualFilter answers in ``observable`` on that tick.  An
+outcome fails when its place was observable when due, or when the target came back
+elsewhere before it was due (its fate is known).  A new outcome's inherited trials count
+this disappearance once for every sibling that did not.  Unconnected: every trial counts,
+as above.
+
 Forgetting (``forget``, default 1: none).  Counted over every trial, p of an outcome that
 stopped happening (an opening that moved) falls as s / (t + f) with f failures after t
 trials: the longer it was learned, the slower, and while it is probable it is still
@@ -143,7 +153,6 @@ class AttentiveTracker(TargetTracker):
                                      "failed, as every unmatched trial does in the paper; false: it is "
                                      "unobserved and changes neither count (with observable unconnected every "
                                      "place counts as observable)")
-
 
     memory = State(doc="the learned associations (EventMemory: places, dt, trials, successes, p)")
     _wm = State(doc="(n, 2) working memory: each target's disappearance place")
@@ -371,7 +380,7 @@ class AttentiveTracker(TargetTracker):
                 cert[i] = p * alpha ** (T - dt)
             tta[i] = max(dt - T, 0.0) if pending[i * cap + k] else -1.0
         if self._censor:
-            self._ask()
+            self._ask(targets)
 
     # -- censored trials: was an outcome's place observable when it was due? -----------------
     def _take_answers(self):
@@ -382,12 +391,12 @@ class AttentiveTracker(TargetTracker):
             if k >= 0 and answers[i] > 0.5:
                 observed[i * cap + k] = True
 
-    def _ask(self):
+    def _ask(self, targets):
         """``watch``: per hidden target, the place of the first pending outcome that is due at the
         next tick (from its due tick to ``overdue`` ticks after) and not observed yet; else NaN."""
         watch, asked, observed, cap, overdue = self._out_watch, self._f_asked, self._f_observed, \
             self.max_associations, self.overdue
-        vis, T_of, mx2, my2 = self.targets.flat.vis, self.targets.flat.T, self._f_x2, self._f_y2
+        vis, T_of, mx2, my2 = targets.flat.vis, targets.flat.T, self._f_x2, self._f_y2
         for i in range(self.n):
             k = -1
             dues = self._due[i]

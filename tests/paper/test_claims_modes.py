@@ -55,7 +55,7 @@ def test_the_report_puts_the_papers_rules_beside_the_projects(tmp_path):
     spec = {**_spec(tmp_path, conditions=["default"]), "runs": 3}
     runs = _runs([0.1, 0.1, 0.11])
     project = claims.evaluate({"robust_x": runs, "default": runs}) + claims._robust("robust_x", runs)
-    paper = [claims.Claim(c.figure, c.statement, "paper " + c.measured, c.holds) for c in project]
+    paper = [claims.Claim(c.figure, c.statement, "paper " + c.measured, c.holds, c.robust) for c in project]
     text = claims.markdown(project, spec, {"default": runs}, paper)
     assert "measured (project's rules) | holds | measured (paper's rules) | holds" in text
     assert "| paper median" in text and "with the paper's rules" in text
