@@ -11,16 +11,22 @@ opened with scout1's group open in the diagram (``?expand=scout1``).
 """
 from __future__ import annotations
 
-import os
-import threading
-import time
-from pathlib import Path
+import sys
 
-from playwright.sync_api import sync_playwright
+# docs/ first on sys.path would let docs/numbers.py stand in for the standard library's `numbers`
+if sys.path and sys.path[0] and __file__.startswith(sys.path[0]):
+    del sys.path[0]
 
-from ikaros_py import Runtime, load_graph
-from ikaros_py.view.bridge import LiveBridge
-from ikaros_py.view.server import PageServer
+import os  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from playwright.sync_api import sync_playwright  # noqa: E402
+
+from ikaros_py import Runtime, load_graph  # noqa: E402
+from ikaros_py.view.bridge import LiveBridge  # noqa: E402
+from ikaros_py.view.server import PageServer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
