@@ -51,7 +51,7 @@ def set_live_parameters(net, changes: dict) -> dict:
         mod, pname, decl = table[key]
         raw = RawText(value) if isinstance(value, str) else value
         try:
-            converted[key] = (mod, pname, decl.convert(raw))
+            converted[key] = (mod, pname, decl.convert(raw, net.graph.tick_duration))
         except ConversionError as exc:
             raise GraphError(f"parameter '{key}' {exc}", None) from None
     by_module: dict = {}

@@ -55,6 +55,17 @@ def parse_text(text: str):
     return value
 
 
+_DURATION_RE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(s|ms)\s*")
+
+
+def duration_seconds(value) -> float | None:
+    """The seconds of a duration written as text (``"1.5 s"``, ``"200 ms"``), else None."""
+    m = _DURATION_RE.fullmatch(value) if isinstance(value, str) else None
+    if m is None:
+        return None
+    return float(m.group(1)) * (0.001 if m.group(2) == "ms" else 1.0)
+
+
 class ConversionError(ValueError):
     """A value does not fit a parameter; the message says what was expected.
 
@@ -104,6 +115,12 @@ class Parameter:
     ``unit`` (e.g. ``"m"``, ``"px"``, ``"deg"``) is shown by ``describe``.  Values are
     checked when the graph is loaded, so a bad one is reported at its file and line.
 
+    An ``int`` parameter with ``unit="ticks"`` also takes a duration, ``"1.5 s"`` or
+    ``"200 ms"`` (in a file, on ``--set``, as the class's default): it becomes the nearest
+    whole number of ticks of the graph's ``tick_duration``, so a rule stated in seconds
+    keeps its meaning when the tick changes (``"1 s"`` is 10 ticks at 0.1 s a tick, 20 at
+    0.05).  The bounds apply to the ticks.
+
     ``live=True`` declares the parameter changeable while the graph runs (the live page,
     ``POST /api/params``, :meth:`Runtime.set_params`): the new value is checked like
     ``--set``, stored between two ticks, and the module's ``parameters_changed(names)``
@@ -124,7 +141,8 @@ class Parameter:
         if type is None:
             if default is REQUIRED or default is None:
                 raise TypeError("a Parameter without a default needs type=")
-            type = _type_of_default(default)
+            # a count of ticks given as a duration ("1 s") is an int
+            type = "int" if unit == "ticks" and duration_seconds(default) is not None else _type_of_default(default)
         if type not in TYPES:
             raise TypeError(f"unknown parameter type {type!r}; use one of {', '.join(TYPES)}")
         if items is not None and (type != "list" or items.rstrip("?") not in ITEM_TYPES):
@@ -166,15 +184,23 @@ class Parameter:
         except ConversionError as exc:
             raise TypeError(f"default_when= holds a default the parameter refuses: {exc}") from None
 
-    def default_for(self, values: dict):
-        """The default given the module's other parameter ``values`` (see ``default_when``)."""
+    def default_for(self, values: dict, tick_duration: float | None = None):
+        """The default given the module's other parameter ``values`` (see ``default_when``),
+        a duration in ticks of ``tick_duration`` (s) when one is given."""
         for other, table in self.default_when.items():
             try:
                 if values.get(other) in table:
-                    return table[values[other]]
+                    return self.resolve(table[values[other]], tick_duration)
             except TypeError:           # an unhashable value (a list) selects no default
                 pass
-        return self.default
+        return self.resolve(self.default, tick_duration)
+
+    def resolve(self, value, tick_duration: float | None):
+        """A value as the module gets it: a duration kept from the class (``convert``
+        without a tick) in ticks of ``tick_duration`` (s); any other value as it is."""
+        if tick_duration is not None and self.takes_duration and isinstance(value, str):
+            return self.convert(value, tick_duration)
+        return value
 
     def __set_name__(self, owner, name):
         self.name = name
@@ -202,14 +228,22 @@ class Parameter:
             hi = "" if self.max is None else self.max
             text += f" [{lo}, {hi}]"
         if self.unit:
-            text += f" {self.unit}"
+            text += f" {self.unit}" + (" (or a duration: '1.5 s')" if self.takes_duration else "")
         if self.live:
             text += ", live"
         return text
 
     # -- conversion -----------------------------------------------------------------
-    def convert(self, value):
-        """Return ``value`` as this parameter's type, or raise ConversionError."""
+    @property
+    def takes_duration(self) -> bool:
+        """An int count of ticks that may be written as a duration (class docstring)."""
+        return self.type == "int" and self.unit == "ticks"
+
+    def convert(self, value, tick_duration: float | None = None):
+        """Return ``value`` as this parameter's type, or raise ConversionError.
+
+        ``tick_duration`` (s): the graph's, which turns a duration into ticks; without it (a
+        class default) a duration stays as its text until the graph is known (``resolve``)."""
         if value is None and self.default is None:
             return None
         if isinstance(value, RawText) and self.type != "str":
@@ -219,6 +253,16 @@ class Parameter:
                 raise ConversionError(f"expects {self._a()}, got {shown(str(value))} ({exc.message})") from None
             if value is None and self.default is None:
                 return None
+        if self.takes_duration and isinstance(value, str):
+            seconds = duration_seconds(value)
+            if seconds is None:
+                raise ConversionError(f"expects an integer number of ticks or a duration ('1.5 s', '200 ms'), "
+                                      f"got {shown(value)}")
+            if not math.isfinite(seconds):
+                raise ConversionError(f"must be a finite duration, got {shown(value)}")
+            if tick_duration is None:
+                return " ".join(value.split())        # resolved once the graph's tick is known
+            value = math.floor(seconds / tick_duration + 0.5)       # the nearest tick
         converted = getattr(self, "_to_" + self.type)(value)
         if self.choices is not None and converted not in self.choices:
             raise ConversionError(

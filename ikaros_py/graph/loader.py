@@ -259,20 +259,21 @@ class _Loader:
     def load(self, path: Path, doc=None, text=None) -> Graph:
         top = _Scope("", None)
         doc, file = self._read(path, stack=()) if doc is None else self._check_top(doc, str(path), text)
+        dt = self._graph_key(doc, file, "tick_duration", 1.0)
+        if not (is_number(dt) and math.isfinite(dt) and dt > 0):
+            raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
+                                  f"got {shown(dt)}", doc, file)
+        self.tick_duration = float(dt)      # known before the modules: a duration in ticks needs it
         self._expand(doc, file, prefix=getattr(self, "prefix", ""), scope=top, entry_params=None, entry_file=None, stack=(file,))
         self._check_overrides(top)
         self._place_overrides()
         ticks = self._graph_key(doc, file, "ticks", None)
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < INT_LIMIT):
             raise self._key_error("ticks", f"'ticks' must be a positive integer, got {shown(ticks)}", doc, file)
-        dt = self._graph_key(doc, file, "tick_duration", 1.0)
-        if not (is_number(dt) and math.isfinite(dt) and dt > 0):
-            raise self._key_error("tick_duration", f"'tick_duration' must be a positive number of seconds, "
-                                  f"got {shown(dt)}", doc, file)
         views = self._check_views(top)
         return Graph(path=str(path), instances=self.instances, connections=self.connections,
                      groups=self.groups, record=self.record, params=dict(top.values), ticks=ticks,
-                     tick_duration=float(dt), sources=self.sources, views=views,
+                     tick_duration=self.tick_duration, sources=self.sources, views=views,
                      ikaros=bool(getattr(doc, "ikaros", False)),
                      ikaros_start=bool(getattr(doc, "ikaros_start", False)),
                      ikaros_stop=int(getattr(doc, "ikaros_stop", -1)))
@@ -525,7 +526,7 @@ class _Loader:
                 if not found:
                     if decl.required:
                         raise GraphError(f"{label}: parameter '{pname}' is required", file, line)
-                    values[pname] = decl.default
+                    values[pname] = decl.resolve(decl.default, self.tick_duration)
                     continue
             if ikaros and where.file in self.ikaros_files:
                 from .ikg import ikaros_value
@@ -533,7 +534,7 @@ class _Loader:
                     texts[pname] = raw           # Ikaros's text of it (its check sum counts a string's bytes)
                 raw = ikaros_value(decl, raw)
             try:
-                values[pname] = decl.convert(raw)
+                values[pname] = decl.convert(raw, self.tick_duration)
             except ConversionError as exc:
                 shown = f" (--set {okey})" if where.file == OVERRIDE_WHERE else ""
                 raise GraphError(f"{label}: parameter '{pname}' {exc}{shown}", where.file,
@@ -541,7 +542,7 @@ class _Loader:
             param_where[pname] = where
         for pname, decl in cls.parameters.items():     # defaults that follow another parameter
             if decl.default_when and pname not in param_where:
-                values[pname] = decl.default_for(values)
+                values[pname] = decl.default_for(values, self.tick_duration)
         for key in self.overrides:
             if key.startswith(full + ".") and key not in self.consumed:
                 param = key[len(full) + 1:]

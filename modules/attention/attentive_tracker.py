@@ -124,11 +124,12 @@ class AttentiveTracker(TargetTracker):
     probable_fraction = Parameter(default=0.5, min=0.0, max=1.0,
                                   doc="with anticipate: soonest, an outcome is probable when its p is at least "
                                       "this fraction of the best pending p (1: only the most probable ones)")
-    overdue = Parameter(default=10, min=0, default_when=paper(0),
+    overdue = Parameter(default="1 s", min=0, default_when=paper(0),
                         doc="with anticipate: soonest, ticks an outcome stays the prediction after it is due "
                             "before the next one takes over (a target that is a little late is still looked "
                             "for there), and the ticks after it is due in which a look at its place makes its "
-                            "trial observed; 0: the next one at once", unit="ticks")
+                            "trial observed (default 1 s: 10 ticks at 0.1 s a tick, 25 at 0.04); 0: the next "
+                            "one at once", unit="ticks")
     forget = Parameter(default=1.0, min=0.0, max=1.0,
                        doc="forgetting of the associations' counts: each resolved trial (success or failure) "
                            "first multiplies the association's trials and successes by this, so p weighs about "

@@ -209,12 +209,13 @@ class EpistemicAction(Module):
                                         "only `lead` starts anticipation (certainty is high just after a "
                                         "disappearance too, and waiting at the reappearance place from then on "
                                         "hides the other targets); the paper's 'high certainty': e.g. 0.5")
-    lead = Parameter(default=10, min=0, unit="ticks", default_when=paper(0),
+    lead = Parameter(default="1 s", min=0, unit="ticks", default_when=paper(0),
                      doc="ticks before an expected reappearance at which the head turns to its place "
-                         "whatever the certainty; paper: 0, 'as soon as it is time for the agent to appear'")
-    linger = Parameter(default=20, min=0, unit="ticks",
+                         "whatever the certainty (default 1 s: 10 ticks at 0.1 s a tick); paper: 0, 'as "
+                         "soon as it is time for the agent to appear'")
+    linger = Parameter(default="2 s", min=0, unit="ticks",
                        doc="ticks to keep looking where the last visible target vanished before exploring "
-                           "(0: explore at once)")
+                           "(default 2 s: 20 ticks at 0.1 s a tick; 0: explore at once)")
     scan_speed = Parameter(default=0.8, unit="rad/s",
                            doc="exploring sweep speed (rad/s, as RobotHead's max_speed; negative turns "
                                "clockwise)")
@@ -241,10 +242,11 @@ class EpistemicAction(Module):
                           "ticks and does not fit in the field beside the tracked target, look at the "
                           "reappearance (a missed reappearance is never learned; the tracked target's course "
                           "is known); false: the tracked target wins")
-    return_ticks = Parameter(default=30, min=0, unit="ticks",
+    return_ticks = Parameter(default="3 s", min=0, unit="ticks",
                              doc="after leaving a tracked target for a due reappearance, look for it where it "
                                  "would be at its last velocity (mode 5; leaned toward while another target is "
-                                 "tracked) for at most this many ticks, until it is seen again")
+                                 "tracked) for at most this many ticks, until it is seen again (default 3 s: "
+                                 "30 ticks at 0.1 s a tick)")
     search = Parameter(default=True, default_when=paper(False),
                        doc="when nothing is visible or due, search around a hidden target's predicted direction "
                            "before sweeping (false: the paper's sweep)")
