@@ -116,6 +116,7 @@ ROBUST = {"robust_speed_0.12": {"sim.speed": 0.12},
           "robust_phase_0.3": {"sim.start": [0.0, 0.3], "sim.start_jitter": 0.02},
           "robust_three_guards": THREE_GUARDS}
 MULTI_AGENT.update(ROBUST)
+GRAPH_TICK = 0.1        # s, multi_agent.yaml's tick_duration: a condition with another tick runs as many laps
 
 
 class SpecError(GraphError):
@@ -282,12 +283,21 @@ def plan(spec: dict, out: Path) -> Plan:
                     multi.insert(0, "default")
         if chosen:
             figures[name] = chosen
+    # a condition with another tick runs as many laps as the others (a sweep's ticks are one number)
+    other_tick = [c for c in multi if "tick_duration" in MULTI_AGENT[c]]
+    multi = [c for c in multi if c not in other_tick]
     if multi:
         doc = {"description": f"claims: {spec['description']} (multi-agent conditions)",
                "graph": _poolings_graph(folder).name, **common,
                "variants": {c: MULTI_AGENT[c] for c in multi}}
         result.sweeps["multi_agent"] = (_write_spec(folder, "multi_agent", doc), None)
         result.served.update({c: ("multi_agent", c) for c in multi if c in wanted})   # default may serve fov60 only
+    for c in other_tick:
+        ticks = round(spec["ticks"] * GRAPH_TICK / MULTI_AGENT[c]["tick_duration"])
+        doc = {"description": f"claims: {spec['description']} ({c}: {ticks} ticks, the same laps)",
+               "graph": _poolings_graph(folder).name, **common, "ticks": ticks, "variants": {c: MULTI_AGENT[c]}}
+        result.sweeps[c] = (_write_spec(folder, c, doc), None)
+        result.served[c] = (c, c)
     for name, chosen in figures.items():
         overrides = {k: json.dumps(v) for k, v in common.items()}     # --set KEY=VALUE: YAML text
         sweep = _figure_spec(name, overrides)
