@@ -22,11 +22,11 @@ class FunctionGenerator(IkarosModule):
                      doc="type of function: sine, triangle, ramp, square, ticksquare (or its index 0..4)")
     offset = Parameter(default=0.0, doc="DC offset")
     amplitude = Parameter(default=1.0, doc="amplitude of the function")
-    frequency = Parameter(default=440.0, doc="frequency of the function (multiplies t + shift, in rad/s)")
+    frequency = Parameter(default=440.0, unit="rad/s", doc="frequency of the function (multiplies t + shift, in rad/s)")
     shift = Parameter(default=0.0, unit="s", doc="phase shift")
     duty = Parameter(default=0.5, doc="duty cycle for the square wave (0..1 of a period)")
-    basetime = Parameter(default=100, doc="base time for the ticksquare function (ticks)")
-    tickduty = Parameter(default=50, doc="duty cycle for the ticksquare function (ticks)")
+    basetime = Parameter(default=100, unit="ticks", doc="base time for the ticksquare function (ticks)")
+    tickduty = Parameter(default=50, unit="ticks", doc="duty cycle for the ticksquare function (ticks)")
     OUTPUT = Output(shape=(1,), doc="the generated function")
 
     def init(self):
