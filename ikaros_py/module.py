@@ -44,6 +44,8 @@ is neither, and checks that save -> load -> tick gives what an uninterrupted tic
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .errors import GraphError
@@ -200,7 +202,8 @@ class _Clock:
         self.record_dir = None     # set by Runtime.run(record=...)
 
 
-BINDING_ATTRIBUTE = "_binding"   # the one attribute name the kernel reserves on a module instance
+BINDING_ATTRIBUTE = "_binding"   # the attribute name the kernel reserves on a module instance ...
+FLAT_ATTRIBUTE = "flat"          # ... and the one Module.flat caches the ports' flat views in
 
 
 class Binding:
@@ -229,7 +232,8 @@ class Module:
     Provided to subclasses once built: ``self.name`` (full instance name),
     ``self.rng`` (a numpy Generator seeded from the run seed and the name),
     ``self.tick_index`` (ticks completed before this one), ``self.dt`` (seconds per
-    tick) and ``self.request_stop(reason)`` to end the run cleanly after this tick.
+    tick), ``self.flat`` (flat views of the ports: ikaros_py/flat.py) and
+    ``self.request_stop(reason)`` to end the run cleanly after this tick.
     """
 
     inputs: dict[str, Input] = {}
@@ -266,6 +270,16 @@ class Module:
     @property
     def dt(self) -> float:
         return self._binding.clock.dt
+
+    @functools.cached_property
+    def flat(self):
+        """Flat memoryviews of this module's ports by attribute name, for a plain-Python tick:
+        ``self.flat.poses[3 * row + 1]`` reads element ``[row, 1]`` of input ``poses`` as a
+        Python float (ikaros_py/flat.py); None for an unconnected optional input.  Made on
+        first use (in ``init`` or ``tick``) and valid for the whole run; cached in the
+        instance (``FLAT_ATTRIBUTE``), so a read after the first is a plain attribute read."""
+        from .flat import FlatPorts
+        return FlatPorts(self)
 
     def input_labels(self, name: str) -> list:
         """The connections into input ``name``, in file order, as ``(label, source port,

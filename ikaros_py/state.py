@@ -627,9 +627,9 @@ def _paths(a, b, prefix) -> list[str]:
 
 def _unmanaged(mod) -> list[str]:
     """The instance attributes that are no port, parameter or kernel attribute."""
-    from .module import BINDING_ATTRIBUTE
+    from .module import BINDING_ATTRIBUTE, FLAT_ATTRIBUTE
     cls = type(mod)
-    skip = {BINDING_ATTRIBUTE, "name", "rng"} | set(cls.parameters) | \
+    skip = {BINDING_ATTRIBUTE, FLAT_ATTRIBUTE, "name", "rng"} | set(cls.parameters) | \
         {p.attr for p in cls.inputs.values()} | {p.attr for p in cls.outputs.values()}
     return [k for k in vars(mod) if k not in skip]
 

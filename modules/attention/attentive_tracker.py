@@ -208,12 +208,8 @@ class AttentiveTracker(TargetTracker):
         self._f_dt, self._f_x2, self._f_y2, self._f_p = (flat_view(a) for a in (mem.dt, mem.x2, mem.y2, mem.p))
         self._f_wm, self._f_c0, self._f_chosen = flat_view(self._wm), flat_view(self._c0), flat_view(self._chosen)
         self._f_pending = flat_view(self._pending)
-        self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
-        self._out_exp, self._out_tta = flat_view(self.expected_appearance), flat_view(self.time_to_appearance)
-        self._out_watch, self._f_observed = flat_view(self.watch), flat_view(self._observed)
-        self._out_att = flat_view(self.attention)
+        self._f_observed = flat_view(self._observed)
         self._f_asked = flat_view(self._asked)
-        self._in_observable = flat_view(self.observable) if self._censor else None
 
     def _update_expiry(self, i) -> None:
         with np.errstate(invalid="ignore"):       # 0 x inf in unused entries (rules: paper's .inf)
@@ -334,7 +330,7 @@ class AttentiveTracker(TargetTracker):
         alpha, soonest, cap, overdue = self.alpha, self._soonest, self.max_associations, self.overdue
         continue_certainty, end_at_p = self.continue_certainty, self.certainty_p
         mdt, mx2, my2, mp = self._f_dt, self._f_x2, self._f_y2, self._f_p
-        pred, cert, exp, tta = self._out_pred, self._out_cert, self._out_exp, self._out_tta
+        pred, cert, exp, tta = self.flat.prediction, self.flat.certainty, self.flat.expected_appearance, self.flat.time_to_appearance
         vis, ever_seen, T_of, pos, cert_in = f.vis, f.ever_seen, f.T, f.pos, f.cert
         cx, cy = targets.center
         wm, c0_of, chosen, pending, next_expiry = (self._f_wm, self._f_c0, self._f_chosen, self._f_pending,
@@ -386,7 +382,7 @@ class AttentiveTracker(TargetTracker):
     # -- censored trials: was an outcome's place observable when it was due? -----------------
     def _take_answers(self):
         """Record the answers to last tick's questions (``observable`` for ``watch``)."""
-        answers, asked, observed, cap = self._in_observable, self._f_asked, self._f_observed, self.max_associations
+        answers, asked, observed, cap = self.flat.observable, self._f_asked, self._f_observed, self.max_associations
         for i in range(self.n):
             k = asked[i]
             if k >= 0 and answers[i] > 0.5:
@@ -395,7 +391,7 @@ class AttentiveTracker(TargetTracker):
     def _ask(self, targets):
         """``watch``: per hidden target, the place of the first pending outcome that is due at the
         next tick (from its due tick to ``overdue`` ticks after) and not observed yet; else NaN."""
-        watch, asked, observed, cap, overdue = self._out_watch, self._f_asked, self._f_observed, \
+        watch, asked, observed, cap, overdue = self.flat.watch, self._f_asked, self._f_observed, \
             self.max_associations, self.overdue
         vis, T_of, mx2, my2 = targets.flat.vis, targets.flat.T, self._f_x2, self._f_y2
         for i in range(self.n):
@@ -416,7 +412,7 @@ class AttentiveTracker(TargetTracker):
             asked[i] = k
 
     def attend_hidden(self, targets):
-        vis, tta, chosen, mp = targets.flat.vis, self._out_tta, self._f_chosen, self._f_p
+        vis, tta, chosen, mp = targets.flat.vis, self.flat.time_to_appearance, self._f_chosen, self._f_p
         best, best_t, best_p = -1, math.inf, -1.0
         for i in range(self.n):
             t = tta[i]
@@ -425,9 +421,9 @@ class AttentiveTracker(TargetTracker):
             p = mp[chosen[i]]
             if t < best_t or (t == best_t and p > best_p):
                 best, best_t, best_p = i, t, p
-        att = self._out_att
+        att = self.flat.attention
         if best >= 0:
-            att[0], att[1] = self._out_exp[2 * best], self._out_exp[2 * best + 1]
+            att[0], att[1] = self.flat.expected_appearance[2 * best], self.flat.expected_appearance[2 * best + 1]
         elif self.fallback == "last_seen" and (k := self.most_recently_hidden()) >= 0:
             att[0], att[1] = self._wm[k]
         else:

@@ -318,7 +318,6 @@ class EpistemicAction(Module):
         self._left = LeftTarget()                     # the target left for a due reappearance
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._n = n
-        self._f_visible, self._f_tta = flat_view(self.visible), flat_view(self.time_to_appearance)
         self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
         self._f_hidden = flat_view(self._hidden)
         # the angle parameters in radians (the unit of every direction the module computes)
@@ -350,7 +349,7 @@ class EpistemicAction(Module):
     def _expected_hidden(self) -> tuple[int, list[int]]:
         """(k, candidates): the hidden targets with an expectation (time_to_appearance >= 0),
         in index order, and k the one due soonest (-1 if there is none)."""
-        tta, hidden = self._f_tta, self._f_hidden
+        tta, hidden = self.flat.time_to_appearance, self._f_hidden
         best, best_t, cands = 0, math.inf, []             # as numpy's argmin: the first smallest
         for i in range(self._n):
             if tta[i] >= 0.0 and hidden[i]:
@@ -516,7 +515,7 @@ class EpistemicAction(Module):
             if math.isfinite(h):
                 self._home = wrap_angle(h)
                 self.target_direction[0] = self._home
-        visible, vis, was_vis, hidden = self._f_visible, self._f_vis, self._f_was_vis, self._f_hidden
+        visible, vis, was_vis, hidden = self.flat.visible, self._f_vis, self._f_was_vis, self._f_hidden
         vanished, any_visible = -1, False
         for i in range(self._n):
             was = was_vis[i] = vis[i]

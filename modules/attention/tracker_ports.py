@@ -169,9 +169,9 @@ class TargetTracker(Module):
         self.time_to_appearance[...] = -1.0
         self.attention[...] = self._center       # the first focus
         self.watch[...] = np.nan                 # no question (trackers that learn nothing ask none)
-        # flat views of the inputs and outputs for the per-tick work (the targets' own: Targets.flat)
-        self._in_pos, self._in_cert = flat_view(self._src_pos), flat_view(self._src_cert)
-        self._out_visible, self._out_attention = flat_view(self.visible), flat_view(self.attention)
+        # the per-tick work reads the ports' flat views (self.flat; the targets' own: Targets.flat),
+        # positions + certainties or position + certainty, whichever pair is connected
+        self._in_pos, self._in_cert = (getattr(self.flat, p) for p in self._src_ports)
         self.init_tracker()
 
     def _bind_inputs(self):
@@ -194,6 +194,7 @@ class TargetTracker(Module):
                 raise GraphError(f"certainties has shape {self.certainties.shape} but positions has {n} "
                                  f"rows: expected ({n},)")
             self._src_pos, self._src_cert = self.positions, self.certainties
+            self._src_ports = ("positions", "certainties")
         else:
             if len(one) == 1:
                 other = "certainty" if one[0] == "position" else "position"
@@ -204,6 +205,7 @@ class TargetTracker(Module):
             # views made once: the kernel never rebinds inputs
             self._src_pos = self.position.reshape(1, 2)
             self._src_cert = self.certainty_in.reshape(1)
+            self._src_ports = ("position", "certainty_in")
 
     def init_tracker(self) -> None:
         """Subclass set-up, after ``self.targets`` exists."""
@@ -212,7 +214,7 @@ class TargetTracker(Module):
     def tick(self):
         self.read_inputs()
         self.track(self.targets)
-        visible, vis = self._out_visible, self.targets.flat.vis
+        visible, vis = self.flat.visible, self.targets.flat.vis
         for i in range(self.n):
             visible[i] = 1.0 if vis[i] else 0.0
         self.attend()
@@ -264,7 +266,7 @@ class TargetTracker(Module):
 
     def attend(self) -> None:
         """Focus on the visible target closest to the current focus; else ``attend_hidden``."""
-        vis, pos, att = self.targets.flat.vis, self.targets.flat.pos, self._out_attention
+        vis, pos, att = self.targets.flat.vis, self.targets.flat.pos, self.flat.attention
         ax, ay = att[0], att[1]
         best, best_d, any_visible = 0, math.inf, False   # as numpy's argmin: the first smallest, a NaN first
         for i in range(self.n):

@@ -1,7 +1,6 @@
 import numpy as np
 
 from ikaros_py import Input, Output, Parameter
-from ikaros_py.flat import flat_view
 
 from .base import IkarosModule
 
@@ -16,16 +15,14 @@ class Scale(IkarosModule):
 
     def init(self):
         self._one = self.INPUT.size == 1      # one element: plain floats are ~10x faster than a numpy call
-        if self._one:
-            self._x, self._y = flat_view(self.INPUT), flat_view(self.OUTPUT)
-            self._s = None if self.SCALE is None else flat_view(self.SCALE)
 
     def tick(self):
         if self._one:
-            v = self._x[0] * self.factor
-            if self._s is not None:
-                v *= self._s[0]
-            self._y[0] = v
+            f = self.flat
+            v = f.INPUT[0] * self.factor
+            if f.SCALE is not None:
+                v *= f.SCALE[0]
+            f.OUTPUT[0] = v
             return
         np.multiply(self.INPUT, self.factor, out=self.OUTPUT)
         if self.SCALE is not None:

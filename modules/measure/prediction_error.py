@@ -9,7 +9,6 @@ import math
 
 from ikaros_py import Input, Module, Output, Parameter
 from ikaros_py.errors import GraphError
-from ikaros_py.flat import flat_view
 
 __all__ = ["PredictionError"]
 
@@ -59,15 +58,14 @@ class PredictionError(Module):
             if not i < N:
                 raise self.parameter_error("targets", f"has {i!r}: each entry must be a row of truth, an "
                                            f"integer in 0..{N - 1}")
-        # plain Python on flat views: two distances are ~10x cheaper than five numpy calls
+        # plain Python on the ports' flat views (self.flat): two distances are ~10x cheaper than five numpy calls
         self._pairs = [(2 * k, cols * i) for k, i in enumerate(idx)]
-        self._prediction, self._truth = flat_view(self.prediction), flat_view(self.truth)
-        self._error, self._mean = flat_view(self.error), flat_view(self.mean_error)
 
     def tick(self):
-        pred, truth, error, hypot = self._prediction, self._truth, self._error, math.hypot
+        f = self.flat
+        pred, truth, error, hypot = f.prediction, f.truth, f.error, math.hypot
         total = 0.0
         for k, (p, t) in enumerate(self._pairs):
             e = error[k] = hypot(pred[p] - truth[t], pred[p + 1] - truth[t + 1])
             total += e
-        self._mean[0] = total / len(self._pairs)
+        f.mean_error[0] = total / len(self._pairs)

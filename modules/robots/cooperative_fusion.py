@@ -134,16 +134,12 @@ class CooperativeFusion(Module):
         self.prediction[...] = np.nan
         # 2-12 elements: plain floats through flat views (ikaros_py/flat.py) cost a fraction of
         # numpy calls.  Scout i's entry for target j is item i*n + j (prediction x, y: 2*(i*n + j) + 0, 1).
-        self._in_pred, self._in_cert = flat_view(self.predictions), flat_view(self.certainties)
-        self._in_vis = None if self.visible is None else flat_view(self.visible)
         self._f_m, self._f_count = flat_view(self._m), flat_view(self._count)
-        self._out_pred, self._out_cert = flat_view(self.prediction), flat_view(self.certainty)
-        self._out_w, self._out_err = flat_view(self.weights), flat_view(self.error)
 
     def tick(self):
         k, n = self._k, self._n
-        pred, given = self._in_pred.tolist(), self._in_cert.tolist()      # one read of each input
-        vis = None if self._in_vis is None else self._in_vis.tolist()
+        pred, given = self.flat.predictions.tolist(), self.flat.certainties.tolist()      # one read of each input
+        vis = None if self.flat.visible is None else self.flat.visible.tolist()
         method = self.method
         if method == "reliability" and vis is None:   # reliability switched on live without visible
             method = "certainty"
@@ -215,9 +211,9 @@ class CooperativeFusion(Module):
                 y += yi * wt
             weights[j::n] = ws
             prediction[2 * j], prediction[2 * j + 1], certainty[j] = x, y, cert
-        self._out_w[:] = array("d", weights)
-        self._out_pred[:] = array("d", prediction)
-        self._out_cert[:] = array("d", certainty)
+        self.flat.weights[:] = array("d", weights)
+        self.flat.prediction[:] = array("d", prediction)
+        self.flat.certainty[:] = array("d", certainty)
 
     def _update_reliability(self, j, seen, m, us, xs, ys) -> list:
         """For target ``j`` (``seen``: each scout's visible entry for it): compare each scout
@@ -227,7 +223,7 @@ class CooperativeFusion(Module):
         sees = [v > 0.5 for v in seen] if us is None else [u and v > 0.5 for u, v in zip(us, seen)]
         nsee = sees.count(True)
         if nsee and nsee < len(sees):             # someone sees it and someone guesses
-            n, fm, count, floor, err = self._n, self._f_m, self._f_count, self._floor, self._out_err
+            n, fm, count, floor, err = self._n, self._f_m, self._f_count, self._floor, self.flat.error
             zx = zy = 0.0                         # the sighting: mean position where scouts see it
             for s, x, y in zip(sees, xs, ys):
                 if s:

@@ -287,10 +287,8 @@ class EpuckSim(Module):
         self.wheel_speeds[...] = 0.0
         # Per-tick access from plain Python (for speed: a few robots are ~10x cheaper in
         # float arithmetic than in numpy calls); stationary robots' rows never change.
-        self._out_poses, self._out_laps = flat_view(self.poses), flat_view(self.laps)
-        self._out_positions, self._out_wheels = flat_view(self.positions), flat_view(self.wheel_speeds)
         self._noise = np.zeros((len(self._tracks), 2))
-        self._noise_flat = flat_view(self._noise)
+        self._f_noise = flat_view(self._noise)
         # bodies: centres of every robot as plain floats (followers' kept current), obstacles
         self._cx, self._cy = [float(v) for v in pose[:, 0]], [float(v) for v in pose[:, 1]]
         self._reach2 = (2.0 * self.body_radius) ** 2
@@ -309,7 +307,7 @@ class EpuckSim(Module):
         for name in ("goal_tolerance", "goal_heading_tolerance"):
             if not math.isfinite(getattr(self, name)):
                 raise self.parameter_error(name, f"must be a finite number, got {getattr(self, name)!r}")
-        self._in_goals = flat_view(self.goals)
+        self._in_goals = self.flat.goals        # set: this sim drives robots to goals
         following = set(self.followers)
         self._drivers = [i for i in range(n) if i not in following]
 
@@ -442,12 +440,12 @@ class EpuckSim(Module):
         Plain-Python floats: two followers on 4-segment paths are a few hundred flops,
         which numpy would spend ~1 us per call on (measured: 318 us per tick vectorised
         over the followers, see bench/bench_multi_agent.py)."""
-        poses, positions, laps, wheels = self._out_poses, self._out_positions, self._out_laps, self._out_wheels
+        poses, positions, laps, wheels = self.flat.poses, self.flat.positions, self.flat.laps, self.flat.wheel_speeds
         cx, cy = self._cx, self._cy
         noisy = self.wheel_noise > 0.0
         if noisy and self._tracks:
             self.rng.standard_normal(out=self._noise)       # one draw per tick: (followers, 2), row-major
-            noise = self._noise_flat
+            noise = self._f_noise
         v_cruise, lookahead, r, axle = self.speed, self.lookahead, self.wheel_radius, self.axle
         wmax, wn, dt = self.max_wheel_speed, self.wheel_noise, self.dt
         gain = 2.0 * v_cruise / lookahead
@@ -488,7 +486,7 @@ class EpuckSim(Module):
     def _drive_to_goals(self):
         """Robots without a path: show the state, then turn toward / drive to the goal (see the
         class docstring)."""
-        poses, positions, wheels, goals = self._out_poses, self._out_positions, self._out_wheels, self._in_goals
+        poses, positions, wheels, goals = self.flat.poses, self.flat.positions, self.flat.wheel_speeds, self._in_goals
         cx, cy, ct = self._cx, self._cy, self._ctheta
         v_cruise, r, axle, wmax, dt = self.speed, self.wheel_radius, self.axle, self.max_wheel_speed, self.dt
         spin = 2.0 * v_cruise / axle                    # wheels at +-speed / r: the turn rate on the spot

@@ -10,7 +10,6 @@ import math
 import numpy as np
 
 from ikaros_py import GraphError, Input, Module, Output, Parameter, State
-from ikaros_py.flat import flat_view
 
 from ..geometry import sight_blocked
 
@@ -170,8 +169,6 @@ class VantagePoint(Module):
         g = self.sight_margin
         self._sight = [(x0 - g, y0 - g, x1 + g, y1 + g) for x0, y0, x1, y1 in self._rects]
         self._others = [j for j in range(n) if j != self.self_index and j not in self.targets]
-        self._in_poses, self._in_pred, self._in_vis = (flat_view(v) for v in (self.poses, self.prediction,
-                                                                             self.visible))
         self._m = m
         self._start = None
         self._seen = [False] * m
@@ -184,7 +181,7 @@ class VantagePoint(Module):
     def tick(self):
         if self._start is None:
             me = 3 * self.self_index
-            self._start = [self._in_poses[me], self._in_poses[me + 1]]
+            self._start = [self.flat.poses[me], self.flat.poses[me + 1]]
             self.candidates[...] = self._grid()
         if self._decided:
             return
@@ -196,7 +193,7 @@ class VantagePoint(Module):
 
     # -- learning -------------------------------------------------------------------------
     def _remember(self):
-        pred, vis, seen, places = self._in_pred, self._in_vis, self._seen, self._places
+        pred, vis, seen, places = self.flat.prediction, self.flat.visible, self._seen, self._places
         for i in range(self._m):
             x, y = pred[2 * i], pred[2 * i + 1]
             visible = vis[i] > 0.5
@@ -230,7 +227,7 @@ class VantagePoint(Module):
         for k in range(0, len(places), 3):
             if _segment_distance2(sx, sy, x, y, places[k], places[k + 1]) < c2:
                 return False
-        poses = self._in_poses
+        poses = self.flat.poses
         return all((poses[3 * j] - x) ** 2 + (poses[3 * j + 1] - y) ** 2 >= c2 for j in self._others)
 
     def score(self, x: float, y: float) -> float:

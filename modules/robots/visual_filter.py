@@ -10,7 +10,6 @@ import math
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State
-from ikaros_py.flat import flat_view
 
 from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 from ..rules import paper, rules_parameter
@@ -157,15 +156,9 @@ class VisualFilter(Module):
         # per target: the rows whose bodies may block its sight line (all but scout and target)
         self._blockers = [[j for j in range(n) if j not in (self.self_index, row)] if self.robots_occlude else []
                           for row in rows]
-        # Plain-Python tick on flat views (for speed: two targets and six rectangles are
-        # ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
-        self._in_poses = flat_view(self.poses)
-        self._in_heading = None if self.heading is None else flat_view(self.heading)
-        self._out_positions, self._out_certainties = flat_view(self.positions), flat_view(self.certainties)
-        self._out_line_of_sight, self._out_field = flat_view(self.line_of_sight), flat_view(self.field)
+        # Plain-Python tick on the ports' flat views, self.flat (for speed: two targets and six
+        # rectangles are ~5x cheaper in float arithmetic than in ~100 numpy calls on 2-12 elements)
         self.line_of_sight[...] = 1.0
-        self._in_places = flat_view(self.places) if self.is_connected("places") else None
-        self._out_observable = flat_view(self.observable)
         self._others = [j for j in range(n) if j != self.self_index] if self.robots_occlude else []
         self.positions[...] = self.poses[self.self_index, :2]   # a source's init may have written poses
         self.field[...] = self.poses[self.self_index, :2]
@@ -189,9 +182,9 @@ class VisualFilter(Module):
 
     # -- the tick -------------------------------------------------------------------------------
     def tick(self):
-        poses, me = self._in_poses, 3 * self.self_index
+        poses, me = self.flat.poses, 3 * self.self_index
         ox, oy = poses[me], poses[me + 1]
-        heading = poses[me + 2] if self._in_heading is None else self._in_heading[0]
+        heading = poses[me + 2] if self.flat.heading is None else self.flat.heading[0]
         rects, half, reach = self._rects, self._half, self.range
         radius, blockers = self.body_radius, self._blockers
         found = []                                       # per target: (clear, visible, x, y)
@@ -207,7 +200,7 @@ class VisualFilter(Module):
         ``heading`` (rad), and per target, in order, (whether its sight line is clear,
         whether it is visible, its x, its y) (metres).  Shared by ``tick`` and the batched
         path (visual_filter_batch.py), so both write the same."""
-        positions, certainties, line_of_sight = self._out_positions, self._out_certainties, self._out_line_of_sight
+        positions, certainties, line_of_sight = self.flat.positions, self.flat.certainties, self.flat.line_of_sight
         seen = self._seen
         for k, (clear, visible, x, y) in enumerate(found):
             line_of_sight[k] = 1.0 if clear else 0.0
@@ -220,19 +213,19 @@ class VisualFilter(Module):
                 if not seen[k]:
                     positions[2 * k], positions[2 * k + 1] = ox, oy
         half, reach = self._half, self.range
-        f = self._out_field
+        f = self.flat.field
         f[0], f[1] = ox, oy
         a = heading + half
         f[2], f[3] = ox + reach * math.cos(a), oy + reach * math.sin(a)
         a = heading - half
         f[4], f[5] = ox + reach * math.cos(a), oy + reach * math.sin(a)
-        if self._in_places is not None:
+        if self.flat.places is not None:
             self.judge_places(ox, oy, heading)
 
     def judge_places(self, ox: float, oy: float, heading: float) -> None:
         """Output ``observable``: each row of ``places`` in the visual field at (ox, oy) looking
         along ``heading`` (world m, rad) and in line of sight."""
-        places, out, poses = self._in_places, self._out_observable, self._in_poses
+        places, out, poses = self.flat.places, self.flat.observable, self.flat.poses
         rects, half, reach, radius = self._rects, self._half, self.range, self.body_radius
         finite = math.isfinite
         for q in range(len(out)):

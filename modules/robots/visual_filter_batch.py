@@ -156,7 +156,7 @@ class VisualFilterBatch:
         # the visual field (in_visual_field_scalar for every sight line); heading and fov per tick
         headings, halves = self.headings, self.halves
         for k, inst in enumerate(self.instances):
-            h = inst._in_heading
+            h = inst.flat.heading
             headings[k] = flat[inst.self_index * 3 + 2] if h is None else h[0]
             halves[k] = inst._half
         np.copyto(self.heading_rep.reshape(-1, m), headings[:, None])
@@ -182,6 +182,6 @@ class VisualFilterBatch:
         headings = headings.tolist()
         s = 0
         for k, inst in enumerate(self.instances):
-            poses, me = inst._in_poses, 3 * inst.self_index
+            poses, me = inst.flat.poses, 3 * inst.self_index
             inst._write_outputs(poses[me], poses[me + 1], headings[k], found[s:s + m])
             s += m
