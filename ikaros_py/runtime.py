@@ -216,7 +216,7 @@ class Runtime:
     def run(self, ticks: int | None = None, record=None, signals=None, progress: bool = False,
             realtime: bool = False, check_finite: bool = False, overwrite: bool = False,
             speed: float | None = None, controller=None, checkpoint_every: int | None = None,
-            append_at: int | None = None, run_info: dict | None = None) -> int:
+            append_at: int | None = None, run_info: dict | None = None, final_state: str | None = None) -> int:
         """Run ``ticks`` ticks (default: the graph's ``ticks``; None = until a module stops it).
 
         ``record`` is a directory to stream ``signals`` (glob patterns; default the
@@ -239,17 +239,23 @@ class Runtime:
         is written into the record directory as ``checkpoint-TICK.npz`` (atomically; the last
         two kept), what ``ikaros-py run --resume`` continues from.  ``append_at``: continue
         the recording in ``record`` from that many ticks (a resumed run).  ``run_info``: how
-        the run was started, kept in meta.json (``run``) for ``--resume``.
+        the run was started, kept in meta.json (``run``) for ``--resume``.  ``final_state``
+        PREFIX: after the last tick (a run not stopped by its controller), the state is saved into
+        the record directory as ``PREFIX-TICK.npz`` (``save_state_in_record_dir``), before the
+        recording is closed (a sweep's ``save_state``).
         """
         with self._exclusive("run"):
             return self._run(ticks, record, signals, progress, realtime, check_finite, overwrite, speed,
-                             controller, checkpoint_every, append_at, run_info)
+                             controller, checkpoint_every, append_at, run_info, final_state)
 
     def _run(self, ticks, record, signals, progress, realtime, check_finite, overwrite, speed, controller,
-             checkpoint_every, append_at, run_info):
+             checkpoint_every, append_at, run_info, final_state=None):
         ticks = self.graph.ticks if ticks is None else ticks
         if ticks is not None and not (is_integer(ticks) and 0 < ticks < 2**63):
             raise GraphError(f"ticks must be a positive integer, got {shown(ticks)}", "--ticks")
+        if final_state is not None and (record is None or not isinstance(final_state, str) or not final_state):
+            raise GraphError("the final state is saved into the record directory: give --record DIR and a "
+                             f"file prefix, got {shown(final_state)}", "final_state")
         if getattr(self.executor, "failed", None) is not None:
             raise self.executor.refusal()        # before a recorder would replace an earlier recording
         self._warn_short_sources(ticks)
@@ -315,6 +321,8 @@ class Runtime:
             check_rebinding = getattr(self.executor, "check_rebinding", None)
             if check_rebinding is not None:
                 check_rebinding()                # the last batch too: "complete" never covers a frozen output
+            if final_state is not None and status == "complete":
+                self.save_state_in_record_dir(final_state)
         except KeyboardInterrupt:
             status, reason = "incomplete", "stopped by SIGINT"
             raise Stopped("SIGINT", 130) from None

@@ -14,6 +14,10 @@ A sweep spec (YAML, e.g. ``experiments/fig7.yaml``) is data, loaded and checked 
       scout1.visual_filter.fov: [60, 360]
     results: multi_agent                  # optional: which results function makes the table's rows
     figure: fig7                          # what `ikaros-py plot` draws from the sweep
+    save_state: true                      # optional: each run keeps its final state in its recording
+    load_state:                           # optional: each run starts from a state ...
+      file: ../runs/train/a/seed{index}   # ... a .npz or a recording (newest state-*.npz, else checkpoint)
+      only: ["*.attentive_tracker"]       # optional: only these instances (Runtime.load_state only=)
 
 Runs are variants × seeds.  ``run_sweep`` records run ``(variant, k)`` into
 ``OUT/<variant>/seed<k>/`` (unless ``record=False``), keeps the sweep index
@@ -22,6 +26,16 @@ Runs are variants × seeds.  ``run_sweep`` records run ``(variant, k)`` into
 (variant, then seed), so the file is the same whatever the number of workers or the
 pool.  The rows are made in the worker by a *results function* and come back through
 the pool, so the table needs no shared file system.
+
+Learned state (``states.py``): ``save_state: true`` makes each run write its state after its last
+tick into its recording as ``state-TICK.npz`` (a recorder file: a re-run removes it; refused
+under ``--no-recordings``).  ``load_state`` makes each run start from a state: ``file`` may
+hold ``{seed}`` (the run's seed), ``{index}`` (the seed's position in ``seeds``, 0-based) and
+``{variant}``; relative to the spec's directory; a state file, or a recording directory (its
+newest ``state-*.npz``, else its newest checkpoint).  Every run's file must exist before the
+first run starts (else exit 2 at the ``load_state`` line); a file that fails to load fails
+that run only.  The fingerprint holds both keys and the state files' content hashes, so a
+``--resume`` with other states is refused.  Both are data: checked, never executed.
 
 Results functions belong to the paper layer, not the kernel: an installed package
 registers ``NAME = "pkg.module:function"`` in the entry-point group ``ikaros_py.results``;
@@ -38,7 +52,7 @@ the sweep stops exactly the running runs; ``dask`` submits the runs to a Dask cl
 One file per concept: ``spec.py`` (the spec and its checks, the runs), ``results.py`` (results
 functions), ``worker.py`` (``run_one``: one run in a worker), ``pools.py`` (the run pools),
 ``table.py`` (``results.csv``), ``runner.py`` (``run_sweep``), ``readback.py`` (``load_sweep``,
-``load_results``).  Every name is importable from ``ikaros_py.sweep``.
+``load_results``), ``states.py`` (``save_state``, ``load_state``).  Every name is importable from ``ikaros_py.sweep``.
 """
 # ruff: noqa: F401  -- re-exports: every name the one-file sweep.py had stays importable from here
 from ..errors import GraphError
@@ -54,5 +68,7 @@ from .spec import (_RESERVED, MAX_VARIANT_NAME, RESULTS_FILE, SCRATCH_DIR, SPEC_
                    _label, _line_of_error, _load_spec, _overrides, _seeds, _set_spec_keys,
                    _short, check_variant_name, check_variants, fingerprint, load_spec,
                    override_where, runs_of)
+from .states import (PLACEHOLDERS, STATE_PREFIX, check_state_keys, state_files, state_hashes,
+                     state_key_lines)
 from .table import ID_COLUMNS, ResultsTable, _cell
 from .worker import _resume_from_checkpoint, _scratch_dir, clean_scratch, run_one

@@ -22,6 +22,7 @@ from .pools import check_pool, make_pool
 from .readback import _read_index
 from .results import results_rows
 from .spec import RESULTS_FILE, SCRATCH_DIR, SWEEP_FILE, Run, check_variants, fingerprint, runs_of
+from .states import check_state_keys, state_files, state_hashes
 from .table import ResultsTable
 from .worker import clean_scratch
 
@@ -68,16 +69,19 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     """
     check_pool(executor, address)
     sources = check_variants(spec)
+    states = _check_states(spec, record)
     out = Path(out)
     ticks = ticks or spec["ticks"]
-    stamp = fingerprint(spec, ticks, sources)
+    hashes = state_hashes(states)
+    stamp = fingerprint(spec, ticks, sources, hashes)
     previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None
     if out.is_dir() and previous is None and not overwrite and \
             any(p.name not in (LOCK, SCRATCH_DIR) for p in out.iterdir()):
         raise GraphError(f"sweep directory {out} exists and is not a sweep; choose another or pass --overwrite",
                          str(out))
     if resume and previous is not None and previous.get("fingerprint") != stamp:
-        raise GraphError(f"--resume: {out} holds a sweep of a different spec ({_what_changed(previous, spec, ticks)});"
+        raise GraphError(f"--resume: {out} holds a sweep of a different spec "
+                         f"({_what_changed(previous, spec, ticks, hashes)});"
                          " run without --resume to start it afresh, or choose another --out", str(out / SWEEP_FILE))
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -87,9 +91,20 @@ def run_sweep(spec: dict, out, workers: int = 2, ticks: int | None = None, progr
     try:
         previous = _read_index(out) if (out / SWEEP_FILE).is_file() else None   # as it is now we hold it
         return _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp,
-                           previous, checkpoint_every)
+                           previous, checkpoint_every, states, hashes)
     finally:
         release_lock(lock)
+
+
+def _check_states(spec, record) -> dict:
+    """``save_state``/``load_state`` checked (also in a spec dict built in code) and every run's
+    state file found, before anything runs: run id -> its state file."""
+    lines = spec.get("key_lines", {})
+    spec.update(check_state_keys(spec, spec["spec"], lines))
+    if spec["save_state"] and not record:
+        raise GraphError("save_state: each run keeps its final state in its recording; with --no-recordings "
+                         "it would have nowhere to stay", spec["spec"], lines.get("save_state"))
+    return state_files(spec, lines)
 
 
 def _done_before(spec, out, previous) -> dict:
@@ -137,16 +152,20 @@ def _wait_unlocked(path: Path, seconds: float | None = None) -> bool:
 
 
 def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, address, stamp, previous,
-                checkpoint_every):
+                checkpoint_every, states=None, hashes=None):
     runs = runs_of(spec)
     by_id = {r.id: r for r in runs}
     done_before = _done_before(spec, out, previous) if resume and previous is not None else {}
     table = ResultsTable(spec, out / RESULTS_FILE)
     table.load_existing(set(done_before))
     _rebuild_rows(spec, out, table, done_before, by_id)
-    index = {k: v for k, v in spec.items() if k != "lines"}
+    index = {k: v for k, v in spec.items() if k not in ("lines", "key_lines")}
     index.update(ticks=ticks, fingerprint=stamp, executor=executor, recorded=record,
                  runs={r.id: done_before.get(r.id, {"status": "pending"}) for r in runs})
+    states = states or {}
+    if states:                       # which file each run started from, and its content
+        index["state_files"] = {run_id: {"path": str(path), "sha256": hashes[run_id]}
+                                for run_id, path in states.items()}
     todo = [r for r in runs if r.id not in done_before]
     clean_scratch(out)
     if not resume and previous is not None:
@@ -185,7 +204,7 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
                     if bar is not None:
                         bar.update(1)
                     continue
-                job = _job(spec, run, ticks, out if record else None, scratch)
+                job = _job(spec, run, ticks, out if record else None, scratch, states.get(run.id))
                 job.update(checkpoint_every=checkpoint_every, resume=run.id in resumable)
                 where = pool.submit(run.id, job)
                 index["runs"][run.id] = where
@@ -264,18 +283,27 @@ def _remove_variant(folder: Path) -> None:
         pass
 
 
-def _job(spec, run: Run, ticks, out, scratch=None) -> dict:
+def _job(spec, run: Run, ticks, out, scratch=None, state=None) -> dict:
+    load = spec.get("load_state")
     return {"graph": spec["graph"], "overrides": spec["variants"][run.variant], "lines": spec["lines"][run.variant],
             "spec": spec["spec"], "ticks": ticks, "seed": run.seed, "signals": spec["signals"],
             "record": None if out is None else str((out / run.variant / f"seed{run.seed}").resolve()),
-            "results": spec["results"], "scratch": scratch}
+            "results": spec["results"], "scratch": scratch, "save_state": bool(spec.get("save_state")),
+            "load_state": None if state is None else {"path": str(state), "only": load and load.get("only")}}
 
 
-def _what_changed(previous, spec, ticks) -> str:
+def _what_changed(previous, spec, ticks, hashes=None) -> str:
     changed = [k for k, now in (("variants", jsonable(spec["variants"])), ("seeds", spec["seeds"]),
-                                ("ticks", ticks), ("signals", spec["signals"]), ("results", spec["results"]))
-               if previous.get(k) != now]
-    return "changed: " + ", ".join(changed) if changed else "the graph files changed"
+                                ("ticks", ticks), ("signals", spec["signals"]), ("results", spec["results"]),
+                                ("save_state", spec.get("save_state") or False),
+                                ("load_state", jsonable(spec.get("load_state"))))
+               if (previous.get(k) or (False if k == "save_state" else None)) != now]
+    if changed:
+        return "changed: " + ", ".join(changed)
+    before = {k: v.get("sha256") for k, v in (previous.get("state_files") or {}).items() if isinstance(v, dict)}
+    if hashes and before != hashes:
+        return "the state files it starts from changed"
+    return "the graph files changed"
 
 
 def _main_thread() -> bool:

@@ -20,9 +20,10 @@ from ..graph.yaml_lines import MarkedDict, MarkedList, line_of, load_yaml_file, 
 from ..parameters import is_integer
 from ..recording import LOCK, jsonable
 from .results import RESULTS_GROUP, results_catalog
+from .states import check_state_keys, state_key_lines
 
 SPEC_KEYS = ("description", "graph", "ticks", "seed", "seeds", "signals", "set", "variants", "grid",
-             "results", "figure")
+             "results", "figure", "save_state", "load_state")
 SWEEP_FILE = "sweep.json"
 RESULTS_FILE = "results.csv"
 SCRATCH_DIR = ".ikaros-scratch"   # OUT/.ikaros-scratch/: the runs' recordings under --no-recordings
@@ -192,10 +193,12 @@ def _load_spec(path: Path, overrides: dict) -> dict:
         raise GraphError(f"unknown results function '{results}'{did_you_mean(results, known)} (registered in "
                          f"the entry-point group {RESULTS_GROUP}: {', '.join(sorted(known)) or 'none'})",
                          file, line_of(doc, "results"))
+    key_lines = state_key_lines(doc)
+    states = check_state_keys(doc, file, key_lines)
     return {"spec": file, "description": doc.get("description", ""), "graph": str(graph), "ticks": ticks,
             "seeds": seeds, "signals": signals, "figure": doc.get("figure"), "results": results,
             "variants": {n: {**common, **o} for n, o in variants.items()},
-            "lines": {n: {**common_lines, **lines[n]} for n in variants}}
+            "lines": {n: {**common_lines, **lines[n]} for n in variants}, **states, "key_lines": key_lines}
 
 
 def check_variants(spec: dict) -> dict:
@@ -253,10 +256,17 @@ def runs_of(spec: dict) -> list[Run]:
     return [Run(v, s) for v in spec["variants"] for s in spec["seeds"]]
 
 
-def fingerprint(spec: dict, ticks, sources: dict) -> str:
-    """What makes two sweeps the same experiment: graph contents, runs, ticks, signals, results."""
+def fingerprint(spec: dict, ticks, sources: dict, states: dict | None = None) -> str:
+    """What makes two sweeps the same experiment: graph contents, runs, ticks, signals, results,
+    and the learned state the runs keep or start from (``states``: run id -> the content hash of
+    its state file, states.state_hashes)."""
     key = {"sources": sorted(sources.values()), "variants": jsonable(spec["variants"]), "seeds": spec["seeds"],
            "ticks": ticks, "signals": spec["signals"], "results": spec["results"]}
+    if spec.get("save_state"):          # only when set: a sweep without them keeps its fingerprint
+        key["save_state"] = True
+    if spec.get("load_state"):
+        key["load_state"] = jsonable(spec["load_state"])
+        key["states"] = dict(sorted((states or {}).items()))
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
 
 

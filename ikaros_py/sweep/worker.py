@@ -5,6 +5,7 @@ the run's status and result rows; it never raises.
 """
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import time
@@ -14,13 +15,16 @@ from ..errors import GraphError, IkarosError, Stopped
 from ..recording import jsonable, load_recording, lock_is_held
 from .results import results_rows
 from .spec import SCRATCH_DIR, override_where
+from .states import STATE_PREFIX
 
 
 def run_one(job: dict) -> dict:
     """One run (a variant at a seed): returns its status and result rows; never raises.
 
     ``job`` holds plain data only (it travels to another process or machine): graph, overrides,
-    lines, spec, ticks, seed, signals, record (a directory or None), results."""
+    lines, spec, ticks, seed, signals, record (a directory or None), results; load_state ({path,
+    only}: the state to start from, or None), save_state (keep the final state in the recording).
+    A state that fails to load is this run's failure (the loader's message)."""
     from ..graph import load_graph
     from ..runtime import Runtime
     t0 = time.perf_counter()
@@ -39,8 +43,13 @@ def run_one(job: dict) -> dict:
             at = _resume_from_checkpoint(rt, record) if job.get("resume") else None
             if at is not None:               # sweep --resume: an interrupted run from its checkpoint
                 total = ticks if ticks is not None else graph.ticks
-                ticks = None if total is None else total - at
+                # the run began at its recording's start_tick (a loaded state's tick, else 0)
+                ticks = None if total is None else total - (at - _start_tick(record))
                 more["append_at"] = at
+            elif job.get("load_state"):      # the spec's load_state (a checkpoint above already holds it)
+                rt.load_state(job["load_state"]["path"], only=job["load_state"].get("only"))
+            if job.get("save_state"):        # kept in the recording, after the last tick
+                more["final_state"] = STATE_PREFIX
             # overwrite: a run folder is the sweep's, and may hold a user's files beside the recording
             # (overwrite never deletes what the recorder did not make)
             ran = 0 if ticks is not None and ticks <= 0 else \
@@ -88,6 +97,15 @@ def clean_scratch(out: Path) -> None:
         root.rmdir()
     except OSError:
         pass
+
+
+def _start_tick(record) -> int:
+    """The tick a recording began at (meta.json ``start_tick``; 0 if it does not say)."""
+    try:
+        tick = json.loads((Path(record) / "meta.json").read_text(encoding="utf-8")).get("start_tick", 0)
+    except (OSError, ValueError, AttributeError):
+        return 0
+    return tick if isinstance(tick, int) and not isinstance(tick, bool) and tick >= 0 else 0
 
 
 def _resume_from_checkpoint(rt, record) -> int | None:
