@@ -1,8 +1,8 @@
 """Learn, then change the world: what a trained scout carries into a new run.
 
 Scouts of graphs/multi_agent.yaml learn for ``train_ticks`` (ten laps of the guards); their
-trackers' state (``--load-only '*.attentive_tracker'``: the event memory and the working
-memory, nothing of the world) is then carried into a new run with another seed:
+trackers' state (``load_state`` with ``only: ['*.attentive_tracker']``: the event memory and
+the working memory, nothing of the world) is then carried into a new run with another seed:
 
 (a) the same arena: the first-lap error of the trained scouts against a fresh start;
 (b) one opening of the wall moved (``moved_obstacles``): how many laps until the error is
@@ -10,6 +10,13 @@ memory, nothing of the world) is then carried into a new run with another seed:
     ``plateau_margin``), trained against fresh; and what became of the associations whose
     outcome the move took away (their counts only grow: p = successes / trials falls only as
     fast as failed trials pile up on top of the successes of ten laps).
+
+Five sweeps (``ikaros_py.sweep.run_sweep``, results function ``multi_agent``) into OUT:
+``train`` (seeds 0..n-1, ``train_ticks``, each run keeping its final state: ``save_state``),
+``same_trained`` and ``same_fresh`` (``first_lap_ticks``), ``moved_trained`` and ``moved_fresh``
+(``moved_ticks``, the moved obstacles), the test sweeps at seed + ``seed_offset``, the trained
+ones starting from ``OUT/train/relearn/seed{index}``; the test runs keep their final states too
+(what ``_stale`` compares).  The report is made from the sweeps' results.csv and state files.
 
     python -m ikaros_paper.relearn experiments/relearn.yaml -o runs/relearn.md
     python -m ikaros_paper.relearn experiments/relearn.yaml --forget 0.9 --out runs/relearn_f09
@@ -21,21 +28,24 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from .laps import seed_curves
-from .results import multi_agent
 
 SCOUTS = ("scout1", "scout2", "scout3", "scout4")
+TRACKERS = [f"{s}.attentive_tracker" for s in SCOUTS]      # what _stale reads from a state file
 # what the per-lap error needs (ikaros_paper.results.multi_agent)
 RECORDED = ["sim.laps", "*.error.error", "*.visual_filter.certainties", "*.attentive_tracker.certainty"]
 SPECS = {"relearn.yaml"}      # the specs in experiments/ this module reads (not sweep specs)
 KEYS = {"graph": str, "seeds": int, "seed_offset": int, "train_ticks": int, "first_lap_ticks": int,
         "moved_ticks": int, "plateau_margin": float, "moved_obstacles": list}
+VARIANT = "relearn"           # every sweep's one variant: OUT/<sweep>/relearn/seed<k>/
+# (sweep, moved arena, trained): the four test sweeps
+TESTS = (("same_trained", False, True), ("same_fresh", False, False),
+         ("moved_trained", True, True), ("moved_fresh", True, False))
 
 
 def load_spec(path) -> dict:
@@ -52,26 +62,41 @@ def load_spec(path) -> dict:
     for key, kind in KEYS.items():
         ok = isinstance(spec[key], kind) and not isinstance(spec[key], bool) or \
             (kind is float and isinstance(spec[key], int) and not isinstance(spec[key], bool))
-        if not ok or (kind is int and spec[key] < 1 and key != "seed_offset"):
-            raise GraphError(f"'{key}' must be a {'positive ' if kind is int else ''}{kind.__name__}, got "
-                             f"{spec[key]!r}", str(path))
+        if not ok or (kind is int and spec[key] < (0 if key == "seed_offset" else 1)):
+            what = "non-negative " if key == "seed_offset" else "positive " if kind is int else ""
+            raise GraphError(f"'{key}' must be a {what}{kind.__name__}, got {spec[key]!r}", str(path))
     spec["graph"] = str((Path(path).parent / spec["graph"]).resolve())     # as a sweep spec's
+    spec["path"] = str(Path(path).resolve())
     return spec
 
 
-def _graph(spec, moved: bool):
-    from ikaros_py import load_graph
+def _overrides(spec, moved: bool) -> dict:
+    """The graph's overrides (YAML text, as ``--set`` takes them) in the trained or the moved arena."""
     overrides = {"obstacles": json.dumps(spec["moved_obstacles"])} if moved else {}
     if spec.get("forget", 1.0) != 1.0:        # --forget: every scout's tracker, in training and test
         overrides.update({f"{s}.attentive_tracker.forget": str(spec["forget"]) for s in SCOUTS})
-    return load_graph(spec["graph"], overrides=overrides)
+    return overrides
 
 
-def _scout_curve(rt, rec_dir) -> list[float]:
-    """The per-lap error (laps.py, README "The per-lap error") pooled over the four scouts and
-    both guards, as Fig. 8 pools it."""
-    from ikaros_py import load_recording
-    return seed_curves(multi_agent(load_recording(rec_dir)), SCOUTS)[0]
+def sweeps(spec: dict, out: Path) -> dict:
+    """The five sweep specs (dicts built here, checked by run_sweep), by name, in running order."""
+    seeds = list(range(spec["seeds"]))
+
+    def one(description, moved, ticks, seeds, load=None):
+        return {"spec": spec["path"], "description": f"relearn: {description}", "graph": spec["graph"],
+                "ticks": ticks, "seeds": seeds, "signals": RECORDED, "figure": None, "results": "multi_agent",
+                "variants": {VARIANT: _overrides(spec, moved)}, "lines": {VARIANT: {}}, "save_state": True,
+                "load_state": load}
+
+    where = str((out / "train").resolve()).replace("{", "{{").replace("}", "}}")     # braces in OUT: literal
+    trained = {"file": where + "/{variant}/seed{index}", "only": ["*.attentive_tracker"]}
+    test_seeds = [s + spec["seed_offset"] for s in seeds]
+    out_sweeps = {"train": one("the scouts learn", False, spec["train_ticks"], seeds)}
+    for name, moved, is_trained in TESTS:
+        ticks = spec["moved_ticks"] if moved else spec["first_lap_ticks"]
+        what = f"{'trained' if is_trained else 'fresh'} scouts in the {'moved' if moved else 'same'} arena"
+        out_sweeps[name] = one(what, moved, ticks, test_seeds, trained if is_trained else None)
+    return out_sweeps
 
 
 def _memories(rt) -> list[dict]:
@@ -106,43 +131,62 @@ def _stale(before: list[dict], after: list[dict]) -> dict:
             "p_after": float(np.mean(p1)) if p1 else nan}
 
 
-def train(job) -> str:
+def _tables(graph, seed, path) -> list[dict]:
+    """The scouts' association tables in the state file ``path``, read through the kernel: a
+    Runtime of the test graph loading only the scouts' trackers from it."""
     from ikaros_py import Runtime
-    spec, seed, out = job
-    rt = Runtime(_graph(spec, False), seed=seed)
-    rt.run(spec["train_ticks"])
-    path = Path(out) / f"trained_seed{seed}.npz"
-    rt.save_state(path)
-    rt.close()
-    return str(path)
+    rt = Runtime(graph, seed=seed)
+    try:
+        rt.load_state(path, only=TRACKERS)
+        return _memories(rt)
+    finally:
+        rt.close()
 
 
-def test(job) -> dict:
-    from ikaros_py import Runtime
-    spec, seed, out, moved, state, ticks = job
-    rt = Runtime(_graph(spec, moved), seed=seed + spec["seed_offset"])
-    before = None
-    if state:
-        rt.load_state(state, only=["*.attentive_tracker"])
-        before = _memories(rt)
-    rec = Path(out) / f"{'moved' if moved else 'same'}_{'trained' if state else 'fresh'}_seed{seed}"
-    rt.run(ticks, record=rec, signals=RECORDED)
-    result = {"seed": seed, "moved": moved, "trained": bool(state), "per_lap": _scout_curve(rt, rec),
-              "stale": None if before is None else _stale(before, _memories(rt))}
-    rt.close()
-    return result
+def collect(spec: dict, out: Path) -> list[dict]:
+    """The measures of every test run complete in the four test sweeps under ``out`` (their
+    results.csv rows and state files): per test sweep and training seed, its per-lap error
+    (laps.seed_curves over the four scouts and both guards, as Fig. 8 pools them) and, for the
+    trained runs, ``_stale`` between the trained state and the run's final state."""
+    from ikaros_py import GraphError, load_graph
+    from ikaros_py.sweep import is_sweep, load_sweep, newest_state, read_results
+    results = []
+    for name, moved, trained in TESTS:
+        folder = out / name
+        if not (is_sweep(folder) and (folder / "results.csv").is_file()):
+            raise GraphError(f"no relearn sweep '{name}' here (run without --report-only first)", str(folder))
+        curves = seed_curves(read_results(folder), SCOUTS, variant=VARIANT)
+        index = load_sweep(folder).meta
+        graph = load_graph(spec["graph"], overrides=_overrides(spec, moved)) if trained else None
+        for seed in sorted(curves):
+            result = {"seed": seed - spec["seed_offset"], "moved": moved, "trained": trained,
+                      "per_lap": curves[seed], "stale": None}
+            if trained:
+                run_id = f"{VARIANT}/seed{seed}"
+                start = index.get("state_files", {}).get(run_id, {}).get("path")
+                end = newest_state(folder / run_id)
+                if start is None or end is None:
+                    raise GraphError(f"run '{run_id}' has no trained state or no final state", str(folder))
+                result["stale"] = _stale(_tables(graph, seed, start), _tables(graph, seed, end))
+            results.append(result)
+    return results
 
 
-def run(spec: dict, out: Path, workers: int = 2) -> list[dict]:
+def run(spec: dict, out: Path, workers: int = 2, resume: bool = False, progress: bool = True) -> list[str]:
+    """The five sweeps, one after the other; returns one line per run that did not complete (a
+    failed training run stops there: the trained sweeps need every state)."""
+    from ikaros_py.sweep import run_sweep, runs_of
     out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(spec["seeds"]))
-    with ProcessPoolExecutor(workers) as pool:
-        states = dict(zip(seeds, pool.map(train, [(spec, s, str(out)) for s in seeds])))
-        jobs = [(spec, s, str(out), False, states[s], spec["first_lap_ticks"]) for s in seeds]
-        jobs += [(spec, s, str(out), False, None, spec["first_lap_ticks"]) for s in seeds]
-        jobs += [(spec, s, str(out), True, states[s], spec["moved_ticks"]) for s in seeds]
-        jobs += [(spec, s, str(out), True, None, spec["moved_ticks"]) for s in seeds]
-        return list(pool.map(test, jobs))
+    failed = []
+    for name, sweep in sweeps(spec, out).items():
+        if progress:
+            print(f"relearn: sweep {name}: {len(runs_of(sweep))} runs into {out / name}", file=sys.stderr, flush=True)
+        index = run_sweep(sweep, out / name, workers=workers, resume=resume, progress=progress)
+        failed += [f"{name}/{run_id}: {status.get('status')}: {status.get('error', '')}"
+                   for run_id, status in index["runs"].items() if status.get("status") != "complete"]
+        if failed and name == "train":
+            break
+    return failed
 
 
 def _ms(v) -> str:
@@ -222,26 +266,47 @@ def report(spec: dict, results: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("spec")
-    ap.add_argument("--out", default="runs/relearn", help="work directory (states, recordings)")
+    from ikaros_py import GraphError, RunError, Stopped
+    ap = argparse.ArgumentParser(prog="python -m ikaros_paper.relearn", description=__doc__.splitlines()[0])
+    ap.add_argument("spec", help="the experiment's spec, e.g. experiments/relearn.yaml (or its built-in name: relearn)")
+    ap.add_argument("--out", default="runs/relearn",
+                    help="directory of the five sweeps (OUT/<sweep>/: recordings with their states, sweep.json, "
+                         "results.csv)")
     ap.add_argument("-o", "--output", help="markdown file (default: stdout)")
     ap.add_argument("--workers", type=int, default=2, help="processes running the seeds")
     ap.add_argument("--forget", type=float, default=1.0,
                     help="every scout's AttentiveTracker forget (per resolved trial; 1: none, the default)")
-    ap.add_argument("--report-only", action="store_true", help="only remake the report from OUT/results.json")
+    ap.add_argument("--report-only", action="store_true",
+                    help="only remake the report from the sweeps in OUT (their results.csv and states)")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs the sweeps in OUT completed (the same spec); run only the rest")
     args = ap.parse_args(argv)
-    spec = load_spec(args.spec)
     if not 0.0 < args.forget <= 1.0:
         sys.stderr.write(f"--forget: must be in (0, 1], got {args.forget}\n")
         return 2
-    spec["forget"] = args.forget
-    if args.report_only:
-        results = json.loads((Path(args.out) / "results.json").read_text())
-    else:
-        results = run(spec, Path(args.out), args.workers)
-        (Path(args.out) / "results.json").write_text(json.dumps(results, indent=1))
-    text = report(spec, results)
+    if args.workers < 1:
+        sys.stderr.write(f"--workers: must be at least 1, got {args.workers}\n")
+        return 2
+    out = Path(args.out)
+    try:
+        spec = load_spec(args.spec)
+        spec["forget"] = args.forget
+        if not args.report_only:
+            failed = run(spec, out, args.workers, resume=args.resume)
+            if failed:
+                print(f"{len(failed)} run(s) did not complete (the others are kept in {out}; --resume reuses "
+                      "them):\n  " + "\n  ".join(failed), file=sys.stderr)
+                return 1
+        text = report(spec, collect(spec, out))
+    except GraphError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    except RunError as exc:
+        print(f"relearn: {exc}", file=sys.stderr)
+        return 1
+    except Stopped as exc:
+        print(f"relearn: {exc} (what finished is in {out}; --resume goes on)", file=sys.stderr)
+        return exc.exit_code
     if args.output:
         Path(args.output).write_text(text + "\n")
     else:

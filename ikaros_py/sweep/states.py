@@ -14,7 +14,8 @@ file's directory.  It names a state file (.npz) or a recording directory: then i
 starts (``state_files``); a file that fails to load is that run's failure.
 
 ``check_state_keys`` checks the two keys (a spec file's lines, or a spec dict built in code);
-``state_files`` finds each run's file; ``state_hashes`` the files' contents for the fingerprint.
+``state_files`` finds each run's file (``newest_state``: the one a recording directory stands for);
+``state_hashes`` the files' contents for the fingerprint.
 """
 from __future__ import annotations
 
@@ -101,10 +102,10 @@ def _fill(template: str, spec: dict, run) -> Path:
     return path if path.is_absolute() else Path(spec["spec"]).parent / path
 
 
-def _in_directory(folder: Path) -> Path | None:
-    """A recording directory's newest ``state-*.npz``, else its newest checkpoint."""
+def newest_state(folder) -> Path | None:
+    """A recording directory's newest ``state-*.npz``, else its newest checkpoint (None: neither)."""
     from ..runtime import checkpoints
-    states = []
+    folder, states = Path(folder), []
     for p in folder.glob(f"{STATE_PREFIX}-*.npz"):
         tick = p.stem.partition("-")[2]
         if tick.isdigit() and p.is_file():
@@ -124,7 +125,7 @@ def state_files(spec: dict, lines: dict | None = None) -> dict:
     files, missing = {}, []
     for run in runs_of(spec):
         path = _fill(load["file"], spec, run)
-        found = _in_directory(path) if path.is_dir() else path.resolve() if path.is_file() else None
+        found = newest_state(path) if path.is_dir() else path.resolve() if path.is_file() else None
         if found is None:
             missing.append((run, path))
         else:

@@ -1,5 +1,6 @@
 """The measures of the 'learn, then change the world' experiment (experiments/paper/relearn.py)."""
 import numpy as np
+import pytest
 
 from ikaros_paper.relearn import _laps_to_plateau, _stale
 
@@ -43,3 +44,64 @@ def test_the_spec_is_found_by_its_built_in_name():
     from ikaros_paper.relearn import load_spec
     spec = load_spec("relearn")
     assert spec["graph"] == str((names("graphs")["multi_agent"]).resolve()) and spec["seeds"] == 10
+
+
+def _tiny_spec(tmp_path):
+    """relearn.yaml cut to one seed and a few laps (5 laps in the moved arena: a plateau lap)."""
+    import yaml
+    from ikaros_py.builtins import names
+    shipped = yaml.safe_load((names("experiments")["relearn"]).read_text())
+    shipped.update(graph=str(names("graphs")["multi_agent"].resolve()), seeds=1, train_ticks=500,
+                   first_lap_ticks=500, moved_ticks=2400)
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(shipped))
+    return path
+
+
+@pytest.mark.filterwarnings("ignore:Mean of empty slice:RuntimeWarning",
+                            "ignore:Degrees of freedom:RuntimeWarning")   # one seed: no sd, no plateau reached
+def test_relearn_runs_on_sweeps_and_a_trained_run_is_the_run_made_by_hand(tmp_path, capsys):
+    """The five sweeps into OUT; the trained test run continues from the training sweep's final
+    state (its curve and stale counts are those of the same run made by hand); --report-only
+    remakes the same report from the sweeps."""
+    import json
+
+    from ikaros_py import Runtime, load_graph, load_recording
+    from ikaros_paper.laps import seed_curves
+    from ikaros_paper.relearn import RECORDED, SCOUTS, TRACKERS, _memories, _overrides, collect, main
+    from ikaros_paper.relearn import load_spec as load_relearn_spec
+    from ikaros_paper.results import multi_agent
+    spec_file, out = _tiny_spec(tmp_path), tmp_path / "out"
+    assert main([str(spec_file), "--out", str(out), "-o", str(tmp_path / "r.md"), "--workers", "1"]) == 0
+    for name in ("train", "same_trained", "same_fresh", "moved_trained", "moved_fresh"):
+        index = json.loads((out / name / "sweep.json").read_text())
+        assert [r["status"] for r in index["runs"].values()] == ["complete"], name
+    trained_state = out / "train" / "relearn" / "seed0" / "state-000000500.npz"
+    index = json.loads((out / "moved_trained" / "sweep.json").read_text())
+    assert index["state_files"] == {"relearn/seed100": {"path": str(trained_state.resolve()),
+                                                        "sha256": index["state_files"]["relearn/seed100"]["sha256"]}}
+    spec = load_relearn_spec(spec_file)
+    spec["forget"] = 1.0
+    graph = load_graph(spec["graph"], overrides=_overrides(spec, True))
+    rt = Runtime(graph, seed=100)                       # the moved, trained run by hand
+    rt.load_state(trained_state, only=TRACKERS)
+    before = _memories(rt)
+    rt.run(2400, record=tmp_path / "by_hand", signals=RECORDED)
+    after = _memories(rt)
+    rt.close()
+    curve = seed_curves(multi_agent(load_recording(tmp_path / "by_hand")), SCOUTS)[0]
+    got = [r for r in collect(spec, out) if r["moved"] and r["trained"]]
+    assert len(got) == 1 and got[0]["seed"] == 0 and len(curve) == 5
+    assert got[0]["per_lap"] == curve and got[0]["stale"] == _stale(before, after)
+    fresh = [r for r in collect(spec, out) if r["moved"] and not r["trained"]][0]
+    assert fresh["per_lap"] != curve and fresh["stale"] is None        # the state made a difference
+    capsys.readouterr()
+    assert main([str(spec_file), "--out", str(out), "--report-only"]) == 0
+    assert capsys.readouterr().out == (tmp_path / "r.md").read_text()
+
+
+def test_report_only_without_the_sweeps_is_one_line_exit_2(tmp_path, capsys):
+    from ikaros_paper.relearn import main
+    assert main(["relearn", "--out", str(tmp_path / "none"), "--report-only"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no relearn sweep" in err
