@@ -68,7 +68,7 @@ from .spec import (_RESERVED, MAX_VARIANT_NAME, RESULTS_FILE, SCRATCH_DIR, SPEC_
                    _label, _line_of_error, _load_spec, _overrides, _seeds, _set_spec_keys,
                    _short, check_variant_name, check_variants, fingerprint, load_spec,
                    override_where, runs_of)
-from .states import (PLACEHOLDERS, STATE_PREFIX, check_state_keys, newest_state, state_files, state_hashes,
+from .states import (PLACEHOLDERS, STATE_PREFIX, check_state_keys, located, newest_state, state_files, state_hashes,
                      state_key_lines)
 from .table import ID_COLUMNS, ResultsTable, _cell
 from .worker import _resume_from_checkpoint, _scratch_dir, clean_scratch, run_one

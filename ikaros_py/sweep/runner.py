@@ -22,7 +22,7 @@ from .pools import check_pool, make_pool
 from .readback import _read_index
 from .results import results_rows
 from .spec import RESULTS_FILE, SCRATCH_DIR, SWEEP_FILE, Run, check_variants, fingerprint, runs_of
-from .states import check_state_keys, state_files, state_hashes
+from .states import check_state_keys, located, state_files, state_hashes
 from .table import ResultsTable
 from .worker import clean_scratch
 
@@ -102,8 +102,8 @@ def _check_states(spec, record) -> dict:
     lines = spec.get("key_lines", {})
     spec.update(check_state_keys(spec, spec["spec"], lines))
     if spec["save_state"] and not record:
-        raise GraphError("save_state: each run keeps its final state in its recording; with --no-recordings "
-                         "it would have nowhere to stay", spec["spec"], lines.get("save_state"))
+        raise located("save_state: each run keeps its final state in its recording; with --no-recordings "
+                      "it would have nowhere to stay", spec["spec"], lines, "save_state")
     return state_files(spec, lines)
 
 

@@ -47,12 +47,21 @@ def state_key_lines(doc) -> dict:
     return lines
 
 
+def located(message, file, lines: dict, key: str) -> GraphError:
+    """An error at the line ``key`` (or the key above it) was written at; a key given by
+    ``sweep --set`` (a negative line, once the spec is loaded) is named as ``--set KEY``."""
+    line = lines.get(key, lines.get(key.partition(".")[0]))
+    if line is not None and line < 0:
+        return GraphError(message, f"--set {key.partition('.')[0]}")
+    return GraphError(message, file, line)
+
+
 def check_state_keys(spec: dict, file, lines: dict | None = None) -> dict:
     """``save_state`` (bool) and ``load_state`` ({file, only} or None) of ``spec``, checked;
     returns them normalised.  ``lines``: where each was written (state_key_lines)."""
     lines = lines or {}
 
-    def bad(message, key):
+    def bad(message, key):          # a negative line (a --set key): load_spec names the override
         return GraphError(message, file, lines.get(key, lines.get(key.partition(".")[0])))
 
     save = spec.get("save_state")
@@ -134,8 +143,7 @@ def state_files(spec: dict, lines: dict | None = None) -> dict:
         run, path = missing[0]
         what = "holds no state-*.npz and no checkpoint" if path.is_dir() else "does not exist"
         more = f" (and {len(missing) - 1} more runs' states)" if len(missing) > 1 else ""
-        raise GraphError(f"load_state: run '{run.id}': {path} {what}{more}", spec["spec"],
-                         lines.get("load_state.file", lines.get("load_state")))
+        raise located(f"load_state: run '{run.id}': {path} {what}{more}", spec["spec"], lines, "load_state.file")
     return files
 
 

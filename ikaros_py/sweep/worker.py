@@ -44,8 +44,9 @@ def run_one(job: dict) -> dict:
             if at is not None:               # sweep --resume: an interrupted run from its checkpoint
                 total = ticks if ticks is not None else graph.ticks
                 # the run began at its recording's start_tick (a loaded state's tick, else 0)
-                ticks = None if total is None else total - (at - _start_tick(record))
-                more["append_at"] = at
+                done = at - _start_tick(record)
+                ticks = None if total is None else total - done
+                more["append_at"] = done         # rows of the recording kept
             elif job.get("load_state"):      # the spec's load_state (a checkpoint above already holds it)
                 rt.load_state(job["load_state"]["path"], only=job["load_state"].get("only"))
             if job.get("save_state"):        # kept in the recording, after the last tick

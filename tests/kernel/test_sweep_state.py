@@ -143,6 +143,13 @@ def test_save_state_without_recordings_is_refused(write, graph, tmp_path, capsys
     assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "-q", "--no-recordings"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"{spec}:3:" in err and "--no-recordings" in err
+    plain = write("p.yaml", "graph: g.yaml\nvariants: {a: {}}\n")       # the key given by --set: named so
+    assert main(["sweep", str(plain), "--out", str(tmp_path / "out"), "-q", "--no-recordings",
+                 "--set", "save_state=true"]) == 2
+    assert capsys.readouterr().err.startswith("--set save_state: save_state: ")
+    assert main(["sweep", str(plain), "--out", str(tmp_path / "out"), "-q", "--set", "load_state={file: x.npz}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--set load_state: ") and str(tmp_path / "x.npz") in err
 
 
 def test_a_spec_dict_built_in_code_is_checked_too(graph, tmp_path):
@@ -172,3 +179,26 @@ def test_resuming_with_a_changed_state_file_is_refused_as_another_spec(write, gr
     changed = dict(spec, load_state={"file": "train/a/seed{seed}", "only": ["acc"]})
     with pytest.raises(GraphError, match="different spec .*changed: load_state"):
         run_sweep(changed, tmp_path / "out", workers=1, resume=True)
+
+
+def test_resume_of_a_run_that_started_from_a_state_continues_from_its_checkpoint(write, graph, tmp_path):
+    run_sweep(load_spec(write("t.yaml", "graph: g.yaml\nticks: 7\nvariants: {a: {}}\nsave_state: true\n")),
+              tmp_path / "train", workers=1)
+    spec = load_spec(write("s.yaml", "graph: g.yaml\nticks: 20\nvariants: {a: {}}\nsave_state: true\n"
+                                     "load_state: {file: train/a/seed0}\n"))
+    out, run = tmp_path / "out", tmp_path / "out" / "a" / "seed0"
+    run_sweep(spec, out, workers=1, checkpoint_every=5)        # ticks 8..27: checkpoints at 25 and 20 kept
+    whole = _values(load_recording(run))
+    assert load_recording(run).meta["start_tick"] == 7 and (run / "state-000000027.npz").is_file()
+    index = json.loads((out / "sweep.json").read_text())       # interrupted after the checkpoint at 25
+    index["runs"]["a/seed0"] = {"status": "stopped"}
+    (out / "sweep.json").write_text(json.dumps(index))
+    meta = json.loads((run / "meta.json").read_text())
+    meta.update(status="running", ticks_recorded=19)
+    (run / "meta.json").write_text(json.dumps(meta))
+    (run / "state-000000027.npz").unlink()
+    again = run_sweep(spec, out, workers=1, resume=True, checkpoint_every=5)
+    assert again["runs"]["a/seed0"]["status"] == "complete", again["runs"]
+    rec = load_recording(run)
+    assert rec.meta["resumed"][0]["tick"] == 25 and rec.ticks == 20 and (run / "state-000000027.npz").is_file()
+    assert {k: v.tobytes() for k, v in _values(rec).items()} == {k: v.tobytes() for k, v in whole.items()}
