@@ -155,8 +155,11 @@ def collect(spec: dict, out: Path) -> list[dict]:
         folder = out / name
         if not (is_sweep(folder) and (folder / "results.csv").is_file()):
             raise GraphError(f"no relearn sweep '{name}' here (run without --report-only first)", str(folder))
-        curves = seed_curves(read_results(folder), SCOUTS, variant=VARIANT)
         index = load_sweep(folder).meta
+        if index.get("variants", {}).get(VARIANT) != _overrides(spec, moved):      # e.g. another --forget
+            raise GraphError(f"the sweep '{name}' here ran with the overrides {index.get('variants')}, not "
+                             f"{ {VARIANT: _overrides(spec, moved)} } (another --forget?)", str(folder / "sweep.json"))
+        curves = seed_curves(read_results(folder), SCOUTS, variant=VARIANT)
         graph = load_graph(spec["graph"], overrides=_overrides(spec, moved)) if trained else None
         for seed in sorted(curves):
             result = {"seed": seed - spec["seed_offset"], "moved": moved, "trained": trained,

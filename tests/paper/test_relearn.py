@@ -98,6 +98,8 @@ def test_relearn_runs_on_sweeps_and_a_trained_run_is_the_run_made_by_hand(tmp_pa
     capsys.readouterr()
     assert main([str(spec_file), "--out", str(out), "--report-only"]) == 0
     assert capsys.readouterr().out == (tmp_path / "r.md").read_text()
+    assert main([str(spec_file), "--out", str(out), "--report-only", "--forget", "0.9"]) == 2   # not what ran
+    assert "another --forget" in capsys.readouterr().err
 
 
 def test_report_only_without_the_sweeps_is_one_line_exit_2(tmp_path, capsys):
