@@ -20,7 +20,8 @@ rules: [project, paper]
 conditions: [default, fov30, fov60, fov120, fov180, fov360, openings_narrow_0.10m, openings_medium_0.20m,
              openings_wide_0.35m, car_color, car_motion, car_two_tunnels, car_uturn,
              # robustness: conditions no other project file uses (claims.py's ROBUST): the guards'
-             # speed, the tick duration, the openings' places, the scouts' places, the guards' phase,
+             # speed, the tick duration, the openings' places and width, the scouts' places, the guards' phase,
              # three guards -- each against issue 22's thresholds (table at the end of claims.md)
-             robust_speed_0.12, robust_tick_0.05, robust_openings_shifted, robust_scouts_moved,
+             robust_speed_0.12, robust_tick_0.05, robust_openings_shifted, robust_openings_0.28m,
+             robust_scouts_moved,
              robust_phase_0.3, robust_three_guards]
