@@ -71,7 +71,7 @@ import math
 
 import numpy as np
 
-from ikaros_py import GraphError, Parameter, State, Transient
+from ikaros_py import GraphError, Parameter, State
 from ikaros_py.flat import flat_view
 
 from ..rules import paper, rules_parameter
@@ -166,7 +166,6 @@ class AttentiveTracker(TargetTracker):
     _counted = State(doc="(n, capacity) a failed trial of this disappearance was counted for the association")
     _asked = State(doc="(n,) the association whose place `watch` asked about at the last tick (-1: none)")
     _due = State(doc="per target: (due tick, association) of its pending associations, soonest first")
-    _expired, _siblings, _protect, _window = (Transient(doc="scratch") for _ in range(4))
 
     def parameters_changed(self, names):
         if "matching_radius" in names:        # the memory keeps its own copy
@@ -181,9 +180,6 @@ class AttentiveTracker(TargetTracker):
         self._wm_active = np.zeros(n, bool)      # … while a disappearance waits for its reappearance
         self._pending = np.zeros((n, cap), bool)  # associations on trial for each hidden target
         self._chosen = np.full(n, -1, np.int64)  # association predicting each hidden target
-        self._expired = np.zeros(cap, bool)
-        self._siblings = np.zeros(cap, bool)
-        self._protect = np.zeros(cap, bool)
         self._per_target = self.generalize == "per_target"
         self._soonest = self.anticipate == "soonest"
         self._c0 = np.ones(n)                    # certainty at the last visible tick
@@ -191,7 +187,6 @@ class AttentiveTracker(TargetTracker):
         # dt x time_tolerance; inf with none pending): until then _expire has nothing to do.
         # Pending rows and dt change only at events and expiries, which recompute it.
         self._next_expiry = [math.inf] * n
-        self._window = np.zeros(cap)
         # censored trials: only with an `observable` answer to ask (else every place counts as observable)
         self._censor = not self.count_unobserved and self.is_connected("observable")
         if self.is_connected("observable") and self.observable.shape != (n,):
@@ -213,8 +208,8 @@ class AttentiveTracker(TargetTracker):
 
     def _update_expiry(self, i) -> None:
         with np.errstate(invalid="ignore"):       # 0 x inf in unused entries (rules: paper's .inf)
-            np.multiply(self.memory.dt, self.time_tolerance, out=self._window)   # as EventMemory.expired
-        self._next_expiry[i] = float(np.min(self._window, where=self._pending[i], initial=np.inf))
+            window = self.memory.dt * self.time_tolerance               # as EventMemory.expired
+        self._next_expiry[i] = float(np.min(window, where=self._pending[i], initial=np.inf))
         if self._censor:                          # the ticks at which each pending outcome is due
             dt = self.memory.dt
             self._due[i] = sorted((math.ceil(dt[k]), int(k)) for k in np.flatnonzero(self._pending[i]))
@@ -229,7 +224,7 @@ class AttentiveTracker(TargetTracker):
         self._wm[i] = x, y
         self._wm_active[i] = True
         row = self._pending[i]
-        self.memory.near_disappear(x, y, i if self._per_target else -1, out=row)
+        row[...] = self.memory.near_disappear(x, y, i if self._per_target else -1)
         self._observed[i] = False                 # a new trial for each of them
         self._counted[i] = False
         self._chosen[i] = self._choose(row, self.targets.T[i])
@@ -272,18 +267,18 @@ class AttentiveTracker(TargetTracker):
         # A new outcome. Its trials = the disappearances already seen at this place
         # (the most-tried association there, this one included): none of them led
         # here, or it would have matched. So p = 1/trials, not 1, at a fork.
-        mem.near_disappear(x, y, owner, out=self._siblings)
+        siblings = mem.near_disappear(x, y, owner)
         if not self.inherit_trials:
             trials = 1
         elif self._censor:                        # this disappearance, where a sibling did not count it
-            trials = np.max(mem.trials + ~self._counted[i], where=self._siblings, initial=1)
+            trials = np.max(mem.trials + ~self._counted[i], where=siblings, initial=1)
         else:
-            trials = np.max(mem.trials, where=self._siblings, initial=1)
-        np.any(self._pending, axis=0, out=self._protect)   # in use by other hidden targets
+            trials = np.max(mem.trials, where=siblings, initial=1)
+        protect = np.any(self._pending, axis=0)          # in use by other hidden targets
         for j in self._chosen:
             if j >= 0:
-                self._protect[j] = True
-        k, evicted = mem.add(x, y, x2, y2, dt, i, trials, self._protect)
+                protect[j] = True
+        k, evicted = mem.add(x, y, x2, y2, dt, i, trials, protect)
         if evicted:                               # a reused slot must not carry another target's state
             self._pending[:, k] = False
             self._observed[:, k] = False
@@ -296,7 +291,7 @@ class AttentiveTracker(TargetTracker):
         if not row.any():
             self._next_expiry[i] = math.inf
             return
-        ex = self.memory.expired(T, self.time_tolerance, row, out=self._expired)
+        ex = self.memory.expired(T, self.time_tolerance, row)
         if ex.any():
             if self._censor:                      # unobserved: no count
                 failed = ex & self._observed[i]
@@ -304,7 +299,7 @@ class AttentiveTracker(TargetTracker):
                 self._counted[i] |= failed
             else:
                 self.memory.fail(ex)
-            np.logical_xor(row, ex, out=row)
+            row ^= ex                             # ex is within row: those are over
             k = self._chosen[i]
             if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
                 self._chosen[i] = self._choose(row, T)

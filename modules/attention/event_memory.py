@@ -87,18 +87,13 @@ class EventMemory:
         """Entries in use, only ``owner``'s when it is ≥ 0."""
         return self.used & (self.owner == owner) if owner >= 0 else self.used
 
-    def near_disappear(self, x: float, y: float, owner: int = -1, out=None) -> np.ndarray:
+    def near_disappear(self, x: float, y: float, owner: int = -1) -> np.ndarray:
         """Mask of the entries whose disappear place is within the radius of (x, y).
 
         ``owner`` ≥ 0 keeps only that target's entries (per-target learning);
-        −1 uses every entry.  ``out``: a bool array of length ``capacity`` to write
-        the mask into (returned); without it a new array.
+        −1 uses every entry.  (Called at events only, ~100 times a run: plain expressions.)
         """
-        mask = (self._dist2(self.x, self.y, x, y) <= self._r2) & self._mine(owner)
-        if out is None:
-            return mask
-        out[...] = mask
-        return out
+        return (self._dist2(self.x, self.y, x, y) <= self._r2) & self._mine(owner)
 
     def find(self, x, y, x2, y2, dt, tolerance: float, owner: int = -1) -> int:
         """The entry that the event (x, y) → (x2, y2) after dt ticks matches, or −1.
@@ -148,15 +143,10 @@ class EventMemory:
         key = np.where(cand, key, np.inf)
         return self.best(key == key.min())
 
-    def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray, out=None) -> np.ndarray:
-        """Mask of ``pending`` entries whose time window (dt × tolerance) is over (written
-        into ``out`` when given)."""
+    def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray) -> np.ndarray:
+        """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
         with np.errstate(invalid="ignore"):                 # 0 x inf in unused entries (no window)
-            mask = (self.dt * tolerance < hidden_ticks) & pending
-        if out is None:
-            return mask
-        out[...] = mask
-        return out
+            return (self.dt * tolerance < hidden_ticks) & pending
 
     # -- learning --------------------------------------------------------------------
     def learn(self, k: int, x, y, x2, y2, dt) -> None:
