@@ -47,7 +47,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from ikaros_py import Input, Module, Output, Parameter, State, Transient
+from ikaros_py import Input, Module, Output, Parameter, State
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
@@ -276,7 +276,6 @@ class EpistemicAction(Module):
     _prev = State(doc="(n, 2) the predictions of the previous tick")
     _left = State(doc="the target left for a due reappearance (a LeftTarget)")
     _home = State(doc="the middle of the exploring sweep, rad")
-    _wanted, _b, _b2, _key, _c = (Transient(doc="scratch") for _ in range(5))
 
     def init(self):
         N, cols = self.poses.shape
@@ -298,11 +297,6 @@ class EpistemicAction(Module):
         self._self = self.poses[self.self_index]     # a view: follows the input
         self._vis = np.zeros(n, bool)
         self._hidden = np.zeros(n, bool)
-        self._wanted = np.zeros(n, bool)
-        self._b = np.zeros(n, bool)
-        self._b2 = np.zeros(n, bool)
-        self._key = np.zeros(n)
-        self._c = np.zeros(n)
         self._lost_place = np.full(2, np.nan)        # the focus at the last visible tick
         self._since_visible = math.inf               # ticks since a target was last visible
         self._explore_start = 0.0                    # direction when exploring began
@@ -371,14 +365,8 @@ class EpistemicAction(Module):
         if back is not None:
             return back, -1
         # the tracked target is the visible one at the attention point; another visible one?
-        np.subtract(self.prediction[:, 0], self.attention[0], out=self._c)
-        np.multiply(self._c, self._c, out=self._c)
-        np.subtract(self.prediction[:, 1], self.attention[1], out=self._key)
-        np.multiply(self._key, self._key, out=self._key)
-        np.add(self._c, self._key, out=self._c)
-        np.copyto(self._c, -1.0, where=self._hidden)
-        if np.count_nonzero(self._vis) > 1:
-            return self.prediction[int(np.argmax(self._c))], -1   # the visible one farthest from the focus
+        if sum(self._f_vis) > 1:                   # the visible one farthest from the focus
+            return self.prediction[_farthest(self.flat.prediction, self.flat.attention, self._f_hidden)], -1
         return (self.prediction[k] if k >= 0 else None), -1
 
     def _lean(self) -> None:
@@ -461,26 +449,24 @@ class EpistemicAction(Module):
         return self.linger_unassociated and k >= 0 and self.time_to_appearance[k] >= 0.0
 
     def _anticipated(self) -> int:
-        """Index of the hidden target to anticipate, or -1."""
-        tta, cert = self.time_to_appearance, self.certainty_in
-        cand, b, b2 = self._wanted, self._b, self._b2
-        np.greater_equal(tta, 0.0, out=cand)              # has an expectation (NaN: none)
-        np.logical_and(cand, self._hidden, out=cand)
-        np.less_equal(tta, self.lead, out=b)               # due soon ...
-        np.greater_equal(cert, self.certainty_threshold, out=b2)   # ... or certain enough
-        np.logical_or(b, b2, out=b)
-        np.logical_and(cand, b, out=cand)
-        if not cand.any():
+        """Index of the hidden target to anticipate, or -1: among the hidden targets with an
+        expectation that is due within `lead` or certain enough, the soonest; ties: the most
+        certain (NaN certainty as -1), then the first."""
+        tta, cert, hidden = self.flat.time_to_appearance, self.flat.certainty_in, self._f_hidden
+        lead, threshold = self.lead, self.certainty_threshold
+        # NaN compares False: no expectation, or not certain
+        cand = [i for i in range(self._n) if tta[i] >= 0.0 and hidden[i] and (tta[i] <= lead or cert[i] >= threshold)]
+        if not cand:
             return -1
-        key = self._key                                    # soonest ...
-        key.fill(np.inf)
-        np.copyto(key, tta, where=cand)
-        np.equal(key, key.min(), out=b)
-        c = self._c                                        # ... ties: the most certain
-        c.fill(-np.inf)
-        np.copyto(c, cert, where=b)
-        np.nan_to_num(c, copy=False, nan=-1.0)
-        return int(np.argmax(c))
+        soonest = min(tta[i] for i in cand)
+        best, best_c = -1, -math.inf
+        for i in cand:
+            if tta[i] == soonest:
+                c = cert[i]
+                c = -1.0 if c != c else c
+                if c > best_c or best < 0:
+                    best, best_c = i, c
+        return best
 
     def _start_direction(self) -> float:
         if self.head is not None and self.tick_index > 0:
@@ -565,3 +551,21 @@ class EpistemicAction(Module):
         self._searching = False
         self._look_at(float(point[0]), float(point[1]))
         self.mode[0] = mode
+
+
+def _farthest(prediction, attention, hidden) -> int:
+    """The row of ``prediction`` (flat (n, 2)) farthest from ``attention`` (flat (2,)), hidden
+    rows counted at -1 (as numpy's argmax: the first largest; a NaN distance wins)."""
+    ax, ay = attention[0], attention[1]
+    best, best_d = 0, -math.inf
+    for i in range(len(hidden)):
+        if hidden[i]:
+            d = -1.0
+        else:
+            dx, dy = prediction[2 * i] - ax, prediction[2 * i + 1] - ay
+            d = dx * dx + dy * dy
+            if d != d:
+                return i
+        if d > best_d:
+            best, best_d = i, d
+    return best
