@@ -717,7 +717,8 @@ def markdown(claims: list[Claim], spec: dict, results: dict, paper: list[Claim] 
     asserted = [c for c in claims if c.holds is not None]
     lines = [f"# {spec.get('description', 'Claims across seeds')[:1].upper()}{spec.get('description', '')[1:]}", "",
              f"Made by `python -m ikaros_paper.claims {spec['path']}`: {spec['seeds']} seeds per condition, "
-             f"{spec['ticks']} ticks per multi-agent run, {spec['car_ticks']} per car run "
+             f"{spec['ticks']} ticks per multi-agent run (a condition with another tick_duration runs as many "
+             f"laps: ticks × {GRAPH_TICK} s / its tick), {spec['car_ticks']} per car run "
              f"({runs} runs, through `ikaros_py.sweep`). Mean ± sd over seeds. "
              + ("Robots' bodies block sight (the graphs as shipped)." if spec.get("visibility", "bodies") == "bodies"
                 else "Robots are points to each other's sight (the paper's rule, `visibility: points`).")
