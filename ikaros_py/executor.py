@@ -43,6 +43,7 @@ import numpy as np
 
 from .build import BuiltGraph
 from .errors import RunError, describe_exception, is_foreign_failure
+from .flat import flat_view
 
 __all__ = ["SerialExecutor"]
 
@@ -66,6 +67,9 @@ class SerialExecutor:
             if line.ring is not None:
                 rings.append([line.source, line.ring, [(buf, d - 1) for buf, d in line.targets if d >= 2], 0])
         self._direct, self._rings = direct, rings
+        self._direct_views, self._direct_arrays = byte_copies(direct)
+        # per ring: its rows' views, the source's, and (buffer view, age) -- all or nothing per ring
+        self._ring_views = [_ring_views(entry) for entry in rings]
         self._rebind_checked = False
         self._checked_at = 0                   # clock tick of the last rebinding check
         self.failed: RunError | None = None    # why the last tick was cut short (then step refuses)
@@ -132,14 +136,22 @@ class SerialExecutor:
 
     def _copy_delayed(self):
         copyto = np.copyto
-        for dst, src in self._direct:
+        for dst, src in self._direct_views:
+            dst[:] = src
+        for dst, src in self._direct_arrays:
             copyto(dst, src)
-        for entry in self._rings:
+        for entry, views in zip(self._rings, self._ring_views):
             source, ring, aged, pos = entry
             n = ring.shape[0]
-            for dst, age in aged:
-                copyto(dst, ring[(pos - age) % n, ...])
-            copyto(ring[pos, ...], source)
+            if views is not None:
+                rows, src, aged_views = views
+                for dst, age in aged_views:
+                    dst[:] = rows[(pos - age) % n]
+                rows[pos][:] = src
+            else:
+                for dst, age in aged:
+                    copyto(dst, ring[(pos - age) % n, ...])
+                copyto(ring[pos, ...], source)
             entry[3] = (pos + 1) % n
 
     # -- state (ikaros_py/state.py) ------------------------------------------------------
@@ -200,15 +212,57 @@ class _Gather:
     for index patterns no view expresses."""
 
     def __init__(self, pairs):
-        self.pairs = [p for p in pairs if isinstance(p, tuple)]
+        self.views, self.pairs = byte_copies([p for p in pairs if isinstance(p, tuple)])
         self.calls = [p for p in pairs if not isinstance(p, tuple)]
 
     def tick(self):
+        for dst, src in self.views:
+            dst[:] = src
         copyto = np.copyto
         for dst, src in self.pairs:
             copyto(dst, src)
         for call in self.calls:
             call()
+
+
+def _view(array):
+    """A flat memoryview of ``array`` for a byte copy, or None (a dtype or layout it cannot take)."""
+    if array.ndim == 0 or not array.flags.c_contiguous:
+        return None
+    try:
+        return flat_view(array)
+    except ValueError:
+        return None
+
+
+def byte_copies(pairs) -> tuple[list, list]:
+    """``(dst, src)`` array pairs split into (memoryview pairs, array pairs).  Where both arrays
+    have one dtype and are C-contiguous, ``dst_view[:] = src_view`` copies the same bytes as
+    ``np.copyto`` at a fraction of its cost on small arrays (~50 against ~350 ns: the
+    connections between small modules are copied every tick); any other pair (a cast, strides)
+    keeps ``np.copyto``."""
+    views, arrays = [], []
+    for dst, src in pairs:
+        dv = _view(dst) if dst.dtype == src.dtype and dst.shape == src.shape else None
+        sv = _view(src) if dv is not None else None
+        if dv is not None and sv is not None and not dv.readonly:
+            views.append((dv, sv))
+        else:
+            arrays.append((dst, src))
+    return views, arrays
+
+
+def _ring_views(entry):
+    """(row views, source view, [(buffer view, age)]) of a ring of past values, or None when
+    any of them cannot be a byte copy (then the ring is copied with np.copyto)."""
+    source, ring, aged, _ = entry
+    rows = [_view(ring[k, ...]) for k in range(ring.shape[0])]
+    src = _view(source) if ring.dtype == source.dtype and ring.shape[1:] == source.shape else None
+    bufs = [(_view(buf) if buf.dtype == ring.dtype and buf.shape == ring.shape[1:] else None, age)
+            for buf, age in aged]
+    if src is None or any(r is None for r in rows) or any(b is None or b.readonly for b, _ in bufs):
+        return None
+    return rows, src, bufs
 
 
 def _module_in_traceback(tb, modules):

@@ -111,3 +111,23 @@ def test_the_build_steps_run_in_their_documented_order(monkeypatch):
     rt = Runtime(load_graph(Path(__file__).parents[2] / "graphs" / "demo.yaml"))
     rt.close()
     assert called == steps
+
+
+def test_connections_are_copied_as_bytes_where_the_dtypes_match_and_cast_where_not():
+    """byte_copies: same dtype and C-contiguous -> memoryview pairs (a byte copy, cheaper than
+    np.copyto on small arrays); a cast or a strided view keeps np.copyto; both copy what copyto does."""
+    import numpy as np
+
+    from ikaros_py.executor import byte_copies
+    f_src, f_dst = np.array([1.5, np.nan, -0.0]), np.zeros(3)
+    b_src, b_dst = np.array([True, False]), np.zeros(2, bool)
+    i_src, i_dst = np.arange(3), np.zeros(3)                      # int -> float: a cast
+    s_src, s_dst = np.arange(6.0).reshape(2, 3)[:, 1], np.zeros(2)  # strided source
+    views, arrays = byte_copies([(f_dst, f_src), (b_dst, b_src), (i_dst, i_src), (s_dst, s_src)])
+    assert len(views) == 2 and [a[0] is i_dst or a[0] is s_dst for a in arrays] == [True, True]
+    for dst, src in views:
+        dst[:] = src
+    for dst, src in arrays:
+        np.copyto(dst, src)
+    assert f_dst[0] == 1.5 and np.isnan(f_dst[1]) and np.signbit(f_dst[2])     # the bytes, -0.0 too
+    assert b_dst.tolist() == [True, False] and i_dst.tolist() == [0.0, 1.0, 2.0] and s_dst.tolist() == [1.0, 4.0]
