@@ -5,7 +5,7 @@
 # bodies block sight; `visibility: points` gives the paper's rule (robots_occlude false).
 # The conditions run as sweeps (ikaros_py.sweep) into --out (default runs/claims); the per-lap
 # error is the README's ("The per-lap error"), the one of results.csv and the figures.
-#   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (~2 min on 2 idle cores)
+#   python -m ikaros_paper.claims experiments/claims.yaml -o claims.md      (360 runs: ~9 min on 2 idle cores)
 description: the paper's claims, over seeds
 seeds: 10
 ticks: 4700                  # ten complete laps of the guards (a lap is 460 ticks plus the noise)
