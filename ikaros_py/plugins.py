@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GraphError, describe_exception, did_you_mean
-from .module import BINDING_ATTRIBUTE, Module
+from .module import BINDING_ATTRIBUTE, FLAT_ATTRIBUTE, Module
 
 BUILTIN_PACKAGE = "ikaros_py.modules"
 ENTRY_POINT_GROUP = "ikaros_py.modules"
@@ -41,6 +41,12 @@ def check_module_class(cls) -> list[str]:
             or BINDING_ATTRIBUTE in cls.parameters:
         problems.append(f"{cls.__name__} uses the name '{BINDING_ATTRIBUTE}', which the kernel reserves for its "
                         "per-instance state; rename it")
+    if any(FLAT_ATTRIBUTE in vars(k) for k in cls.__mro__ if k is not Module and issubclass(k, Module)) \
+            or any(p.attr == FLAT_ATTRIBUTE for p in (*cls.inputs.values(), *cls.outputs.values())) \
+            or FLAT_ATTRIBUTE in cls.parameters:
+        problems.append(f"{cls.__name__} uses the name '{FLAT_ATTRIBUTE}', which the kernel reserves for the "
+                        "ports' flat views (self.flat.PORT); rename it (a port may keep the name with "
+                        "Input(name='flat') on another attribute)")
     if cls.tick is Module.tick:
         problems.append(f"{cls.__name__} does not implement tick(self)")
     attrs = [p.attr for p in cls.inputs.values()] + [p.attr for p in cls.outputs.values()] + list(cls.parameters)

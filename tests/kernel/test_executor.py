@@ -90,6 +90,35 @@ def test_a_class_using_the_reserved_name_is_rejected():
     assert any("'_binding'" in p and "reserves" in p for p in problems)
 
 
+def test_a_class_using_the_flat_views_name_is_rejected():
+    from ikaros_py import Input, Parameter
+
+    class OwnFlat(Module):
+        y = Output(shape=(1,))
+        flat = Parameter(default=1.0)
+
+        def tick(self):
+            pass
+
+    class FlatPort(Module):
+        flat = Input()
+        y = Output(shape=(1,))
+
+        def tick(self):
+            pass
+
+    class FineName(Module):              # the port is called flat in the graph, not in Python
+        flat_in = Input(name="flat")
+        y = Output(shape=(1,))
+
+        def tick(self):
+            pass
+
+    for cls in (OwnFlat, FlatPort):
+        assert any("'flat'" in p and "flat views" in p for p in check_module_class(cls)), cls
+    assert check_module_class(FineName) == []
+
+
 def test_the_build_steps_run_in_their_documented_order(monkeypatch):
     """What build() and the Runtime actually call, in order, against the list of the docstring."""
     import ikaros_py.build as b
