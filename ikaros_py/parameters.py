@@ -262,7 +262,12 @@ class Parameter:
                 raise ConversionError(f"must be a finite duration, got {shown(value)}")
             if tick_duration is None:
                 return " ".join(value.split())        # resolved once the graph's tick is known
-            value = math.floor(seconds / tick_duration + 0.5)       # the nearest tick
+            ticks = math.floor(seconds / tick_duration + 0.5)       # the nearest tick
+            try:
+                return self.convert(ticks)
+            except ConversionError as exc:               # say what the ticks came from
+                raise ConversionError(f"{exc} ({' '.join(value.split())} is {ticks} ticks of "
+                                      f"{tick_duration:g} s)") from None
         converted = getattr(self, "_to_" + self.type)(value)
         if self.choices is not None and converted not in self.choices:
             raise ConversionError(

@@ -58,7 +58,7 @@ def test_the_module_sees_ticks_and_runs_by_them():
 def test_bad_durations_are_located_errors():
     with pytest.raises(GraphError, match=r"'wait' expects an integer number of ticks or a duration"):
         load(0.1, {"wait": "1 hour"})
-    with pytest.raises(GraphError, match=r"'wait' must be >= 1, got 0"):
+    with pytest.raises(GraphError, match=r"'wait' must be >= 1, got 0 \(10 ms is 0 ticks of 0.1 s\)"):
         load(0.1, {"wait": "10 ms"})                               # 0.1 ticks: the bounds apply to ticks
     with pytest.raises(GraphError, match=r"--set w.wait"):
         load(0.1, overrides={"w.wait": "2 min"})
