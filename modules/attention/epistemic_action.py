@@ -119,11 +119,13 @@ def field_width(field) -> float:
     field = [apex, left corner, right corner] with the corners at heading + fov/2 and
     heading - fov/2, so the angle from the right corner to the left one,
     counter-clockwise, is fov; at fov = 360 both corners coincide (angle 0 -> 2 pi).
-    NaN when the corners are not finite or coincide with the apex.
+    NaN when the corners are not finite or coincide with the apex.  ``field`` is a (3, 2)
+    array or its flat view (``self.flat.field``: items apex x, y, left x, y, right x, y).
     """
-    ax, ay = float(field[0][0]), float(field[0][1])
-    lx, ly = float(field[1][0]) - ax, float(field[1][1]) - ay
-    rx, ry = float(field[2][0]) - ax, float(field[2][1]) - ay
+    f = field if isinstance(field, memoryview) else np.asarray(field, dtype=float).reshape(6).tolist()
+    ax, ay = f[0], f[1]
+    lx, ly = f[2] - ax, f[3] - ay
+    rx, ry = f[4] - ax, f[5] - ay
     if not (math.isfinite(lx + ly + rx + ry) and (lx or ly) and (rx or ry)):
         return math.nan
     w = (math.atan2(ly, lx) - math.atan2(ry, rx)) % _TWO_PI
@@ -338,7 +340,7 @@ class EpistemicAction(Module):
 
     def _half_field(self) -> float:
         """Half the visual field's width (rad) from the field input; NaN if unknown."""
-        return 0.5 * field_width(self.field) if self.field is not None else math.nan
+        return 0.5 * field_width(self.flat.field) if self.field is not None else math.nan
 
     def _expected_hidden(self) -> tuple[int, list[int]]:
         """(k, candidates): the hidden targets with an expectation (time_to_appearance >= 0),
