@@ -227,12 +227,19 @@ class _Gather:
 
 def _view(array):
     """A flat memoryview of ``array`` for a byte copy, or None (a dtype or layout it cannot take)."""
-    if array.ndim == 0 or not array.flags.c_contiguous:
-        return None
     try:
         return flat_view(array)
     except ValueError:
         return None
+
+
+def _byte_pair(dst, src):
+    """(dst view, src view) when ``np.copyto(dst, src)`` is a plain byte copy (one dtype, one
+    shape, both C-contiguous, dst writable), else None."""
+    if dst.dtype != src.dtype or dst.shape != src.shape:
+        return None
+    dv, sv = _view(dst), _view(src)
+    return None if dv is None or sv is None or dv.readonly else (dv, sv)
 
 
 def byte_copies(pairs) -> tuple[list, list]:
@@ -243,12 +250,8 @@ def byte_copies(pairs) -> tuple[list, list]:
     keeps ``np.copyto``."""
     views, arrays = [], []
     for dst, src in pairs:
-        dv = _view(dst) if dst.dtype == src.dtype and dst.shape == src.shape else None
-        sv = _view(src) if dv is not None else None
-        if dv is not None and sv is not None and not dv.readonly:
-            views.append((dv, sv))
-        else:
-            arrays.append((dst, src))
+        pair = _byte_pair(dst, src)
+        (views if pair is not None else arrays).append(pair or (dst, src))
     return views, arrays
 
 
@@ -257,12 +260,11 @@ def _ring_views(entry):
     any of them cannot be a byte copy (then the ring is copied with np.copyto)."""
     source, ring, aged, _ = entry
     rows = [_view(ring[k, ...]) for k in range(ring.shape[0])]
-    src = _view(source) if ring.dtype == source.dtype and ring.shape[1:] == source.shape else None
-    bufs = [(_view(buf) if buf.dtype == ring.dtype and buf.shape == ring.shape[1:] else None, age)
-            for buf, age in aged]
-    if src is None or any(r is None for r in rows) or any(b is None or b.readonly for b, _ in bufs):
+    into = _byte_pair(ring[0, ...], source)                       # source -> a row
+    out = [(_byte_pair(buf, ring[0, ...]), age) for buf, age in aged]   # a row -> each buffer
+    if into is None or any(r is None for r in rows) or any(p is None for p, _ in out):
         return None
-    return rows, src, bufs
+    return rows, into[1], [(p[0], age) for p, age in out]
 
 
 def _module_in_traceback(tb, modules):

@@ -36,17 +36,16 @@ def check_module_class(cls) -> list[str]:
     if not (inspect.isclass(cls) and issubclass(cls, Module)):
         return [f"{cls!r} is not a subclass of ikaros_py.Module"]
     problems = []
-    if BINDING_ATTRIBUTE in vars(cls) or any(BINDING_ATTRIBUTE in (p.attr, p.name) for p in
-                                              (*cls.inputs.values(), *cls.outputs.values())) \
-            or BINDING_ATTRIBUTE in cls.parameters:
-        problems.append(f"{cls.__name__} uses the name '{BINDING_ATTRIBUTE}', which the kernel reserves for its "
-                        "per-instance state; rename it")
-    if any(FLAT_ATTRIBUTE in vars(k) for k in cls.__mro__ if k is not Module and issubclass(k, Module)) \
-            or any(p.attr == FLAT_ATTRIBUTE for p in (*cls.inputs.values(), *cls.outputs.values())) \
-            or FLAT_ATTRIBUTE in cls.parameters:
-        problems.append(f"{cls.__name__} uses the name '{FLAT_ATTRIBUTE}', which the kernel reserves for the "
-                        "ports' flat views (self.flat.PORT); rename it (a port may keep the name with "
-                        "Input(name='flat') on another attribute)")
+    ports = (*cls.inputs.values(), *cls.outputs.values())
+    attrs, names = {p.attr for p in ports}, {p.name for p in ports}
+    own = {k for klass in cls.__mro__[:cls.__mro__.index(Module)] for k in vars(klass)}   # not Module's own
+    reserved = ((BINDING_ATTRIBUTE, attrs | names, "its per-instance state", ""),
+                (FLAT_ATTRIBUTE, attrs, "the ports' flat views (self.flat.PORT)",
+                 " (a port may keep the name with Input(name='flat') on another attribute)"))
+    for name, taken, what, hint in reserved:
+        if name in own or name in taken or name in cls.parameters:
+            problems.append(f"{cls.__name__} uses the name '{name}', which the kernel reserves for {what}; "
+                            f"rename it{hint}")
     if cls.tick is Module.tick:
         problems.append(f"{cls.__name__} does not implement tick(self)")
     attrs = [p.attr for p in cls.inputs.values()] + [p.attr for p in cls.outputs.values()] + list(cls.parameters)

@@ -193,7 +193,6 @@ class TargetTracker(Module):
             if self.certainties.shape != (n,):
                 raise GraphError(f"certainties has shape {self.certainties.shape} but positions has {n} "
                                  f"rows: expected ({n},)")
-            self._src_pos, self._src_cert = self.positions, self.certainties
             self._src_ports = ("positions", "certainties")
         else:
             if len(one) == 1:
@@ -202,9 +201,6 @@ class TargetTracker(Module):
             if self.certainty_in.size != 1:
                 raise GraphError(f"input 'certainty' must hold one value, got shape "
                                  f"{self.certainty_in.shape}")
-            # views made once: the kernel never rebinds inputs
-            self._src_pos = self.position.reshape(1, 2)
-            self._src_cert = self.certainty_in.reshape(1)
             self._src_ports = ("position", "certainty_in")
 
     def init_tracker(self) -> None:

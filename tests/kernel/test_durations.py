@@ -75,7 +75,7 @@ def test_a_parameter_without_unit_ticks_takes_no_duration():
         load_graph({"modules": {"p": {"class": "Plain", "params": {"n": "1 s"}}}}, plugins=[Plain])
 
 
-def test_describe_says_a_duration_is_taken(tmp_path):
+def test_describe_says_a_duration_is_taken():
     text = Waits.parameters["wait"].describe_type()
     assert "ticks" in text and "duration" in text
     assert "duration" not in Parameter(default=3).describe_type()
