@@ -84,8 +84,9 @@ def whole_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> flo
 
 
 def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tuple[int, float]]:
-    """class name -> (instances, seconds per instance and tick): each class's tick wrapped
-    in a timer (patched on the class before the build, so every executor calls it).
+    """class name -> (instances, seconds per instance and tick): each class's tick, and its
+    batched call where the executor batches it, wrapped in a timer (patched on the class
+    before the build, so every executor calls it).
     ``median``: the median call (per instance and tick) less the cost of timing an empty
     call, instead of the mean."""
     from ikaros_py import Runtime, load_graph
@@ -115,9 +116,34 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
             original(self)
             spent[name] += clock() - t0
         return tick
+    batch_originals = {cls: cls.__dict__["batch_tick"] for cls in classes if "batch_tick" in cls.__dict__}
+
+    def timed_batch(cls, original):
+        """A batched call (ikaros_py/batched.py) counts for its class, shared by its instances
+        (a batch also ticking some instances on their own counts those twice)."""
+        name = cls.__name__
+
+        def batch_tick(klass, instances):
+            run = original.__get__(None, klass)(instances)
+            if run is None:
+                return None
+            share = len(instances)
+
+            def timed_run():
+                t0 = clock()
+                run()
+                took = clock() - t0
+                if median:
+                    calls[name].extend([took / share] * share)
+                else:
+                    spent[name] += took
+            return timed_run
+        return classmethod(batch_tick)
     try:
         for cls in classes:
             cls.tick = timed(cls, cls.tick)
+        for cls, original in batch_originals.items():
+            cls.batch_tick = timed_batch(cls, original)
         rt = Runtime(graph, seed=0)
         rt.run(50)
         spent.clear()
@@ -130,6 +156,8 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
                 del cls.tick
             else:
                 cls.tick = original
+        for cls, original in batch_originals.items():
+            cls.batch_tick = original
     if median:
         empty = []
 

@@ -6,8 +6,8 @@ scout-target pair and tick, sweeping scouts 4 -> 40 and guards 2 -> 8.
 
 For each (guards, scouts) the graph is built, warmed up for 50 ticks and timed over
 ``--ticks`` (best of ``--repeats``).  Per guard count, a least-squares line t(scouts) =
-a + b * scouts gives b, the cost of one more scout per tick (goal with two guards: <= 30
-us, i.e. 40 scouts at >= 80x real time), and b / guards, the cost per scout-target-tick
+a + b * scouts gives b, the cost of one more scout per tick (goal with two guards: <= 15
+us on the machine that measured 21.9, issue 17), and b / guards, the cost per scout-target-tick
 (linear scaling: about the same for every guard count).  The fit's largest relative
 residual says how straight the line is.  The load average is printed: the machine may be
 shared; ``--robust`` times CPU time instead of wall time (time descheduled by other load
@@ -57,8 +57,11 @@ def main(argv=None):
         executors["auto"] = batched.choose_executor
     args.executor = executors[args.executor]
     clock = time.process_time if args.robust else time.perf_counter
+    from bench_multi_agent import ufunc_cost
+    unit = ufunc_cost()
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.ticks} ticks, best of "
-          f"{args.repeats}; executor {args.executor.__name__}" + ("; CPU time" if args.robust else ""))
+          f"{args.repeats}; executor {args.executor.__name__}" + ("; CPU time" if args.robust else "")
+          + f"; one small numpy ufunc call {unit * 1e6:.2f} us (the unit below)")
     print(f"{'guards':>6} {'scouts':>6} {'us/tick':>9} {'ticks/s':>8} {'x real time':>11}")
     for g in args.guards:
         ts = []
@@ -69,8 +72,9 @@ def main(argv=None):
         x, y = np.array(args.scouts, float), np.array(ts)
         b, a = np.polyfit(x, y, 1)
         worst = np.max(np.abs(a + b * x - y) / y)
-        print(f"  guards {g}: {b * 1e6:.1f} us per scout and tick (goal with 2 guards <= 30), {b / g * 1e6:.1f} us "
-              f"per scout-target-tick, fixed {a * 1e6:.0f} us per tick; line fit within {worst:.0%}")
+        print(f"  guards {g}: {b * 1e6:.1f} us = {b / unit:.0f} units per scout and tick (goal with 2 guards <= 15 us "
+              f"on the machine of 21.9), {b / g * 1e6:.1f} us per scout-target-tick, fixed {a * 1e6:.0f} us per "
+              f"tick; line fit within {worst:.0%}")
 
 
 if __name__ == "__main__":

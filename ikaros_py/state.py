@@ -561,39 +561,40 @@ def _restore_delays(reader, f, runtime):
 _DEPTH = 4
 
 
-def _copy(value, depth=0, seen=None):
-    """A comparable snapshot of ``value``: arrays copied (views skipped: they show memory
-    something else owns), containers and plain objects walked; None for what cannot be
-    compared (memoryviews over arrays, foreign objects)."""
+def _copy(value, depth=0, seen=None, views=False):
+    """A comparable snapshot of ``value``: arrays copied (views skipped unless ``views``: they
+    show memory something else owns, a port or a batch's block), containers and plain objects
+    walked; None for what cannot be compared (memoryviews over arrays, foreign objects)."""
     seen = set() if seen is None else seen
     if isinstance(value, np.ndarray):
-        return ("array", value.copy()) if value.base is None and not value.dtype.hasobject else None
+        keep = (views or value.base is None) and not value.dtype.hasobject
+        return ("array", value.copy()) if keep else None
     if value is None or isinstance(value, (bool, int, float, str, bytes, np.generic)):
         return ("value", value)
     if isinstance(value, memoryview) or depth >= _DEPTH or id(value) in seen:
         return None
     seen.add(id(value))
     if isinstance(value, (list, tuple)):
-        return ("seq", [_copy(v, depth + 1, seen) for v in value])
+        return ("seq", [_copy(v, depth + 1, seen, views) for v in value])
     if isinstance(value, dict):
-        return ("map", {k: _copy(v, depth + 1, seen) for k, v in value.items()})
+        return ("map", {k: _copy(v, depth + 1, seen, views) for k, v in value.items()})
     if isinstance(value, (set, frozenset)):
         return ("value", frozenset(value)) if all(isinstance(v, (int, str, float)) for v in value) else None
     if isinstance(value, np.random.Generator):
         return ("value", _canonical(_plain(value.bit_generator.state)))
     if type(value).__module__ in ("builtins", "cv2") or callable(value):
         return None
-    return ("object", _attrs(value, depth + 1, seen))
+    return ("object", _attrs(value, depth + 1, seen, views))
 
 
-def _attrs(obj, depth, seen) -> dict:
+def _attrs(obj, depth, seen, views=False) -> dict:
     """A helper object's attributes, its class's Transient ones left out."""
     from .module import declared_transient
     skip = declared_transient(type(obj))
     names = [n for n in getattr(obj, "__dict__", {}) if n not in skip]
     for klass in type(obj).__mro__:
         names += [n for n in getattr(klass, "__slots__", ()) if hasattr(obj, n) and n not in skip]
-    return {n: _copy(getattr(obj, n), depth, seen) for n in dict.fromkeys(names) if hasattr(obj, n)}
+    return {n: _copy(getattr(obj, n), depth, seen, views) for n in dict.fromkeys(names) if hasattr(obj, n)}
 
 
 def _same(a, b) -> bool:
@@ -655,13 +656,17 @@ def undeclared(mod, before: dict) -> list[str]:
 
 def differences(a, b) -> list[str]:
     """Attribute paths where two instances of one class differ (``Transient`` ones aside;
-    a ``State(save=...)`` one compared by what its save method gives)."""
+    a ``State(save=...)`` one compared by what its save method gives).  In declared ``State``,
+    arrays that are views are compared by value too: one of the two may hold its state in a
+    batch's block (views elsewhere are scratch over buffers, or ports)."""
     from .module import declared_transient
     skip = set(declared_transient(type(a)))
     sa, sb = snapshot(a), snapshot(b)
     for attr, decl in declared_state(type(a)).items():
         if decl.save is not None:
             sa[attr], sb[attr] = _copy(_method(a, decl.save)()), _copy(_method(b, decl.save)())
+        elif attr in sa or attr in sb:
+            sa[attr], sb[attr] = (_copy(getattr(m, attr), views=True) if attr in vars(m) else None for m in (a, b))
     out = []
     for k in dict.fromkeys(list(sa) + list(sb)):
         if k not in skip:

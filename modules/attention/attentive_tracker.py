@@ -75,6 +75,7 @@ from ikaros_py import GraphError, Parameter, State
 from ikaros_py.flat import flat_view
 
 from ..rules import paper, rules_parameter
+from .attentive_tracker_batch import plan_batches
 from .event_memory import EventMemory
 from .tracker_ports import TargetTracker
 
@@ -198,6 +199,9 @@ class AttentiveTracker(TargetTracker):
         self._counted = np.zeros((n, cap), bool)
         self._asked = np.full(n, -1, np.int64)
         self._due = [[] for _ in range(n)]
+        self._make_views()
+
+    def _make_views(self) -> None:
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         mem = self.memory
         self._f_dt, self._f_x2, self._f_y2, self._f_p = (flat_view(a) for a in (mem.dt, mem.x2, mem.y2, mem.p))
@@ -205,6 +209,27 @@ class AttentiveTracker(TargetTracker):
         self._f_pending = flat_view(self._pending)
         self._f_observed = flat_view(self._observed)
         self._f_asked = flat_view(self._asked)
+
+    SHARED = ("_wm", "_c0", "_chosen", "_pending", "_observed", "_asked")
+    """The per-target arrays a batched path may hold for this tracker (:meth:`share`), with
+    the memory's ``MEMORY_SHARED``."""
+    MEMORY_SHARED = ("dt", "x2", "y2", "p")
+
+    def share(self, arrays: dict, memory: dict) -> None:
+        """Hold the arrays named in ``SHARED`` in ``arrays[name]`` and the memory's
+        ``MEMORY_SHARED`` in ``memory[name]`` (same shapes and dtypes; values copied in, the
+        flat views follow), as ``Targets.share`` does for the targets: the batched path
+        (attentive_tracker_batch.py) keeps many trackers' arrays in one block.  They stay this
+        tracker's state."""
+        for owner, names, into in ((self, self.SHARED, arrays), (self.memory, self.MEMORY_SHARED, memory)):
+            for name in names:
+                mine, new = getattr(owner, name), into[name]
+                if new.shape != mine.shape or new.dtype != mine.dtype:
+                    raise ValueError(f"AttentiveTracker.share: {name} must be {mine.dtype} {mine.shape}, got "
+                                     f"{new.dtype} {new.shape}")
+                new[...] = mine
+                setattr(owner, name, new)
+        self._make_views()
 
     def _update_expiry(self, i) -> None:
         with np.errstate(invalid="ignore"):       # 0 x inf in unused entries (rules: paper's .inf)
@@ -423,3 +448,52 @@ class AttentiveTracker(TargetTracker):
             att[0], att[1] = self._wm[k]
         else:
             att[0], att[1] = targets.center
+
+    # -- the batched fast path (Module.batch_tick; the batch class is in attentive_tracker_batch.py) ----
+    # From this many instances the compiled batch is faster than the plain ticks (the trackers of
+    # swarm.yaml, 600 ticks, 3 runs each: 2 scouts 47-86 against 40-52 us a tick, a tie within the
+    # noise; 4 scouts 82-90 against 52-53; 40 scouts 847-933 against 270-301).
+    batch_min_instances = 4
+
+    @classmethod
+    def batch_tick(cls, instances):
+        """Trackers with the same shapes and steady-state settings tick as one
+        AttentiveTrackerBatch when at least ``batch_min_instances`` of them do."""
+        return plan_batches(instances, cls.batch_min_instances)
+
+    # what `ikaros-py check` compares the batched path with tick on: two targets at three places
+    # (associations form and match within a few ticks), seen or not at random, now and then an
+    # unusable detection; two groups of settings (two batches), the rest varied per instance
+    _CHECK_PLACES = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+    @classmethod
+    def check_params(cls, rng, index):
+        """Instance ``index``: the first half with the defaults' steady-state settings, the
+        other half with the paper's; alpha, thresholds, fallback and learning vary."""
+        params = {"matching_radius": 0.5, "center": [0.5, 0.5], "max_associations": 4,
+                  "alpha": float(rng.choice([0.9, 0.97, 1.0])),
+                  "disappear_threshold": float(rng.choice([0.2, 0.4])), "appear_threshold": 0.5,
+                  "fallback": str(rng.choice(["center", "last_seen"])),
+                  "generalize": str(rng.choice(["all", "per_target"])),
+                  "time_tolerance": float(rng.choice([1.5, 2.0, 4.0])), "overdue": 2}
+        if index % 2:
+            params.update(anticipate="most_probable", continue_certainty=False, certainty_p=False,
+                          overdue=0, forget=0.9)
+        return params
+
+    @classmethod
+    def check_inputs(cls, rng, index):
+        """One tick of instance ``index``'s own inputs: per target a place (of three, a little
+        noise) and a certainty, high most of the time for even instances, low for odd ones;
+        rarely NaN or out of [0, 1]; ``observable`` at random."""
+        if index is None:
+            return {}
+        seen = 0.8 if index % 4 < 2 else 0.35
+        positions = cls._CHECK_PLACES[rng.integers(0, 3, 2)] + rng.normal(0.0, 0.02, (2, 2))
+        certainties = np.where(rng.random(2) < seen, 0.9, 0.05)
+        odd = rng.random(2)
+        certainties[odd < 0.05] = np.nan
+        certainties[(odd >= 0.05) & (odd < 0.1)] = 1.5
+        positions[rng.random(2) < 0.03, 0] = np.nan
+        return {"positions": positions, "certainties": certainties,
+                "observable": (rng.random(2) < 0.5).astype(np.float64)}

@@ -84,9 +84,25 @@ class Targets:
         self.ever_seen = np.zeros(n, bool)
         self.last_seen = np.tile(np.asarray(self.center, dtype=np.float64), (n, 1))
         self.T, self.gap = np.zeros(n, np.int64), np.zeros(n, np.int64)
-        names = ("pos", "cert", "vis", "was_vis", "hidden", "appeared", "disappeared", "ever_seen", "last_seen",
-                 "T", "gap")
-        self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in names})
+        self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in self.ARRAYS})
+
+    ARRAYS = ("pos", "cert", "vis", "was_vis", "hidden", "appeared", "disappeared", "ever_seen", "last_seen",
+              "T", "gap")
+    """The names of the arrays above (each also in ``flat``)."""
+
+    def share(self, arrays: dict) -> None:
+        """Hold each array of :attr:`ARRAYS` in ``arrays[name]`` (same shape and dtype) instead of
+        its own: the values are copied in, ``flat`` follows.  For a batched path that keeps the
+        arrays of many trackers in one block (attentive_tracker_batch.py); the arrays stay this
+        tracker's state (a state file loads into them in place)."""
+        for name in self.ARRAYS:
+            mine, into = getattr(self, name), arrays[name]
+            if into.shape != mine.shape or into.dtype != mine.dtype:
+                raise ValueError(f"Targets.share: {name} must be {mine.dtype} {mine.shape}, got "
+                                 f"{into.dtype} {into.shape}")
+            into[...] = mine
+            setattr(self, name, into)
+        self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in self.ARRAYS})
 
 
 class _FlatViews:
@@ -209,6 +225,12 @@ class TargetTracker(Module):
     # -- the tick ----------------------------------------------------------------------
     def tick(self):
         self.read_inputs()
+        self.respond()
+
+    def respond(self) -> None:
+        """The tick after ``read_inputs``: ``track``, the output ``visible``, ``attend`` (a
+        batched path that reads the inputs of many trackers at once calls it for the ones
+        it does not compute itself)."""
         self.track(self.targets)
         visible, vis = self.flat.visible, self.targets.flat.vis
         for i in range(self.n):

@@ -1,5 +1,5 @@
 """BatchedExecutor: the same run as the serial executor, bit for bit, with the scouts'
-VisualFilters ticked as one batch."""
+VisualFilters and AttentiveTrackers ticked as batches."""
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +37,10 @@ def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
     monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 24)
     rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
     batches = dict((cls, names) for cls, names in rt.executor.batches)
-    # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it)
+    # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it),
+    # every tracker in the compiled one
     assert batches["VisualFilter"] == [n for n in rt.order if n.endswith(".visual_filter")]
+    assert batches["AttentiveTracker"] == [n for n in rt.order if n.endswith(".attentive_tracker")]
     # and the scouts did see the guards (the comparison is not of empty outputs)
     seen = [rt[n].sum() for n in rt.outputs if n.endswith("visual_filter.certainties")]
     assert sum(seen) > 0
@@ -59,7 +61,7 @@ def test_a_live_fov_change_reaches_the_batch(monkeypatch):
         batched.step()
         for name, arr in serial.outputs.items():
             assert arr.tobytes() == batched.outputs[name].tobytes(), (name, t)
-    assert batched.executor.batches == [("VisualFilter", [f"scout{i}.visual_filter" for i in range(1, 5)])]
+    assert batched.executor.batches[0] == ("VisualFilter", [f"scout{i}.visual_filter" for i in range(1, 5)])
     field = batched["scout1.visual_filter.field"]
     assert np.allclose(field[1], field[2])          # 360 degrees: both corners behind the scout
 
@@ -97,18 +99,21 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
 
 
 def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
-    """No flag: 40 scouts (>= VisualFilter.batch_min_instances on one level) run batched, 4 and
-    16 serially; each recording is the forced serial executor's, bit for bit."""
+    """No flag: a class batches where it has at least its batch_min_instances on one level
+    (AttentiveTracker 4, VisualFilter 24): 2 scouts run serially, 4 and 16 batch the trackers,
+    40 the filters too; each recording is the forced serial executor's, bit for bit."""
     from ikaros_py import load_recording
     from ikaros_py.cli import main
+    from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
-    for scouts, batched in (("4", False), ("16", False), ("40", True)):
+    assert AttentiveTracker.batch_min_instances == 4 and VisualFilter.batch_min_instances == 24
+    for scouts, wins_expected in (("2", []), ("4", [("AttentiveTracker", 2, 4)]),
+                                  ("16", [("AttentiveTracker", 2, 16)]),
+                                  ("40", [("VisualFilter", 1, 40), ("AttentiveTracker", 2, 40)])):
         graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
         rt = Runtime(graph)
-        assert isinstance(rt.executor, BatchedExecutor) is batched, scouts
-        wins = batching_wins(rt.built)
-        assert wins == ([("VisualFilter", 1, 40)] if batched else []), wins
-        assert (int(scouts) >= VisualFilter.batch_min_instances) is batched
+        assert isinstance(rt.executor, BatchedExecutor) is bool(wins_expected), scouts
+        assert sorted(batching_wins(rt.built)) == sorted(wins_expected), scouts
     # the command line's default is the same choice; --executor serial forces the reference
     ticks = "60"
     for name, flag in (("auto", []), ("serial", ["--executor", "serial"])):
@@ -123,7 +128,7 @@ def test_the_default_executor_batches_where_batching_wins_with_the_same_results(
 def test_forcing_an_executor_overrides_the_choice():
     graph = load_graph(GRAPHS / "swarm.yaml")                # 40 scouts: the default batches
     assert type(Runtime(graph, executor=SerialExecutor).executor) is SerialExecutor
-    small = load_graph(GRAPHS / "multi_agent.yaml")
+    small = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "2"})
     assert type(Runtime(small).executor) is SerialExecutor
     assert type(Runtime(small, executor=BatchedExecutor).executor) is BatchedExecutor
 
