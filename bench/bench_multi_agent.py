@@ -99,6 +99,7 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
     originals = {cls: cls.__dict__.get("tick") for cls in classes}
 
     calls = defaultdict(list)
+    inside = [False]                  # in a batched call: its instances' own ticks are not counted again
 
     def timed(cls, original):
         name = cls.__name__
@@ -108,19 +109,21 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
             def tick(self):
                 t0 = clock()
                 original(self)
-                record(clock() - t0)
+                if not inside[0]:
+                    record(clock() - t0)
             return tick
 
         def tick(self):
             t0 = clock()
             original(self)
-            spent[name] += clock() - t0
+            if not inside[0]:
+                spent[name] += clock() - t0
         return tick
     batch_originals = {cls: cls.__dict__["batch_tick"] for cls in classes if "batch_tick" in cls.__dict__}
 
     def timed_batch(cls, original):
         """A batched call (ikaros_py/batched.py) counts for its class, shared by its instances
-        (a batch also ticking some instances on their own counts those twice)."""
+        (those it ticks one by one inside it included, not counted again)."""
         name = cls.__name__
 
         def batch_tick(klass, instances):
@@ -130,9 +133,11 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
             share = len(instances)
 
             def timed_run():
+                inside[0] = True
                 t0 = clock()
                 run()
                 took = clock() - t0
+                inside[0] = False
                 if median:
                     calls[name].extend([took / share] * share)
                 else:

@@ -450,10 +450,13 @@ class AttentiveTracker(TargetTracker):
             att[0], att[1] = targets.center
 
     # -- the batched fast path (Module.batch_tick; the batch class is in attentive_tracker_batch.py) ----
-    # From this many instances the compiled batch is faster than the plain ticks (the trackers of
-    # swarm.yaml, 600 ticks, 3 runs each: 2 scouts 47-86 against 40-52 us a tick, a tie within the
-    # noise; 4 scouts 82-90 against 52-53; 40 scouts 847-933 against 270-301).
-    batch_min_instances = 4
+    # From this many instances the compiled batch pays for itself in a run of a few thousand ticks.
+    # Per tick it wins from 4 (bench/bench_tracker_batch.py, the trackers of swarm.yaml: 2 scouts
+    # 45 against 39-45 us a tick; 4 scouts 81-84 against 50-51; 16 scouts 344-425 against 142-160;
+    # 40 scouts 906-1348 against 319-450), but importing Numba and loading the compiled
+    # code costs about 0.9 s once a process (bench_startup.py: 0.23 -> 1.1 s for multi_agent's 4):
+    # 16 trackers save that in about 4,500 ticks (a run of swarm.yaml is 4,700), 40 in 1,500.
+    batch_min_instances = 16
 
     @classmethod
     def batch_tick(cls, instances):

@@ -33,8 +33,10 @@ def lockstep(graph, ticks, seed=3):
                           "scout4.visual_filter.obstacles": "[]"}, 300),
 ])
 def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
+    from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
     monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 24)
+    monkeypatch.setattr(AttentiveTracker, "batch_min_instances", 2)  # (default: 16)
     rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
     batches = dict((cls, names) for cls, names in rt.executor.batches)
     # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it),
@@ -100,15 +102,14 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
 
 def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
     """No flag: a class batches where it has at least its batch_min_instances on one level
-    (AttentiveTracker 4, VisualFilter 24): 2 scouts run serially, 4 and 16 batch the trackers,
+    (AttentiveTracker 16, VisualFilter 24): 4 scouts run serially, 16 batch the trackers,
     40 the filters too; each recording is the forced serial executor's, bit for bit."""
     from ikaros_py import load_recording
     from ikaros_py.cli import main
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
-    assert AttentiveTracker.batch_min_instances == 4 and VisualFilter.batch_min_instances == 24
-    for scouts, wins_expected in (("2", []), ("4", [("AttentiveTracker", 2, 4)]),
-                                  ("16", [("AttentiveTracker", 2, 16)]),
+    assert AttentiveTracker.batch_min_instances == 16 and VisualFilter.batch_min_instances == 24
+    for scouts, wins_expected in (("4", []), ("16", [("AttentiveTracker", 2, 16)]),
                                   ("40", [("VisualFilter", 1, 40), ("AttentiveTracker", 2, 40)])):
         graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
         rt = Runtime(graph)
@@ -128,7 +129,7 @@ def test_the_default_executor_batches_where_batching_wins_with_the_same_results(
 def test_forcing_an_executor_overrides_the_choice():
     graph = load_graph(GRAPHS / "swarm.yaml")                # 40 scouts: the default batches
     assert type(Runtime(graph, executor=SerialExecutor).executor) is SerialExecutor
-    small = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "2"})
+    small = load_graph(GRAPHS / "multi_agent.yaml")
     assert type(Runtime(small).executor) is SerialExecutor
     assert type(Runtime(small, executor=BatchedExecutor).executor) is BatchedExecutor
 

@@ -24,6 +24,12 @@ def named(args) -> dict:
     return dict(zip(KERNEL_ARGS, args))
 
 
+@pytest.fixture
+def few(monkeypatch):
+    """Batch from 2 trackers (the default, 16, counts Numba's start-up): multi_agent's 4 batch."""
+    monkeypatch.setattr(AttentiveTracker, "batch_min_instances", 2)
+
+
 def test_numba_is_installed_where_the_tests_run():
     """dev includes the extra 'fast': the compiled path is the one tested here, not skipped."""
     assert batch.compiled_steady_state() is not None
@@ -31,7 +37,7 @@ def test_numba_is_installed_where_the_tests_run():
 
 def test_the_check_passes_and_catches_a_batch_that_differs(monkeypatch):
     report = check_class(AttentiveTracker)
-    assert report.problems == [] and report.batch_checked == 8           # 2 x batch_min_instances
+    assert report.problems == [] and report.batch_checked == 32          # 2 x batch_min_instances
     kernel = batch.compiled_steady_state()
 
     def off_by_a_bit(*args):                 # the steady state's certainty one ulp up
@@ -74,7 +80,7 @@ def test_both_paths_run_in_a_swarm_and_give_the_plain_results(monkeypatch):
     assert seen["predicting"] > 1000 and seen["special"] > 50, seen
 
 
-def test_a_state_loaded_into_a_running_batch_continues_as_the_plain_run(tmp_path):
+def test_a_state_loaded_into_a_running_batch_continues_as_the_plain_run(tmp_path, few):
     """The trackers' arrays live in the batch's block: a state file loads into them in place,
     also after the batch was planned, and the associations learned before go on predicting."""
     graph = load_graph(GRAPHS / "multi_agent.yaml")
@@ -85,6 +91,7 @@ def test_a_state_loaded_into_a_running_batch_continues_as_the_plain_run(tmp_path
     b.run(50)                                           # planned: the block exists
     b.load_state(tmp_path / "s.npz")
     assert b.built.modules["scout1.attentive_tracker"].memory.size > 0
+    assert "AttentiveTracker" in dict(b.executor.batches)
     for t in range(300):
         a.step()
         b.step()
@@ -92,14 +99,14 @@ def test_a_state_loaded_into_a_running_batch_continues_as_the_plain_run(tmp_path
             assert arr.tobytes() == b.outputs[name].tobytes(), (name, t)
 
 
-def test_without_numba_the_trackers_tick_one_by_one_with_the_same_results(monkeypatch):
+def test_without_numba_the_trackers_tick_one_by_one_with_the_same_results(monkeypatch, few):
     monkeypatch.setattr(batch, "_COMPILED", [None])
     graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "8"})
     _, batched = _lockstep(graph, 150)
     assert all(cls != "AttentiveTracker" for cls, _ in batched.executor.batches)
 
 
-def test_trackers_with_other_settings_form_their_own_batches(monkeypatch):
+def test_trackers_with_other_settings_form_their_own_batches(monkeypatch, few):
     """anticipate differs: two batches (4 and 4); a ninth alone with other settings ticks plainly."""
     sizes = []
     made = batch.AttentiveTrackerBatch.__init__
@@ -116,6 +123,7 @@ def test_trackers_with_other_settings_form_their_own_batches(monkeypatch):
 
 
 @pytest.mark.parametrize("field", ["continue_certainty", "certainty_p"])
-def test_the_paper_s_certainty_rules_batch_too(field):
+def test_the_paper_s_certainty_rules_batch_too(field, few):
     overrides = {f"scout{i}.attentive_tracker.{field}": "false" for i in range(1, 5)}
-    _lockstep(load_graph(GRAPHS / "multi_agent.yaml", overrides=overrides), 600)
+    _, batched = _lockstep(load_graph(GRAPHS / "multi_agent.yaml", overrides=overrides), 600)
+    assert "AttentiveTracker" in dict(batched.executor.batches)
