@@ -41,7 +41,7 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -74,6 +74,18 @@ def choose_executor(built: BuiltGraph) -> SerialExecutor:
     where :func:`batching_wins` finds a class to batch, else the serial one.  Either gives
     the same results bit for bit; this picks the faster."""
     return BatchedExecutor(built) if batching_wins(built) else SerialExecutor(built)
+
+
+def one_call(calls: list):
+    """One function calling ``calls`` in order (the first itself when it is the only one): what a
+    ``batch_tick`` returns when it splits its instances into several batches and single ticks."""
+    if len(calls) == 1:
+        return calls[0]
+
+    def call_all():
+        for call in calls:
+            call()
+    return call_all
 
 
 class _Batch:

@@ -21,6 +21,28 @@ def write(tmp_path):
 
 
 @pytest.fixture
+def lockstep():
+    """lockstep(graph, ticks, seed=3) -> (serial, batched): the two executors' runs of a graph tick
+    by tick, every output equal bit for bit after every tick."""
+    from ikaros_py import Runtime
+    from ikaros_py.batched import BatchedExecutor
+    from ikaros_py.executor import SerialExecutor
+
+    def run(graph, ticks, seed=3):
+        serial = Runtime(graph, seed=seed, executor=SerialExecutor)
+        batched = Runtime(graph, seed=seed, executor=BatchedExecutor)
+        for t in range(ticks):
+            serial.step()
+            batched.step()
+            for name, arr in serial.outputs.items():
+                other = batched.outputs[name]
+                assert arr.tobytes() == other.tobytes(), (name, t, arr, other)
+        return serial, batched
+
+    return run
+
+
+@pytest.fixture
 def plugin_file():
     return HERE / "kernel" / "plugins" / "kernel_modules.py"
 

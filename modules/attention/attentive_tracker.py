@@ -77,7 +77,7 @@ from ikaros_py.flat import flat_view
 from ..rules import paper, rules_parameter
 from .attentive_tracker_batch import plan_batches
 from .event_memory import EventMemory
-from .tracker_ports import TargetTracker
+from .tracker_ports import TargetTracker, share_arrays
 
 
 class AttentiveTracker(TargetTracker):
@@ -221,14 +221,8 @@ class AttentiveTracker(TargetTracker):
         flat views follow), as ``Targets.share`` does for the targets: the batched path
         (attentive_tracker_batch.py) keeps many trackers' arrays in one block.  They stay this
         tracker's state."""
-        for owner, names, into in ((self, self.SHARED, arrays), (self.memory, self.MEMORY_SHARED, memory)):
-            for name in names:
-                mine, new = getattr(owner, name), into[name]
-                if new.shape != mine.shape or new.dtype != mine.dtype:
-                    raise ValueError(f"AttentiveTracker.share: {name} must be {mine.dtype} {mine.shape}, got "
-                                     f"{new.dtype} {new.shape}")
-                new[...] = mine
-                setattr(owner, name, new)
+        share_arrays(self, self.SHARED, arrays)
+        share_arrays(self.memory, self.MEMORY_SHARED, memory)
         self._make_views()
 
     def _update_expiry(self, i) -> None:

@@ -33,6 +33,7 @@ from itertools import chain
 
 import numpy as np
 
+from ikaros_py.batched import one_call
 from ikaros_py.executor import byte_copies
 
 __all__ = ["AttentiveTrackerBatch", "plan_batches", "steady_state", "compiled_steady_state"]
@@ -93,13 +94,7 @@ def plan_batches(instances, min_instances: int):
     if not calls:
         return None
     calls.extend(m.tick for m in alone)        # instances are independent: any order is tick order's
-    if len(calls) == 1:
-        return calls[0]
-
-    def tick_all():
-        for call in calls:
-            call()
-    return tick_all
+    return one_call(calls)
 
 
 class AttentiveTrackerBatch:

@@ -21,7 +21,7 @@ from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
-__all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values"]
+__all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values", "share_arrays"]
 
 
 def n_targets(module) -> int:
@@ -95,14 +95,20 @@ class Targets:
         its own: the values are copied in, ``flat`` follows.  For a batched path that keeps the
         arrays of many trackers in one block (attentive_tracker_batch.py); the arrays stay this
         tracker's state (a state file loads into them in place)."""
-        for name in self.ARRAYS:
-            mine, into = getattr(self, name), arrays[name]
-            if into.shape != mine.shape or into.dtype != mine.dtype:
-                raise ValueError(f"Targets.share: {name} must be {mine.dtype} {mine.shape}, got "
-                                 f"{into.dtype} {into.shape}")
-            into[...] = mine
-            setattr(self, name, into)
+        share_arrays(self, self.ARRAYS, arrays)
         self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in self.ARRAYS})
+
+
+def share_arrays(owner, names, arrays: dict) -> None:
+    """Rebind each attribute ``names`` of ``owner`` to ``arrays[name]`` (same shape and dtype,
+    its values copied in): the one step of every ``share`` (Targets, AttentiveTracker)."""
+    for name in names:
+        mine, into = getattr(owner, name), arrays[name]
+        if into.shape != mine.shape or into.dtype != mine.dtype:
+            raise ValueError(f"{type(owner).__name__}.{name} must be shared as {mine.dtype} {mine.shape}, got "
+                             f"{into.dtype} {into.shape}")
+        into[...] = mine
+        setattr(owner, name, into)
 
 
 class _FlatViews:

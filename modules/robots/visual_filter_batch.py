@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from ikaros_py.batched import one_call
+
 from ..geometry import wrap_angle
 
 __all__ = ["VisualFilterBatch", "plan_batches"]
@@ -38,13 +40,7 @@ def plan_batches(instances, min_instances: int):
             calls.append(VisualFilterBatch(group).tick)
         else:
             calls.extend(m.tick for m in group)
-    if len(calls) == 1:
-        return calls[0]
-
-    def tick_all():
-        for call in calls:
-            call()
-    return tick_all
+    return one_call(calls)
 
 
 class VisualFilterBatch:

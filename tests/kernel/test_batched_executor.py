@@ -13,31 +13,18 @@ from ikaros_py.executor import SerialExecutor
 GRAPHS = Path(__file__).parents[2] / "graphs"
 
 
-def lockstep(graph, ticks, seed=3):
-    """Run serial and batched side by side; every output equal after every tick."""
-    serial = Runtime(graph, seed=seed, executor=SerialExecutor)
-    batched = Runtime(graph, seed=seed, executor=BatchedExecutor)
-    for t in range(ticks):
-        serial.step()
-        batched.step()
-        for name, arr in serial.outputs.items():
-            other = batched.outputs[name]
-            assert arr.tobytes() == other.tobytes(), (name, t, arr, other)
-    return batched
-
-
 @pytest.mark.parametrize("graph, overrides, ticks", [
     ("multi_agent.yaml", {}, 700),
     ("swarm.yaml", {"scouts": "8", "guards": "4"}, 500),
     ("multi_agent.yaml", {"scout2.visual_filter.robots_occlude": "false", "scout3.visual_filter.fov": "360",
                           "scout4.visual_filter.obstacles": "[]"}, 300),
 ])
-def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch):
+def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch, lockstep):
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
     monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 24)
     monkeypatch.setattr(AttentiveTracker, "batch_min_instances", 2)  # (default: 16)
-    rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
+    _, rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
     batches = dict((cls, names) for cls, names in rt.executor.batches)
     # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it),
     # every tracker in the compiled one

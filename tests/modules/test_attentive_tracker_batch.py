@@ -50,18 +50,7 @@ def test_the_check_passes_and_catches_a_batch_that_differs(monkeypatch):
     assert report.problems and "batch_tick differs from tick: output 'certainty'" in report.problems[0]
 
 
-def _lockstep(graph, ticks, seed=3):
-    serial = Runtime(graph, seed=seed, executor=SerialExecutor)
-    batched = Runtime(graph, seed=seed, executor=BatchedExecutor)
-    for t in range(ticks):
-        serial.step()
-        batched.step()
-        for name, arr in serial.outputs.items():
-            assert arr.tobytes() == batched.outputs[name].tobytes(), (name, t)
-    return serial, batched
-
-
-def test_both_paths_run_in_a_swarm_and_give_the_plain_results(monkeypatch):
+def test_both_paths_run_in_a_swarm_and_give_the_plain_results(monkeypatch, lockstep):
     """16 scouts, 4 guards, 400 ticks: trackers in the compiled steady state predict hidden guards
     from learned associations, and trackers with an event run their plain code, in the same ticks."""
     kernel = batch.compiled_steady_state()
@@ -75,7 +64,7 @@ def test_both_paths_run_in_a_swarm_and_give_the_plain_results(monkeypatch):
         seen["special"] += int(a["special"].sum())
     monkeypatch.setattr(batch, "_COMPILED", [counting])
     graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "16", "guards": "4"})
-    _, batched = _lockstep(graph, 400)
+    _, batched = lockstep(graph, 400)
     assert ("AttentiveTracker", [f"scout{i}.attentive_tracker" for i in range(1, 17)]) in batched.executor.batches
     assert seen["predicting"] > 1000 and seen["special"] > 50, seen
 
@@ -99,14 +88,14 @@ def test_a_state_loaded_into_a_running_batch_continues_as_the_plain_run(tmp_path
             assert arr.tobytes() == b.outputs[name].tobytes(), (name, t)
 
 
-def test_without_numba_the_trackers_tick_one_by_one_with_the_same_results(monkeypatch, few):
+def test_without_numba_the_trackers_tick_one_by_one_with_the_same_results(monkeypatch, few, lockstep):
     monkeypatch.setattr(batch, "_COMPILED", [None])
     graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "8"})
-    _, batched = _lockstep(graph, 150)
+    _, batched = lockstep(graph, 150)
     assert all(cls != "AttentiveTracker" for cls, _ in batched.executor.batches)
 
 
-def test_trackers_with_other_settings_form_their_own_batches(monkeypatch, few):
+def test_trackers_with_other_settings_form_their_own_batches(monkeypatch, few, lockstep):
     """anticipate differs: two batches (4 and 4); a ninth alone with other settings ticks plainly."""
     sizes = []
     made = batch.AttentiveTrackerBatch.__init__
@@ -118,12 +107,12 @@ def test_trackers_with_other_settings_form_their_own_batches(monkeypatch, few):
     overrides = {f"scout{i}.attentive_tracker.anticipate": "most_probable" for i in range(5, 9)}
     overrides["scout9.attentive_tracker.continue_certainty"] = "false"
     graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "9", **overrides})
-    _lockstep(graph, 200)
+    lockstep(graph, 200)
     assert sizes == [4, 4]
 
 
 @pytest.mark.parametrize("field", ["continue_certainty", "certainty_p"])
-def test_the_paper_s_certainty_rules_batch_too(field, few):
+def test_the_paper_s_certainty_rules_batch_too(field, few, lockstep):
     overrides = {f"scout{i}.attentive_tracker.{field}": "false" for i in range(1, 5)}
-    _, batched = _lockstep(load_graph(GRAPHS / "multi_agent.yaml", overrides=overrides), 600)
+    _, batched = lockstep(load_graph(GRAPHS / "multi_agent.yaml", overrides=overrides), 600)
     assert "AttentiveTracker" in dict(batched.executor.batches)
