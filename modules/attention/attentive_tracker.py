@@ -445,7 +445,7 @@ class AttentiveTracker(TargetTracker):
 
     # -- the batched fast path (Module.batch_tick; the batch class is in attentive_tracker_batch.py) ----
     # From this many instances the compiled batch pays for itself in a run of a few thousand ticks.
-    # Per tick it wins from 4 (bench/bench_tracker_batch.py, the trackers of swarm.yaml: 2 scouts
+    # Per tick it wins from 4 (bench/bench_batches.py, the trackers of swarm.yaml: 2 scouts
     # 45 against 39-45 us a tick; 4 scouts 81-84 against 50-51; 16 scouts 344-425 against 142-160;
     # 40 scouts 906-1348 against 319-450), but importing Numba and loading the compiled
     # code costs about 0.9 s once a process (bench_startup.py: 0.23 -> 1.1 s for multi_agent's 4):

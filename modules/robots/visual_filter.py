@@ -239,14 +239,16 @@ class VisualFilter(Module):
             out[q] = 1.0 if ok else 0.0
 
     # -- the batched fast path (Module.batch_tick; the batch class is in visual_filter_batch.py) ----
-    # Below this many instances the plain-Python tick is faster (measured with bench_swarm.py's
-    # graph: the batch costs 0.8x the serial ticks at 16 scouts, 1.9x less at 40).
-    batch_min_instances = 24
+    # The compiled batch is faster from 2 instances (bench/bench_batches.py --class VisualFilter:
+    # 2 scouts 25-26 against 18-19 us a tick, 4 52-56 against 27-31, 16 228-239 against 56-86,
+    # 40 613-699 against 99-101); as AttentiveTracker's, from 16 on it also repays the ~0.9 s a
+    # process takes to import Numba and load the compiled code in a run of a few thousand ticks.
+    batch_min_instances = 16
 
     @classmethod
     def batch_tick(cls, instances):
-        """Instances sharing poses, obstacles, robots_occlude and body_radius tick as one
-        VisualFilterBatch when at least ``batch_min_instances`` of them do."""
+        """Instances sharing poses, places' shape, obstacles, robots_occlude and body_radius tick
+        as one compiled VisualFilterBatch when at least ``batch_min_instances`` of them do."""
         return plan_batches(instances, cls.batch_min_instances)
 
     # what `ikaros-py check` compares the batched path with tick on: six robots on a grid of
@@ -257,12 +259,12 @@ class VisualFilter(Module):
 
     @classmethod
     def check_params(cls, rng, index):
-        """Instance ``index`` of the check: its own row, fov and range; the first 36 share
+        """Instance ``index`` of the check: its own row, fov and range; the first 24 share
         the obstacles (one batch), the others have none (too few to batch: ticked plainly)."""
         return {"self_index": index % cls._CHECK_ROBOTS,
                 "fov": float(rng.choice([45.0, 90.0, 180.0, 270.0, 360.0])),
                 "range": float(rng.choice([0.5, 1.0, 3.0])),
-                "obstacles": cls._CHECK_OBSTACLES if index < 36 else [],
+                "obstacles": cls._CHECK_OBSTACLES if index < 24 else [],
                 "body_radius": 0.25}
 
     @classmethod

@@ -2,182 +2,218 @@
 
 ``VisualFilter.batch_tick`` (declared in the class body; the contract is
 ``Module.batch_tick``, ikaros_py/module.py, and the executor ikaros_py/batched.py) hands
-its instances to :func:`plan_batches` here.  The sight-line and visual-field tests of all
-instances of a batch run as numpy calls on (sight lines,) and (sight lines, obstacles)
-arrays; the outputs and State are then written by each instance's own
-``VisualFilter._write_outputs``, the method its plain ``tick`` ends with, so the two paths
-share every write.  ``ikaros-py check`` compares this path with the plain tick on generated
-inputs (``VisualFilter.check_params``/``check_inputs``).
+its instances to :func:`plan_batches` here.  One call of a compiled function,
+:func:`visual_filters`, does every instance's tick: ``VisualFilter.tick``,
+``_write_outputs`` and ``judge_places`` statement for statement, calling the very geometry
+functions the plain tick calls (``sight_blocked``, ``sight_blocked_by_bodies``,
+``in_visual_field_scalar``, modules/geometry.py), which Numba compiles from the same source
+(``register_jitable``).  The batch gathers what the instances read (their headings, places,
+the last written positions, the live field angle and the ``_seen`` lists) into blocks of
+(instances, ...) rows and copies the outputs back to each instance's ports.
+
+Numba comes with the optional extra ``fast`` (``pip install 'ikaros-py[fast]'``; ``dev``
+includes it); without it there is no batch and the filters tick one by one.  The compiled
+arithmetic is Python's (no fast-math; libm's ``cos``, ``sin``, ``atan2``), with one
+difference the tests cannot show: ``math.hypot`` in compiled code is libm's, which may
+differ from CPython's own by an ulp, and is only compared with ``range`` (a sight line
+within an ulp of the field's far edge).  ``ikaros-py check`` compares the two paths on
+generated inputs (``VisualFilter.check_params``/``check_inputs``).
 
 Frame: the world frame, metres, x right, y up; angles in radians, counter-clockwise from +x.
 """
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
 
 import numpy as np
 
 from ikaros_py.batched import one_call
+from ikaros_py.executor import byte_copies
 
-from ..geometry import wrap_angle
+from .. import geometry
+from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 
-__all__ = ["VisualFilterBatch", "plan_batches"]
+__all__ = ["VisualFilterBatch", "plan_batches", "visual_filters", "compiled_visual_filters"]
+
+_COMPILED = []
+
+# The geometry the compiled code calls, from modules/geometry.py.  Numba's disk cache is keyed to
+# this file alone, so the digest of their source is kept here: a change there must change this
+# line (tests/modules/test_visual_filter_batch.py says so), which makes Numba recompile; a copy
+# where they differ compiles without the cache, never from a stale one.
+_GEOMETRY = (geometry.wrap_angle_scalar, sight_blocked, sight_blocked_by_bodies, in_visual_field_scalar)
+GEOMETRY_DIGEST = "d03d753ea4473ca9"
+
+
+def geometry_digest() -> str:
+    """The first 16 hex digits of the sha256 of the source of the geometry functions compiled in."""
+    return hashlib.sha256("".join(inspect.getsource(fn) for fn in _GEOMETRY).encode()).hexdigest()[:16]
+
+
+def compiled_visual_filters():
+    """:func:`visual_filters` compiled by Numba (once a process; cached on disk while the
+    geometry's digest is :data:`GEOMETRY_DIGEST`), or None without Numba."""
+    if not _COMPILED:
+        try:
+            import numba
+            from numba.extending import register_jitable
+        except ImportError:
+            _COMPILED.append(None)
+        else:
+            for fn in _GEOMETRY:
+                register_jitable(fn)         # the plain functions, callable from compiled code
+            cache = geometry_digest() == GEOMETRY_DIGEST
+            _COMPILED.append(numba.njit(cache=cache, error_model="numpy")(visual_filters))
+    return _COMPILED[0]
 
 
 def plan_batches(instances, min_instances: int):
     """VisualFilter.batch_tick: instances that watch the same poses array with the same
-    number of targets, obstacles, robots_occlude and body_radius form one batch (fov,
-    range, rows and heading may differ) if they are at least ``min_instances``; the others
-    tick on their own.  Returns one function ticking them all in tick order's stead."""
+    number of targets and places, the same obstacles, robots_occlude and body_radius form
+    one batch (fov, range, rows and heading may differ) if they are at least
+    ``min_instances``; the others tick on their own.  One function for all; None without
+    Numba."""
+    kernel = compiled_visual_filters()
+    if kernel is None:
+        return None
     groups: dict = {}
     for m in instances:
+        places = None if m.places is None else m.places.shape
         key = (m.poses.__array_interface__["data"][0], m.poses.shape, len(m._rows), tuple(m._rects),
-               bool(m.robots_occlude), float(m.body_radius))
+               bool(m.robots_occlude), float(m.body_radius), places)
         groups.setdefault(key, []).append(m)
     calls = []
     for group in groups.values():
         if len(group) >= min_instances:
-            calls.append(VisualFilterBatch(group).tick)
+            calls.append(VisualFilterBatch(group, kernel).tick)
         else:
             calls.extend(m.tick for m in group)
     return one_call(calls)
 
 
 class VisualFilterBatch:
-    """The arrays of one batch: K instances x m targets = S sight lines, k obstacles, n
-    robots.  Structure of arrays ((S,), (S, k), (S, n), x and y apart): numpy is slow on
-    a last axis of length 2.  What may change between ticks (headings, and fov, which is
-    live) is read from the instances every tick."""
+    """The blocks of K instances x m targets (and p places) that :func:`visual_filters` reads
+    and writes; what may change between ticks (headings, places, fov, which is live, the
+    ``_seen`` lists and the positions kept from the last sighting) is gathered every tick."""
 
-    def __init__(self, instances):
+    def __init__(self, instances, kernel=None):
+        self.kernel = kernel if kernel is not None else visual_filters
         self.instances = instances
         first = instances[0]
-        self.poses = first.poses
-        self.flat = first.poses.reshape(-1)                 # a view: [x0, y0, th0, x1, ...]
-        n, m, K = first.poses.shape[0], len(first._rows), len(instances)
-        S = K * m
-        self.m = m
-        self_rep = np.repeat([i.self_index for i in instances], m).astype(np.intp)
-        targets = np.array([r for i in instances for r in i._rows], dtype=np.intp)
-        self.i_ox, self.i_oy, self.i_tx, self.i_ty = 3 * self_rep, 3 * self_rep + 1, 3 * targets, 3 * targets + 1
-        self.i_cx, self.i_cy = 3 * np.arange(n), 3 * np.arange(n) + 1
-        self.reach = np.repeat([float(i.range) for i in instances], m)
-        rects = np.array(first._rects, dtype=np.float64).reshape(-1, 4)
-        self.k = len(rects)
-        self.xmin, self.ymin, self.xmax, self.ymax = (rects[:, j].copy() for j in range(4))
-        self.radius2 = float(first.body_radius) ** 2
-        self.occlude = bool(first.robots_occlude)
-        if self.occlude:                 # robot j may block sight line s unless it is its scout or target
-            self.may_block = np.ones((S, n), bool)
-            self.may_block[np.arange(S), self_rep] = False
-            self.may_block[np.arange(S), targets] = False
-        self.headings, self.halves = np.zeros(K), np.zeros(K)
-        vec = lambda: np.zeros(S)      # noqa: E731
-        self.ox, self.oy, self.tx, self.ty, self.dx, self.dy = (vec() for _ in range(6))
-        self.dist, self.ang, self.heading_rep, self.half = vec(), vec(), vec(), vec()
-        self.blocked, self.ok, self.ok2 = np.zeros(S, bool), np.zeros(S, bool), np.zeros(S, bool)
-        self.cx, self.cy = np.zeros(n), np.zeros(n)
-        self.sk = [np.zeros((S, self.k)) for _ in range(7)]
-        self.skb = np.zeros((S, self.k), bool)
-        self.sn = [np.zeros((S, n)) for _ in range(4)]
-        self.snb = np.zeros((S, n), bool)
-        self.len2 = vec()
-
-    def _slab(self, o, d, lo, hi, tmin, tmax):
-        """t-interval (tmin, tmax), each (S, k), of every sight line inside every
-        obstacle's slab along one axis (SegmentRectTest's rule, parallel lines included)."""
-        np.subtract(lo[None, :], o[:, None], out=tmin)
-        np.subtract(hi[None, :], o[:, None], out=tmax)
-        parallel = not d.all()
-        if parallel:                     # inside the slab for every t, or never (from the numerators)
-            zero = (d == 0.0)[:, None]
-            inside = (tmin <= 0.0) & (tmax >= 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            np.divide(tmin, d[:, None], out=tmin)
-            np.divide(tmax, d[:, None], out=tmax)
-        swap = self.sk[6]
-        np.minimum(tmin, tmax, out=swap)
-        np.maximum(tmin, tmax, out=tmax)
-        np.copyto(tmin, swap)
-        if parallel:
-            np.copyto(tmin, np.where(inside, -np.inf, np.inf), where=zero)
-            np.copyto(tmax, np.where(inside, np.inf, -np.inf), where=zero)
+        K, m = len(instances), len(first._rows)
+        self.flat_poses = first.poses.reshape(-1)                   # a view: [x0, y0, th0, x1, ...]
+        self.self_rows = np.array([i.self_index for i in instances], np.int64)
+        self.targets = np.array([i._rows for i in instances], np.int64).reshape(K, m)
+        self.reach = np.array([float(i.range) for i in instances])
+        self.has_rects = bool(first._rects)
+        # one dummy rectangle keeps the compiled signature when there are none (has_rects False)
+        self.rects = tuple(first._rects) if first._rects else ((0.0, 0.0, 0.0, 0.0),)
+        self.radius, self.occlude = float(first.body_radius), bool(first.robots_occlude)
+        self.has_heading = np.array([i.heading is not None for i in instances])
+        self.has_places = first.places is not None
+        p = first.places.shape[0] if self.has_places else 0
+        self.heading, self.half = np.zeros(K), np.zeros(K)
+        self.places = np.zeros((K, p, 2))
+        self.seen = np.zeros((K, m), bool)
+        self.positions, self.certainties = np.zeros((K, m, 2)), np.zeros((K, m))
+        self.line_of_sight, self.field, self.observable = np.zeros((K, m)), np.zeros((K, 3, 2)), np.zeros((K, p))
+        self.scratch = np.zeros(first.poses.shape[0], np.int64)
+        gather = [(self.positions[k], i.positions) for k, i in enumerate(instances)]
+        gather += [(self.heading[k:k + 1], i.heading) for k, i in enumerate(instances) if i.heading is not None]
+        if self.has_places:
+            gather += [(self.places[k], i.places) for k, i in enumerate(instances)]
+        self.in_views, self.in_arrays = byte_copies(gather)
+        out = [(i.positions, self.positions[k]) for k, i in enumerate(instances)]
+        out += [(i.certainties, self.certainties[k]) for k, i in enumerate(instances)]
+        out += [(i.line_of_sight, self.line_of_sight[k]) for k, i in enumerate(instances)]
+        out += [(i.field, self.field[k]) for k, i in enumerate(instances)]
+        if self.has_places:
+            out += [(i.observable, self.observable[k]) for k, i in enumerate(instances)]
+        self.out_views, self.out_arrays = byte_copies(out)
 
     def tick(self):
-        flat, m = self.flat, self.m
-        ox, oy, tx, ty, dx, dy = self.ox, self.oy, self.tx, self.ty, self.dx, self.dy
-        np.take(flat, self.i_ox, out=ox)
-        np.take(flat, self.i_oy, out=oy)
-        np.take(flat, self.i_tx, out=tx)
-        np.take(flat, self.i_ty, out=ty)
-        np.subtract(tx, ox, out=dx)
-        np.subtract(ty, oy, out=dy)
-        blocked = self.blocked
-        if self.k:
-            ax, bx, ay, by, enter, leave, _ = self.sk
-            self._slab(ox, dx, self.xmin, self.xmax, ax, bx)
-            self._slab(oy, dy, self.ymin, self.ymax, ay, by)
-            np.maximum(ax, ay, out=enter)
-            np.maximum(enter, 0.0, out=enter)
-            np.minimum(bx, by, out=leave)
-            np.minimum(leave, 1.0, out=leave)
-            np.less_equal(enter, leave, out=self.skb)
-            np.any(self.skb, axis=1, out=blocked)
-        else:
-            blocked[...] = False
-        if self.occlude:                 # robot bodies: the closest point of each sight line to each robot
-            relx, rely, t, g = self.sn
-            np.take(flat, self.i_cx, out=self.cx)
-            np.take(flat, self.i_cy, out=self.cy)
-            np.subtract(self.cx[None, :], ox[:, None], out=relx)
-            np.subtract(self.cy[None, :], oy[:, None], out=rely)
-            np.multiply(relx, dx[:, None], out=t)
-            np.multiply(rely, dy[:, None], out=g)
-            np.add(t, g, out=t)
-            np.multiply(dx, dx, out=self.len2)
-            np.add(self.len2, dy * dy, out=self.len2)
-            np.divide(t, self.len2[:, None], out=t, where=self.len2[:, None] > 0)
-            np.clip(t, 0.0, 1.0, out=t)
-            np.multiply(t, dx[:, None], out=g)
-            np.subtract(g, relx, out=relx)                      # x of p0 + t d - c
-            np.multiply(t, dy[:, None], out=g)
-            np.subtract(g, rely, out=rely)
-            np.multiply(relx, relx, out=relx)
-            np.multiply(rely, rely, out=rely)
-            np.add(relx, rely, out=relx)
-            np.less_equal(relx, self.radius2, out=self.snb)
-            np.logical_and(self.snb, self.may_block, out=self.snb)
-            np.any(self.snb, axis=1, out=self.ok)
-            np.logical_or(blocked, self.ok, out=blocked)
-        # the visual field (in_visual_field_scalar for every sight line); heading and fov per tick
-        headings, halves = self.headings, self.halves
-        for k, inst in enumerate(self.instances):
-            h = inst.flat.heading
-            headings[k] = flat[inst.self_index * 3 + 2] if h is None else h[0]
-            halves[k] = inst._half
-        np.copyto(self.heading_rep.reshape(-1, m), headings[:, None])
-        np.copyto(self.half.reshape(-1, m), halves[:, None])
-        dist, ang, ok, ok2 = self.dist, self.ang, self.ok, self.ok2
-        np.hypot(dx, dy, out=dist)
-        np.arctan2(dy, dx, out=ang)
-        np.subtract(ang, self.heading_rep, out=ang)
-        wrap_angle(ang, out=ang)
-        np.abs(ang, out=ang)
-        np.less_equal(ang, self.half, out=ok)
-        np.greater_equal(self.half, math.pi, out=ok2)        # all around
-        np.logical_or(ok, ok2, out=ok)
-        np.equal(dist, 0.0, out=ok2)
-        np.logical_or(ok, ok2, out=ok)
-        np.less_equal(dist, self.reach, out=ok2)
-        np.logical_and(ok, ok2, out=ok)
-        np.logical_not(blocked, out=ok2)
-        clear = ok2.tolist()
-        np.logical_and(ok, ok2, out=ok)
-        # outputs and State: each instance's own writer, the one its plain tick calls
-        found = list(zip(clear, ok.tolist(), tx.tolist(), ty.tolist()))     # per sight line
-        headings = headings.tolist()
-        s = 0
-        for k, inst in enumerate(self.instances):
-            poses, me = inst.flat.poses, 3 * inst.self_index
-            inst._write_outputs(poses[me], poses[me + 1], headings[k], found[s:s + m])
-            s += m
+        for dst, src in self.in_views:
+            dst[:] = src
+        for dst, src in self.in_arrays:
+            np.copyto(dst, src)
+        instances = self.instances
+        self.half[:] = [i._half for i in instances]
+        self.seen.reshape(-1)[:] = [s for i in instances for s in i._seen]
+        before = self.seen.copy() if not self.seen.all() else None
+        self.kernel(self.flat_poses, self.self_rows, self.targets, self.heading, self.has_heading, self.half,
+                    self.reach, self.rects, self.has_rects, self.radius, self.occlude, self.places,
+                    self.has_places, self.seen, self.positions, self.certainties, self.line_of_sight, self.field,
+                    self.observable, self.scratch)
+        for dst, src in self.out_views:
+            dst[:] = src
+        for dst, src in self.out_arrays:
+            np.copyto(dst, src)
+        if before is not None:                  # a first sighting: the instance's _seen list (its State)
+            for k in np.flatnonzero((self.seen != before).any(axis=1)).tolist():
+                instances[k]._seen[:] = self.seen[k].tolist()
+
+
+def visual_filters(poses, self_rows, targets, heading_in, has_heading, half, reach, rects, has_rects, radius,
+                   occlude, places, has_places, seen, positions, certainties, line_of_sight, field, observable,
+                   scratch):
+    """One tick of K VisualFilters (``VisualFilter.tick``, ``_write_outputs``, ``judge_places``);
+    compiled by Numba, runs as Python too.
+
+    ``poses`` flat [x, y, theta] * n (world m, rad); per instance k: ``self_rows[k]``, its
+    target rows ``targets[k]``, ``heading_in[k]`` (rad) where ``has_heading[k]`` (else the body
+    heading), ``half[k]`` (half the field angle, rad), ``reach[k]`` (m), ``places[k]`` (p, 2)
+    where ``has_places``; shared: ``rects`` (xmin, ymin, xmax, ymax) tuples where ``has_rects``,
+    ``radius`` (m) and ``occlude``.  ``seen`` (K, m) and ``positions`` (K, m, 2) hold the
+    instances' current values and are updated; ``certainties``, ``line_of_sight``, ``field``
+    and ``observable`` are written; ``scratch`` holds n row indices."""
+    K, m = targets.shape
+    n = poses.shape[0] // 3
+    r2 = radius * radius
+    for k in range(K):
+        me = self_rows[k]
+        ox, oy = poses[3 * me], poses[3 * me + 1]
+        heading = heading_in[k] if has_heading[k] else poses[3 * me + 2]
+        for i in range(m):                                  # VisualFilter.tick
+            row = targets[k, i]
+            x, y = poses[3 * row], poses[3 * row + 1]
+            blocked = has_rects and sight_blocked(ox, oy, x, y, rects)
+            if not blocked and occlude:
+                c = 0
+                for j in range(n):
+                    if j != me and j != row:
+                        scratch[c] = j
+                        c += 1
+                blocked = c > 0 and sight_blocked_by_bodies(ox, oy, x, y, poses, scratch[:c], radius)
+            clear = not blocked
+            visible = clear and in_visual_field_scalar(ox, oy, heading, x, y, half[k], reach[k])
+            line_of_sight[k, i] = 1.0 if clear else 0.0      # _write_outputs
+            if visible:
+                certainties[k, i] = 1.0
+                positions[k, i, 0], positions[k, i, 1] = x, y
+                seen[k, i] = True
+            else:
+                certainties[k, i] = 0.0
+                if not seen[k, i]:
+                    positions[k, i, 0], positions[k, i, 1] = ox, oy
+        field[k, 0, 0], field[k, 0, 1] = ox, oy
+        a = heading + half[k]
+        field[k, 1, 0], field[k, 1, 1] = ox + reach[k] * math.cos(a), oy + reach[k] * math.sin(a)
+        a = heading - half[k]
+        field[k, 2, 0], field[k, 2, 1] = ox + reach[k] * math.cos(a), oy + reach[k] * math.sin(a)
+        if not has_places:
+            continue
+        for q in range(places.shape[1]):                    # judge_places
+            x, y = places[k, q, 0], places[k, q, 1]
+            ok = (math.isfinite(x) and math.isfinite(y) and in_visual_field_scalar(ox, oy, heading, x, y, half[k],
+                                                                                    reach[k])
+                  and not (has_rects and sight_blocked(ox, oy, x, y, rects)))
+            if ok and occlude and n > 1:                    # a robot on the place is what would be seen there
+                c = 0
+                for j in range(n):
+                    if j != me and (poses[3 * j] - x) ** 2 + (poses[3 * j + 1] - y) ** 2 > r2:
+                        scratch[c] = j
+                        c += 1
+                ok = not sight_blocked_by_bodies(ox, oy, x, y, poses, scratch[:c], radius)
+            observable[k, q] = 1.0 if ok else 0.0

@@ -78,24 +78,40 @@ def test_a_wrong_batch_tick_is_reported_with_its_output_instance_and_tick(write,
 
 
 def test_visual_filter_batch_tick_passes_and_the_check_can_fail_it(monkeypatch):
+    import math
+
+    from ikaros_py.modules import geometry
     from ikaros_py.modules.robots import visual_filter_batch
     from ikaros_py.modules.robots.visual_filter import VisualFilter
     report = check_class(VisualFilter)
-    assert report.problems == [] and report.batch_checked == 48        # 2 x batch_min_instances
-    # the generated inputs reach the edge cases: a batch that treats a touching body, a fov
-    # bound met exactly or an obstacle edge grazed as not met (< instead of <=) is caught
-    def strict(a, b, out=None):
-        return visual_filter_batch.np.less(a, b, out=out)
-    monkeypatch.setattr(visual_filter_batch, "np", _Numpy(visual_filter_batch.np, less_equal=strict))
-    report = check_class(VisualFilter)
-    assert report.problems and "batch_tick differs from tick: output '" in report.problems[0]
+    assert report.problems == [] and report.batch_checked == 32        # 2 x batch_min_instances
+    # the generated inputs reach the edge cases: a batch that treats a fov bound met exactly or a
+    # touching body as not met (< instead of <=) is caught.  The batch's function runs as Python
+    # here (the module's globals, so the strict geometry below, are what it calls)
 
+    def strict_field(ox, oy, heading, x, y, half_fov, reach):
+        dx, dy = x - ox, y - oy
+        dist = math.hypot(dx, dy)
+        if not dist <= reach:
+            return False
+        if half_fov >= math.pi or dist == 0.0:
+            return True
+        return abs(geometry.wrap_angle_scalar(math.atan2(dy, dx) - heading)) < half_fov
 
-class _Numpy:
-    """numpy with some functions replaced (for the batch module only)."""
-
-    def __init__(self, np, **replaced):
-        self._np, self._replaced = np, replaced
-
-    def __getattr__(self, name):
-        return self._replaced.get(name) or getattr(self._np, name)
+    def strict_bodies(x0, y0, x1, y1, poses, rows, radius):
+        dx, dy = x1 - x0, y1 - y0
+        length2 = dx * dx + dy * dy
+        for j in rows:
+            cx, cy = poses[3 * j], poses[3 * j + 1]
+            t = ((cx - x0) * dx + (cy - y0) * dy) / length2 if length2 > 0.0 else 0.0
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            ex, ey = x0 + t * dx - cx, y0 + t * dy - cy
+            if ex * ex + ey * ey < radius * radius:
+                return True
+        return False
+    monkeypatch.setattr(visual_filter_batch, "_COMPILED", [visual_filter_batch.visual_filters])
+    for name, strict in (("in_visual_field_scalar", strict_field), ("sight_blocked_by_bodies", strict_bodies)):
+        with monkeypatch.context() as m:
+            m.setattr(visual_filter_batch, name, strict)
+            report = check_class(VisualFilter)
+        assert report.problems and "batch_tick differs from tick: output '" in report.problems[0], name

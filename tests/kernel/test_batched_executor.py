@@ -22,7 +22,7 @@ GRAPHS = Path(__file__).parents[2] / "graphs"
 def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch, lockstep):
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
-    monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 24)
+    monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 16)
     monkeypatch.setattr(AttentiveTracker, "batch_min_instances", 2)  # (default: 16)
     _, rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
     batches = dict((cls, names) for cls, names in rt.executor.batches)
@@ -89,14 +89,14 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
 
 def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
     """No flag: a class batches where it has at least its batch_min_instances on one level
-    (AttentiveTracker 16, VisualFilter 24): 4 scouts run serially, 16 batch the trackers,
-    40 the filters too; each recording is the forced serial executor's, bit for bit."""
+    (AttentiveTracker and VisualFilter: 16): 4 scouts run serially, 16 and 40 batch both;
+    each recording is the forced serial executor's, bit for bit."""
     from ikaros_py import load_recording
     from ikaros_py.cli import main
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
-    assert AttentiveTracker.batch_min_instances == 16 and VisualFilter.batch_min_instances == 24
-    for scouts, wins_expected in (("4", []), ("16", [("AttentiveTracker", 2, 16)]),
+    assert AttentiveTracker.batch_min_instances == 16 and VisualFilter.batch_min_instances == 16
+    for scouts, wins_expected in (("4", []), ("16", [("VisualFilter", 1, 16), ("AttentiveTracker", 2, 16)]),
                                   ("40", [("VisualFilter", 1, 40), ("AttentiveTracker", 2, 40)])):
         graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
         rt = Runtime(graph)
