@@ -1,6 +1,6 @@
 """A class's compiled batch against its plain ticks, inside graphs/swarm.yaml.
 
-    python bench/bench_batches.py [--class AttentiveTracker|VisualFilter] [--scouts 2 4 16 40]
+    python bench/bench_batches.py [--class AttentiveTracker|VisualFilter|EpistemicAction] [--scouts 2 4 16 40]
                                   [--ticks 600] [--rounds 3]
 
 For each scout count the graph is run twice, alternating (serial executor, then batched with
@@ -46,7 +46,7 @@ def class_seconds(cls, scouts: int, batched: bool, ticks: int) -> float:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--class", dest="cls", choices=["AttentiveTracker", "VisualFilter"], default="AttentiveTracker")
+    ap.add_argument("--class", dest="cls", choices=["AttentiveTracker", "VisualFilter", "EpistemicAction"], default="AttentiveTracker")
     ap.add_argument("--scouts", type=int, nargs="+", default=[2, 4, 16, 40])
     ap.add_argument("--ticks", type=int, default=600)
     ap.add_argument("--rounds", type=int, default=3)

@@ -41,7 +41,7 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "share_arrays"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -86,6 +86,20 @@ def one_call(calls: list):
         for call in calls:
             call()
     return call_all
+
+
+def share_arrays(owner, names, arrays: dict) -> None:
+    """Rebind each attribute ``names`` of ``owner`` to ``arrays[name]`` (same shape and dtype,
+    its values copied in): how a batch class keeps many instances' arrays in one block, each
+    instance holding views of its rows (they stay its state: a state file loads into them in
+    place)."""
+    for name in names:
+        mine, into = getattr(owner, name), arrays[name]
+        if into.shape != mine.shape or into.dtype != mine.dtype:
+            raise ValueError(f"{type(owner).__name__}.{name} must be shared as {mine.dtype} {mine.shape}, got "
+                             f"{into.dtype} {into.shape}")
+        into[...] = mine
+        setattr(owner, name, into)
 
 
 class _Batch:

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-__all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "triangle_sweep", "ClosedPolyline", "sight_blocked",
-           "sight_blocked_by_bodies", "in_visual_field_scalar"]
+__all__ = ["TWO_PI", "wrap_angle", "wrap_angle_scalar", "triangle_sweep", "field_angle", "ClosedPolyline",
+           "sight_blocked", "sight_blocked_by_bodies", "in_visual_field_scalar"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -65,6 +65,19 @@ def triangle_sweep(phase: float, half: float) -> float:
 
 
 # -- visual field ------------------------------------------------------------------------
+def field_angle(ax: float, ay: float, lx: float, ly: float, rx: float, ry: float) -> float:
+    """The width (rad, in (0, 2 pi]) of a visual field drawn as a triangle with apex (ax, ay) and
+    corners (lx, ly) (left, at heading + fov/2) and (rx, ry) (right, at heading - fov/2), any
+    planar frame: the angle from the right corner to the left one, counter-clockwise; 2 pi when
+    the corners coincide (fov 360); NaN when a corner is not finite or is the apex.  Plain floats."""
+    lx, ly = lx - ax, ly - ay
+    rx, ry = rx - ax, ry - ay
+    if not (math.isfinite(lx + ly + rx + ry) and (lx != 0.0 or ly != 0.0) and (rx != 0.0 or ry != 0.0)):
+        return math.nan
+    w = (math.atan2(ly, lx) - math.atan2(ry, rx)) % TWO_PI
+    return TWO_PI if w < 1e-9 or w > TWO_PI - 1e-9 else w
+
+
 def sight_blocked(x0: float, y0: float, x1: float, y1: float, rects) -> bool:
     """Whether the segment (x0, y0) -> (x1, y1) meets any of ``rects``, a sequence of
     (xmin, ymin, xmax, ymax) float tuples: the Liang-Barsky slab test for one

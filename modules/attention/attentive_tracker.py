@@ -72,12 +72,13 @@ import math
 import numpy as np
 
 from ikaros_py import GraphError, Parameter, State
+from ikaros_py.batched import share_arrays
 from ikaros_py.flat import flat_view
 
 from ..rules import paper, rules_parameter
 from .attentive_tracker_batch import plan_batches
 from .event_memory import EventMemory
-from .tracker_ports import TargetTracker, share_arrays
+from .tracker_ports import TargetTracker
 
 
 class AttentiveTracker(TargetTracker):

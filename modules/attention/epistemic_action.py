@@ -48,11 +48,13 @@ from enum import IntEnum
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State
+from ikaros_py.batched import share_arrays
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
-from ..geometry import triangle_sweep
+from ..geometry import field_angle, triangle_sweep
 from ..rules import paper, rules_parameter
+from .epistemic_action_batch import plan_batches
 from ..geometry import wrap_angle_scalar as wrap_angle
 
 __all__ = ["EpistemicAction", "Mode", "LeftTarget", "field_width", "TRACK", "ANTICIPATE", "LINGER",
@@ -72,7 +74,6 @@ class Mode(IntEnum):
 # the module-level names of the modes (kept: graphs' readers and tests use them)
 TRACK, ANTICIPATE, LINGER, EXPLORE, SEARCH, RETURN = (Mode.TRACK, Mode.ANTICIPATE, Mode.LINGER, Mode.EXPLORE,
                                                       Mode.SEARCH, Mode.RETURN)
-_TWO_PI = 2.0 * math.pi
 
 
 class LeftTarget:
@@ -123,13 +124,7 @@ def field_width(field) -> float:
     array or its flat view (``self.flat.field``: items apex x, y, left x, y, right x, y).
     """
     f = field if isinstance(field, memoryview) else np.asarray(field, dtype=float).reshape(6).tolist()
-    ax, ay = f[0], f[1]
-    lx, ly = f[2] - ax, f[3] - ay
-    rx, ry = f[4] - ax, f[5] - ay
-    if not (math.isfinite(lx + ly + rx + ry) and (lx or ly) and (rx or ry)):
-        return math.nan
-    w = (math.atan2(ly, lx) - math.atan2(ry, rx)) % _TWO_PI
-    return _TWO_PI if w < 1e-9 or w > _TWO_PI - 1e-9 else w
+    return field_angle(f[0], f[1], f[2], f[3], f[4], f[5])
 
 
 class EpistemicAction(Module):
@@ -312,16 +307,65 @@ class EpistemicAction(Module):
         self._lean_margin = math.radians(self.lean_margin)
         self._prev = np.full((n, 2), np.nan)          # prediction at the previous tick (velocities)
         self._left = LeftTarget()                     # the target left for a due reappearance
-        # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._n = n
-        self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
-        self._f_hidden = flat_view(self._hidden)
+        self._make_views()
         # the angle parameters in radians (the unit of every direction the module computes)
         self._full_turn = self.scan_width >= 360.0
         self._half = math.radians(self.scan_width) / 2.0
         self._home = 0.0 if self.home is None else wrap_angle(math.radians(self.home))
         self.target_direction[0] = self._home
         self.mode[0] = EXPLORE
+
+    def _make_views(self) -> None:
+        # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
+        self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
+        self._f_hidden = flat_view(self._hidden)
+
+    def share(self, arrays: dict) -> None:
+        """Hold ``_vis``, ``_was_vis``, ``_hidden``, ``_lost_place`` and ``_prev`` in
+        ``arrays[name]`` (values copied in; the flat views follow): the batched path
+        (epistemic_action_batch.py) keeps many instances' arrays in one block."""
+        share_arrays(self, ("_vis", "_was_vis", "_hidden", "_lost_place", "_prev"), arrays)
+        self._make_views()
+
+    # -- the batched fast path (Module.batch_tick; the batch class is in epistemic_action_batch.py) --
+    # Faster from 4 (bench/bench_batches.py --class EpistemicAction: 2 scouts 37-53 against 32-54 us
+    # a tick, 4 82-98 against 45-73, 16 221-330 against 91-136, 40 636-789 against 176-193); from 16
+    # on it also repays Numba's start-up (~0.9 s a process) in a run of a few thousand ticks.
+    batch_min_instances = 16
+
+    # what `ikaros-py check` compares the batched path with tick on: six robots, two targets, every
+    # mode's conditions at random (visible or not, due soon or not, left targets coming back), half
+    # the instances with a 90-degree back-and-forth sweep and the paper's rules
+    @classmethod
+    def check_params(cls, rng, index):
+        """Instance ``index``: its own row of the six poses; rules and sweeps varied."""
+        params = {"self_index": index % 6, "lead": int(rng.integers(0, 6)), "linger": int(rng.integers(0, 4)),
+                  "return_ticks": int(rng.integers(0, 6)), "scan_speed": float(rng.choice([0.8, -1.5]))}
+        if index % 2:
+            params.update(scan_width=90.0, home=float(rng.choice([0.0, 45.0])), lean=False, leave=False,
+                          search=False, linger_unassociated=False, certainty_threshold=0.5)
+        return params
+
+    @classmethod
+    def check_inputs(cls, rng, index):
+        """One tick: the poses (shared); per instance its tracker's outputs, its field and head."""
+        if index is None:
+            return {"poses": np.column_stack([rng.uniform(-1, 1, (6, 2)), rng.uniform(-3, 3, 6)])}
+        seen = rng.random(2) < 0.5
+        tta = np.where(seen, -1.0, rng.choice([-1.0, 0.0, 2.0, 5.0, 12.0], 2))
+        x, y, h = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-3, 3)
+        half = float(rng.choice([0.5, 1.0, math.pi]))
+        field = [[x, y], [x + math.cos(h + half), y + math.sin(h + half)], [x + math.cos(h - half), y + math.sin(h - half)]]
+        return {"attention": rng.uniform(-1, 1, 2), "visible": seen.astype(np.float64), "certainty": rng.random(2),
+                "expected_appearance": rng.uniform(-1, 1, (2, 2)), "time_to_appearance": tta,
+                "prediction": rng.uniform(-1, 1, (2, 2)), "field": np.array(field), "head": rng.uniform(-3, 3, 1)}
+
+    @classmethod
+    def batch_tick(cls, instances):
+        """Instances reading the same poses with the same optional inputs connected tick as one
+        compiled EpistemicActionBatch when at least ``batch_min_instances`` of them do."""
+        return plan_batches(instances, cls.batch_min_instances)
 
     # -- helpers -------------------------------------------------------------------------
     def _direction(self, x: float, y: float) -> float:

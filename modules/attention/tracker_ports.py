@@ -19,9 +19,10 @@ import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State, Transient
 from ikaros_py.errors import GraphError
+from ikaros_py.batched import share_arrays
 from ikaros_py.flat import flat_view
 
-__all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values", "share_arrays"]
+__all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values"]
 
 
 def n_targets(module) -> int:
@@ -97,18 +98,6 @@ class Targets:
         tracker's state (a state file loads into them in place)."""
         share_arrays(self, self.ARRAYS, arrays)
         self.flat = _FlatViews(**{k: flat_view(getattr(self, k)) for k in self.ARRAYS})
-
-
-def share_arrays(owner, names, arrays: dict) -> None:
-    """Rebind each attribute ``names`` of ``owner`` to ``arrays[name]`` (same shape and dtype,
-    its values copied in): the one step of every ``share`` (Targets, AttentiveTracker)."""
-    for name in names:
-        mine, into = getattr(owner, name), arrays[name]
-        if into.shape != mine.shape or into.dtype != mine.dtype:
-            raise ValueError(f"{type(owner).__name__}.{name} must be shared as {mine.dtype} {mine.shape}, got "
-                             f"{into.dtype} {into.shape}")
-        into[...] = mine
-        setattr(owner, name, into)
 
 
 class _FlatViews:

@@ -23,13 +23,16 @@ def test_batched_runs_are_the_serial_runs(graph, overrides, ticks, monkeypatch, 
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
     monkeypatch.setattr(VisualFilter, "batch_min_instances", 2)      # batch even a few (default: 16)
+    from ikaros_py.modules.attention.epistemic_action import EpistemicAction
     monkeypatch.setattr(AttentiveTracker, "batch_min_instances", 2)  # (default: 16)
+    monkeypatch.setattr(EpistemicAction, "batch_min_instances", 2)
     _, rt = lockstep(load_graph(GRAPHS / graph, overrides=overrides), ticks)
     batches = dict((cls, names) for cls, names in rt.executor.batches)
     # every scout's filter in the batched call (scout4, with other obstacles, on its own inside it),
     # every tracker in the compiled one
     assert batches["VisualFilter"] == [n for n in rt.order if n.endswith(".visual_filter")]
     assert batches["AttentiveTracker"] == [n for n in rt.order if n.endswith(".attentive_tracker")]
+    assert batches["EpistemicAction"] == [n for n in rt.order if n.endswith(".epistemic_action")]
     # and the scouts did see the guards (the comparison is not of empty outputs)
     seen = [rt[n].sum() for n in rt.outputs if n.endswith("visual_filter.certainties")]
     assert sum(seen) > 0
@@ -89,15 +92,18 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
 
 def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
     """No flag: a class batches where it has at least its batch_min_instances on one level
-    (AttentiveTracker and VisualFilter: 16): 4 scouts run serially, 16 and 40 batch both;
-    each recording is the forced serial executor's, bit for bit."""
+    (VisualFilter, AttentiveTracker and EpistemicAction: 16): 4 scouts run serially, 16 and 40
+    batch all three; each recording is the forced serial executor's, bit for bit."""
     from ikaros_py import load_recording
     from ikaros_py.cli import main
     from ikaros_py.modules.attention.attentive_tracker import AttentiveTracker
     from ikaros_py.modules.robots.visual_filter import VisualFilter
-    assert AttentiveTracker.batch_min_instances == 16 and VisualFilter.batch_min_instances == 16
-    for scouts, wins_expected in (("4", []), ("16", [("VisualFilter", 1, 16), ("AttentiveTracker", 2, 16)]),
-                                  ("40", [("VisualFilter", 1, 40), ("AttentiveTracker", 2, 40)])):
+    from ikaros_py.modules.attention.epistemic_action import EpistemicAction
+    assert AttentiveTracker.batch_min_instances == VisualFilter.batch_min_instances == \
+        EpistemicAction.batch_min_instances == 16
+    for scouts, wins_expected in (("4", []), ) + tuple(
+            (n, [("VisualFilter", 1, int(n)), ("AttentiveTracker", 2, int(n)), ("EpistemicAction", 3, int(n))])
+            for n in ("16", "40")):
         graph = load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": scouts})
         rt = Runtime(graph)
         assert isinstance(rt.executor, BatchedExecutor) is bool(wins_expected), scouts
