@@ -177,15 +177,40 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
     return {c: (count[c], spent[c] / ticks / count[c]) for c in spent}
 
 
+def _subclasses(cls) -> list:
+    """Every subclass of ``cls`` imported so far (the built-in modules: after ikaros_py.modules)."""
+    import ikaros_py.modules  # noqa: F401
+    from ikaros_py.modules import CATALOG
+    import importlib
+    for spec in CATALOG.values():
+        importlib.import_module(spec.partition(":")[0])
+    out, todo = [], list(cls.__subclasses__())
+    while todo:
+        c = todo.pop()
+        out.append(c)
+        todo.extend(c.__subclasses__())
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ticks", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--graph", default="graphs/multi_agent.yaml")
+    ap.add_argument("--batch-from", type=int, default=None, metavar="N",
+                    help="batch every class that has a batched path from N instances on (the default "
+                         "executor then batches multi_agent's 4 scouts: the per-tick speed of the compiled "
+                         "batches, without weighing Numba's start-up)")
     ap.add_argument("--robust", action="store_true",
                     help="CPU time for the whole graph, medians per call (for a shared, loaded machine)")
     args = ap.parse_args(argv)
     import ikaros_py
+    if args.batch_from is not None:
+        from ikaros_py import Module
+        batching = [c for c in _subclasses(Module) if getattr(c, "batch_tick", None) is not None]
+        for cls in batching:
+            cls.batch_min_instances = args.batch_from
+        print("batching from", args.batch_from, "instances:", ", ".join(sorted(c.__name__ for c in batching)))
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
           f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
           + ("; robust: CPU time, medians" if args.robust else ""))

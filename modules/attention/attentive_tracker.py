@@ -227,12 +227,11 @@ class AttentiveTracker(TargetTracker):
         self._make_views()
 
     def _update_expiry(self, i) -> None:
-        with np.errstate(invalid="ignore"):       # 0 x inf in unused entries (rules: paper's .inf)
-            window = self.memory.dt * self.time_tolerance               # as EventMemory.expired
-        self._next_expiry[i] = float(np.min(window, where=self._pending[i], initial=np.inf))
+        # the pending ones only (a few of the capacity): plain floats, dt x tolerance as EventMemory.expired
+        pending, dt, tolerance = np.flatnonzero(self._pending[i]).tolist(), self._f_dt, self.time_tolerance
+        self._next_expiry[i] = min([dt[k] * tolerance for k in pending], default=math.inf)
         if self._censor:                          # the ticks at which each pending outcome is due
-            dt = self.memory.dt
-            self._due[i] = sorted((math.ceil(dt[k]), int(k)) for k in np.flatnonzero(self._pending[i]))
+            self._due[i] = sorted((math.ceil(dt[k]), k) for k in pending)
 
     def associations(self) -> list[dict]:
         """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
