@@ -1,9 +1,9 @@
-"""Speed of the multi-robot system (the goal: 500x real time): graphs/multi_agent.yaml, whole and per module.
+"""Speed of the multi-robot system (the goal: 800x real time): graphs/multi_agent.yaml, whole and per module.
 
-    python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust]
+    python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust] [--batch-from N]
 
-Prints the tick rate of the whole graph (goal: >= 5000 ticks/s = 500x real time at 0.1 s
-ticks), the cost per instance and tick of each module class (timed by wrapping each
+Prints the tick rate of the whole graph (goal, issue 17: >= 8000 ticks/s = 800x real time at
+0.1 s ticks, on a quiet machine), the cost per instance and tick of each module class (timed by wrapping each
 instance's tick in a separate pass), and, as a machine-independent unit measured in the
 same run, the cost of one small numpy ufunc call (np.add on 3 elements with out=): the
 tick's cost in those calls is a ratio that holds from machine to machine better than
@@ -219,7 +219,7 @@ def main(argv=None):
     rate = (cpu_rate if args.robust else whole_rate)(args.graph, args.ticks, args.repeats)
     dt = build(args.graph).clock.dt
     tick = 1.0 / rate
-    print(f"{args.graph}: {rate:.0f} ticks/s = {rate * dt:.0f}x real time (goal >= 500x); "
+    print(f"{args.graph}: {rate:.0f} ticks/s = {rate * dt:.0f}x real time (goal >= 800x on a quiet machine); "
           f"{tick * 1e6:.0f} us per tick = {tick / unit:.0f} ufunc calls")
     for cname, (n, sec) in sorted(per_class(args.graph, args.ticks, median=args.robust).items(),
                                   key=lambda kv: -kv[1][1]):
