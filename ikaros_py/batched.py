@@ -29,9 +29,12 @@ are gathered first), the other modules tick one by one in tick order.  Delayed c
 the clock, the recorder's capture and the module contract are the serial executor's.
 
 Which executor runs a graph: :func:`choose_executor`, the Runtime's default, takes this
-one where some class has at least its ``batch_min_instances`` instances on one level
-(where its batch is faster), else the serial one; ``Runtime(graph, executor=...)`` and
-``run --executor serial|batched`` force either.
+one where some class has at least :func:`min_instances` instances on one level (where its
+batch is faster), else the serial one; ``Runtime(graph, executor=...)`` and
+``run --executor serial|batched`` force either.  :func:`min_instances` is the class's
+``batch_min_instances``, or, for a batch with a one-off cost a process (compiled code) that
+is already paid (``batch_ready``), its ``batch_break_even``; :func:`prepare_batches` pays it
+for a graph, as a sweep does before forking its runs.
 """
 from __future__ import annotations
 
@@ -41,7 +44,8 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "share_arrays"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "share_arrays", "min_instances",
+           "prepare_batches"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -56,17 +60,56 @@ def levels(built: BuiltGraph) -> dict[str, int]:
     return level
 
 
+_PREPARING = []          # inside prepare_batches: every class batches from its break-even
+
+
+def min_instances(cls) -> int:
+    """From how many instances on one level ``cls`` batches: ``batch_break_even`` where its
+    one-off cost is paid in this process (``cls.batch_ready()``), else ``batch_min_instances``."""
+    even = getattr(cls, "batch_break_even", None)
+    if even is not None and (_PREPARING or cls.batch_ready()):
+        return max(2, int(even))
+    return max(2, int(cls.batch_min_instances))
+
+
+def prepare_batches(graph) -> list[str]:
+    """Pay, in this process, the one-off cost of the batches ``graph`` would use from their
+    break-even (one tick of it, batched so): processes forked after this (a sweep's runs) start
+    with the compiled code loaded and batch from ``batch_break_even``.  Returns the names of the
+    classes now ready; [] (and nothing built) when no class of the graph has such a batch
+    with enough instances.  Never raises: a graph that does not build is the run's to report."""
+    from collections import Counter
+    counts = Counter(spec.cls for spec in graph.instances.values())
+    wanted = [cls for cls, n in counts.items() if getattr(cls, "batch_tick", None) is not None
+              and getattr(cls, "batch_break_even", None) is not None and n >= cls.batch_break_even
+              and not cls.batch_ready()]
+    if not wanted:
+        return []
+    from .runtime import Runtime
+    _PREPARING.append(True)
+    try:
+        rt = Runtime(graph, seed=0, executor=BatchedExecutor)
+        try:
+            rt.step()
+        finally:
+            rt.close()
+    except Exception:                # the runs report their own errors
+        pass
+    finally:
+        _PREPARING.pop()
+    return [cls.__name__ for cls in wanted if cls.batch_ready()]
+
+
 def batching_wins(built: BuiltGraph) -> list[tuple[str, int, int]]:
     """Where batching is faster than ticking one by one: (class name, level, instances) for
-    every class declaring ``batch_tick`` with at least its ``batch_min_instances`` instances
-    on one level (a number each class measured for itself).  Empty: run serially."""
+    every class declaring ``batch_tick`` with at least :func:`min_instances` instances on one
+    level (numbers each class measured for itself).  Empty: run serially."""
     count: dict = defaultdict(int)
     for name, level in levels(built).items():
         cls = type(built.modules[name])
         if getattr(cls, "batch_tick", None) is not None:
             count[cls, level] += 1
-    return [(cls.__name__, level, n) for (cls, level), n in count.items()
-            if n >= max(2, int(cls.batch_min_instances))]
+    return [(cls.__name__, level, n) for (cls, level), n in count.items() if n >= min_instances(cls)]
 
 
 def choose_executor(built: BuiltGraph) -> SerialExecutor:

@@ -411,6 +411,19 @@ class Module:
     """From how many instances on one level ``batch_tick`` is faster than their ticks (a
     measured number): the default executor batches a graph only where this many meet."""
 
+    batch_break_even: int | None = None
+    """For a batch with a one-off cost a process (compiled code to import and load): from how
+    many instances it is faster per tick once that is paid (``batch_ready``); then this, not
+    ``batch_min_instances`` (which also repays the load in one run), is the threshold
+    (``ikaros_py.batched.min_instances``).  None: no such cost."""
+
+    @classmethod
+    def batch_ready(cls) -> bool:
+        """Whether the batched path's one-off cost is paid in this process (its compiled code
+        loaded; a sweep loads it before forking its runs: ``ikaros_py.batched.prepare_batches``).
+        Default True (nothing to load)."""
+        return True
+
     @classmethod
     def check_params(cls, rng: np.random.Generator, index: int) -> dict:
         """Parameters of instance ``index`` in ``ikaros-py check``'s comparison of

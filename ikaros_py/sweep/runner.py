@@ -21,7 +21,7 @@ from . import pools
 from .pools import check_pool, make_pool
 from .readback import _read_index
 from .results import results_rows
-from .spec import RESULTS_FILE, SCRATCH_DIR, SWEEP_FILE, Run, check_variants, fingerprint, runs_of
+from .spec import RESULTS_FILE, SCRATCH_DIR, SWEEP_FILE, Run, check_variants, fingerprint, override_where, runs_of
 from .states import check_state_keys, located, state_files, state_hashes
 from .table import ResultsTable
 from .worker import clean_scratch
@@ -182,6 +182,7 @@ def _run_locked(spec, out, workers, ticks, progress, resume, record, executor, a
     if executor == "local":          # every forked worker would scan the installed distributions again
         from ..runtime import _packages_distributions
         _packages_distributions()
+        _prepare_batches(spec, todo)   # and load the compiled batches again: they inherit them
     pool = make_pool(executor, workers, address)
     old_term = signal.signal(signal.SIGTERM, _raise_sigterm) if _main_thread() else None
     pending = list(todo)
@@ -281,6 +282,22 @@ def _remove_variant(folder: Path) -> None:
         folder.rmdir()
     except OSError:
         pass
+
+
+def _prepare_batches(spec, todo) -> None:
+    """Load, in this process, the compiled batches the runs' graphs use (``batched.prepare_batches``,
+    one graph per variant): each forked run then starts with them, and batches from their
+    per-tick break-even (multi_agent's 4 scouts: about 1.4x faster runs) instead of paying
+    Numba's start-up (~0.65 s) itself."""
+    from ..batched import prepare_batches
+    from ..graph import load_graph
+    for variant in dict.fromkeys(run.variant for run in todo):
+        try:
+            graph = load_graph(spec["graph"], overrides=spec["variants"][variant],
+                               override_where=override_where(spec["spec"], spec["lines"][variant]))
+        except Exception:                # the variant's runs report it
+            continue
+        prepare_batches(graph)
 
 
 def _job(spec, run: Run, ticks, out, scratch=None, state=None) -> dict:

@@ -72,11 +72,11 @@ import math
 import numpy as np
 
 from ikaros_py import GraphError, Parameter, State
-from ikaros_py.batched import share_arrays
+from ikaros_py.batched import min_instances, share_arrays
 from ikaros_py.flat import flat_view
 
 from ..rules import paper, rules_parameter
-from .attentive_tracker_batch import plan_batches
+from .attentive_tracker_batch import batch_loaded, plan_batches
 from .event_memory import EventMemory
 from .tracker_ports import TargetTracker
 
@@ -456,7 +456,14 @@ class AttentiveTracker(TargetTracker):
     def batch_tick(cls, instances):
         """Trackers with the same shapes and steady-state settings tick as one
         AttentiveTrackerBatch when at least ``batch_min_instances`` of them do."""
-        return plan_batches(instances, cls.batch_min_instances)
+        return plan_batches(instances, min_instances(cls))
+
+    batch_break_even = 4           # per tick, once Numba's code is loaded (the measurements above)
+
+    @classmethod
+    def batch_ready(cls) -> bool:
+        """Whether the compiled batch is loaded in this process (Module.batch_ready)."""
+        return batch_loaded()
 
     # what `ikaros-py check` compares the batched path with tick on: two targets at three places
     # (associations form and match within a few ticks), seen or not at random, now and then an

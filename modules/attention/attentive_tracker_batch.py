@@ -36,7 +36,7 @@ import numpy as np
 from ikaros_py.batched import one_call
 from ikaros_py.executor import byte_copies
 
-__all__ = ["AttentiveTrackerBatch", "plan_batches", "steady_state", "compiled_steady_state"]
+__all__ = ["batch_loaded", "AttentiveTrackerBatch", "plan_batches", "steady_state", "compiled_steady_state"]
 
 # the outputs the batch computes for a tracker that is not special (watch is _ask's, attention attend's)
 _OUTPUTS = ("prediction", "certainty", "expected_appearance", "time_to_appearance", "visible")
@@ -53,6 +53,12 @@ def _key(m):
 
 
 _COMPILED = []
+
+
+def batch_loaded() -> bool:
+    """Whether the compiled function is loaded in this process (compiled for, or loaded from the
+    cache for, at least one signature): then batching costs nothing more to start."""
+    return bool(_COMPILED) and _COMPILED[0] is not None and bool(getattr(_COMPILED[0], "signatures", ()))
 
 
 def compiled_steady_state():

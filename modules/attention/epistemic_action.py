@@ -48,13 +48,13 @@ from enum import IntEnum
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State
-from ikaros_py.batched import share_arrays
+from ikaros_py.batched import min_instances, share_arrays
 from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
 from ..geometry import field_angle, triangle_sweep
 from ..rules import paper, rules_parameter
-from .epistemic_action_batch import plan_batches
+from .epistemic_action_batch import batch_loaded, plan_batches
 from ..geometry import wrap_angle_scalar as wrap_angle
 
 __all__ = ["EpistemicAction", "Mode", "LeftTarget", "field_width", "TRACK", "ANTICIPATE", "LINGER",
@@ -365,7 +365,14 @@ class EpistemicAction(Module):
     def batch_tick(cls, instances):
         """Instances reading the same poses with the same optional inputs connected tick as one
         compiled EpistemicActionBatch when at least ``batch_min_instances`` of them do."""
-        return plan_batches(instances, cls.batch_min_instances)
+        return plan_batches(instances, min_instances(cls))
+
+    batch_break_even = 4           # per tick, once Numba's code is loaded (the measurements above)
+
+    @classmethod
+    def batch_ready(cls) -> bool:
+        """Whether the compiled batch is loaded in this process (Module.batch_ready)."""
+        return batch_loaded()
 
     # -- helpers -------------------------------------------------------------------------
     def _direction(self, x: float, y: float) -> float:

@@ -35,7 +35,7 @@ from ikaros_py.executor import byte_copies
 
 from ..geometry import field_angle, triangle_sweep, wrap_angle_scalar
 
-__all__ = ["EpistemicActionBatch", "plan_batches", "epistemic_actions", "compiled_epistemic_actions"]
+__all__ = ["batch_loaded", "EpistemicActionBatch", "plan_batches", "epistemic_actions", "compiled_epistemic_actions"]
 
 # the scalar state of an instance, in the block's columns: (attribute, owner, type)
 _SCALARS = (("_since_visible", None, "count"), ("_explore_start", None, float), ("_explore_k", None, int),
@@ -45,6 +45,12 @@ _SCALARS = (("_since_visible", None, "count"), ("_explore_start", None, float), 
             ("x", "_left", float), ("y", "_left", float), ("vx", "_left", float), ("vy", "_left", float))
 
 _COMPILED = []
+
+
+def batch_loaded() -> bool:
+    """Whether the compiled function is loaded in this process (compiled for, or loaded from the
+    cache for, at least one signature): then batching costs nothing more to start."""
+    return bool(_COMPILED) and _COMPILED[0] is not None and bool(getattr(_COMPILED[0], "signatures", ()))
 
 
 def _sources():

@@ -10,10 +10,11 @@ import math
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State
+from ikaros_py.batched import min_instances
 
 from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 from ..rules import paper, rules_parameter
-from .visual_filter_batch import plan_batches
+from .visual_filter_batch import batch_loaded, plan_batches
 
 __all__ = ["VisualFilter"]
 
@@ -249,7 +250,14 @@ class VisualFilter(Module):
     def batch_tick(cls, instances):
         """Instances sharing poses, places' shape, obstacles, robots_occlude and body_radius tick
         as one compiled VisualFilterBatch when at least ``batch_min_instances`` of them do."""
-        return plan_batches(instances, cls.batch_min_instances)
+        return plan_batches(instances, min_instances(cls))
+
+    batch_break_even = 2           # per tick, once Numba's code is loaded (the measurements above)
+
+    @classmethod
+    def batch_ready(cls) -> bool:
+        """Whether the compiled batch is loaded in this process (Module.batch_ready)."""
+        return batch_loaded()
 
     # what `ikaros-py check` compares the batched path with tick on: six robots on a grid of
     # 0.25 m, bodies of radius 0.25 (sight lines along obstacle edges, touching bodies, of zero length), headings

@@ -35,9 +35,15 @@ from ikaros_py.executor import byte_copies
 from .. import geometry
 from ..geometry import in_visual_field_scalar, sight_blocked, sight_blocked_by_bodies
 
-__all__ = ["VisualFilterBatch", "plan_batches", "visual_filters", "compiled_visual_filters"]
+__all__ = ["batch_loaded", "VisualFilterBatch", "plan_batches", "visual_filters", "compiled_visual_filters"]
 
 _COMPILED = []
+
+
+def batch_loaded() -> bool:
+    """Whether the compiled function is loaded in this process (compiled for, or loaded from the
+    cache for, at least one signature): then batching costs nothing more to start."""
+    return bool(_COMPILED) and _COMPILED[0] is not None and bool(getattr(_COMPILED[0], "signatures", ()))
 
 # The geometry the compiled code calls, from modules/geometry.py.  Numba's disk cache is keyed to
 # this file alone, so the digest of their source is kept here: a change there must change this

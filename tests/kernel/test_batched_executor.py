@@ -90,7 +90,24 @@ def test_run_executor_batched_records_what_serial_records(tmp_path):
     assert set(a) == set(b) and all(a[k].tobytes() == b[k].tobytes() for k in a)
 
 
-def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path):
+COMPILED = ("ikaros_py.modules.robots.visual_filter:VisualFilter",
+            "ikaros_py.modules.attention.attentive_tracker:AttentiveTracker",
+            "ikaros_py.modules.attention.epistemic_action:EpistemicAction")
+
+
+def _compiled_classes():
+    import importlib
+    return [getattr(importlib.import_module(m), c) for m, c in (s.split(":") for s in COMPILED)]
+
+
+@pytest.fixture
+def cold(monkeypatch):
+    """As in a fresh process: the compiled batches not loaded (other tests of this session may have)."""
+    for cls in _compiled_classes():
+        monkeypatch.setattr(cls, "batch_ready", classmethod(lambda c: False))
+
+
+def test_the_default_executor_batches_where_batching_wins_with_the_same_results(tmp_path, cold):
     """No flag: a class batches where it has at least its batch_min_instances on one level
     (VisualFilter, AttentiveTracker and EpistemicAction: 16): 4 scouts run serially, 16 and 40
     batch all three; each recording is the forced serial executor's, bit for bit."""
@@ -119,7 +136,7 @@ def test_the_default_executor_batches_where_batching_wins_with_the_same_results(
     assert len(seen) == 40 and sum(seen) > 0
 
 
-def test_forcing_an_executor_overrides_the_choice():
+def test_forcing_an_executor_overrides_the_choice(cold):
     graph = load_graph(GRAPHS / "swarm.yaml")                # 40 scouts: the default batches
     assert type(Runtime(graph, executor=SerialExecutor).executor) is SerialExecutor
     small = load_graph(GRAPHS / "multi_agent.yaml")
@@ -149,3 +166,48 @@ def test_tick_order_is_networkx_lexicographic_topological_order():
         index = {n: i for i, n in enumerate(names)}
         want = list(nx.lexicographical_topological_sort(dag, key=index.__getitem__))
         assert order_modules(graph, dict.fromkeys(names)) == want
+
+
+def test_with_the_compiled_batches_loaded_a_process_batches_from_their_break_even(monkeypatch, lockstep):
+    """prepare_batches loads what multi_agent's batches need (one tick); from then on this process
+    batches its 4 scouts by default (break-even 2 / 4 / 4 instead of 16), with the same results."""
+    from ikaros_py.batched import min_instances, prepare_batches
+    classes = _compiled_classes()
+    graph = load_graph(GRAPHS / "multi_agent.yaml")
+    ready = prepare_batches(graph)
+    assert set(ready) <= {c.__name__ for c in classes}
+    assert all(c.batch_ready() for c in classes)                 # loaded now (if not already)
+    assert [min_instances(c) for c in classes] == [2, 4, 4]
+    rt = Runtime(graph)
+    assert isinstance(rt.executor, BatchedExecutor)
+    assert sorted(batching_wins(rt.built)) == [("AttentiveTracker", 2, 4), ("EpistemicAction", 3, 4),
+                                               ("VisualFilter", 1, 4)]
+    _, batched = lockstep(graph, 300)
+    assert [c for c, _ in batched.executor.batches] == ["VisualFilter", "AttentiveTracker", "EpistemicAction"]
+    for cls in classes:                                         # and cold again: 16
+        monkeypatch.setattr(cls, "batch_ready", classmethod(lambda c: False))
+    assert [min_instances(c) for c in classes] == [16, 16, 16]
+    assert prepare_batches(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "2"})) == []   # too few
+
+
+def test_a_sweep_loads_the_batches_before_forking_its_runs(tmp_path, monkeypatch):
+    """The local pool's runs are forked from the sweep: it prepares each variant's graph once, so
+    that every run batches from the break-even; the results are those of runs that do not."""
+    from ikaros_py.cli import main
+    from ikaros_py.sweep import runner
+    prepared = []
+    real = runner._prepare_batches
+
+    def spy(spec, todo):
+        prepared.append(sorted({run.variant for run in todo}))
+        real(spec, todo)
+    monkeypatch.setattr(runner, "_prepare_batches", spy)
+    spec = tmp_path / "s.yaml"
+    spec.write_text(f"graph: {GRAPHS / 'multi_agent.yaml'}\nseeds: [0, 1]\nticks: 1000\n"
+                    "variants:\n  default: {}\n  wide: {scout1.visual_filter.fov: 90}\n")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "on"), "-q"]) == 0
+    assert prepared == [["default", "wide"]]
+    monkeypatch.setattr(runner, "_prepare_batches", lambda spec, todo: None)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "off"), "-q"]) == 0
+    on, off = ((tmp_path / d / "results.csv").read_text() for d in ("on", "off"))
+    assert on == off and on.count("\n") > 2
