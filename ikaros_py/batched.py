@@ -44,7 +44,7 @@ from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "share_arrays", "min_instances",
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "batch_groups", "share_arrays", "min_instances",
            "prepare_batches"]
 
 
@@ -117,6 +117,30 @@ def choose_executor(built: BuiltGraph) -> SerialExecutor:
     where :func:`batching_wins` finds a class to batch, else the serial one.  Either gives
     the same results bit for bit; this picks the faster."""
     return BatchedExecutor(built) if batching_wins(built) else SerialExecutor(built)
+
+
+def batch_groups(instances, key, make, min_instances: int):
+    """What a ``batch_tick`` usually returns: ``instances`` grouped by ``key(instance)`` (None:
+    it cannot batch), each group of at least ``min_instances`` ticked by ``make(group)`` (a
+    function), the others one by one; one function for all, or None when no group batches.
+    (Instances handed to ``batch_tick`` are independent: any order is tick order's.)"""
+    groups: dict = {}
+    alone = []
+    for m in instances:
+        k = key(m)
+        if k is None:
+            alone.append(m)
+        else:
+            groups.setdefault(k, []).append(m)
+    calls = []
+    for group in groups.values():
+        if len(group) >= min_instances:
+            calls.append(make(group))
+        else:
+            alone.extend(group)
+    if not calls:
+        return None
+    return one_call(calls + [m.tick for m in alone])
 
 
 def one_call(calls: list):

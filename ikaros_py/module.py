@@ -404,8 +404,8 @@ class Module:
     given two or more initialised instances of the class (in tick order) that may tick at
     the same moment, a function doing what their ``tick`` calls in that order would do
     (the same outputs and State, bit for bit), or None to let them tick one by one.
-    Usually it builds an object of a separate batch class (``VisualFilter`` ->
-    ``VisualFilterBatch``) that leaves the per-instance writes to a method of the plain class."""
+    Usually it groups the instances (``ikaros_py.batched.batch_groups``) and builds an object
+    of a separate batch class per group (``VisualFilter`` -> ``VisualFilterBatch``)."""
 
     batch_min_instances: int = 2
     """From how many instances on one level ``batch_tick`` is faster than their ticks (a

@@ -33,7 +33,7 @@ from itertools import chain
 
 import numpy as np
 
-from ikaros_py.batched import one_call
+from ikaros_py.batched import batch_groups
 from ikaros_py.executor import byte_copies
 
 __all__ = ["batch_loaded", "AttentiveTrackerBatch", "plan_batches", "steady_state", "compiled_steady_state"]
@@ -83,24 +83,7 @@ def plan_batches(instances, min_instances: int):
     kernel = compiled_steady_state()
     if kernel is None:
         return None
-    groups: dict = {}
-    alone = []
-    for m in instances:
-        key = _key(m)
-        if key is None:
-            alone.append(m)
-        else:
-            groups.setdefault(key, []).append(m)
-    calls = []
-    for group in groups.values():
-        if len(group) >= min_instances:
-            calls.append(AttentiveTrackerBatch(group, kernel).tick)
-        else:
-            alone.extend(group)
-    if not calls:
-        return None
-    calls.extend(m.tick for m in alone)        # instances are independent: any order is tick order's
-    return one_call(calls)
+    return batch_groups(instances, _key, lambda group: AttentiveTrackerBatch(group, kernel).tick, min_instances)
 
 
 class AttentiveTrackerBatch:

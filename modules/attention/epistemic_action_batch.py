@@ -30,7 +30,7 @@ from operator import attrgetter
 
 import numpy as np
 
-from ikaros_py.batched import one_call
+from ikaros_py.batched import batch_groups
 from ikaros_py.executor import byte_copies
 
 from ..geometry import field_angle, triangle_sweep, wrap_angle_scalar
@@ -96,16 +96,7 @@ def plan_batches(instances, min_instances: int):
     kernel = compiled_epistemic_actions()
     if kernel is None:
         return None
-    groups: dict = {}
-    for m in instances:
-        groups.setdefault(_key(m), []).append(m)
-    calls = []
-    for group in groups.values():
-        if len(group) >= min_instances:
-            calls.append(EpistemicActionBatch(group, kernel).tick)
-        else:
-            calls.extend(m.tick for m in group)
-    return one_call(calls)
+    return batch_groups(instances, _key, lambda group: EpistemicActionBatch(group, kernel).tick, min_instances)
 
 
 class EpistemicActionBatch:

@@ -199,8 +199,9 @@ class VisualFilter(Module):
     def _write_outputs(self, ox, oy, heading, found):
         """Every write of a tick, given what it found: the scout at (ox, oy) looking along
         ``heading`` (rad), and per target, in order, (whether its sight line is clear,
-        whether it is visible, its x, its y) (metres).  Shared by ``tick`` and the batched
-        path (visual_filter_batch.py), so both write the same."""
+        whether it is visible, its x, its y) (metres).  The batched path
+        (visual_filter_batch.py) compiles a statement-for-statement copy of it (and of tick and
+        judge_places); ``ikaros-py check`` and the lockstep tests hold the two to the same bits."""
         positions, certainties, line_of_sight = self.flat.positions, self.flat.certainties, self.flat.line_of_sight
         seen = self._seen
         for k, (clear, visible, x, y) in enumerate(found):

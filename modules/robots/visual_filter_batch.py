@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from ikaros_py.batched import one_call
+from ikaros_py.batched import batch_groups
 from ikaros_py.executor import byte_copies
 
 from .. import geometry
@@ -84,19 +84,14 @@ def plan_batches(instances, min_instances: int):
     kernel = compiled_visual_filters()
     if kernel is None:
         return None
-    groups: dict = {}
-    for m in instances:
-        places = None if m.places is None else m.places.shape
-        key = (m.poses.__array_interface__["data"][0], m.poses.shape, len(m._rows), tuple(m._rects),
-               bool(m.robots_occlude), float(m.body_radius), places)
-        groups.setdefault(key, []).append(m)
-    calls = []
-    for group in groups.values():
-        if len(group) >= min_instances:
-            calls.append(VisualFilterBatch(group, kernel).tick)
-        else:
-            calls.extend(m.tick for m in group)
-    return one_call(calls)
+    return batch_groups(instances, _key, lambda group: VisualFilterBatch(group, kernel).tick, min_instances)
+
+
+def _key(m):
+    """Filters with the same key can share a batch (plan_batches)."""
+    places = None if m.places is None else m.places.shape
+    return (m.poses.__array_interface__["data"][0], m.poses.shape, len(m._rows), tuple(m._rects),
+            bool(m.robots_occlude), float(m.body_radius), places)
 
 
 class VisualFilterBatch:
