@@ -38,6 +38,8 @@ for a graph, as a sweep does before forking its runs.
 """
 from __future__ import annotations
 
+import time
+import warnings
 from collections import defaultdict
 
 from .build import BuiltGraph
@@ -61,6 +63,7 @@ def levels(built: BuiltGraph) -> dict[str, int]:
 
 
 _PREPARING = []          # inside prepare_batches: every class batches from its break-even
+SLOW_FIRST_STEP = 3.0    # s: a first step slower than this, with batches not loaded before, is said
 
 
 def min_instances(cls) -> int:
@@ -190,9 +193,21 @@ class BatchedExecutor(SerialExecutor):
         self.batches: list[tuple[str, list[str]]] = []
 
     def step(self, n: int = 1, after_tick=None) -> int:
-        if not self._planned:            # modules are initialised after the executor is made
-            self._plan()
-        return super().step(n, after_tick)
+        if self._planned:
+            return super().step(n, after_tick)
+        self._plan()                     # modules are initialised after the executor is made
+        # compiled batches compile (or load from their cache) on their first call: say so when
+        # that made the user wait (a first run after installing: ~10 s for the scouts' three)
+        cold = {type(self.built.modules[names[0]]) for _, names in self.batches}
+        cold = [cls for cls in cold if getattr(cls, "batch_break_even", None) is not None and not cls.batch_ready()]
+        t0 = time.perf_counter()
+        done = super().step(n, after_tick)
+        took = time.perf_counter() - t0
+        if cold and took > SLOW_FIRST_STEP:
+            names = ", ".join(sorted(cls.__name__ for cls in cold))
+            warnings.warn(f"the first {done} tick(s) took {took:.1f} s: the batched ticks of {names} were compiled "
+                          f"(Numba caches them: later runs start in about a second)", RuntimeWarning, stacklevel=2)
+        return done
 
     def _plan(self):
         self._planned = True

@@ -211,3 +211,20 @@ def test_a_sweep_loads_the_batches_before_forking_its_runs(tmp_path, monkeypatch
     assert main(["sweep", str(spec), "--out", str(tmp_path / "off"), "-q"]) == 0
     on, off = ((tmp_path / d / "results.csv").read_text() for d in ("on", "off"))
     assert on == off and on.count("\n") > 2
+
+
+def test_a_slow_first_step_of_batches_not_loaded_before_says_they_were_compiled(monkeypatch, cold):
+    from ikaros_py import batched
+    monkeypatch.setattr(batched, "SLOW_FIRST_STEP", -1.0)        # every first step counts as slow
+    rt = Runtime(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "16"}))
+    with pytest.warns(RuntimeWarning, match=r"the first 1 tick\(s\) took .* s: the batched ticks of AttentiveTracker, "
+                                            r"EpistemicAction, VisualFilter were compiled"):
+        rt.step()
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rt.step()                                                # once only
+    monkeypatch.setattr(batched, "SLOW_FIRST_STEP", 1e9)         # a quick first step: nothing said
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Runtime(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "16"})).step()
