@@ -40,14 +40,14 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections import defaultdict
+from collections import Counter, defaultdict
 
 from .build import BuiltGraph
 from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
-__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "batch_groups", "share_arrays", "min_instances",
-           "prepare_batches"]
+__all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "batch_groups",
+           "share_arrays", "min_instances", "prepare_batches"]
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -81,7 +81,6 @@ def prepare_batches(graph) -> list[str]:
     with the compiled code loaded and batch from ``batch_break_even``.  Returns the names of the
     classes now ready; [] (and nothing built) when no class of the graph has such a batch
     with enough instances.  Never raises: a graph that does not build is the run's to report."""
-    from collections import Counter
     counts = Counter(spec.cls for spec in graph.instances.values())
     wanted = [cls for cls, n in counts.items() if getattr(cls, "batch_tick", None) is not None
               and getattr(cls, "batch_break_even", None) is not None and n >= cls.batch_break_even

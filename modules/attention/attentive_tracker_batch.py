@@ -95,7 +95,7 @@ class AttentiveTrackerBatch:
         first = instances[0]
         K, n, cap = len(instances), first.n, first.max_associations
         S = self.S = K * n
-        self.K, self.n, self.cap = K, n, cap
+        self.n = n
         self.soonest, self.overdue = first._soonest, int(first.overdue)
         self.continue_certainty, self.end_at_p = bool(first.continue_certainty), bool(first.certainty_p)
         self.censor = first._censor
@@ -156,6 +156,7 @@ class AttentiveTrackerBatch:
         self.certainty, self.tta = out["certainty"].reshape(S), out["time_to_appearance"].reshape(S)
         self.visible = out["visible"].reshape(S)
         self.special, self.events = np.zeros(K, bool), np.zeros(K, bool)
+        self.expiry, self.alpha = np.zeros(S), np.zeros(K)      # per tick, from the trackers' attributes
 
     def tick(self):
         for dst, src in self.in_views:
@@ -163,8 +164,9 @@ class AttentiveTrackerBatch:
         for dst, src in self.in_arrays:
             np.copyto(dst, src)
         instances, n = self.instances, self.n
-        expiry = np.array(list(chain.from_iterable(m._next_expiry for m in instances)), np.float64)
-        alpha = np.array([m.alpha for m in instances], np.float64)       # live
+        expiry, alpha = self.expiry, self.alpha
+        expiry[:] = list(chain.from_iterable(m._next_expiry for m in instances))
+        alpha[:] = [m.alpha for m in instances]                         # live
         due, which = self._dues() if self.censor else (self._no_due, self._no_which)
         special, events = self.special, self.events
         self.kernel(n, self.soonest, self.overdue, self.continue_certainty, self.end_at_p, self.censor,

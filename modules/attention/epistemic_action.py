@@ -53,9 +53,9 @@ from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
 from ..geometry import field_angle, triangle_sweep
+from ..geometry import wrap_angle_scalar as wrap_angle
 from ..rules import paper, rules_parameter
 from .epistemic_action_batch import batch_loaded, plan_batches
-from ..geometry import wrap_angle_scalar as wrap_angle
 
 __all__ = ["EpistemicAction", "Mode", "LeftTarget", "field_width", "TRACK", "ANTICIPATE", "LINGER",
            "EXPLORE", "SEARCH", "RETURN"]
@@ -334,6 +334,19 @@ class EpistemicAction(Module):
     # on it also repays Numba's start-up (~0.9 s a process) in a run of a few thousand ticks.
     batch_min_instances = 16
 
+    @classmethod
+    def batch_tick(cls, instances):
+        """Instances reading the same poses with the same optional inputs connected tick as one
+        compiled EpistemicActionBatch when at least ``batch_min_instances`` of them do."""
+        return plan_batches(instances, min_instances(cls))
+
+    batch_break_even = 4           # per tick, once Numba's code is loaded (the measurements above)
+
+    @classmethod
+    def batch_ready(cls) -> bool:
+        """Whether the compiled batch is loaded in this process (Module.batch_ready)."""
+        return batch_loaded()
+
     # what `ikaros-py check` compares the batched path with tick on: six robots, two targets, every
     # mode's conditions at random (visible or not, due soon or not, left targets coming back), half
     # the instances with a 90-degree back-and-forth sweep and the paper's rules
@@ -356,23 +369,12 @@ class EpistemicAction(Module):
         tta = np.where(seen, -1.0, rng.choice([-1.0, 0.0, 2.0, 5.0, 12.0], 2))
         x, y, h = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-3, 3)
         half = float(rng.choice([0.5, 1.0, math.pi]))
-        field = [[x, y], [x + math.cos(h + half), y + math.sin(h + half)], [x + math.cos(h - half), y + math.sin(h - half)]]
+        field = [[x, y], [x + math.cos(h + half), y + math.sin(h + half)],
+                 [x + math.cos(h - half), y + math.sin(h - half)]]
         return {"attention": rng.uniform(-1, 1, 2), "visible": seen.astype(np.float64), "certainty": rng.random(2),
                 "expected_appearance": rng.uniform(-1, 1, (2, 2)), "time_to_appearance": tta,
                 "prediction": rng.uniform(-1, 1, (2, 2)), "field": np.array(field), "head": rng.uniform(-3, 3, 1)}
 
-    @classmethod
-    def batch_tick(cls, instances):
-        """Instances reading the same poses with the same optional inputs connected tick as one
-        compiled EpistemicActionBatch when at least ``batch_min_instances`` of them do."""
-        return plan_batches(instances, min_instances(cls))
-
-    batch_break_even = 4           # per tick, once Numba's code is loaded (the measurements above)
-
-    @classmethod
-    def batch_ready(cls) -> bool:
-        """Whether the compiled batch is loaded in this process (Module.batch_ready)."""
-        return batch_loaded()
 
     # -- helpers -------------------------------------------------------------------------
     def _direction(self, x: float, y: float) -> float:

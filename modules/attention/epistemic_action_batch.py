@@ -128,6 +128,7 @@ class EpistemicActionBatch:
             per(lambda m: float(m.lean))], axis=1)
         self.dt = float(first.dt)
         self.scalars = np.zeros((K, len(_SCALARS)))
+        self.before, self.changed = np.zeros((K, len(_SCALARS))), np.zeros((K, len(_SCALARS)), bool)
         self.attention, self.visible, self.certainty = np.zeros((K, 2)), np.zeros((K, n)), np.zeros((K, n))
         self.expected, self.tta = np.zeros((K, n, 2)), np.zeros((K, n))
         self.prediction, self.field, self.head = np.zeros((K, n, 2)), np.zeros((K, 3, 2)), np.zeros(K)
@@ -160,7 +161,7 @@ class EpistemicActionBatch:
         instances, st = self.instances, self.scalars
         own, left = self._own, self._left
         st[...] = [own(m) + left(m._left) for m in instances]
-        before = st.copy()
+        np.copyto(self.before, st)
         b = self.block
         self.kernel(instances[0].tick_index, self.dt, self.flat_poses, self.cols, self.self_rows, self.params,
                     self.has_prediction, self.has_field, self.has_head,
@@ -171,7 +172,7 @@ class EpistemicActionBatch:
             dst[:] = src
         for dst, src in self.out_arrays:
             np.copyto(dst, src)
-        rows, columns = np.nonzero(st != before)     # what the tick changed (a few a tracker), with its type
+        rows, columns = np.nonzero(np.not_equal(st, self.before, out=self.changed))   # a few a tracker
         for k, c, v in zip(rows.tolist(), columns.tolist(), st[rows, columns].tolist()):
             name, owner, kind = _SCALARS[c]
             if kind == "count":                      # ticks since visible: an int, inf before the first

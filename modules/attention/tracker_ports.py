@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from ikaros_py import Input, Module, Output, Parameter, State, Transient
-from ikaros_py.errors import GraphError
 from ikaros_py.batched import share_arrays
+from ikaros_py.errors import GraphError
 from ikaros_py.flat import flat_view
 
 __all__ = ["TargetTracker", "Targets", "n_targets", "target_points", "target_values"]

@@ -117,7 +117,7 @@ class VisualFilterBatch:
         p = first.places.shape[0] if self.has_places else 0
         self.heading, self.half = np.zeros(K), np.zeros(K)
         self.places = np.zeros((K, p, 2))
-        self.seen = np.zeros((K, m), bool)
+        self.seen, self.seen_before = np.zeros((K, m), bool), np.zeros((K, m), bool)
         self.positions, self.certainties = np.zeros((K, m, 2)), np.zeros((K, m))
         self.line_of_sight, self.field, self.observable = np.zeros((K, m)), np.zeros((K, 3, 2)), np.zeros((K, p))
         self.scratch = np.zeros(first.poses.shape[0], np.int64)
@@ -142,7 +142,9 @@ class VisualFilterBatch:
         instances = self.instances
         self.half[:] = [i._half for i in instances]
         self.seen.reshape(-1)[:] = [s for i in instances for s in i._seen]
-        before = self.seen.copy() if not self.seen.all() else None
+        first_sightings = not self.seen.all()         # possible this tick
+        if first_sightings:
+            np.copyto(self.seen_before, self.seen)
         self.kernel(self.flat_poses, self.self_rows, self.targets, self.heading, self.has_heading, self.half,
                     self.reach, self.rects, self.has_rects, self.radius, self.occlude, self.places,
                     self.has_places, self.seen, self.positions, self.certainties, self.line_of_sight, self.field,
@@ -151,8 +153,8 @@ class VisualFilterBatch:
             dst[:] = src
         for dst, src in self.out_arrays:
             np.copyto(dst, src)
-        if before is not None:                  # a first sighting: the instance's _seen list (its State)
-            for k in np.flatnonzero((self.seen != before).any(axis=1)).tolist():
+        if first_sightings:                     # a first sighting: the instance's _seen list (its State)
+            for k in np.flatnonzero((self.seen != self.seen_before).any(axis=1)).tolist():
                 instances[k]._seen[:] = self.seen[k].tolist()
 
 

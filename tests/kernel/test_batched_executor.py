@@ -187,7 +187,10 @@ def test_with_the_compiled_batches_loaded_a_process_batches_from_their_break_eve
     for cls in classes:                                         # and cold again: 16
         monkeypatch.setattr(cls, "batch_ready", classmethod(lambda c: False))
     assert [min_instances(c) for c in classes] == [16, 16, 16]
-    assert prepare_batches(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "2"})) == []   # too few
+    # one scout: no class has its break-even of instances, so nothing is built or run
+    built = []
+    monkeypatch.setattr(BatchedExecutor, "_plan", lambda self: built.append(self))
+    assert prepare_batches(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "1"})) == [] and built == []
 
 
 def test_a_sweep_loads_the_batches_before_forking_its_runs(tmp_path, monkeypatch):
