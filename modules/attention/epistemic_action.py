@@ -291,7 +291,7 @@ class EpistemicAction(Module):
         if self.prediction is not None and self.prediction.shape != (n, 2):
             raise GraphError(f"input 'prediction' has shape {self.prediction.shape} but visible has {n} "
                              f"targets: expected ({n}, 2) (from the same AttentiveTracker)")
-        self._self = self.poses[self.self_index]     # a view: follows the input
+        self._me = self.poses.shape[1] * self.self_index   # the scout's x in flat.poses (y, theta follow)
         self._vis = np.zeros(n, bool)
         self._hidden = np.zeros(n, bool)
         self._lost_place = np.full(2, np.nan)        # the focus at the last visible tick
@@ -320,6 +320,7 @@ class EpistemicAction(Module):
         # flat views for the per-tick work (ikaros_py/flat.py); the arrays stay the state
         self._f_vis, self._f_was_vis = flat_view(self._vis), flat_view(self._was_vis)
         self._f_hidden = flat_view(self._hidden)
+        self._f_lost_place, self._f_prev = flat_view(self._lost_place), flat_view(self._prev)
 
     def share(self, arrays: dict) -> None:
         """Hold ``_vis``, ``_was_vis``, ``_hidden``, ``_lost_place`` and ``_prev`` in
@@ -379,7 +380,8 @@ class EpistemicAction(Module):
     # -- helpers -------------------------------------------------------------------------
     def _direction(self, x: float, y: float) -> float:
         """Direction (rad) from the scout to (x, y); NaN when too close or not finite."""
-        dx, dy = x - float(self._self[0]), y - float(self._self[1])
+        poses, me = self.flat.poses, self._me
+        dx, dy = x - poses[me], y - poses[me + 1]
         d = math.hypot(dx, dy)
         if d >= self.min_distance and d > 0.0 and math.isfinite(d):
             return math.atan2(dy, dx)
@@ -388,7 +390,7 @@ class EpistemicAction(Module):
     def _look_at(self, x: float, y: float) -> None:
         a = self._direction(x, y)
         if math.isfinite(a):
-            self.target_direction[0] = wrap_angle(a)
+            self.flat.target_direction[0] = wrap_angle(a)
         # else: hold the previous command
 
     def _half_field(self) -> float:
@@ -412,17 +414,20 @@ class EpistemicAction(Module):
         anything else): a hidden target's reappearance due within `lead`, else another visible
         target (keep both in view), else a hidden target's predicted place."""
         k, _ = self._expected_hidden()
-        if k >= 0 and self.time_to_appearance[k] <= self.lead:
-            return self.expected_appearance[k], k
-        if self.prediction is None:
+        if k >= 0 and self.flat.time_to_appearance[k] <= self.lead:
+            exp = self.flat.expected_appearance
+            return (exp[2 * k], exp[2 * k + 1]), k
+        pred = self.flat.prediction
+        if pred is None:
             return None, -1
-        back = self._left.place(self._vis, self.return_ticks)
+        back = self._left.place(self._f_vis, self.return_ticks)
         if back is not None:
             return back, -1
         # the tracked target is the visible one at the attention point; another visible one?
         if sum(self._f_vis) > 1:                   # the visible one farthest from the focus
-            return self.prediction[_farthest(self.flat.prediction, self.flat.attention, self._f_hidden)], -1
-        return (self.prediction[k] if k >= 0 else None), -1
+            j = _farthest(pred, self.flat.attention, self._f_hidden)
+            return (pred[2 * j], pred[2 * j + 1]), -1
+        return ((pred[2 * k], pred[2 * k + 1]) if k >= 0 else None), -1
 
     def _lean(self) -> None:
         """Turn from the tracked target toward another place, keeping the tracked one in the field;
@@ -433,8 +438,9 @@ class EpistemicAction(Module):
         point, due = self._lean_point()
         if point is None:
             return
-        track = self._direction(float(self.attention[0]), float(self.attention[1]))
-        want = self._direction(float(point[0]), float(point[1]))
+        att = self.flat.attention
+        track = self._direction(att[0], att[1])
+        want = self._direction(point[0], point[1])
         if not (math.isfinite(track) and math.isfinite(want)):
             return
         room = max(half - self._lean_margin, 0.0)
@@ -442,11 +448,11 @@ class EpistemicAction(Module):
         if due >= 0 and self.leave and abs(d) > 2.0 * room:
             # both do not fit: the reappearance lean_margin inside the field's far edge, the
             # field reaching back toward the tracked target as far as it can
-            self.target_direction[0] = wrap_angle(want - math.copysign(room, d))
-            self.mode[0] = ANTICIPATE
+            self.flat.target_direction[0] = wrap_angle(want - math.copysign(room, d))
+            self.flat.mode[0] = ANTICIPATE
             self._leave_tracked(due)
             return
-        self.target_direction[0] = wrap_angle(track + min(max(d, -room), room))
+        self.flat.target_direction[0] = wrap_angle(track + min(max(d, -room), room))
 
     def _leave_tracked(self, due: int) -> None:
         """Remember the tracked target (the visible one at the attention point) and its velocity,
@@ -482,7 +488,8 @@ class EpistemicAction(Module):
             self._search_k += 1
         if self._searching and len(ks) > 1:
             k = ks[self._search_k % len(ks)]
-        centre = self._direction(float(self.prediction[k, 0]), float(self.prediction[k, 1]))
+        pred = self.flat.prediction
+        centre = self._direction(pred[2 * k], pred[2 * k + 1])
         if not math.isfinite(centre):
             return False
         if not self._searching:                      # start at the centre, moving with scan_speed's sign
@@ -493,15 +500,15 @@ class EpistemicAction(Module):
         offset = triangle_sweep(self._search_u, half)
         if self.scan_speed < 0:
             offset = -offset
-        self.target_direction[0] = wrap_angle(centre + offset)
+        self.flat.target_direction[0] = wrap_angle(centre + offset)
         self._exploring = False
-        self.mode[0] = SEARCH
+        self.flat.mode[0] = SEARCH
         return True
 
     def _expects(self, k: int) -> bool:
         """Whether target k has an expectation (time_to_appearance >= 0); then lingering where it
         vanished is pointless (paper: an *unassociated* event holds the focus for a while)."""
-        return self.linger_unassociated and k >= 0 and self.time_to_appearance[k] >= 0.0
+        return self.linger_unassociated and k >= 0 and self.flat.time_to_appearance[k] >= 0.0
 
     def _anticipated(self) -> int:
         """Index of the hidden target to anticipate, or -1: among the hidden targets with an
@@ -525,10 +532,10 @@ class EpistemicAction(Module):
 
     def _start_direction(self) -> float:
         if self.head is not None and self.tick_index > 0:
-            h = float(self.head[0])
+            h = self.flat.head[0]
             if math.isfinite(h):
                 return h
-        return float(self.target_direction[0])
+        return self.flat.target_direction[0]
 
     def _explore(self) -> None:
         if not self._exploring:                     # exploring starts now, from where the head is
@@ -541,18 +548,19 @@ class EpistemicAction(Module):
                 self._explore_start = a + self._half
         self._explore_k += 1
         step = self.scan_speed * self.dt * self._explore_k   # exact at every tick, no drift
+        out = self.flat.target_direction
         if self._full_turn:
-            self.target_direction[0] = wrap_angle(self._explore_start + step)
+            out[0] = wrap_angle(self._explore_start + step)
         elif self._half <= 0.0:
-            self.target_direction[0] = self._home
+            out[0] = self._home
         else:
             offset = triangle_sweep(self._explore_start + step, self._half)
-            self.target_direction[0] = wrap_angle(self._home + offset)
+            out[0] = wrap_angle(self._home + offset)
 
     # -- the tick --------------------------------------------------------------------------
     def tick(self):
         if self.tick_index == 0 and self.home is None and self.poses.shape[1] >= 3:
-            h = float(self._self[2])                # the body heading, now that the poses are known
+            h = float(self.poses[self.self_index, 2])   # the body heading, now that the poses are known
             if math.isfinite(h):
                 self._home = wrap_angle(h)
                 self.target_direction[0] = self._home
@@ -570,13 +578,15 @@ class EpistemicAction(Module):
         self._left.age()
         if any_visible:
             self._since_visible = 0
-            self._lost_place[...] = self.attention
+            att = self.flat.attention
+            lost = self._f_lost_place
+            x, y = lost[0], lost[1] = att[0], att[1]
             due = self._left.due
             back = self._left.place(vis, self.return_ticks) if due >= 0 and vis[due] else None
             if back is not None:
                 self._set(RETURN, back)            # the reappearance was seen: back to the one left
             else:
-                self._set(TRACK, self.attention)
+                self._set(TRACK, (x, y))
                 if self.lean:
                     self._lean()
             self._keep_prediction()
@@ -585,27 +595,30 @@ class EpistemicAction(Module):
         k = self._anticipated()
         back = None if k >= 0 else self._left.place(vis, self.return_ticks)
         if k >= 0:
-            self._set(ANTICIPATE, self.expected_appearance[k])
+            exp = self.flat.expected_appearance
+            self._set(ANTICIPATE, (exp[2 * k], exp[2 * k + 1]))
         elif back is not None:
             self._set(RETURN, back)
         elif self._since_visible <= self.linger and not self._expects(self._vanished):
-            self._set(LINGER, self._lost_place)
+            lost = self._f_lost_place
+            self._set(LINGER, (lost[0], lost[1]))
         elif not (self.search and self._search()):
             self._searching = False
             self._explore()
-            self.mode[0] = EXPLORE
+            self.flat.mode[0] = EXPLORE
         self._keep_prediction()
 
     def _keep_prediction(self) -> None:
         """The predictions of this tick, for the velocity of a target left next tick (`leave`)."""
         if self.leave and self.prediction is not None:
-            np.copyto(self._prev, self.prediction)
+            self._f_prev[:] = self.flat.prediction
 
     def _set(self, mode: Mode, point) -> None:
+        """Look at ``point``, (x, y) world m (floats), in ``mode``."""
         self._exploring = False
         self._searching = False
-        self._look_at(float(point[0]), float(point[1]))
-        self.mode[0] = mode
+        self._look_at(point[0], point[1])
+        self.flat.mode[0] = mode
 
 
 def _farthest(prediction, attention, hidden) -> int:

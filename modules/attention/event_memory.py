@@ -10,10 +10,15 @@ Places are in the same frame as the tracker's input positions (pixels of the
 image for a camera, metres for a world simulation); times are in ticks.  Pure
 numpy, no Module: it can be tested and analysed on its own.  It is used only at
 events (about 100 calls in a 5,600-tick run), so its methods are plain numpy
-expressions; the table's arrays are changed in place (the tracker holds flat views
-of some of them).
+expressions, except the choices among a few entries (``find``, ``best``, ``soonest``),
+which are plain Python over the indices of the entries in question: numpy's masked
+reductions on the whole table cost 40-90 us a call there, a third of a multi_agent
+tracker's time (bench/bench_multi_agent.py).  The table's arrays are changed in place (the
+tracker holds flat views of some of them).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -102,15 +107,21 @@ class EventMemory:
         [entry.dt / tolerance, entry.dt × tolerance].  Among several, the one with
         the smallest summed squared distance of the two places.
         """
-        d_from = self._dist2(self.x, self.y, x, y)
-        d_to = self._dist2(self.x2, self.y2, x2, y2)
-        with np.errstate(invalid="ignore"):                 # 0 x inf in unused entries (no window)
-            m = ((d_from <= self._r2) & self._mine(owner) & (d_to <= self._r2)
-                 & (self.dt * tolerance >= dt)              # not later than dt × tolerance
-                 & (self.dt / tolerance <= dt))             # not earlier than dt / tolerance
-        if not m.any():
-            return -1
-        return int(np.argmin(np.where(m, d_to + d_from, np.inf)))
+        ax, ay, bx, by, bdt = (a.tolist() for a in (self.x, self.y, self.x2, self.y2, self.dt))
+        r2 = self._r2
+        found, best, best_d = False, 0, math.inf   # as argmin over the matches (inf elsewhere): the first smallest
+        for k in np.flatnonzero(self._mine(owner)).tolist():
+            dx, dy = ax[k] - x, ay[k] - y
+            d_from = dx * dx + dy * dy
+            dx, dy = bx[k] - x2, by[k] - y2
+            d_to = dx * dx + dy * dy
+            e = bdt[k]
+            # not later than dt x tolerance, not earlier than dt / tolerance (0 x inf: NaN, no match)
+            if d_from <= r2 and d_to <= r2 and e * tolerance >= dt and e / tolerance <= dt:
+                found = True
+                if d_to + d_from < best_d:
+                    best, best_d = k, d_to + d_from
+        return best if found else -1
 
     def _oldest(self, mask: np.ndarray) -> int:
         """The entry of ``mask`` created first."""
@@ -118,11 +129,18 @@ class EventMemory:
 
     def best(self, mask: np.ndarray) -> int:
         """The most probable entry of ``mask`` (ties: most successes, then oldest), or −1."""
-        if not mask.any():
+        return self._best(np.flatnonzero(mask).tolist())
+
+    def _best(self, ks: list[int]) -> int:
+        """:meth:`best` of the entries ``ks`` (ascending indices).  p is never NaN (trials >= 1),
+        so Python's max is numpy's."""
+        if not ks:
             return -1
-        top_p = (self.p == np.max(self.p, where=mask, initial=-1.0)) & mask
-        top_s = (self.successes == np.max(self.successes, where=top_p, initial=-1)) & top_p
-        return self._oldest(top_s)
+        p, successes, created = self.p.tolist(), self.successes.tolist(), self.created.tolist()
+        top = max(p[k] for k in ks)
+        ks = [k for k in ks if p[k] == top]
+        top = max(successes[k] for k in ks)
+        return min((k for k in ks if successes[k] == top), key=lambda k: created[k])   # created: unique
 
     def soonest(self, mask: np.ndarray, hidden_ticks: float, fraction: float) -> int:
         """The probable entry of ``mask`` due soonest, or −1 (for anticipating outcomes in order).
@@ -132,16 +150,18 @@ class EventMemory:
         (ties: the most probable, then as :meth:`best`); when every probable one has
         passed, the latest of them (the target is still expected there, late).
         """
-        if not mask.any():
+        ks = np.flatnonzero(mask).tolist()
+        if not ks:
             return -1
-        cand = (self.p >= fraction * np.max(self.p, where=mask, initial=-1.0)) & mask
-        due = (self.dt >= hidden_ticks) & cand
-        if due.any():                                       # not yet passed: the soonest
-            cand, key = due, self.dt
-        else:                                               # all passed: the latest
-            key = -self.dt
-        key = np.where(cand, key, np.inf)
-        return self.best(key == key.min())
+        p, dt = self.p.tolist(), self.dt.tolist()
+        bound = fraction * max(p[k] for k in ks)
+        cand = [k for k in ks if p[k] >= bound]
+        due = [k for k in cand if dt[k] >= hidden_ticks]
+        if due:                                             # not yet passed: the soonest
+            soon = min(dt[k] for k in due)
+            return self._best([k for k in due if dt[k] == soon])
+        late = max(dt[k] for k in cand)                     # all passed: the latest
+        return self._best([k for k in cand if dt[k] == late])
 
     def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray) -> np.ndarray:
         """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
@@ -168,10 +188,10 @@ class EventMemory:
     def fail(self, mask: np.ndarray) -> None:
         """A failed trial for every entry of ``mask`` (no matching reappearance)."""
         if self.forget != 1.0:                              # in place: the arrays are shared
-            self.trials[mask] *= self.forget
-            self.successes[mask] *= self.forget
-        self.trials[mask] += 1                              # in place: the arrays are shared
-        self.p[self.used] = self.successes[self.used] / self.trials[self.used]
+            np.multiply(self.trials, self.forget, out=self.trials, where=mask)
+            np.multiply(self.successes, self.forget, out=self.successes, where=mask)
+        np.add(self.trials, 1, out=self.trials, where=mask)
+        np.divide(self.successes, self.trials, out=self.p, where=self.used)
 
     def add(self, x, y, x2, y2, dt, owner: int = -1, trials: int = 1,
             protect: np.ndarray | None = None) -> tuple[int, bool]:
