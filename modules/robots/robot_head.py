@@ -51,7 +51,7 @@ class RobotHead(Module):
     def tick(self):
         if self.target_direction is None:
             return
-        target = float(self.target_direction[0])
+        target = self.flat.target_direction[0]          # flat views: no numpy scalar per tick
         if not math.isfinite(target):
             return
         target = wrap_angle_scalar(target)
@@ -61,4 +61,4 @@ class RobotHead(Module):
             self._dir = target
         else:
             self._dir = wrap_angle_scalar(self._dir + (step if delta > 0 else -step))
-        self.direction[0] = self._dir
+        self.flat.direction[0] = self._dir
