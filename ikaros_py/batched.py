@@ -34,10 +34,13 @@ batch is faster), else the serial one; ``Runtime(graph, executor=...)`` and
 ``run --executor serial|batched`` force either.  :func:`min_instances` is the class's
 ``batch_min_instances``, or, for a batch with a one-off cost a process (compiled code) that
 is already paid (``batch_ready``), its ``batch_break_even``; :func:`prepare_batches` pays it
-for a graph, as a sweep does before forking its runs.
+for a graph, as a sweep does before forking its runs.  A run known to be longer than
+:data:`BATCH_RUN_TICKS` (``choose_executor(built, ticks=...)``, which ``ikaros-py run`` uses)
+repays that one-off cost with proportionally fewer instances, down to the break-even.
 """
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from collections import Counter, defaultdict
@@ -47,7 +50,13 @@ from .errors import RunError
 from .executor import SerialExecutor, _Gather
 
 __all__ = ["BatchedExecutor", "levels", "choose_executor", "batching_wins", "one_call", "batch_groups",
-           "share_arrays", "min_instances", "prepare_batches"]
+           "share_arrays", "min_instances", "prepare_batches", "BATCH_RUN_TICKS"]
+
+BATCH_RUN_TICKS = 4700
+"""The run length (ticks) a class's ``batch_min_instances`` is measured for: a run of the paper's
+multi-robot graphs (ten laps of the guards).  The one-off cost is repaid by instances x ticks, so a
+run ``k`` times longer needs about ``batch_min_instances / k`` instances (each class on its own: the
+classes that batch together share the cost, which makes the rule err toward running serially)."""
 
 
 def levels(built: BuiltGraph) -> dict[str, int]:
@@ -63,16 +72,25 @@ def levels(built: BuiltGraph) -> dict[str, int]:
 
 
 _PREPARING = []          # inside prepare_batches: every class batches from its break-even
+_RUN_TICKS = []          # inside BatchedExecutor._plan for a run of known length: that length
 SLOW_FIRST_STEP = 3.0    # s: a first step slower than this, with batches not loaded before, is said
 
 
-def min_instances(cls) -> int:
+def min_instances(cls, ticks: int | None = None) -> int:
     """From how many instances on one level ``cls`` batches: ``batch_break_even`` where its
-    one-off cost is paid in this process (``cls.batch_ready()``), else ``batch_min_instances``."""
+    one-off cost is paid in this process (``cls.batch_ready()``), else ``batch_min_instances``;
+    for a run of ``ticks`` ticks longer than :data:`BATCH_RUN_TICKS`, that many times fewer (as
+    many as repay the one-off cost in that run), but never below the break-even.  A class with
+    no one-off cost (no ``batch_break_even``) batches from ``batch_min_instances`` whatever the run."""
     even = getattr(cls, "batch_break_even", None)
     if even is not None and (_PREPARING or cls.batch_ready()):
         return max(2, int(even))
-    return max(2, int(cls.batch_min_instances))
+    n = max(2, int(cls.batch_min_instances))
+    if ticks is None and _RUN_TICKS:           # planning the batches of a run of known length
+        ticks = _RUN_TICKS[-1]
+    if even is not None and ticks is not None and ticks > BATCH_RUN_TICKS:
+        n = max(2, int(even), min(n, math.ceil(n * BATCH_RUN_TICKS / ticks)))
+    return n
 
 
 def prepare_batches(graph) -> list[str]:
@@ -102,23 +120,27 @@ def prepare_batches(graph) -> list[str]:
     return [cls.__name__ for cls in wanted if cls.batch_ready()]
 
 
-def batching_wins(built: BuiltGraph) -> list[tuple[str, int, int]]:
+def batching_wins(built: BuiltGraph, ticks: int | None = None) -> list[tuple[str, int, int]]:
     """Where batching is faster than ticking one by one: (class name, level, instances) for
     every class declaring ``batch_tick`` with at least :func:`min_instances` instances on one
-    level (numbers each class measured for itself).  Empty: run serially."""
+    level (numbers each class measured for itself; ``ticks``: the run's length when known).
+    Empty: run serially."""
     count: dict = defaultdict(int)
     for name, level in levels(built).items():
         cls = type(built.modules[name])
         if getattr(cls, "batch_tick", None) is not None:
             count[cls, level] += 1
-    return [(cls.__name__, level, n) for (cls, level), n in count.items() if n >= min_instances(cls)]
+    return [(cls.__name__, level, n) for (cls, level), n in count.items() if n >= min_instances(cls, ticks)]
 
 
-def choose_executor(built: BuiltGraph) -> SerialExecutor:
+def choose_executor(built: BuiltGraph, ticks: int | None = None) -> SerialExecutor:
     """The default executor (``Runtime(graph)``, ``run --executor auto``): the batched one
     where :func:`batching_wins` finds a class to batch, else the serial one.  Either gives
-    the same results bit for bit; this picks the faster."""
-    return BatchedExecutor(built) if batching_wins(built) else SerialExecutor(built)
+    the same results bit for bit; this picks the faster.  ``ticks``: how long the run will be,
+    when known (``ikaros-py run`` passes ``--ticks`` or the graph's ``ticks``; from Python,
+    ``Runtime(graph, executor=functools.partial(choose_executor, ticks=50_000))``): a long
+    run batches with fewer instances (:func:`min_instances`)."""
+    return BatchedExecutor(built, ticks) if batching_wins(built, ticks) else SerialExecutor(built)
 
 
 def batch_groups(instances, key, make, min_instances: int):
@@ -184,10 +206,12 @@ class _Batch:
 class BatchedExecutor(SerialExecutor):
     """A :class:`~ikaros_py.executor.SerialExecutor` whose tick list batches instances of
     classes with ``batch_tick`` (see the module docstring).  ``batches`` lists, after the
-    first step, (class name, instance names) of every batched call."""
+    first step, (class name, instance names) of every batched call.  ``ticks``: the run's
+    length when known (the classes' ``batch_tick`` then batch from :func:`min_instances` for it)."""
 
-    def __init__(self, built: BuiltGraph):
+    def __init__(self, built: BuiltGraph, ticks: int | None = None):
         super().__init__(built)
+        self._ticks = ticks
         self._planned = False
         self.batches: list[tuple[str, list[str]]] = []
 
@@ -226,7 +250,11 @@ class BatchedExecutor(SerialExecutor):
             for cls, members in groups.items():
                 if len(members) < 2:
                     continue
-                run = cls.batch_tick([built.modules[m] for m in members])
+                _RUN_TICKS.append(self._ticks)
+                try:
+                    run = cls.batch_tick([built.modules[m] for m in members])
+                finally:
+                    _RUN_TICKS.pop()
                 if run is not None:
                     batched[cls] = _Batch(cls, [built.modules[m] for m in members], run)
                     self.batches.append((cls.__name__, members))

@@ -7,6 +7,7 @@ before); 2 bad input (graph, parameter, plugin, file), one line ``file:line: mes
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -63,7 +64,8 @@ def cmd_run(args) -> int:
     if args.paused and not args.serve:
         raise GraphError("--paused only makes sense with --serve (start paused, play from the page)", "--paused")
     _check_run_options(args, graph)
-    rt = Runtime(graph, seed=args.seed, **_executor(args.executor))
+    rt = Runtime(graph, seed=args.seed, **_executor(args.executor, args.ticks if args.ticks is not None
+                                                     else graph.ticks))
     try:
         if args.load_state:
             rt.load_state(args.load_state, only=args.load_only or None)
@@ -91,13 +93,15 @@ def cmd_run(args) -> int:
     return EXIT_OK
 
 
-def _executor(name: str) -> dict:
+def _executor(name: str, ticks: int | None = None) -> dict:
     """Runtime's executor= for ``--executor``: auto (the Runtime's default: batched where a
-    class's batch is faster), or serial/batched forced."""
-    from .batched import BatchedExecutor
+    class's batch is faster in a run of ``ticks`` ticks, when known), or serial/batched forced."""
+    from .batched import BatchedExecutor, choose_executor
     from .executor import SerialExecutor
-    forced = {"serial": SerialExecutor, "batched": BatchedExecutor}.get(name)
-    return {"executor": forced} if forced else {}
+    if name == "serial":
+        return {"executor": SerialExecutor}
+    make = BatchedExecutor if name == "batched" else choose_executor
+    return {"executor": functools.partial(make, ticks=ticks)} if ticks is not None or name == "batched" else {}
 
 
 def _check_run_options(args, graph) -> None:

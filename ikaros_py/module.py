@@ -414,8 +414,9 @@ class Module:
     batch_break_even: int | None = None
     """For a batch with a one-off cost a process (compiled code to import and load): from how
     many instances it is faster per tick once that is paid (``batch_ready``); then this, not
-    ``batch_min_instances`` (which also repays the load in one run), is the threshold
-    (``ikaros_py.batched.min_instances``).  None: no such cost."""
+    ``batch_min_instances`` (which also repays the load in one run of
+    ``ikaros_py.batched.BATCH_RUN_TICKS`` ticks; a longer run needs proportionally fewer, down to
+    this), is the threshold (``ikaros_py.batched.min_instances``).  None: no such cost."""
 
     @classmethod
     def batch_ready(cls) -> bool:

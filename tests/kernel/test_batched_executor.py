@@ -231,3 +231,49 @@ def test_a_slow_first_step_of_batches_not_loaded_before_says_they_were_compiled(
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Runtime(load_graph(GRAPHS / "swarm.yaml", overrides={"scouts": "16"})).step()
+
+
+def test_a_long_run_batches_with_fewer_instances(cold, monkeypatch):
+    """In a fresh process a compiled batch pays its one-off cost back with batch_min_instances
+    (16) instances in a run of BATCH_RUN_TICKS; a run k times longer needs 16 / k of them, never
+    fewer than batch_break_even; a shorter or unknown one still 16.  So multi_agent's 4 scouts
+    batch in a run of 20,000 ticks and not in its own 4,700, and `ikaros-py run` chooses by --ticks
+    (or the graph's ticks)."""
+    from functools import partial
+
+    from ikaros_py import Module
+    from ikaros_py.batched import BATCH_RUN_TICKS, choose_executor, min_instances
+    from ikaros_py.cli import main
+    vf, at, ea = _compiled_classes()
+    assert [min_instances(c) for c in (vf, at, ea)] == [16, 16, 16]
+    for cls in (vf, at, ea):
+        assert min_instances(cls, 1000) == min_instances(cls, BATCH_RUN_TICKS) == 16
+        assert min_instances(cls, 2 * BATCH_RUN_TICKS) == 8
+        assert min_instances(cls, 20_000) == 4
+        assert min_instances(cls, 10 ** 7) == cls.batch_break_even
+    assert [vf.batch_break_even, at.batch_break_even, ea.batch_break_even] == [2, 4, 4]
+
+    class NoOneOffCost(Module):                 # a batch with nothing to load: its own threshold always
+        batch_min_instances = 8
+    assert min_instances(NoOneOffCost, 10 ** 7) == 8
+
+    graph = load_graph(GRAPHS / "multi_agent.yaml")
+    assert graph.ticks == 4700
+    assert type(Runtime(graph).executor) is SerialExecutor
+    assert type(Runtime(graph, executor=partial(choose_executor, ticks=4700)).executor) is SerialExecutor
+    long_run = Runtime(graph, executor=partial(choose_executor, ticks=20_000))
+    assert isinstance(long_run.executor, BatchedExecutor)
+    long_run.step()                              # the batches are planned at the first step
+    assert sorted(c for c, _ in long_run.executor.batches) == ["AttentiveTracker", "EpistemicAction",
+                                                                "VisualFilter"]
+    chosen = []
+
+    def run(self, ticks=None, **kwargs):         # what the command line would run, without running it
+        chosen.append((type(self.executor), ticks))
+        return 0
+    monkeypatch.setattr(Runtime, "run", run)
+    for flags in ([], ["--ticks", "20000"], ["--ticks", "20000", "--executor", "serial"],
+                  ["--executor", "batched"]):
+        assert main(["run", str(GRAPHS / "multi_agent.yaml"), "-q", *flags]) == 0
+    assert chosen == [(SerialExecutor, None), (BatchedExecutor, 20000), (SerialExecutor, 20000),
+                      (BatchedExecutor, None)]
