@@ -1,6 +1,7 @@
 """Speed of the multi-robot system (the goal: 800x real time): graphs/multi_agent.yaml, whole and per module.
 
     python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust] [--batch-from N]
+    python bench/bench_multi_agent.py --against OTHER_PYTHON[:OTHER_CHECKOUT] [--rounds 4] [--baseline-was 512]
 
 Prints the tick rate of the whole graph (goal, issue 17: >= 8000 ticks/s = 800x real time at
 0.1 s ticks, on a quiet machine), the cost per instance and tick of each module class (timed by wrapping each
@@ -17,11 +18,22 @@ timing an empty call: a preempted call is an outlier the median ignores, where a
 a best-of-5 over long loops takes the load in.  Run this script with another checkout's
 interpreter (its ``ikaros_py`` installed) to measure that code the same way, e.g. the
 commit a change started from, alternating with this one.
+
+``--against PYTHON[:CHECKOUT]`` does that alternation itself: ``--rounds`` times, the whole
+graph's rate by CPU time (``--robust``) in a fresh process of this checkout and in one of
+``PYTHON`` (an interpreter with the other code installed) on CHECKOUT's own graph file
+(default: this checkout's), and prints each round's ratio.  The ratio to a baseline measured
+in the same minutes is what holds on a shared machine whose speed changes by 2x within an
+hour; ``--baseline-was X`` (the baseline's real-time factor where a goal was set, e.g. 512 for
+the code of the day issue 17 was filed) turns it into this code's factor on that machine.
+``--batch-from`` applies to this checkout's runs only.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import sys
 import time
 from collections import defaultdict
@@ -73,7 +85,7 @@ def cpu_rate(graph_file, ticks, repeats, overrides=None, executor=None) -> float
 
 def build(graph_file, overrides=None, executor=None):
     from ikaros_py import Runtime, load_graph
-    graph = load_graph(ROOT / graph_file, overrides=overrides or {})
+    graph = load_graph(Path(ROOT) / graph_file, overrides=overrides or {})
     kwargs = {"executor": executor} if executor else {}
     return Runtime(graph, seed=0, **kwargs)
 
@@ -90,7 +102,7 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
     ``median``: the median call (per instance and tick) less the cost of timing an empty
     call, instead of the mean."""
     from ikaros_py import Runtime, load_graph
-    graph = load_graph(ROOT / graph_file, overrides=overrides or {})
+    graph = load_graph(Path(ROOT) / graph_file, overrides=overrides or {})
     classes = {spec.cls for spec in graph.instances.values()}
     spent, count = defaultdict(float), defaultdict(int)
     for spec in graph.instances.values():
@@ -203,7 +215,20 @@ def main(argv=None):
                          "batches, without weighing Numba's start-up)")
     ap.add_argument("--robust", action="store_true",
                     help="CPU time for the whole graph, medians per call (for a shared, loaded machine)")
+    ap.add_argument("--against", metavar="PYTHON[:CHECKOUT]",
+                    help="alternate with another checkout's code (PYTHON has it installed; its graph from "
+                         "CHECKOUT, default this one's) and print the ratio of the two rates")
+    ap.add_argument("--rounds", type=int, default=4, help="with --against: alternating rounds (default 4)")
+    ap.add_argument("--baseline-was", type=float, metavar="X",
+                    help="with --against: the baseline's real-time factor where the goal was set (e.g. 512)")
+    ap.add_argument("--root", default=None, help=argparse.SUPPRESS)     # the checkout whose graph to load
+    ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)   # one rate as JSON (--against)
     args = ap.parse_args(argv)
+    global ROOT
+    if args.root is not None:
+        ROOT = Path(args.root)
+    if args.against:
+        return against(args)
     import ikaros_py
     if args.batch_from is not None:
         from ikaros_py import Module
@@ -211,6 +236,11 @@ def main(argv=None):
         for cls in batching:
             cls.batch_min_instances = args.batch_from
         print("batching from", args.batch_from, "instances:", ", ".join(sorted(c.__name__ for c in batching)))
+    if args.json:                        # one measurement for --against
+        rate = (cpu_rate if args.robust else whole_rate)(args.graph, args.ticks, args.repeats)
+        print(json.dumps({"rate": rate, "dt": build(args.graph).clock.dt,
+                          "ikaros_py": str(Path(ikaros_py.__file__).parent)}))
+        return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
           f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
           + ("; robust: CPU time, medians" if args.robust else ""))
@@ -224,6 +254,39 @@ def main(argv=None):
     for cname, (n, sec) in sorted(per_class(args.graph, args.ticks, median=args.robust).items(),
                                   key=lambda kv: -kv[1][1]):
         print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
+
+
+def against(args) -> None:
+    """``--against``: alternate fresh processes of this checkout and of the other one."""
+    other, _, other_root = args.against.partition(":")
+    common = ["--json", "--robust", "--ticks", str(args.ticks), "--repeats", str(args.repeats),
+              "--graph", args.graph]
+    here = [sys.executable, __file__, *common, "--root", str(ROOT)]
+    if args.batch_from is not None:
+        here += ["--batch-from", str(args.batch_from)]
+    there = [other, __file__, *common, "--root", other_root or str(ROOT)]
+
+    def measure(cmd):
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr.strip()}")
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.rounds} rounds, CPU time, "
+          f"{args.ticks} ticks best of {args.repeats}")
+    ratios = []
+    for r in range(args.rounds):
+        a, b = measure(here), measure(there)
+        if r == 0:
+            print(f"this: {a['ikaros_py']}\nbaseline: {b['ikaros_py']}")
+        ratios.append(a["rate"] / b["rate"])
+        print(f"round {r + 1}: this {a['rate'] * a['dt']:.0f}x real time, baseline {b['rate'] * b['dt']:.0f}x: "
+              f"{ratios[-1]:.2f}x")
+    lo, hi = min(ratios), max(ratios)
+    print(f"this checkout against the baseline: {lo:.2f}-{hi:.2f}x")
+    if args.baseline_was:
+        print(f"where the baseline ran at {args.baseline_was:.0f}x real time, this code would run at "
+              f"{lo * args.baseline_was:.0f}-{hi * args.baseline_was:.0f}x (issue 17's goal: 800x)")
 
 
 if __name__ == "__main__":
