@@ -40,6 +40,7 @@ repays that one-off cost with proportionally fewer instances, down to the break-
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -71,19 +72,19 @@ def levels(built: BuiltGraph) -> dict[str, int]:
     return level
 
 
-_PREPARING = []          # inside prepare_batches: every class batches from its break-even
 _RUN_TICKS = []          # inside BatchedExecutor._plan for a run of known length: that length
 SLOW_FIRST_STEP = 3.0    # s: a first step slower than this, with batches not loaded before, is said
 
 
-def min_instances(cls, ticks: int | None = None) -> int:
+def min_instances(cls, ticks: float | None = None) -> int:
     """From how many instances on one level ``cls`` batches: ``batch_break_even`` where its
     one-off cost is paid in this process (``cls.batch_ready()``), else ``batch_min_instances``;
     for a run of ``ticks`` ticks longer than :data:`BATCH_RUN_TICKS`, that many times fewer (as
-    many as repay the one-off cost in that run), but never below the break-even.  A class with
+    many as repay the one-off cost in that run), but never below the break-even (``math.inf``, a
+    run without end, as :func:`prepare_batches` plans: the break-even).  A class with
     no one-off cost (no ``batch_break_even``) batches from ``batch_min_instances`` whatever the run."""
     even = getattr(cls, "batch_break_even", None)
-    if even is not None and (_PREPARING or cls.batch_ready()):
+    if even is not None and cls.batch_ready():
         return max(2, int(even))
     n = max(2, int(cls.batch_min_instances))
     if ticks is None and _RUN_TICKS:           # planning the batches of a run of known length
@@ -106,17 +107,14 @@ def prepare_batches(graph) -> list[str]:
     if not wanted:
         return []
     from .runtime import Runtime
-    _PREPARING.append(True)
-    try:
-        rt = Runtime(graph, seed=0, executor=BatchedExecutor)
+    try:                             # as a run without end: every class batches from its break-even
+        rt = Runtime(graph, seed=0, executor=functools.partial(BatchedExecutor, ticks=math.inf))
         try:
             rt.step()
         finally:
             rt.close()
     except Exception:                # the runs report their own errors
         pass
-    finally:
-        _PREPARING.pop()
     return [cls.__name__ for cls in wanted if cls.batch_ready()]
 
 
@@ -209,7 +207,7 @@ class BatchedExecutor(SerialExecutor):
     first step, (class name, instance names) of every batched call.  ``ticks``: the run's
     length when known (the classes' ``batch_tick`` then batch from :func:`min_instances` for it)."""
 
-    def __init__(self, built: BuiltGraph, ticks: int | None = None):
+    def __init__(self, built: BuiltGraph, ticks: float | None = None):
         super().__init__(built)
         self._ticks = ticks
         self._planned = False

@@ -100,8 +100,9 @@ def _executor(name: str, ticks: int | None = None) -> dict:
     from .executor import SerialExecutor
     if name == "serial":
         return {"executor": SerialExecutor}
-    make = BatchedExecutor if name == "batched" else choose_executor
-    return {"executor": functools.partial(make, ticks=ticks)} if ticks is not None or name == "batched" else {}
+    if name == "batched":
+        return {"executor": functools.partial(BatchedExecutor, ticks=ticks)}
+    return {} if ticks is None else {"executor": functools.partial(choose_executor, ticks=ticks)}
 
 
 def _check_run_options(args, graph) -> None:
