@@ -210,6 +210,9 @@ class AttentiveTracker(TargetTracker):
         self._f_pending = flat_view(self._pending)
         self._f_observed = flat_view(self._observed)
         self._f_asked = flat_view(self._asked)
+        self._f_wm_active, self._f_counted = flat_view(self._wm_active), flat_view(self._counted)
+        self._no_pending = flat_view(np.zeros(self.max_associations, bool))   # a row's worth of False
+        self.memory.make_views()
 
     SHARED = ("_wm", "_c0", "_chosen", "_pending", "_observed", "_asked")
     """The per-target arrays a batched path may hold for this tracker (:meth:`share`), with
@@ -226,45 +229,53 @@ class AttentiveTracker(TargetTracker):
         share_arrays(self.memory, self.MEMORY_SHARED, memory)
         self._make_views()
 
+    def _pending_of(self, i) -> list[int]:
+        """The associations on trial for target i (ascending)."""
+        cap = self.max_associations
+        return [k for k, v in enumerate(self._f_pending[i * cap:(i + 1) * cap].tolist()) if v]
+
     def _update_expiry(self, i) -> None:
-        # the pending ones only (a few of the capacity): plain floats, dt x tolerance as EventMemory.expired
-        pending, dt, tolerance = np.flatnonzero(self._pending[i]).tolist(), self._f_dt, self.time_tolerance
+        # plain floats, dt x tolerance as EventMemory.expired
+        pending, dt, tolerance = self._pending_of(i), self._f_dt, self.time_tolerance
         self._next_expiry[i] = min([dt[k] * tolerance for k in pending], default=math.inf)
         if self._censor:                          # the ticks at which each pending outcome is due
-            self._due[i] = sorted((math.ceil(dt[k]), k) for k in pending)
+            self._due[i] = sorted([(math.ceil(dt[k]), k) for k in pending])
 
     def associations(self) -> list[dict]:
         """The learned associations as dicts: x, y, x2, y2, dt, p, trials, successes, count, owner."""
         return self.memory.associations()
 
     # -- events ----------------------------------------------------------------------
+    # Plain Python over flat views and the few entries in question (EventMemory takes and
+    # returns index lists): at an event a numpy call costs 30-160 us in a run (cold caches).
     def _on_disappear(self, i):
-        x, y = self.targets.last_seen[i]
-        self._wm[i] = x, y
-        self._wm_active[i] = True
-        row = self._pending[i]
-        row[...] = self.memory.near_disappear(x, y, i if self._per_target else -1)
-        self._observed[i] = False                 # a new trial for each of them
-        self._counted[i] = False
-        self._chosen[i] = self._choose(row, self.targets.T[i])
+        last_seen, cap = self.targets.flat.last_seen, self.max_associations
+        x, y = self._f_wm[2 * i], self._f_wm[2 * i + 1] = last_seen[2 * i], last_seen[2 * i + 1]
+        self._f_wm_active[i] = True
+        ks = self.memory.near_disappear(x, y, i if self._per_target else -1)
+        row = slice(i * cap, (i + 1) * cap)
+        pending = self._f_pending
+        pending[row] = self._f_observed[row] = self._f_counted[row] = self._no_pending   # a new trial for each
+        for k in ks:
+            pending[i * cap + k] = True
+        self._f_chosen[i] = self._choose(ks, self.targets.flat.T[i])
 
-    def _choose(self, row, T) -> int:
-        """The pending association of ``row`` that predicts, T ticks after the last sighting."""
+    def _choose(self, ks, T) -> int:
+        """The pending association of ``ks`` (ascending) that predicts, T ticks after the last sighting."""
         if self._soonest:
-            return self.memory.soonest(row, T - self.overdue, self.probable_fraction)
-        return self.memory.best(row)
+            return self.memory.soonest(ks, T - self.overdue, self.probable_fraction)
+        return self.memory.best(ks)
 
     def _on_appear(self, i):
-        if not self._wm_active[i]:
+        if not self._f_wm_active[i]:
             return                                # first sighting: nothing to associate
-        mem, row = self.memory, self._pending[i]
-        owner = i if self._per_target else -1
-        x, y = self._wm[i]
-        x2, y2 = self.targets.pos[i]
-        dt = float(self.targets.gap[i])
+        mem, f, cap = self.memory, self.targets.flat, self.max_associations
+        base, owner = i * cap, i if self._per_target else -1
+        x, y = self._f_wm[2 * i], self._f_wm[2 * i + 1]
+        x2, y2 = f.pos[2 * i], f.pos[2 * i + 1]
+        dt = float(f.gap[i])
         k = mem.find(x, y, x2, y2, dt, self.time_tolerance, owner)
-        if k >= 0:
-            row[k] = False
+        others = [j for j in self._pending_of(i) if j != k]
         if self._censor:
             # an outcome failed if its place was looked at when it was due (the target would have
             # been seen there), or if it was not due yet when the target came back elsewhere (its
@@ -272,14 +283,16 @@ class AttentiveTracker(TargetTracker):
             # of sight may have happened unseen: that trial is unobserved.  (Leaving the second
             # kind unobserved too, p conditional on "not back before", measured worse: scout 3's
             # worst seed 1.79x the median against 1.09x, issue 22's note.)
-            failed = row & (self._observed[i] | (mem.dt > dt))
+            observed, mdt, counted = self._f_observed, self._f_dt, self._f_counted
+            failed = [j for j in others if observed[base + j] or mdt[j] > dt]
             mem.fail(failed)
-            self._counted[i] |= failed
+            for j in failed:
+                counted[base + j] = True
         else:
-            mem.fail(row)                         # the other pending outcomes did not happen
-        row[:] = False
-        self._wm_active[i] = False
-        self._chosen[i] = -1
+            mem.fail(others)                      # the other pending outcomes did not happen
+        self._f_pending[base:base + cap] = self._no_pending
+        self._f_wm_active[i] = False
+        self._f_chosen[i] = -1
         if k >= 0:
             mem.learn(k, x, y, x2, y2, dt)
             return
@@ -287,17 +300,16 @@ class AttentiveTracker(TargetTracker):
         # (the most-tried association there, this one included): none of them led
         # here, or it would have matched. So p = 1/trials, not 1, at a fork.
         siblings = mem.near_disappear(x, y, owner)
+        trials, counted = mem._f_trials, self._f_counted
         if not self.inherit_trials:
-            trials = 1
+            most = 1
         elif self._censor:                        # this disappearance, where a sibling did not count it
-            trials = np.max(mem.trials + ~self._counted[i], where=siblings, initial=1)
+            most = max([1] + [trials[j] + (0 if counted[base + j] else 1) for j in siblings])
         else:
-            trials = np.max(mem.trials, where=siblings, initial=1)
-        protect = np.any(self._pending, axis=0)          # in use by other hidden targets
-        for j in self._chosen:
-            if j >= 0:
-                protect[j] = True
-        k, evicted = mem.add(x, y, x2, y2, dt, i, trials, protect)
+            most = max([1] + [trials[j] for j in siblings])
+        protect = {k % cap for k, v in enumerate(self._f_pending.tolist()) if v}   # in use by other hidden targets
+        protect.update(j for j in self._f_chosen.tolist() if j >= 0)
+        k, evicted = mem.add(x, y, x2, y2, dt, i, most, protect)
         if evicted:                               # a reused slot must not carry another target's state
             self._pending[:, k] = False
             self._observed[:, k] = False
@@ -306,22 +318,27 @@ class AttentiveTracker(TargetTracker):
 
     def _expire(self, i, T):
         """Fail the pending associations of hidden target i whose time window is over."""
-        row = self._pending[i]
-        if not row.any():
+        ks = self._pending_of(i)
+        if not ks:
             self._next_expiry[i] = math.inf
             return
-        ex = self.memory.expired(T, self.time_tolerance, row)
-        if ex.any():
+        ex = self.memory.expired(T, self.time_tolerance, ks)
+        if ex:
+            cap, pending = self.max_associations, self._f_pending
             if self._censor:                      # unobserved: no count
-                failed = ex & self._observed[i]
+                observed, counted = self._f_observed, self._f_counted
+                failed = [j for j in ex if observed[i * cap + j]]
                 self.memory.fail(failed)
-                self._counted[i] |= failed
+                for j in failed:
+                    counted[i * cap + j] = True
             else:
                 self.memory.fail(ex)
-            row ^= ex                             # ex is within row: those are over
-            k = self._chosen[i]
-            if (k < 0 or not row[k]) and row.any():   # another outcome may still happen: predict it
-                self._chosen[i] = self._choose(row, T)
+            for j in ex:                          # those are over
+                pending[i * cap + j] = False
+            left = [j for j in ks if j not in ex]
+            k = self._f_chosen[i]
+            if (k < 0 or k not in left) and left:    # another outcome may still happen: predict it
+                self._f_chosen[i] = self._choose(left, T)
             self._update_expiry(i)
 
     # -- the tick ----------------------------------------------------------------------
@@ -368,7 +385,7 @@ class AttentiveTracker(TargetTracker):
                 self._expire(i, T)
             k = chosen[i]
             if soonest and k >= 0 and T - 1 <= mdt[k] + overdue < T:   # overdue: the next one due
-                k = chosen[i] = self._choose(self._pending[i], T)
+                k = chosen[i] = self._choose(self._pending_of(i), T)
             x, y = wm[ix], wm[iy]
             c0 = c0_of[i] if continue_certainty else 1.0
             if k < 0:                             # no expectation: hold the disappearance place

@@ -8,13 +8,13 @@ trials/successes for p, and evict the least used entry when the table is full.
 
 Places are in the same frame as the tracker's input positions (pixels of the
 image for a camera, metres for a world simulation); times are in ticks.  Pure
-numpy, no Module: it can be tested and analysed on its own.  It is used only at
-events (about 100 calls in a 5,600-tick run), so its methods are plain numpy
-expressions, except the choices among a few entries (``find``, ``best``, ``soonest``),
-which are plain Python over the indices of the entries in question: numpy's masked
-reductions on the whole table cost 40-90 us a call there, a third of a multi_agent
-tracker's time (bench/bench_multi_agent.py).  The table's arrays are changed in place (the
-tracker holds flat views of some of them).
+numpy arrays, no Module: it can be tested and analysed on its own.  It is used only at
+events (about 100 calls in a 5,600-tick run), and there on a few entries: its methods
+take and return the indices of the entries in question (ascending lists) and are plain
+Python over flat views of the arrays.  numpy calls cost 30-160 us each at an event in a
+run (cold caches; 1-3 us in a loop), which made the events a fifth of a multi_agent
+tracker's time (bench/bench_multi_agent.py).  The table's arrays are changed in place
+(the tracker holds flat views of some of them, a batch shares them).
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ikaros_py import State
+from ikaros_py.flat import flat_view
 
 __all__ = ["EventMemory"]
 
@@ -80,37 +81,48 @@ class EventMemory:
         self.used = np.zeros(c, bool)
         self.size = 0
         self._serial = 0
+        self.make_views()
+
+    def make_views(self) -> None:
+        """The flat views the methods work through (ikaros_py/flat.py); made again by whoever
+        replaces the arrays (AttentiveTracker.share)."""
+        self._f_x, self._f_y, self._f_x2, self._f_y2, self._f_dt, self._f_p = (
+            flat_view(a) for a in (self.x, self.y, self.x2, self.y2, self.dt, self.p))
+        self._f_trials, self._f_successes, self._f_count = (flat_view(a) for a in (self.trials, self.successes,
+                                                                                  self.count))
+        self._f_owner, self._f_created, self._f_used = (flat_view(a) for a in (self.owner, self.created, self.used))
 
     # -- matching --------------------------------------------------------------------
-    @staticmethod
-    def _dist2(ax, ay, x, y) -> np.ndarray:
-        """Squared distance from (x, y) to every (ax, ay)."""
-        dx, dy = ax - x, ay - y
-        return dx * dx + dy * dy
+    def _mine(self, owner: int) -> list[int]:
+        """Entries in use, only ``owner``'s when it is ≥ 0 (ascending)."""
+        if owner < 0:
+            return [k for k, u in enumerate(self._f_used.tolist()) if u]
+        of = self._f_owner
+        return [k for k, u in enumerate(self._f_used.tolist()) if u and of[k] == owner]
 
-    def _mine(self, owner: int) -> np.ndarray:
-        """Entries in use, only ``owner``'s when it is ≥ 0."""
-        return self.used & (self.owner == owner) if owner >= 0 else self.used
-
-    def near_disappear(self, x: float, y: float, owner: int = -1) -> np.ndarray:
-        """Mask of the entries whose disappear place is within the radius of (x, y).
+    def near_disappear(self, x: float, y: float, owner: int = -1) -> list[int]:
+        """The entries (ascending) whose disappear place is within the radius of (x, y).
 
         ``owner`` ≥ 0 keeps only that target's entries (per-target learning);
-        −1 uses every entry.  (Called at events only, ~100 times a run: plain expressions.)
+        −1 uses every entry.
         """
-        return (self._dist2(self.x, self.y, x, y) <= self._r2) & self._mine(owner)
+        ax, ay, r2, near = self._f_x, self._f_y, self._r2, []
+        for k in self._mine(owner):
+            dx, dy = ax[k] - x, ay[k] - y
+            if dx * dx + dy * dy <= r2:
+                near.append(k)
+        return near
 
     def find(self, x, y, x2, y2, dt, tolerance: float, owner: int = -1) -> int:
         """The entry that the event (x, y) → (x2, y2) after dt ticks matches, or −1.
 
         Matching: both places within the radius and dt within
         [entry.dt / tolerance, entry.dt × tolerance].  Among several, the one with
-        the smallest summed squared distance of the two places.
+        the smallest summed squared distance of the two places (the first of equals).
         """
-        ax, ay, bx, by, bdt = (a.tolist() for a in (self.x, self.y, self.x2, self.y2, self.dt))
-        r2 = self._r2
+        ax, ay, bx, by, bdt, r2 = self._f_x, self._f_y, self._f_x2, self._f_y2, self._f_dt, self._r2
         found, best, best_d = False, 0, math.inf   # as argmin over the matches (inf elsewhere): the first smallest
-        for k in np.flatnonzero(self._mine(owner)).tolist():
+        for k in self._mine(owner):
             dx, dy = ax[k] - x, ay[k] - y
             d_from = dx * dx + dy * dy
             dx, dy = bx[k] - x2, by[k] - y2
@@ -123,109 +135,101 @@ class EventMemory:
                     best, best_d = k, d_to + d_from
         return best if found else -1
 
-    def _oldest(self, mask: np.ndarray) -> int:
-        """The entry of ``mask`` created first."""
-        return int(np.argmin(np.where(mask, self.created, np.inf)))
-
-    def best(self, mask: np.ndarray) -> int:
-        """The most probable entry of ``mask`` (ties: most successes, then oldest), or −1."""
-        return self._best(np.flatnonzero(mask).tolist())
-
-    def _best(self, ks: list[int]) -> int:
-        """:meth:`best` of the entries ``ks`` (ascending indices).  p is never NaN (trials >= 1),
-        so Python's max is numpy's."""
+    def best(self, ks: list[int]) -> int:
+        """The most probable of the entries ``ks`` (ascending; ties: most successes, then
+        oldest), or −1.  p is never NaN (trials >= 1), so Python's max is numpy's."""
         if not ks:
             return -1
-        p, successes, created = self.p.tolist(), self.successes.tolist(), self.created.tolist()
-        top = max(p[k] for k in ks)
+        p, successes, created = self._f_p, self._f_successes, self._f_created
+        top = max([p[k] for k in ks])
         ks = [k for k in ks if p[k] == top]
-        top = max(successes[k] for k in ks)
-        return min((k for k in ks if successes[k] == top), key=lambda k: created[k])   # created: unique
+        top = max([successes[k] for k in ks])
+        return min([k for k in ks if successes[k] == top], key=created.__getitem__)   # created: unique
 
-    def soonest(self, mask: np.ndarray, hidden_ticks: float, fraction: float) -> int:
-        """The probable entry of ``mask`` due soonest, or −1 (for anticipating outcomes in order).
+    def soonest(self, ks: list[int], hidden_ticks: float, fraction: float) -> int:
+        """The probable one of the entries ``ks`` (ascending) due soonest, or −1 (for
+        anticipating outcomes in order).
 
-        Probable: p ≥ ``fraction`` × the largest p in ``mask``.  Among the probable ones
+        Probable: p ≥ ``fraction`` × the largest p in ``ks``.  Among the probable ones
         whose expected time has not passed (dt ≥ ``hidden_ticks``) the smallest dt
         (ties: the most probable, then as :meth:`best`); when every probable one has
         passed, the latest of them (the target is still expected there, late).
         """
-        ks = np.flatnonzero(mask).tolist()
         if not ks:
             return -1
-        p, dt = self.p.tolist(), self.dt.tolist()
-        bound = fraction * max(p[k] for k in ks)
+        p, dt = self._f_p, self._f_dt
+        bound = fraction * max([p[k] for k in ks])
         cand = [k for k in ks if p[k] >= bound]
         due = [k for k in cand if dt[k] >= hidden_ticks]
         if due:                                             # not yet passed: the soonest
-            soon = min(dt[k] for k in due)
-            return self._best([k for k in due if dt[k] == soon])
-        late = max(dt[k] for k in cand)                     # all passed: the latest
-        return self._best([k for k in cand if dt[k] == late])
+            soon = min([dt[k] for k in due])
+            return self.best([k for k in due if dt[k] == soon])
+        late = max([dt[k] for k in cand])                   # all passed: the latest
+        return self.best([k for k in cand if dt[k] == late])
 
-    def expired(self, hidden_ticks: float, tolerance: float, pending: np.ndarray) -> np.ndarray:
-        """Mask of ``pending`` entries whose time window (dt × tolerance) is over."""
-        with np.errstate(invalid="ignore"):                 # 0 x inf in unused entries (no window)
-            return (self.dt * tolerance < hidden_ticks) & pending
+    def expired(self, hidden_ticks: float, tolerance: float, ks: list[int]) -> list[int]:
+        """The entries of ``ks`` whose time window (dt × tolerance) is over, in the order of ``ks``."""
+        dt = self._f_dt                                     # 0 x inf (no window): NaN, not over
+        return [k for k in ks if dt[k] * tolerance < hidden_ticks]
 
     # -- learning --------------------------------------------------------------------
     def learn(self, k: int, x, y, x2, y2, dt) -> None:
         """Merge a matching event into entry k: running means (rate 1/count), a success."""
-        self.count[k] += 1
-        rate = 1.0 / self.count[k]
-        self.x[k] += rate * (x - self.x[k])
-        self.y[k] += rate * (y - self.y[k])
-        self.x2[k] += rate * (x2 - self.x2[k])
-        self.y2[k] += rate * (y2 - self.y2[k])
-        self.dt[k] += rate * (dt - self.dt[k])
+        count = self._f_count[k] = self._f_count[k] + 1
+        rate = 1.0 / count
+        for a, v in ((self._f_x, x), (self._f_y, y), (self._f_x2, x2), (self._f_y2, y2), (self._f_dt, dt)):
+            a[k] += rate * (v - a[k])
+        trials, successes = self._f_trials, self._f_successes
         if self.forget != 1.0:                              # old trials fade before this one counts
-            self.trials[k] *= self.forget
-            self.successes[k] *= self.forget
-        self.trials[k] += 1
-        self.successes[k] += 1
-        self.p[k] = self.successes[k] / self.trials[k]
+            trials[k] *= self.forget
+            successes[k] *= self.forget
+        trials[k] += 1
+        successes[k] += 1
+        self._f_p[k] = successes[k] / trials[k]
 
-    def fail(self, mask: np.ndarray) -> None:
-        """A failed trial for every entry of ``mask`` (no matching reappearance)."""
-        if self.forget != 1.0:                              # in place: the arrays are shared
-            np.multiply(self.trials, self.forget, out=self.trials, where=mask)
-            np.multiply(self.successes, self.forget, out=self.successes, where=mask)
-        np.add(self.trials, 1, out=self.trials, where=mask)
-        np.divide(self.successes, self.trials, out=self.p, where=self.used)
+    def fail(self, ks: list[int]) -> None:
+        """A failed trial for every entry of ``ks`` (no matching reappearance)."""
+        trials, successes, p, forget = self._f_trials, self._f_successes, self._f_p, self.forget
+        for k in ks:
+            if forget != 1.0:                               # old trials fade before this one counts
+                trials[k] *= forget
+                successes[k] *= forget
+            t = trials[k] = trials[k] + 1
+            p[k] = successes[k] / t
 
     def add(self, x, y, x2, y2, dt, owner: int = -1, trials: int = 1,
-            protect: np.ndarray | None = None) -> tuple[int, bool]:
+            protect=()) -> tuple[int, bool]:
         """Store a new entry with one success out of ``trials``; returns (index, evicted).
 
         When the table is full the least used entry is replaced: fewest successes,
-        the oldest among ties, skipping entries in ``protect`` (in use by a hidden
-        target) unless every entry is protected.
+        the oldest among ties, skipping the entries in ``protect`` (indices in use by a
+        hidden target) unless every entry is protected.
         """
         evicted = self.size >= self.capacity
         if not evicted:
-            k = int(np.argmin(self.used))                   # first free slot
+            k = self._f_used.tolist().index(False)          # first free slot
             self.size += 1
         else:
             k = self._victim(protect)
-        self.x[k], self.y[k], self.x2[k], self.y2[k], self.dt[k] = x, y, x2, y2, dt
-        self.trials[k] = max(int(trials), 1) if self.forget == 1.0 else max(float(trials), 1.0)
-        self.successes[k] = self.count[k] = 1
-        self.p[k] = 1.0 / self.trials[k]
-        self.owner[k] = owner
-        self.created[k] = self._serial
+        for a, v in ((self._f_x, x), (self._f_y, y), (self._f_x2, x2), (self._f_y2, y2), (self._f_dt, dt)):
+            a[k] = v
+        t = self._f_trials[k] = max(int(trials), 1) if self.forget == 1.0 else max(float(trials), 1.0)
+        self._f_successes[k] = self._f_count[k] = 1
+        self._f_p[k] = 1.0 / t
+        self._f_owner[k] = owner
+        self._f_created[k] = int(self._serial)
         self._serial += 1
-        self.used[k] = True
+        self._f_used[k] = True
         return k, evicted
 
     def _victim(self, protect) -> int:
-        cand = self.used
-        if protect is not None:
-            unprotected = self.used & ~protect
-            if unprotected.any():
-                cand = unprotected
-        top = np.iinfo(np.int64).max if self.forget == 1.0 else np.inf
-        fewest = np.min(self.successes, where=cand, initial=top)
-        return self._oldest((self.successes == fewest) & cand)
+        cand = self._mine(-1)
+        unprotected = [k for k in cand if k not in protect]
+        if unprotected:
+            cand = unprotected
+        successes = self._f_successes
+        fewest = min([successes[k] for k in cand])
+        return min([k for k in cand if successes[k] == fewest], key=self._f_created.__getitem__)
 
     # -- inspection ------------------------------------------------------------------
     def associations(self) -> list[dict]:
