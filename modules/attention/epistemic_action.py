@@ -387,11 +387,13 @@ class EpistemicAction(Module):
             return math.atan2(dy, dx)
         return math.nan
 
-    def _look_at(self, x: float, y: float) -> None:
+    def _look_at(self, x: float, y: float) -> float:
+        """Turn toward (x, y); returns its direction (rad, NaN: too close or not finite)."""
         a = self._direction(x, y)
         if math.isfinite(a):
             self.flat.target_direction[0] = wrap_angle(a)
         # else: hold the previous command
+        return a
 
     def _half_field(self) -> float:
         """Half the visual field's width (rad) from the field input; NaN if unknown."""
@@ -429,17 +431,16 @@ class EpistemicAction(Module):
             return (pred[2 * j], pred[2 * j + 1]), -1
         return ((pred[2 * k], pred[2 * k + 1]) if k >= 0 else None), -1
 
-    def _lean(self) -> None:
-        """Turn from the tracked target toward another place, keeping the tracked one in the field;
-        with `leave`, a due reappearance that does not fit beside it wins (mode anticipate)."""
+    def _lean(self, track: float) -> None:
+        """Turn from the tracked target (in direction ``track``, rad: what ``_set`` returned)
+        toward another place, keeping the tracked one in the field; with `leave`, a due
+        reappearance that does not fit beside it wins (mode anticipate)."""
         half = self._half_field()
         if not math.isfinite(half):
             return
         point, due = self._lean_point()
         if point is None:
             return
-        att = self.flat.attention
-        track = self._direction(att[0], att[1])
         want = self._direction(point[0], point[1])
         if not (math.isfinite(track) and math.isfinite(want)):
             return
@@ -586,9 +587,9 @@ class EpistemicAction(Module):
             if back is not None:
                 self._set(RETURN, back)            # the reappearance was seen: back to the one left
             else:
-                self._set(TRACK, (x, y))
+                track = self._set(TRACK, (x, y))
                 if self.lean:
-                    self._lean()
+                    self._lean(track)
             self._keep_prediction()
             return
         self._since_visible += 1
@@ -613,12 +614,12 @@ class EpistemicAction(Module):
         if self.leave and self.prediction is not None:
             self._f_prev[:] = self.flat.prediction
 
-    def _set(self, mode: Mode, point) -> None:
-        """Look at ``point``, (x, y) world m (floats), in ``mode``."""
+    def _set(self, mode: Mode, point) -> float:
+        """Look at ``point``, (x, y) world m (floats), in ``mode``; returns its direction (rad)."""
         self._exploring = False
         self._searching = False
-        self._look_at(point[0], point[1])
         self.flat.mode[0] = mode
+        return self._look_at(point[0], point[1])
 
 
 def _farthest(prediction, attention, hidden) -> int:
