@@ -145,12 +145,11 @@ class CooperativeFusion(Module):
             method = "certainty"
         es2, power, min_c = self.error_scale ** 2, self.certainty_power, self.min_certainty
         m = self._f_m.tolist()                    # the track record (item i*n + j), written back where it changes
-        # the outputs, built as lists and copied in once each: weights item i*n + j, prediction
-        # x, y of target j at 2j, 2j + 1
-        weights, prediction, certainty = [0.0] * (k * n), [0.0] * (2 * n), [0.0] * n
-        # sums start at 0.0 and products at 1.0 and run over the scouts in order, as numpy's axis-0
-        # reductions do: the results are bit-identical to the numpy version this replaced (down to
-        # the sign of a zero)
+        # the outputs are written item by item: weights item i*n + j, prediction x, y of target j
+        # at 2j, 2j + 1.  Sums start at 0 and products at 1.0 and run over the scouts in order, as
+        # numpy's axis-0 reductions do: the results are bit-identical to the numpy version this
+        # replaced (down to the sign of a zero)
+        weights, prediction, certainty = self.flat.weights, self.flat.prediction, self.flat.certainty
         t = sum(pred) + sum(given)                # finite only if every entry is (a test, not a result)
         finite = t - t == 0.0                     # every entry usable (the usual case)
         clipped = finite and min(given) >= 0.0 and max(given) <= 1.0
@@ -165,19 +164,16 @@ class CooperativeFusion(Module):
                     us, cs, xs, ys = _usable(xs, ys, cs)
             if vis is not None:                   # the track record, whatever the method (it may change live)
                 sees = self._update_reliability(j, vis[j::n], m, us, xs, ys)
-            # the weights w, their sum and the pooled certainty, per method
+            # the weights w and the pooled certainty, per method
             maxc = max(cs)
-            total = 0.0
             if maxc < min_c or maxc <= 0.0:       # nobody certain enough: plain mean of the usable ones
                 w = [1.0] * k if us is None else [1.0 if u else 0.0 for u in us]
                 cert = 0.0
             elif method == "reliability":         # a sighting is not a guess: no error term
-                q, w = 1.0, []                    # prod(1 - c_i)
-                for c, s, mi in zip(cs, sees, m[j::n]):
+                q = 1.0                           # prod(1 - c_i)
+                for c in cs:
                     q *= 1.0 - c
-                    wi = c ** power / (es2 if s else mi + es2)
-                    w.append(wi)
-                    total += wi
+                w = [c ** power / (es2 if s else mi + es2) for c, s, mi in zip(cs, sees, m[j::n])]
                 cert = 1.0 - q
             elif method == "certainty":
                 q = 1.0
@@ -194,26 +190,21 @@ class CooperativeFusion(Module):
                 for c in cs:
                     cert += c
                 cert /= k
-            if not total:                         # (reliability summed them above)
-                for wi in w:
-                    total += wi
             # normalise and pool
+            total = sum(w)
             if total <= 0.0:                      # no usable scout for this target: weights 0 (w / 1)
-                weights[j::n] = w
-                prediction[2 * j] = prediction[2 * j + 1] = nan      # certainty 0
+                weights[j::n] = array("d", w)
+                prediction[2 * j] = prediction[2 * j + 1] = nan
+                certainty[j] = 0.0
                 continue
             x = y = 0.0
-            ws = []
+            r = j                                 # scout i's weight: item i*n + j
             for xi, yi, wi in zip(xs, ys, w):
-                wt = wi / total
-                ws.append(wt)
+                wt = weights[r] = wi / total
                 x += xi * wt
                 y += yi * wt
-            weights[j::n] = ws
+                r += n
             prediction[2 * j], prediction[2 * j + 1], certainty[j] = x, y, cert
-        self.flat.weights[:] = array("d", weights)
-        self.flat.prediction[:] = array("d", prediction)
-        self.flat.certainty[:] = array("d", certainty)
 
     def _update_reliability(self, j, seen, m, us, xs, ys) -> list:
         """For target ``j`` (``seen``: each scout's visible entry for it): compare each scout
