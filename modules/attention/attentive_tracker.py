@@ -395,7 +395,9 @@ class AttentiveTracker(TargetTracker):
                 tta[i] = -1.0
                 continue
             dt, x2, y2 = mdt[k], mx2[k], my2[k]
-            u = min(T, dt) / dt
+            # min and max below as conditional expressions in the builtins' order (the same values,
+            # NaNs and ties included; a builtin call costs ~100 ns more)
+            u = (dt if dt < T else T) / dt        # min(T, dt) / dt
             pred[ix] = x + u * (x2 - x)
             pred[iy] = y + u * (y2 - y)
             exp[ix], exp[iy] = x2, y2
@@ -403,10 +405,15 @@ class AttentiveTracker(TargetTracker):
             # it starts from the last visible certainty and ends at p (no jump at either end)
             p = mp[k] if end_at_p else 1.0       # the certainty at the expected reappearance
             if T <= dt:
-                cert[i] = (c0 + u * (p - c0)) * alpha ** min(T, dt - T)
+                left = dt - T
+                cert[i] = (c0 + u * (p - c0)) * alpha ** (left if left < T else T)   # alpha**min(T, dt - T)
             else:
                 cert[i] = p * alpha ** (T - dt)
-            tta[i] = max(dt - T, 0.0) if pending[i * cap + k] else -1.0
+            if pending[i * cap + k]:
+                left = dt - T
+                tta[i] = 0.0 if 0.0 > left else left     # max(dt - T, 0.0)
+            else:
+                tta[i] = -1.0
         if self._censor:
             self._ask(targets)
 

@@ -444,7 +444,9 @@ class EpistemicAction(Module):
         want = self._direction(point[0], point[1])
         if not (math.isfinite(track) and math.isfinite(want)):
             return
-        room = max(half - self._lean_margin, 0.0)
+        room = half - self._lean_margin           # (conditional expressions, not max/min: see geometry.py)
+        if 0.0 > room:
+            room = 0.0
         d = wrap_angle(want - track)
         if due >= 0 and self.leave and abs(d) > 2.0 * room:
             # both do not fit: the reappearance lean_margin inside the field's far edge, the
@@ -453,7 +455,8 @@ class EpistemicAction(Module):
             self.flat.mode[0] = ANTICIPATE
             self._leave_tracked(due)
             return
-        self.flat.target_direction[0] = wrap_angle(track + min(max(d, -room), room))
+        d = -room if -room > d else d             # clipped to [-room, room]
+        self.flat.target_direction[0] = wrap_angle(track + (room if room < d else d))
 
     def _leave_tracked(self, due: int) -> None:
         """Remember the tracked target (the visible one at the attention point) and its velocity,

@@ -471,8 +471,12 @@ class EpuckSim(Module):
             left, right = saturate_wheels(left, right, wmax)        # slower, same curvature
             v, omega = wheels_to_twist(left, right, r, axle)
             if noisy:       # the wheels do the command plus noise (wheel_speeds shows the command)
-                v, omega = wheels_to_twist(min(max(noise[2 * k] * wn + left, -wmax), wmax),
-                                           min(max(noise[2 * k + 1] * wn + right, -wmax), wmax), r, axle)
+                # each clipped to [-wmax, wmax]: min(max(w, -wmax), wmax) as conditional expressions in
+                # the builtins' order (the same values; two builtin calls cost ~200 ns more)
+                nl, nr = noise[2 * k] * wn + left, noise[2 * k + 1] * wn + right
+                nl = -wmax if -wmax > nl else nl
+                nr = -wmax if -wmax > nr else nr
+                v, omega = wheels_to_twist(wmax if wmax < nl else nl, wmax if wmax < nr else nr, r, axle)
             nx, ny, ntheta = diff_drive_step_scalar(x, y, theta, v, omega, dt)
             if self._overlaps(i, nx, ny):
                 left = right = 0.0                          # waits (see the class docstring)

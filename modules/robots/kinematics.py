@@ -44,7 +44,8 @@ def saturate_wheels(left, right, max_wheel_speed=MAX_WHEEL_SPEED):
     """Scale each (left, right) pair by one factor <= 1 so that neither exceeds
     ``max_wheel_speed`` in magnitude: the speed drops, the curvature (their ratio) is kept."""
     if type(left) is float and type(right) is float:
-        peak = max(abs(left), abs(right))
+        a, b = abs(left), abs(right)
+        peak = b if b > a else a                     # max(a, b), without the builtin's call
         scale = max_wheel_speed / peak if peak > max_wheel_speed else 1.0
         return left * scale, right * scale
     left, right = np.asarray(left, dtype=np.float64), np.asarray(right, dtype=np.float64)
