@@ -1,7 +1,8 @@
 """Speed of the multi-robot system (the goal: 800x real time): graphs/multi_agent.yaml, whole and per module.
 
     python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust] [--batch-from N]
-    python bench/bench_multi_agent.py --against OTHER_PYTHON[:OTHER_CHECKOUT] [--rounds 4] [--baseline-was 512]
+    python bench/bench_multi_agent.py --against OTHER_PYTHON[:OTHER_CHECKOUT] [--rounds 10] [--ticks 3000]
+                                      [--chunk 100] [--baseline-was 512]
 
 Prints the tick rate of the whole graph (goal, issue 17: >= 8000 ticks/s = 800x real time at
 0.1 s ticks, on a quiet machine), the cost per instance and tick of each module class (timed by wrapping each
@@ -19,19 +20,21 @@ a best-of-5 over long loops takes the load in.  Run this script with another che
 interpreter (its ``ikaros_py`` installed) to measure that code the same way, e.g. the
 commit a change started from, alternating with this one.
 
-``--against PYTHON[:CHECKOUT]`` does that alternation itself: ``--rounds`` times, the whole
-graph's rate by CPU time (``--robust``) in a fresh process of this checkout and in one of
-``PYTHON`` (an interpreter with the other code installed) on CHECKOUT's own graph file
-(default: this checkout's), and prints each round's ratio.  The ratio to a baseline measured
-in the same minutes is what holds on a shared machine whose speed changes by 2x within an
-hour; ``--baseline-was X`` (the baseline's real-time factor where a goal was set, e.g. 512 for
-the code of the day issue 17 was filed) turns it into this code's factor on that machine.
+``--against PYTHON[:CHECKOUT]`` compares with another checkout's code (PYTHON: an interpreter
+with it installed; its graph from CHECKOUT, default this checkout's) *interleaved*: one worker
+process of each runs the graph, and they take turns of ``--chunk`` ticks (100), the order
+swapped every turn, ``--ticks`` ticks each per round (``--rounds`` rounds; a worker starts
+the next seed's run when its graph's ``ticks`` are done, so events and every phase of a run
+are in).  Both codes meet the same machine within a fraction of a second, where alternating
+whole processes met it 10 s apart: on this shared machine that took the ratio's spread from
+0.65-1.6x to about +-2%.  It prints each round's ratio of CPU times and the whole one;
+``--baseline-was X`` (the baseline's real-time factor where a goal was set, e.g. 512 for the
+code of the day issue 17 was filed) turns it into this code's factor on that machine.
 ``--batch-from`` applies to this checkout's runs only.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -216,13 +219,16 @@ def main(argv=None):
     ap.add_argument("--robust", action="store_true",
                     help="CPU time for the whole graph, medians per call (for a shared, loaded machine)")
     ap.add_argument("--against", metavar="PYTHON[:CHECKOUT]",
-                    help="alternate with another checkout's code (PYTHON has it installed; its graph from "
-                         "CHECKOUT, default this one's) and print the ratio of the two rates")
-    ap.add_argument("--rounds", type=int, default=4, help="with --against: alternating rounds (default 4)")
+                    help="interleave with another checkout's code in turns of --chunk ticks (PYTHON has it "
+                         "installed; its graph from CHECKOUT, default this one's) and print the ratio of the "
+                         "two CPU times")
+    ap.add_argument("--rounds", type=int, default=10, help="with --against: rounds of --ticks ticks each (default 10)")
+    ap.add_argument("--chunk", type=int, default=100,
+                    help="with --against: ticks per turn of each checkout (default 100)")
     ap.add_argument("--baseline-was", type=float, metavar="X",
                     help="with --against: the baseline's real-time factor where the goal was set (e.g. 512)")
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)     # the checkout whose graph to load
-    ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)   # one rate as JSON (--against)
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)  # one side of --against
     args = ap.parse_args(argv)
     global ROOT
     if args.root is not None:
@@ -236,11 +242,8 @@ def main(argv=None):
         for cls in batching:
             cls.batch_min_instances = args.batch_from
         print("batching from", args.batch_from, "instances:", ", ".join(sorted(c.__name__ for c in batching)))
-    if args.json:                        # one measurement for --against
-        rate = (cpu_rate if args.robust else whole_rate)(args.graph, args.ticks, args.repeats)
-        print(json.dumps({"rate": rate, "dt": build(args.graph).clock.dt,
-                          "ikaros_py": str(Path(ikaros_py.__file__).parent)}))
-        return
+    if args.worker:
+        return worker(args)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
           f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
           + ("; robust: CPU time, medians" if args.robust else ""))
@@ -256,37 +259,90 @@ def main(argv=None):
         print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
 
 
+def worker(args) -> None:
+    """``--worker`` (for ``--against``): build the graph, then per line on stdin run that many
+    ticks and print the CPU seconds they took; a run that reached its graph's ``ticks`` is
+    followed by the next seed's (the first 50 ticks of each are not timed)."""
+    from ikaros_py import Runtime, load_graph
+    graph = load_graph(Path(ROOT) / args.graph)
+    length = getattr(graph, "ticks", None) or 2**62
+    seed, done = 0, 0
+    rt = Runtime(graph, seed=seed)
+    rt.run(50)
+    import ikaros_py
+    print("ready", Path(ikaros_py.__file__).parent, flush=True)
+    for line in sys.stdin:
+        n = int(line)
+        if 50 + done + n > length:
+            rt.close()
+            seed, done = seed + 1, 0
+            rt = Runtime(graph, seed=seed)
+            rt.run(50)
+        t0 = time.process_time()
+        rt.run(n)
+        print(time.process_time() - t0, flush=True)
+        done += n
+    rt.close()
+
+
 def against(args) -> None:
-    """``--against``: alternate fresh processes of this checkout and of the other one."""
+    """``--against``: this checkout and the other one interleaved in turns of ``--chunk`` ticks."""
     other, _, other_root = args.against.partition(":")
-    common = ["--json", "--robust", "--ticks", str(args.ticks), "--repeats", str(args.repeats),
-              "--graph", args.graph]
+    common = ["--worker", "--graph", args.graph]
     here = [sys.executable, __file__, *common, "--root", str(ROOT)]
     if args.batch_from is not None:
         here += ["--batch-from", str(args.batch_from)]
     there = [other, __file__, *common, "--root", other_root or str(ROOT)]
 
-    def measure(cmd):
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr.strip()}")
-        return json.loads(done.stdout.strip().splitlines()[-1])
+    # both on one CPU (Linux): the cores of a shared machine are not equally loaded
+    pin = getattr(os, "sched_setaffinity", None)
+    cpu = min(os.sched_getaffinity(0)) if pin else None
 
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.rounds} rounds, CPU time, "
-          f"{args.ticks} ticks best of {args.repeats}")
-    ratios = []
-    for r in range(args.rounds):
-        a, b = measure(here), measure(there)
-        if r == 0:
-            print(f"this: {a['ikaros_py']}\nbaseline: {b['ikaros_py']}")
-        ratios.append(a["rate"] / b["rate"])
-        print(f"round {r + 1}: this {a['rate'] * a['dt']:.0f}x real time, baseline {b['rate'] * b['dt']:.0f}x: "
-              f"{ratios[-1]:.2f}x")
-    lo, hi = min(ratios), max(ratios)
-    print(f"this checkout against the baseline: {lo:.2f}-{hi:.2f}x")
+    def start(cmd):
+        p = subprocess.Popen(cmd, preexec_fn=(lambda: pin(0, {cpu})) if pin else None, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for line in p.stdout:                 # (--batch-from says what it batches first)
+            if line.startswith("ready "):
+                return p, line.split(" ", 1)[1].strip()
+        sys.exit(f"{' '.join(cmd)} failed:\n{p.stderr.read().strip()}")
+
+    def turn(p, n):
+        p.stdin.write(f"{n}\n")
+        p.stdin.flush()
+        return float(p.stdout.readline())
+
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.rounds} rounds of "
+          f"{args.ticks} ticks each, interleaved in turns of {args.chunk}, CPU time"
+          + (f", both on CPU {cpu}" if pin else ""))
+    (a, code_a), (b, code_b) = start(here), start(there)
+    print(f"this: {code_a}\nbaseline: {code_b}")
+    dt = build(args.graph).clock.dt
+    try:
+        mine, theirs, k = [], [], 0
+        for r in range(args.rounds):
+            ta = tb = 0.0
+            for _ in range(max(1, args.ticks // args.chunk)):
+                if k % 2:
+                    tb += turn(b, args.chunk)
+                    ta += turn(a, args.chunk)
+                else:
+                    ta += turn(a, args.chunk)
+                    tb += turn(b, args.chunk)
+                k += 1
+            mine.append(ta)
+            theirs.append(tb)
+            n = max(1, args.ticks // args.chunk) * args.chunk
+            print(f"round {r + 1}: this {n / ta * dt:.0f}x real time, baseline {n / tb * dt:.0f}x: {tb / ta:.3f}x")
+    finally:
+        for p in (a, b):
+            p.stdin.close()
+            p.wait()
+    ratios = [tb / ta for ta, tb in zip(mine, theirs)]
+    whole = sum(theirs) / sum(mine)
+    print(f"this checkout against the baseline: {whole:.3f}x (rounds {min(ratios):.3f}-{max(ratios):.3f}x)")
     if args.baseline_was:
         print(f"where the baseline ran at {args.baseline_was:.0f}x real time, this code would run at "
-              f"{lo * args.baseline_was:.0f}-{hi * args.baseline_was:.0f}x (issue 17's goal: 800x)")
+              f"{whole * args.baseline_was:.0f}x (rounds {min(ratios) * args.baseline_was:.0f}-"
+              f"{max(ratios) * args.baseline_was:.0f}x; issue 17's goal: 800x)")
 
 
 if __name__ == "__main__":
