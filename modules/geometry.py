@@ -46,13 +46,16 @@ def wrap_angle(a, out=None) -> np.ndarray:
     return out
 
 
+_PI, _MINUS_PI = math.pi, -math.pi      # one global read each, not math.pi's two lookups (and a negation)
+
+
 def wrap_angle_scalar(a: float) -> float:
     """One angle (rad) wrapped to (-pi, pi] (plain float arithmetic, for per-tick scalars);
     unchanged if already in that range."""
-    if -math.pi < a <= math.pi:
+    if _MINUS_PI < a <= _PI:
         return a
-    w = math.pi - (math.pi - a) % TWO_PI
-    return w + TWO_PI if w <= -math.pi else w
+    w = _PI - (_PI - a) % TWO_PI
+    return w + TWO_PI if w <= _MINUS_PI else w
 
 
 def triangle_sweep(phase: float, half: float) -> float:

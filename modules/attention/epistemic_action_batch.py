@@ -57,7 +57,7 @@ def _sources():
     return (wrap_angle_scalar, triangle_sweep, field_angle)
 
 
-SOURCE_DIGEST = "af8509fe88f8b6e6"
+SOURCE_DIGEST = "8d1fff3a49cf699b"
 
 
 def source_digest() -> str:

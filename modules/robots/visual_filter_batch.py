@@ -50,7 +50,7 @@ def batch_loaded() -> bool:
 # line (tests/modules/test_visual_filter_batch.py says so), which makes Numba recompile; a copy
 # where they differ compiles without the cache, never from a stale one.
 _GEOMETRY = (geometry.wrap_angle_scalar, sight_blocked, sight_blocked_by_bodies, in_visual_field_scalar)
-GEOMETRY_DIGEST = "07716aaac3c63e8e"
+GEOMETRY_DIGEST = "6b36b603946e91be"
 
 
 def geometry_digest() -> str:
