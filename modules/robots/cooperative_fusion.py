@@ -191,7 +191,9 @@ class CooperativeFusion(Module):
                     cert += c
                 cert /= k
             # normalise and pool
-            total = sum(w)
+            total = 0.0                           # in order from 0.0, as numpy's reduction (not sum():
+            for wi in w:                          # compensated for floats from Python 3.12 on)
+                total += wi
             if total <= 0.0:                      # no usable scout for this target: weights 0 (w / 1)
                 weights[j::n] = array("d", w)
                 prediction[2 * j] = prediction[2 * j + 1] = nan
