@@ -164,16 +164,19 @@ class CooperativeFusion(Module):
                     us, cs, xs, ys = _usable(xs, ys, cs)
             if vis is not None:                   # the track record, whatever the method (it may change live)
                 sees = self._update_reliability(j, vis[j::n], m, us, xs, ys)
-            # the weights w and the pooled certainty, per method
+            # the weights w, their sum and the pooled certainty, per method
             maxc = max(cs)
+            total = 0.0
             if maxc < min_c or maxc <= 0.0:       # nobody certain enough: plain mean of the usable ones
                 w = [1.0] * k if us is None else [1.0 if u else 0.0 for u in us]
                 cert = 0.0
             elif method == "reliability":         # a sighting is not a guess: no error term
-                q = 1.0                           # prod(1 - c_i)
-                for c in cs:
+                q, w = 1.0, []                    # prod(1 - c_i); a loop beats a comprehension here
+                for c, s, mi in zip(cs, sees, m[j::n]):
                     q *= 1.0 - c
-                w = [c ** power / (es2 if s else mi + es2) for c, s, mi in zip(cs, sees, m[j::n])]
+                    wi = c ** power / (es2 if s else mi + es2)
+                    w.append(wi)
+                    total += wi
                 cert = 1.0 - q
             elif method == "certainty":
                 q = 1.0
@@ -191,9 +194,9 @@ class CooperativeFusion(Module):
                     cert += c
                 cert /= k
             # normalise and pool
-            total = 0.0                           # in order from 0.0, as numpy's reduction (not sum():
-            for wi in w:                          # compensated for floats from Python 3.12 on)
-                total += wi
+            if not total:                         # (reliability summed them above), in order from 0.0 as
+                for wi in w:                      # numpy's reduction (not sum(): compensated for floats
+                    total += wi                   # from Python 3.12 on)
             if total <= 0.0:                      # no usable scout for this target: weights 0 (w / 1)
                 weights[j::n] = array("d", w)
                 prediction[2 * j] = prediction[2 * j + 1] = nan
@@ -213,7 +216,12 @@ class CooperativeFusion(Module):
         that does not see it with where the others see it now (``us`` None: every scout's
         entry is usable); updates the state, ``m`` (the tick's copy of it) and ``error``;
         returns which scouts see it."""
-        sees = [v > 0.5 for v in seen] if us is None else [u and v > 0.5 for u, v in zip(us, seen)]
+        if us is None:                            # (a loop: faster than a comprehension on 4 items in 3.11)
+            sees = []
+            for v in seen:
+                sees.append(v > 0.5)
+        else:
+            sees = [u and v > 0.5 for u, v in zip(us, seen)]
         nsee = sees.count(True)
         if nsee and nsee < len(sees):             # someone sees it and someone guesses
             n, fm, count, floor, err = self._n, self._f_m, self._f_count, self._floor, self.flat.error
