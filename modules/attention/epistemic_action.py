@@ -520,17 +520,16 @@ class EpistemicAction(Module):
         certain (NaN certainty as -1), then the first."""
         tta, cert, hidden = self.flat.time_to_appearance, self.flat.certainty_in, self._f_hidden
         lead, threshold = self.lead, self.certainty_threshold
-        # NaN compares False: no expectation, or not certain
-        cand = [i for i in range(self._n) if tta[i] >= 0.0 and hidden[i] and (tta[i] <= lead or cert[i] >= threshold)]
-        if not cand:
-            return -1
-        soonest = min(tta[i] for i in cand)
-        best, best_c = -1, -math.inf
-        for i in cand:
-            if tta[i] == soonest:
+        best, soonest, best_c = -1, math.inf, -math.inf   # one pass: the first of the soonest, most certain
+        for i in range(self._n):
+            t = tta[i]
+            # NaN compares False: no expectation, or not certain
+            if t >= 0.0 and hidden[i] and (t <= lead or cert[i] >= threshold):
                 c = cert[i]
                 c = -1.0 if c != c else c
-                if c > best_c or best < 0:
+                if t < soonest or best < 0:
+                    best, soonest, best_c = i, t, c
+                elif t == soonest and c > best_c:
                     best, best_c = i, c
         return best
 

@@ -86,6 +86,12 @@ def test_anticipate_picks_the_soonest_qualifying_target():
     # ties in time: the more certain one
     h.step(certainty=[0.1, 0.6, 0.9], time_to_appearance=[40.0, 60.0, 60.0])
     assert state(h) == (ANTICIPATE, math.pi)
+    # ties in time and certainty: the first
+    h.step(certainty=[0.1, 0.9, 0.9], time_to_appearance=[40.0, 60.0, 60.0])
+    assert state(h) == (ANTICIPATE, math.pi / 2)
+    # a NaN certainty (here of one due within lead) counts as -1 against a tie
+    h.step(certainty=[math.nan, 0.2, 0.9], time_to_appearance=[5.0, 5.0, 60.0])
+    assert state(h) == (ANTICIPATE, math.pi / 2)
     # a visible target's numbers are ignored: target 1 is visible -> track
     h.step(visible=[0.0, 1.0, 0.0], attention=[2.0, 2.0])
     assert state(h) == (TRACK, math.pi / 4)
