@@ -1,6 +1,7 @@
 """Speed of the multi-robot system (the goal: 800x real time): graphs/multi_agent.yaml, whole and per module.
 
     python bench/bench_multi_agent.py [--ticks 3000] [--repeats 3] [--robust] [--batch-from N]
+    python bench/bench_multi_agent.py --hot CLASS [--ticks 4700]
     python bench/bench_multi_agent.py --against OTHER_PYTHON[:OTHER_CHECKOUT] [--rounds 10] [--ticks 3000]
                                       [--chunk 100] [--baseline-was 512]
 
@@ -228,6 +229,9 @@ def main(argv=None):
     ap.add_argument("--baseline-was", type=float, metavar="X",
                     help="with --against: the baseline's real-time factor where the goal was set (e.g. 512)")
     ap.add_argument("--root", default=None, help=argparse.SUPPRESS)     # the checkout whose graph to load
+    ap.add_argument("--hot", metavar="CLASS",
+                    help="the tick of the graph's first CLASS instance timed hot at the run's states, in "
+                         "ufunc units (e.g. CooperativeFusion; see hot_cost)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)  # one side of --against
     args = ap.parse_args(argv)
     global ROOT
@@ -244,6 +248,13 @@ def main(argv=None):
         print("batching from", args.batch_from, "instances:", ", ".join(sorted(c.__name__ for c in batching)))
     if args.worker:
         return worker(args)
+    if args.hot:
+        states, sec = hot_cost(args.graph, args.hot, args.ticks)
+        unit = ufunc_cost_median()
+        print(f"{args.hot} in {args.graph}, hot (the median of 20 calls at each of {states} states of a "
+              f"{args.ticks}-tick run, the mean): {sec * 1e6:.2f} us = {sec / unit:.1f} ufunc calls "
+              f"(one: {unit * 1e6:.3f} us, median of 1000-call chunks)")
+        return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
           f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
           + ("; robust: CPU time, medians" if args.robust else ""))
@@ -257,6 +268,51 @@ def main(argv=None):
     for cname, (n, sec) in sorted(per_class(args.graph, args.ticks, median=args.robust).items(),
                                   key=lambda kv: -kv[1][1]):
         print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
+
+
+def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, float]:
+    """(states, seconds): the tick of the first instance of ``class_name`` timed hot, as a ufunc
+    unit is: during a run of ``ticks`` ticks, at every ``every``-th tick (after the first 50) the
+    median of ``calls`` calls at that state (its outputs and declared state restored before each),
+    the mean over those states.  In the graph each tick runs once, after the other modules, with
+    cold caches; this is the cost of the arithmetic itself."""
+    from ikaros_py import Runtime, load_graph
+    from ikaros_py.module import declared_state
+    rt = Runtime(load_graph(Path(ROOT) / graph_file), seed=0)
+    mod = next((m for m in rt.built.modules.values() if type(m).__name__ == class_name), None)
+    if mod is None:
+        sys.exit(f"--hot: {graph_file} has no instance of {class_name}")
+    names = [o.attr for o in type(mod).outputs.values()] + list(declared_state(type(mod)))
+    kinds = {n: type(getattr(mod, n)).__name__ for n in names}
+    odd = [f"{n} ({k})" for n, k in kinds.items() if k not in ("ndarray", "int", "float", "bool", "NoneType")]
+    if odd:
+        sys.exit(f"--hot restores arrays and plain numbers; {class_name} also holds {', '.join(odd)}")
+    tick, clock, medians, count = mod.tick, time.perf_counter, [], [0]
+
+    def timed():
+        count[0] += 1
+        if count[0] <= 50 or count[0] % every:
+            return tick()
+        saved = {n: (v.copy() if isinstance(v, np.ndarray) else v) for n in names for v in [getattr(mod, n)]}
+        times = []
+        for _ in range(calls):
+            for n, v in saved.items():
+                if isinstance(v, np.ndarray):
+                    getattr(mod, n)[...] = v
+                else:
+                    setattr(mod, n, v)
+            t0 = clock()
+            tick()
+            times.append(clock() - t0)
+        medians.append(float(np.median(times)))
+    rt.executor._ticks = [timed if getattr(f, "__self__", None) is mod else f for f in rt.executor._ticks]
+    rt.run(ticks)
+    rt.close()
+    empty = []
+    for _ in range(20000):
+        t0 = clock()
+        empty.append(clock() - t0)
+    return len(medians), float(np.mean(medians)) - float(np.median(empty))
 
 
 def worker(args) -> None:
