@@ -463,7 +463,7 @@ class AttentiveTracker(TargetTracker):
         if best >= 0:
             att[0], att[1] = self.flat.expected_appearance[2 * best], self.flat.expected_appearance[2 * best + 1]
         elif self.fallback == "last_seen" and (k := self.most_recently_hidden()) >= 0:
-            att[0], att[1] = self._wm[k]
+            att[0], att[1] = self._f_wm[2 * k], self._f_wm[2 * k + 1]
         else:
             att[0], att[1] = targets.center
 

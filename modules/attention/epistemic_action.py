@@ -463,18 +463,19 @@ class EpistemicAction(Module):
         to come back to it once target ``due`` has been seen (`return_ticks`)."""
         if self.prediction is None or self.return_ticks <= 0 or self._left.target >= 0:
             return
-        ax, ay = float(self.attention[0]), float(self.attention[1])
+        att, pred, prev = self.flat.attention, self.flat.prediction, self._f_prev
+        ax, ay = att[0], att[1]
         j, best = -1, math.inf
         for i in range(self._n):
-            if self._vis[i]:
-                d = (float(self.prediction[i, 0]) - ax) ** 2 + (float(self.prediction[i, 1]) - ay) ** 2
+            if self._f_vis[i]:
+                d = (pred[2 * i] - ax) ** 2 + (pred[2 * i + 1] - ay) ** 2
                 if d < best:
                     j, best = i, d
         if j < 0:
             return
-        x, y = float(self.prediction[j, 0]), float(self.prediction[j, 1])
-        vx, vy = x - float(self._prev[j, 0]), y - float(self._prev[j, 1])
-        if not (self._was_vis[j] and math.isfinite(vx + vy)):
+        x, y = pred[2 * j], pred[2 * j + 1]
+        vx, vy = x - prev[2 * j], y - prev[2 * j + 1]
+        if not (self._f_was_vis[j] and math.isfinite(vx + vy)):
             vx = vy = 0.0
         self._left.leave(j, due, x, y, vx, vy)
 
