@@ -300,13 +300,13 @@ class AttentiveTracker(TargetTracker):
         # (the most-tried association there, this one included): none of them led
         # here, or it would have matched. So p = 1/trials, not 1, at a fork.
         siblings = mem.near_disappear(x, y, owner)
-        trials, counted = mem._f_trials, self._f_counted
         if not self.inherit_trials:
             most = 1
         elif self._censor:                        # this disappearance, where a sibling did not count it
-            most = max([1] + [trials[j] + (0 if counted[base + j] else 1) for j in siblings])
+            counted = self._f_counted
+            most = mem.most_trials(siblings, [0 if counted[base + j] else 1 for j in siblings])
         else:
-            most = max([1] + [trials[j] for j in siblings])
+            most = mem.most_trials(siblings)
         protect = {k % cap for k, v in enumerate(self._f_pending.tolist()) if v}   # in use by other hidden targets
         protect.update(j for j in self._f_chosen.tolist() if j >= 0)
         k, evicted = mem.add(x, y, x2, y2, dt, i, most, protect)
@@ -335,10 +335,10 @@ class AttentiveTracker(TargetTracker):
                 self.memory.fail(ex)
             for j in ex:                          # those are over
                 pending[i * cap + j] = False
-            left = [j for j in ks if j not in ex]
+            still = [j for j in ks if j not in ex]
             k = self._f_chosen[i]
-            if (k < 0 or k not in left) and left:    # another outcome may still happen: predict it
-                self._f_chosen[i] = self._choose(left, T)
+            if (k < 0 or k not in still) and still:   # another outcome may still happen: predict it
+                self._f_chosen[i] = self._choose(still, T)
             self._update_expiry(i)
 
     # -- the tick ----------------------------------------------------------------------

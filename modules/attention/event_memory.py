@@ -167,6 +167,14 @@ class EventMemory:
         late = max([dt[k] for k in cand])                   # all passed: the latest
         return self.best([k for k in cand if dt[k] == late])
 
+    def most_trials(self, ks: list[int], plus: list | None = None):
+        """The most trials among the entries ``ks``, each plus ``plus[n]`` for the n-th when
+        given; at least 1 (an int without forgetting, else a float)."""
+        trials = self._f_trials
+        if plus is None:
+            return max([1] + [trials[k] for k in ks])
+        return max([1] + [trials[k] + d for k, d in zip(ks, plus)])
+
     def expired(self, hidden_ticks: float, tolerance: float, ks: list[int]) -> list[int]:
         """The entries of ``ks`` whose time window (dt × tolerance) is over, in the order of ``ks``."""
         dt = self._f_dt                                     # 0 x inf (no window): NaN, not over

@@ -111,6 +111,10 @@ def test_places_windows_and_the_evicted_entry_are_the_whole_table_rules(forget):
             near = ((mem.x - x) ** 2 + (mem.y - y) ** 2 <= mem._r2) & mine
             assert mem.near_disappear(x, y, owner) == _indices(near)
         pending = mem.used & (rng.random(12) < 0.6)
+        plus = rng.integers(0, 2, 12)                 # the tracker's "not counted yet" (censored trials)
+        assert mem.most_trials(_indices(pending)) == np.max(mem.trials, where=pending, initial=1)
+        assert mem.most_trials(_indices(pending), plus[pending].tolist()) == np.max(mem.trials + plus, where=pending,
+                                                                                     initial=1)
         for hidden, tolerance in ((3, 1.5), (0, 1.0), (8, np.inf), (2.5, 2.0)):
             with np.errstate(invalid="ignore"):
                 over = (mem.dt * tolerance < hidden) & pending
