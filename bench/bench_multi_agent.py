@@ -39,6 +39,7 @@ import argparse
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -355,16 +356,30 @@ def against(args) -> None:
     cpu = min(os.sched_getaffinity(0)) if pin else None
 
     def start(cmd):
-        p = subprocess.Popen(cmd, preexec_fn=(lambda: pin(0, {cpu})) if pin else None, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        err = tempfile.TemporaryFile("w+")    # a file, not a pipe: warnings cannot fill it and stall the worker
+        try:
+            p = subprocess.Popen(cmd, preexec_fn=(lambda: pin(0, {cpu})) if pin else None, stdin=subprocess.PIPE,
+                                 stdout=subprocess.PIPE, stderr=err, text=True)
+        except OSError as exc:
+            sys.exit(f"--against: cannot run {cmd[0]}: {exc.strerror or exc}")
+        p.err = err
         for line in p.stdout:                 # (--batch-from says what it batches first)
             if line.startswith("ready "):
                 return p, line.split(" ", 1)[1].strip()
-        sys.exit(f"{' '.join(cmd)} failed:\n{p.stderr.read().strip()}")
+        failed(p, cmd)
+
+    def failed(p, cmd):
+        p.wait()
+        p.err.seek(0)
+        sys.exit(f"{' '.join(cmd)} failed:\n{p.err.read().strip()}")
 
     def turn(p, n):
         p.stdin.write(f"{n}\n")
         p.stdin.flush()
-        return float(p.stdout.readline())
+        line = p.stdout.readline()
+        if not line:
+            failed(p, p.args)
+        return float(line)
 
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; {args.rounds} rounds of "
           f"{args.ticks} ticks each, interleaved in turns of {args.chunk}, CPU time"
