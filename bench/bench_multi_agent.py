@@ -181,15 +181,7 @@ def per_class(graph_file, ticks, overrides=None, median=False) -> dict[str, tupl
         for cls, original in batch_originals.items():
             cls.batch_tick = original
     if median:
-        empty = []
-
-        def nothing():
-            pass
-        for _ in range(20000):
-            t0 = clock()
-            nothing()
-            empty.append(clock() - t0)
-        overhead = float(np.median(empty))
+        overhead = timed_call_overhead()
         return {c: (count[c], float(np.median(v)) - overhead) for c, v in calls.items()}
     return {c: (count[c], spent[c] / ticks / count[c]) for c in spent}
 
@@ -271,6 +263,19 @@ def main(argv=None):
         print(f"  {cname:18s} x{n}: {sec * 1e6:7.1f} us per instance and tick = {sec / unit:6.1f} ufunc calls")
 
 
+def timed_call_overhead(clock=time.perf_counter) -> float:
+    """Seconds that timing an empty call takes (the median of 20,000): what a timed tick's
+    median is measured less."""
+    def nothing():
+        pass
+    empty = []
+    for _ in range(20000):
+        t0 = clock()
+        nothing()
+        empty.append(clock() - t0)
+    return float(np.median(empty))
+
+
 def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, float]:
     """(states, seconds): the tick of the first instance of ``class_name`` timed hot, as a ufunc
     unit is: during a run of ``ticks`` ticks, at every ``every``-th tick (after the first 50) the
@@ -279,41 +284,48 @@ def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, fl
     cold caches; this is the cost of the arithmetic itself."""
     from ikaros_py import Runtime, load_graph
     from ikaros_py.module import declared_state
-    rt = Runtime(load_graph(Path(ROOT) / graph_file), seed=0)
-    mod = next((m for m in rt.built.modules.values() if type(m).__name__ == class_name), None)
-    if mod is None:
+    graph = load_graph(Path(ROOT) / graph_file)
+    cls = next((spec.cls for spec in graph.instances.values() if spec.class_name == class_name), None)
+    if cls is None:
         sys.exit(f"--hot: {graph_file} has no instance of {class_name}")
-    names = [o.attr for o in type(mod).outputs.values()] + list(declared_state(type(mod)))
-    kinds = {n: type(getattr(mod, n)).__name__ for n in names}
-    odd = [f"{n} ({k})" for n, k in kinds.items() if k not in ("ndarray", "int", "float", "bool", "NoneType")]
-    if odd:
-        sys.exit(f"--hot restores arrays and plain numbers; {class_name} also holds {', '.join(odd)}")
-    tick, clock, medians, count = mod.tick, time.perf_counter, [], [0]
+    names = [o.attr for o in cls.outputs.values()] + list(declared_state(cls))
+    own, plain = cls.__dict__.get("tick"), cls.tick
+    target, clock, medians, count = [None], time.perf_counter, [], [0]
 
-    def timed():
+    def tick(self):                       # patched on the class before the build, as per_class does
+        if self is not target[0]:
+            return plain(self)
         count[0] += 1
         if count[0] <= 50 or count[0] % every:
-            return tick()
-        saved = {n: (v.copy() if isinstance(v, np.ndarray) else v) for n in names for v in [getattr(mod, n)]}
+            return plain(self)
+        saved = {n: (v.copy() if isinstance(v, np.ndarray) else v) for n in names for v in [getattr(self, n)]}
         times = []
         for _ in range(calls):
             for n, v in saved.items():
                 if isinstance(v, np.ndarray):
-                    getattr(mod, n)[...] = v
+                    getattr(self, n)[...] = v
                 else:
-                    setattr(mod, n, v)
+                    setattr(self, n, v)
             t0 = clock()
-            tick()
+            plain(self)
             times.append(clock() - t0)
         medians.append(float(np.median(times)))
-    rt.executor._ticks = [timed if getattr(f, "__self__", None) is mod else f for f in rt.executor._ticks]
-    rt.run(ticks)
-    rt.close()
-    empty = []
-    for _ in range(20000):
-        t0 = clock()
-        empty.append(clock() - t0)
-    return len(medians), float(np.mean(medians)) - float(np.median(empty))
+    cls.tick = tick
+    try:
+        rt = Runtime(graph, seed=0)
+        mod = target[0] = next(m for m in rt.built.modules.values() if type(m) is cls)
+        odd = [f"{n} ({type(getattr(mod, n)).__name__})" for n in names
+               if not isinstance(getattr(mod, n), (np.ndarray, int, float, bool, type(None)))]
+        if odd:
+            sys.exit(f"--hot restores arrays and plain numbers; {class_name} also holds {', '.join(odd)}")
+        rt.run(ticks)
+        rt.close()
+    finally:
+        if own is None:
+            del cls.tick
+        else:
+            cls.tick = own
+    return len(medians), float(np.mean(medians)) - timed_call_overhead(clock)
 
 
 def worker(args) -> None:

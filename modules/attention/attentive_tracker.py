@@ -250,7 +250,8 @@ class AttentiveTracker(TargetTracker):
     # returns index lists): at an event a numpy call costs 30-160 us in a run (cold caches).
     def _on_disappear(self, i):
         last_seen, cap = self.targets.flat.last_seen, self.max_associations
-        x, y = self._f_wm[2 * i], self._f_wm[2 * i + 1] = last_seen[2 * i], last_seen[2 * i + 1]
+        x, y = last_seen[2 * i], last_seen[2 * i + 1]
+        self._f_wm[2 * i], self._f_wm[2 * i + 1] = x, y
         self._f_wm_active[i] = True
         ks = self.memory.near_disappear(x, y, i if self._per_target else -1)
         row = slice(i * cap, (i + 1) * cap)
@@ -307,7 +308,7 @@ class AttentiveTracker(TargetTracker):
             most = mem.most_trials(siblings, [0 if counted[base + j] else 1 for j in siblings])
         else:
             most = mem.most_trials(siblings)
-        protect = {k % cap for k, v in enumerate(self._f_pending.tolist()) if v}   # in use by other hidden targets
+        protect = {r % cap for r, v in enumerate(self._f_pending.tolist()) if v}   # in use by other hidden targets
         protect.update(j for j in self._f_chosen.tolist() if j >= 0)
         k, evicted = mem.add(x, y, x2, y2, dt, i, most, protect)
         if evicted:                               # a reused slot must not carry another target's state

@@ -7,8 +7,8 @@ the tracker needs: match events within a radius, learn running means, keep
 trials/successes for p, and evict the least used entry when the table is full.
 
 Places are in the same frame as the tracker's input positions (pixels of the
-image for a camera, metres for a world simulation); times are in ticks.  Pure
-numpy arrays, no Module: it can be tested and analysed on its own.  It is used only at
+image for a camera, metres for a world simulation); times are in ticks.  Numpy
+arrays and no Module: it can be tested and analysed on its own.  It is used only at
 events (about 100 calls in a 5,600-tick run), and there on a few entries: its methods
 take and return the indices of the entries in question (ascending lists) and are plain
 Python over flat views of the arrays.  numpy calls cost 30-160 us each at an event in a
