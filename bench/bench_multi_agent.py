@@ -43,6 +43,7 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -242,11 +243,15 @@ def main(argv=None):
     if args.worker:
         return worker(args)
     if args.hot:
-        states, sec = hot_cost(args.graph, args.hot, args.ticks)
-        unit = ufunc_cost_median()
-        print(f"{args.hot} in {args.graph}, hot (the median of 20 calls at each of {states} states of a "
-              f"{args.ticks}-tick run, the mean): {sec * 1e6:.2f} us = {sec / unit:.1f} ufunc calls "
-              f"(one: {unit * 1e6:.3f} us, median of 1000-call chunks)")
+        h = hot_cost(args.graph, args.hot, args.ticks)
+        print(f"{args.hot} in {args.graph}, {args.ticks}-tick run:")
+        print(f"  hot (at {h.states} states, the median of 20 calls at each, the mean): {h.hot * 1e6:.2f} us "
+              f"= {h.hot / h.hot_unit:.1f} ufunc calls (one, timed the same way at the same states: "
+              f"{h.hot_unit * 1e6:.3f} us)")
+        print(f"  in the graph (its other ticks, each run once as the graph runs it, the median): "
+              f"{h.in_graph * 1e6:.2f} us = {h.in_graph / h.graph_unit:.1f} ufunc calls in the graph (one, "
+              f"made right before it in the same cold state: {h.graph_unit * 1e6:.3f} us) = "
+              f"{h.in_graph / h.hot_unit:.1f} hot ufunc calls")
         return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; python {sys.version.split()[0]}, "
           f"numpy {np.__version__}; ikaros_py from {Path(ikaros_py.__file__).parent}"
@@ -276,12 +281,26 @@ def timed_call_overhead(clock=time.perf_counter) -> float:
     return float(np.median(empty))
 
 
-def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, float]:
-    """(states, seconds): the tick of the first instance of ``class_name`` timed hot, as a ufunc
-    unit is: during a run of ``ticks`` ticks, at every ``every``-th tick (after the first 50) the
-    median of ``calls`` calls at that state (its outputs and declared state restored before each),
-    the mean over those states.  In the graph each tick runs once, after the other modules, with
-    cold caches; this is the cost of the arithmetic itself."""
+class HotCost(NamedTuple):
+    """What ``hot_cost`` measured, in seconds (each less the cost of timing an empty call)."""
+    states: int           # the run's states the tick was timed hot at
+    hot: float            # the tick hot: the mean over those states of the median of its calls there
+    hot_unit: float       # one unit call, timed the same way at the same states, right after
+    in_graph: float       # the tick as the graph runs it (once a tick, cold): the median
+    graph_unit: float     # one unit call made right before it, in the same cold state: the median
+
+
+def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> HotCost:
+    """The tick of the first instance of ``class_name`` weighed like with like, both ways.
+
+    Hot, as a ufunc unit is timed: during a run of ``ticks`` ticks, at every ``every``-th tick
+    (after the first 50) the median of ``calls`` calls at that state (its outputs and declared
+    state restored before each), then the median of ``calls`` unit calls; the mean of each over
+    those states.  In the graph each tick runs once, after the other modules, with cold caches:
+    at the other ticks (after the first 50) the tick is timed once as the graph runs it, and so is
+    one unit call made right before it, in the same cold state; the median of each.  Hot is the
+    cost of the arithmetic itself; a cold numpy call costs 2-3 times a hot one, plain Python
+    1.5-2 times."""
     from ikaros_py import Runtime, load_graph
     from ikaros_py.module import declared_state
     graph = load_graph(Path(ROOT) / graph_file)
@@ -290,16 +309,28 @@ def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, fl
         sys.exit(f"--hot: {graph_file} has no instance of {class_name}")
     names = [o.attr for o in cls.outputs.values()] + list(declared_state(cls))
     own, plain = cls.__dict__.get("tick"), cls.tick
-    target, clock, medians, count = [None], time.perf_counter, [], [0]
+    target, clock, count = [None], time.perf_counter, [0]
+    a, b, c = np.ones(3), np.ones(3), np.empty(3)
+    add = np.add
+    hot, hot_unit, in_graph, graph_unit = [], [], [], []
 
     def tick(self):                       # patched on the class before the build, as per_class does
         if self is not target[0]:
             return plain(self)
         count[0] += 1
-        if count[0] <= 50 or count[0] % every:
+        if count[0] <= 50:
             return plain(self)
+        if count[0] % every:              # as the graph runs it, after one unit call in the same state
+            t0 = clock()
+            add(a, b, out=c)
+            t1 = clock()
+            plain(self)
+            t2 = clock()
+            graph_unit.append(t1 - t0)
+            in_graph.append(t2 - t1)
+            return None
         saved = {n: (v.copy() if isinstance(v, np.ndarray) else v) for n in names for v in [getattr(self, n)]}
-        times = []
+        times, units = [], []
         for _ in range(calls):
             for n, v in saved.items():
                 if isinstance(v, np.ndarray):
@@ -309,7 +340,12 @@ def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, fl
             t0 = clock()
             plain(self)
             times.append(clock() - t0)
-        medians.append(float(np.median(times)))
+        for _ in range(calls):
+            t0 = clock()
+            add(a, b, out=c)
+            units.append(clock() - t0)
+        hot.append(float(np.median(times)))
+        hot_unit.append(float(np.median(units)))
     cls.tick = tick
     try:
         rt = Runtime(graph, seed=0)
@@ -325,7 +361,9 @@ def hot_cost(graph_file, class_name, ticks, every=10, calls=20) -> tuple[int, fl
             del cls.tick
         else:
             cls.tick = own
-    return len(medians), float(np.mean(medians)) - timed_call_overhead(clock)
+    overhead = timed_call_overhead(clock)
+    return HotCost(len(hot), float(np.mean(hot)) - overhead, float(np.mean(hot_unit)) - overhead,
+                   float(np.median(in_graph)) - overhead, float(np.median(graph_unit)) - overhead)
 
 
 def worker(args) -> None:
