@@ -9,9 +9,14 @@ allocation mistakes show up before the class is used in a graph.  Then its state
 declaration (:func:`check_state`): undeclared memory, and save -> load -> tick against an
 uninterrupted tick.  Then, for a class declaring ``batch_tick``, the batched path against
 the plain tick on generated inputs, bit for bit (ikaros_py/batch_check.py).
+
+Every module the checker builds is built, ticked and closed in a scratch folder of its own
+(removed afterwards): a file it writes under a default, relative name (OutputFile's
+``output.csv``) neither lands in the user's directory nor meets another instance's.
 """
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +24,7 @@ import numpy as np
 
 from .errors import GraphError, RunError, describe_exception
 from .plugins import check_module_class, classes_defined_in, import_plugin
+from .workdir import working_directory
 
 
 @dataclass
@@ -58,21 +64,45 @@ def _feed(cls, optional: bool = False) -> dict:
     return inputs
 
 
+class _Scratch:
+    """A ModuleHarness built, stepped and closed in a new folder inside ``root`` (its working
+    directory while it does so)."""
+
+    def __init__(self, cls, inputs: dict, root: str):
+        from .testing import ModuleHarness
+        self.folder = tempfile.mkdtemp(dir=root)
+        with working_directory(self.folder):
+            self.harness = ModuleHarness(cls, inputs=inputs)
+        self.module, self.runtime = self.harness.module, self.harness.runtime
+
+    def step(self, **values) -> None:
+        with working_directory(self.folder):
+            self.harness.step(**values)
+
+    def close(self) -> None:
+        with working_directory(self.folder):
+            self.harness.close()
+
+    def __getitem__(self, output: str) -> np.ndarray:
+        return self.harness[output]
+
+
 def check_class(cls, ticks: int = 3) -> ClassReport:
     """The static checks, the smoke run, the state declaration and, for a class declaring
     ``batch_tick``, its batched path against its tick (ikaros_py/batch_check.py)."""
     report = ClassReport(cls.__name__, problems=check_module_class(cls))
     if report.problems:
         return report
-    _smoke_run(cls, ticks, report)
-    if getattr(cls, "batch_tick", None) is not None and not report.problems:
-        from .batch_check import check_batch
-        check_batch(cls, report)
+    with tempfile.TemporaryDirectory(prefix="ikaros-py-check-") as root:
+        _smoke_run(cls, ticks, report, root)
+        if getattr(cls, "batch_tick", None) is not None and not report.problems:
+            from .batch_check import check_batch
+            with working_directory(root):
+                check_batch(cls, report)
     return report
 
 
-def _smoke_run(cls, ticks: int, report: ClassReport) -> ClassReport:
-    from .testing import ModuleHarness
+def _smoke_run(cls, ticks: int, report: ClassReport, root: str) -> ClassReport:
     required = [n for n, p in cls.parameters.items() if p.required]
     if required:
         report.notes.append(f"not run: parameters {', '.join(required)} have no default")
@@ -81,7 +111,7 @@ def _smoke_run(cls, ticks: int, report: ClassReport) -> ClassReport:
     if inputs:
         report.notes.append("fed zeros: " + ", ".join(f"{n} {tuple(a.shape)} {a.dtype}" for n, a in inputs.items()))
     try:
-        harness = ModuleHarness(cls, inputs=inputs)
+        harness = _Scratch(cls, inputs, root)
     except GraphError as exc:
         report.notes.append(f"not run: with its default parameters it does not build: {exc.message}")
         return report
@@ -104,10 +134,10 @@ def _smoke_run(cls, ticks: int, report: ClassReport) -> ClassReport:
     if report.ticked == ticks and not report.problems:
         every = _feed(cls, optional=True)      # optional inputs too, so that more of the class runs
         try:
-            ModuleHarness(cls, inputs=every).close()
+            _Scratch(cls, every, root).close()
         except (GraphError, RunError):
             every = inputs                     # they do not go together (either-or inputs): the required ones
-        check_state(cls, every, max(ticks, 2), report)
+        check_state(cls, every, max(ticks, 2), report, root)
     return report
 
 
@@ -128,18 +158,16 @@ def _varied(inputs: dict, tick: int) -> dict:
     return out
 
 
-def check_state(cls, inputs: dict, ticks: int, report: ClassReport) -> None:
+def check_state(cls, inputs: dict, ticks: int, report: ClassReport, root: str) -> None:
     """The class's state declaration (ikaros_py/module.py: State, Transient): run it on
     varied inputs; an attribute a tick changed that is declared neither is a problem (a save
     would lose it); then save after ``ticks`` ticks, load into a fresh instance and tick both
-    ``ticks`` more: any output or attribute (Transient ones aside) that differs is a problem."""
-    import tempfile
-
+    ``ticks`` more: any output or attribute (Transient ones aside) that differs is a problem.
+    Each instance runs in a scratch folder of its own inside ``root``."""
     from . import state
-    from .testing import ModuleHarness
 
     def harness():
-        return ModuleHarness(cls, inputs=inputs)
+        return _Scratch(cls, inputs, root)
 
     feeds = [_varied(inputs, t) for t in range(2 * ticks)]
     a = harness()

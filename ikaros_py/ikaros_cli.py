@@ -27,15 +27,14 @@ Exit codes are this project's: 0 done (``/quit`` too), 1 a module failed, 2 bad 
 """
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import GraphError, RunError, Stopped
+from .workdir import working_directory
 
 EXIT_OK, EXIT_RUN, EXIT_INPUT = 0, 1, 2
 DEFAULT_PORT = 8000                 # Ikaros's -w default
@@ -219,19 +218,9 @@ def _run(args: IkarosArgs) -> int:
             raise GraphError(f"-u{args.options['u']}: cannot create the folder: {exc.strerror or exc}",
                              "command line") from None
         file = str(Path(args.file).absolute())        # before the working directory changes
-        with _working_directory(record):
+        with working_directory(record):
             return _run_model(args, file, overrides, stop, port, str(record))
     return _run_model(args, args.file, overrides, stop, port, None)
-
-
-@contextlib.contextmanager
-def _working_directory(path):
-    old = os.getcwd()
-    os.chdir(path)
-    try:
-        yield
-    finally:
-        os.chdir(old)
 
 
 def _run_model(args, file, overrides, stop, port, record) -> int:

@@ -329,26 +329,32 @@ class Module:
 
         A graph is data and must not write where the user did not ask: a path the user
         gave (``--set``, the Python API) is used as given; a path written in a graph file
-        must be relative and lands inside the record directory of the run.  Call it when
-        the file is opened (the first tick, since the record directory is known only once
-        the run starts).  Raises GraphError otherwise.
+        must be relative and lands inside the record directory of the run.  A parameter
+        left at its default counts as written where the module is declared: a default
+        file name of a module in a graph file lands inside the record directory too, not
+        in the working directory.  Call it when the file is opened (the first tick, since
+        the record directory is known only once the run starts).  Raises GraphError
+        otherwise.
         """
         from pathlib import Path
         value = str(self.__dict__[param])
-        where = self._binding.param_where.get(param)
+        given = self._binding.param_where.get(param)
+        where = given or self._binding.where
         if where is None or where.user_given:
             return Path(value)
+        named = f"'{value}'" + ("" if given else f" (the default of '{param}')")
         rel = Path(value)
         if rel.is_absolute() or ".." in rel.parts:
-            raise self.parameter_error(param, f"'{value}': a graph file may only name files inside the record "
+            raise self.parameter_error(param, f"{named}: a graph file may only name files inside the record "
                                        "directory (a relative path without '..'); give an absolute path with --set")
         if self._binding.clock.record_dir is None:
-            raise self.parameter_error(param, f"'{value}': a file named in a graph is written inside the record "
-                                       "directory; run with --record DIR, or give the path with --set")
+            raise self.parameter_error(param, f"{named}: a file named in a graph is written inside the record "
+                                       "directory; run with --record DIR (Ikaros's command line: -u DIR), or give "
+                                       "the path with --set")
         root = Path(self._binding.clock.record_dir).resolve()
         target = (root / rel).resolve()          # follows links already there, e.g. one planted in a reused directory
         if target != root and root not in target.parents:
-            raise self.parameter_error(param, f"'{value}': inside the record directory it leads to {target} through "
+            raise self.parameter_error(param, f"{named}: inside the record directory it leads to {target} through "
                                        "a symbolic link; a graph file may only name files inside the record directory")
         return Path(self._binding.clock.record_dir) / rel
 

@@ -386,3 +386,16 @@ connections:
     b.run(9)
     assert a.outputs["n.OUTPUT"].tobytes() == b.outputs["n.OUTPUT"].tobytes()
     assert np.any(a.outputs["n.OUTPUT"] != 0)
+
+
+def test_check_leaves_the_working_directory_as_it_was_and_can_run_again(tmp_path, monkeypatch, capsys):
+    """`ikaros-py check` builds each instance in a scratch folder of its own: OutputFile's default
+    output.csv lands there, not in the user's directory, and the state check's two instances at
+    once do not meet (before, the second found the first's file and the check stopped)."""
+    from ikaros_py.cli import main
+    monkeypatch.chdir(tmp_path)
+    for _ in range(2):
+        assert main(["check", "ikaros_py.modules.ikaros.output_file"]) == 0
+        out = capsys.readouterr().out
+        assert "ticked 3 times" in out and "save -> load -> tick as uninterrupted" in out, out
+    assert list(tmp_path.iterdir()) == []

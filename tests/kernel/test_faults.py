@@ -118,6 +118,35 @@ def test_graph_cannot_write_outside_the_record_directory(write, tmp_path):
     assert outside.read_text() == "data"
 
 
+def test_a_default_file_name_of_a_module_in_a_graph_file_lands_in_the_record_directory(write, tmp_path,
+                                                                                      monkeypatch):
+    """A parameter left at its default counts as written where the module is declared: in a
+    graph file, inside the record directory (never the working directory); in code, as given."""
+    write("writer.py", """
+        from ikaros_py import Module, Output, Parameter
+        class DefaultWriter(Module):
+            path = Parameter(default="default.txt", doc="where to write")
+            y = Output(shape=(1,))
+            def tick(self):
+                if self.tick_index == 0:
+                    self.output_path("path").write_text("data")
+    """)
+    g = write("g.yaml", "plugins: [writer.py]\nmodules:\n  w: {class: DefaultWriter}\n")
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    with pytest.raises(GraphError, match=r"'default.txt' \(the default of 'path'\).*run with --record DIR") as exc:
+        Runtime(load_graph(g)).run(1)
+    assert exc.value.file == str(g) and exc.value.line == 3      # where the module is declared
+    Runtime(load_graph(g)).run(1, record=tmp_path / "rec")
+    assert (tmp_path / "rec" / "default.txt").read_text() == "data"
+    assert list(work.iterdir()) == []
+    # the same class in a graph given in code: the user's own choice, relative to the working directory
+    cls = load_graph(g).instances["w"].cls
+    Runtime(load_graph({"plugins": [cls], "modules": {"w": {"class": "DefaultWriter"}}})).run(1)
+    assert (work / "default.txt").read_text() == "data"
+
+
 def test_a_graph_error_found_at_the_first_tick_marks_the_recording_incomplete(write, tmp_path):
     write("writer.py", """
         from ikaros_py import Module, Output, Parameter
